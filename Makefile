@@ -1,0 +1,39 @@
+# Two entry points for a fresh machine: `make tournament` (the main job) and `make test`.
+PY ?= python3.11
+VENV := .venv
+BIN := $(VENV)/bin
+STAMP := $(VENV)/.installed
+
+export SDL_VIDEODRIVER ?= dummy
+export MPLBACKEND ?= Agg
+
+.PHONY: install tournament partition test lint bench clean
+
+$(STAMP): pyproject.toml
+	$(PY) -m venv $(VENV)
+	$(BIN)/pip install --quiet --upgrade pip
+	# CPU torch first, so the [rl] extra finds it satisfied and never downloads a CUDA build.
+	$(BIN)/pip install --quiet "torch==2.13.0"
+	$(BIN)/pip install --quiet -e ".[rl,test]"
+	touch $(STAMP)
+
+install: $(STAMP)
+
+tournament: $(STAMP)
+	$(BIN)/vistrack tournament --out runs/tournament
+
+partition: $(STAMP)
+	$(BIN)/vistrack partition --out docs/figures
+
+test: $(STAMP)
+	$(BIN)/python -m pytest -n 2 -q
+
+lint: $(STAMP)
+	$(BIN)/pip install --quiet ruff
+	$(BIN)/ruff check envs policies baselines scripts tests
+
+bench: $(STAMP)
+	$(BIN)/python scripts/bench_corner.py
+
+clean:
+	rm -rf $(VENV) runs

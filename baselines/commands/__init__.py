@@ -1,0 +1,1 @@
+"""Subcommands of `vistrack` (one module each; see vistrack.baselines.cli)."""

@@ -1,0 +1,1 @@
+"""vistrack.envs: the pursuit-evasion simulation (pymunk world, line of sight, PettingZoo env)."""

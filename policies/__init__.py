@@ -1,0 +1,1 @@
+"""vistrack.policies: the Policy protocol, the corner solver, pursuit fields, scripted policies, play()."""

@@ -1,0 +1,97 @@
+"""Policies by name.
+
+Every built-in policy registers a factory `factory(agent: str, **kwargs) -> Policy`
+under a name and a role ("pursuer" or "evader"). Learned policies come from plug-ins:
+any package may expose an entry point in the group ``vistrack.policies`` whose object
+is a callable that registers more names (vistrack.baselines registers its shipped
+SB3 models this way), and a name that is a path to a saved model (``*.zip``) resolves
+through the ``vistrack.policy_loaders`` entry points. `make` raises a ValueError that
+lists the valid names for an unknown one.
+"""
+
+from __future__ import annotations
+
+import importlib.metadata
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from vistrack.policies.base import Policy
+
+ROLES = ("pursuer", "evader")
+
+
+@dataclass(frozen=True)
+class PolicyEntry:
+    name: str
+    role: str
+    factory: Callable[..., Policy]
+    description: str
+    kind: str  # "analytic", "scripted" or "learned"
+
+
+_REGISTRY: dict[tuple[str, str], PolicyEntry] = {}
+_PLUGINS_LOADED = False
+
+
+def register(name: str, role: str, factory: Callable[..., Policy], description: str,
+             kind: str = "scripted") -> None:
+    """Register `factory` as policy `name` for `role` (re-registering replaces)."""
+    if role not in ROLES:
+        raise ValueError(f"role must be one of {ROLES}, got {role!r}")
+    _REGISTRY[(role, name)] = PolicyEntry(name, role, factory, description, kind)
+
+
+def _load_plugins() -> None:
+    global _PLUGINS_LOADED
+    if _PLUGINS_LOADED:
+        return
+    _PLUGINS_LOADED = True
+    import vistrack.policies.builtin  # noqa: F401  (registers the built-in policies)
+
+    for ep in importlib.metadata.entry_points(group="vistrack.policies"):
+        ep.load()()
+
+
+def entries(role: str | None = None) -> list[PolicyEntry]:
+    """All registered policies (optionally of one role), sorted by role then name."""
+    _load_plugins()
+    if role is not None and role not in ROLES:
+        raise ValueError(f"role must be one of {ROLES}, got {role!r}")
+    return sorted((e for e in _REGISTRY.values() if role is None or e.role == role),
+                  key=lambda e: (e.role, e.name))
+
+
+def names(role: str) -> list[str]:
+    return [e.name for e in entries(role)]
+
+
+def role_of(agent: str) -> str:
+    role = agent.split("_", 1)[0]
+    if role not in ROLES:
+        raise ValueError(f"agent id must look like 'pursuer_0' or 'evader_0', got {agent!r}")
+    return role
+
+
+def make(name: str, agent: str, **kwargs: Any) -> Policy:
+    """Build policy `name` for `agent` ("pursuer_0", "evader_0", ...).
+
+    `name` is a registered name or a path to a saved learned model.
+    """
+    _load_plugins()
+    role = role_of(agent)
+    entry = _REGISTRY.get((role, name))
+    if entry is not None:
+        return entry.factory(agent, **kwargs)
+    if name.endswith(".zip") or Path(name).suffix == ".zip":
+        loaders = list(importlib.metadata.entry_points(group="vistrack.policy_loaders"))
+        if not loaders:
+            raise ValueError(f"policy {name!r} looks like a model file but no loader is installed "
+                             "(install the 'rl' extra)")
+        if not Path(name).is_file():
+            raise ValueError(f"policy model file {name!r} does not exist")
+        return loaders[0].load()(name, agent, **kwargs)
+    valid = ", ".join(names(role))
+    raise ValueError(f"unknown {role} policy {name!r}; valid {role} policies: {valid} "
+                     "(or a path to a saved model .zip)")
