@@ -1,0 +1,383 @@
+"""The optimal pursuer around one convex corner (paper §III), as a library.
+
+Frame and conventions
+---------------------
+* The obstacle W is the convex wedge with vertex at the origin O whose edges lie along polar
+  angle 0 (the +x axis) and polar angle -theta_o (`wedge_angle`, in (0, pi)). Free space is
+  psi in [0, 2 pi - theta_o], counter-clockwise from the edge on +x; its edges belong to it.
+* Star region S* = psi in [pi - theta_o, pi] plus O: it sees all of free space. Upper region
+  U = (0, pi - theta_o), lower region L = (pi, 2 pi - theta_o). A pursuer in L is solved as the
+  mirror image (reflection across the wedge bisector) of one in U.
+* Holonomic players with speed bounds v_p, v_e, any ratio a = v_e / v_p > 0. The evader's
+  reachable set is the disc of radius v_e t around e0; T*(p0, e0) is the longest time the
+  pursuer can keep the whole disc visible (``math.inf``: it reaches S* first; 0: e0 hidden).
+* Positions are (x, y) in this frame, angles in radians, `heading` is the unit vector of the
+  pursuer's initial velocity. Inside S* the heading points at O (the paper's convention: any
+  motion that stays in S* is optimal); at O itself and when the evader is hidden it is zero.
+
+What `solve` does (pursuer in U; L by mirroring)
+------------------------------------------------
+1. Upper bound, valid for every path: at time t the pursuer is within v_p t of p0 and must be
+   at polar angle >= c(t) (see `corner_geometry`). The first t at which the disc of radius
+   v_p t around p0 misses that cone is T_ub (closed form, `class1_alpha`); when it never
+   misses it before the cone shrinks to S*, T_ub = inf (reach S*) or, if even S* is out of
+   reach when the evader gets to the corner, T_ub = R_e / v_e.
+2. The straight run to the closest point of that cone attains T_ub when it keeps the disc
+   visible all the way: "class1" (the paper's class 1: perpendicular to the terminal line) or
+   "to_star" (the race to S*; time inf, or R_e / v_e when the evader reaches the corner first).
+   This candidate is checked along the whole path, never returned unchecked.
+3. Otherwise class 2: stage 1 is a straight run that meets the terminal line l_t with equal
+   angular speed (`junction_residual`; every root of the transcendental equation is found on
+   a fine bracket grid and refined with Brent's method; each is checked for visibility along
+   the segment); stage 2 rides l_t at full speed, turning inward as fast as matching the
+   line's angular speed allows, until it can no longer match it (the tracking time), or until
+   it reaches O or the line reaches S* (then the pursuer wins: time inf). The best feasible
+   root is kept.
+
+Where the paper is silent or imprecise (and what this module does)
+------------------------------------------------------------------
+* The paper states the class-1 line is perpendicular to the terminal line; when the disc of
+  reachable pursuer positions is caught first by S* itself being too far, the bound is the
+  race instead; and when S* is nearer through O (pursuer more than pi/2 away from S*'s ray)
+  the closest point of S* is O itself. Both are handled by step 1.
+* The paper's class-2 stage 2 can also end in a pursuer win (the line l_t sweeps onto S*, or
+  the pursuer reaches O, before the angular speeds part); the paper only describes the
+  finite ending. Such cells are reported as "class2" with time inf.
+* The paper picks the largest feasible stage-1 time T1; here the total time of every
+  feasible root is computed and the largest total kept (the paper's Proposition 2 says they
+  coincide; computing both costs nothing and does not rely on it).
+* The paper's partition has an "obstacle" colour; `solve` raises ValueError for a player
+  inside the obstacle, `solve_grid` (in `corner_grid`) labels such cells "obstacle".
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.integrate import solve_ivp
+from scipy.optimize import brentq, minimize_scalar
+
+from vistrack.policies import corner_geometry as geo
+
+STRATEGIES = ("star", "to_star", "class1", "class2", "hidden", "obstacle")
+"""The six categories of the paper's strategy partition, in the paper's order."""
+
+SLACK_TOL = 1e-9  # rad: visibility slack accepted as zero (roundoff at the touching points)
+
+
+@dataclass(frozen=True)
+class Corner:
+    """A convex obstacle corner in world coordinates and its map to the solver frame.
+
+    Attributes:
+        vertex: (2,) world position of the corner.
+        edge0: unit direction of the edge that maps to polar angle 0.
+        edge1: unit direction of the edge that maps to polar angle -wedge_angle.
+    """
+
+    vertex: np.ndarray
+    edge0: np.ndarray
+    edge1: np.ndarray
+    _rot: np.ndarray = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        v = _finite_vector(self.vertex, "vertex")
+        e0 = _finite_vector(self.edge0, "edge0")
+        e1 = _finite_vector(self.edge1, "edge1")
+        if np.hypot(*e0) == 0 or np.hypot(*e1) == 0:
+            raise ValueError("Corner edges must be non-zero vectors")
+        e0, e1 = e0 / np.hypot(*e0), e1 / np.hypot(*e1)
+        object.__setattr__(self, "vertex", v)
+        object.__setattr__(self, "edge0", e0)
+        object.__setattr__(self, "edge1", e1)
+        if not 0.0 < self.wedge_angle < math.pi:
+            raise ValueError(f"Corner at {v.tolist()} is not convex: obstacle angle {self.wedge_angle:.4f} "
+                             "rad is not in (0, pi)")
+        phi = math.atan2(e0[1], e0[0])
+        c, s = math.cos(phi), math.sin(phi)
+        object.__setattr__(self, "_rot", np.array([[c, s], [-s, c]]))  # world -> local rotation
+
+    @property
+    def wedge_angle(self) -> float:
+        """Obstacle angle theta_o: from edge1 counter-clockwise to edge0."""
+        e0, e1 = self.edge0, self.edge1
+        return math.atan2(e1[0] * e0[1] - e1[1] * e0[0], e1 @ e0)
+
+    @classmethod
+    def from_polygon(cls, polygon: np.ndarray | Sequence[Sequence[float]], index: int) -> Corner:
+        """The corner at vertex `index` of a simple polygon (either orientation).
+
+        Raises:
+            ValueError: if that vertex is reflex or degenerate (the paper ignores reflex vertices).
+        """
+        poly = np.asarray(polygon, dtype=np.float64)
+        if poly.ndim != 2 or poly.shape[1] != 2 or len(poly) < 3:
+            raise ValueError(f"polygon must be an (n>=3, 2) array, got shape {poly.shape}")
+        x, y = poly[:, 0], poly[:, 1]
+        ccw = float(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1))) > 0
+        n = len(poly)
+        v, prev, nxt = poly[index % n], poly[(index - 1) % n], poly[(index + 1) % n]
+        if not ccw:
+            prev, nxt = nxt, prev
+        return cls(v, prev - v, nxt - v)
+
+    def to_local(self, points: np.ndarray) -> np.ndarray:
+        return (np.asarray(points, dtype=np.float64) - self.vertex) @ self._rot.T
+
+    def to_world(self, points: np.ndarray) -> np.ndarray:
+        return np.asarray(points, dtype=np.float64) @ self._rot + self.vertex
+
+    def vec_to_local(self, vectors: np.ndarray) -> np.ndarray:
+        return np.asarray(vectors, dtype=np.float64) @ self._rot.T
+
+    def vec_to_world(self, vectors: np.ndarray) -> np.ndarray:
+        return np.asarray(vectors, dtype=np.float64) @ self._rot
+
+
+@dataclass(frozen=True)
+class CornerSolution:
+    """The optimal pursuer strategy for one start configuration (solver frame).
+
+    Attributes:
+        time: guaranteed tracking time T* in s (math.inf: pursuer wins; 0: hidden at start).
+        strategy: one of STRATEGIES.
+        heading: (2,) unit vector of the pursuer's initial velocity (zero if hidden or at O).
+        switch_time: class 2's switching time T1 between the stages (nan otherwise).
+        pursuer, evader: the start positions.
+    """
+
+    time: float
+    strategy: str
+    heading: np.ndarray
+    switch_time: float
+    pursuer: np.ndarray
+    evader: np.ndarray
+    _target: np.ndarray = field(repr=False)
+    _v_p: float = field(repr=False)
+    _stage2: object | None = field(default=None, repr=False)  # (t_end, callable t -> (2,) position)
+    _mirror: np.ndarray | None = field(default=None, repr=False)
+
+    def position(self, t: float) -> np.ndarray:
+        """Pursuer position on the optimal trajectory at time t >= 0 (held at the end)."""
+        if self._stage2 is not None and t >= self.switch_time:
+            t_end, pos = self._stage2  # type: ignore[misc]
+            q = np.asarray(pos(min(t, t_end)))
+        else:
+            p0 = self._canonical(self.pursuer)
+            d = self._target - p0
+            length = float(np.hypot(*d))
+            frac = 1.0 if length == 0 else min(self._v_p * max(t, 0.0) / length, 1.0)
+            q = p0 + frac * d
+        return self._canonical(q)
+
+    def end_time(self) -> float:
+        """Time after which the trajectory is constant (or the tracking time if finite)."""
+        if math.isfinite(self.time):
+            return self.time
+        if self._stage2 is not None:
+            return float(self._stage2[0])  # type: ignore[index]
+        length = float(np.hypot(*(self._target - self._canonical(self.pursuer))))
+        return length / self._v_p
+
+    def trajectory(self, n: int = 200) -> tuple[np.ndarray, np.ndarray]:
+        """(times (n,), positions (n, 2)) sampled on [0, end_time()]."""
+        ts = np.linspace(0.0, self.end_time(), n)
+        return ts, np.array([self.position(t) for t in ts])
+
+    def _canonical(self, q: np.ndarray) -> np.ndarray:
+        return q if self._mirror is None else self._mirror @ q
+
+
+def _finite_vector(value: object, name: str) -> np.ndarray:
+    arr = np.asarray(value, dtype=np.float64)
+    if arr.shape != (2,):
+        raise ValueError(f"{name} must be a 2-vector (x, y), got shape {arr.shape}")
+    if not np.all(np.isfinite(arr)):
+        raise ValueError(f"{name} must be finite, got {arr.tolist()}")
+    return arr
+
+
+def validate_parameters(wedge_angle: float, v_p: float, v_e: float) -> None:
+    """Raise ValueError naming the first bad parameter."""
+    for name, value in (("wedge_angle", wedge_angle), ("v_p", v_p), ("v_e", v_e)):
+        if not isinstance(value, (int, float, np.floating, np.integer)) or not math.isfinite(value):
+            raise ValueError(f"{name} must be a finite number, got {value!r}")
+    if not 0.0 < wedge_angle < math.pi:
+        raise ValueError(f"wedge_angle must be in (0, pi) radians, got {wedge_angle!r}")
+    if v_p <= 0:
+        raise ValueError(f"v_p must be > 0, got {v_p!r}")
+    if v_e <= 0:
+        raise ValueError(f"v_e must be > 0, got {v_e!r}")
+
+
+def solve(pursuer: Sequence[float] | np.ndarray, evader: Sequence[float] | np.ndarray, *,
+          wedge_angle: float, v_p: float = 1.0, v_e: float) -> CornerSolution:
+    """Optimal tracking around the corner for one start configuration (see module doc).
+
+    Args:
+        pursuer: (x, y) start of the pursuer, solver frame.
+        evader: (x, y) start of the evader, solver frame.
+        wedge_angle: obstacle angle theta_o in (0, pi), radians.
+        v_p: pursuer speed bound (> 0).
+        v_e: evader speed bound (> 0).
+
+    Raises:
+        ValueError: non-finite or mis-shaped positions, a player inside the obstacle, speeds <= 0,
+            a wedge angle outside (0, pi). The message names the argument.
+    """
+    validate_parameters(wedge_angle, v_p, v_e)
+    p = _finite_vector(pursuer, "pursuer")
+    e = _finite_vector(evader, "evader")
+    for name, q in (("pursuer", p), ("evader", e)):
+        if geo.in_obstacle(q, wedge_angle):
+            raise ValueError(f"{name} {q.tolist()} is inside the obstacle (wedge_angle={wedge_angle})")
+    r_p, psi_p = geo.polar(p, wedge_angle)
+    if geo.in_star(r_p, psi_p, wedge_angle):
+        heading = -p / r_p if r_p > 0 else np.zeros(2)
+        return CornerSolution(math.inf, "star", heading, math.nan, p, e, p.copy(), v_p)
+    mirror = geo.mirror_matrix(wedge_angle) if psi_p > math.pi else None
+    pc, ec = (p, e) if mirror is None else (mirror @ p, mirror @ e)
+    time, strategy, target, switch, stage2 = _solve_canonical(pc, ec, wedge_angle, v_p, v_e)
+    d = target - pc
+    norm = float(np.hypot(*d))
+    heading = d / norm if norm > 0 and strategy != "hidden" else np.zeros(2)
+    if mirror is not None:
+        heading = mirror @ heading
+    return CornerSolution(time, strategy, heading, switch, p, e, target, v_p, stage2, mirror)
+
+
+def _min_slack(p0: np.ndarray, target: np.ndarray, t_end: float, psi_e: float, r_e: float,
+               v_p: float, v_e: float, wedge_angle: float) -> float:
+    """Smallest visibility slack psi_p(t) - c(t) along a straight full-speed run on [0, t_end]."""
+    if t_end <= 0:
+        return math.inf
+    args = (np.float64(v_p), np.float64(psi_e), np.float64(r_e), np.float64(v_e))
+
+    def slack(t: np.ndarray) -> np.ndarray:
+        return geo.segment_slack(p0, target, args[0], np.atleast_1d(t), args[1], args[2], args[3],
+                                 wedge_angle)
+
+    ts = np.linspace(0.0, t_end, 513)
+    values = slack(ts)
+    i = int(np.argmin(values))
+    lo, hi = ts[max(i - 1, 0)], ts[min(i + 1, len(ts) - 1)]
+    best = float(values[i])
+    if hi > lo:
+        res = minimize_scalar(lambda t: float(slack(np.array([t]))[0]), bounds=(lo, hi), method="bounded",
+                              options={"xatol": 1e-12 * max(t_end, 1.0)})
+        best = min(best, float(res.fun))
+    return best
+
+
+def _solve_canonical(p0: np.ndarray, e0: np.ndarray, wedge_angle: float, v_p: float, v_e: float):
+    """Pursuer in U. Returns (time, strategy, stage-1 target, switch time, stage-2 info)."""
+    r_p, psi_p = (float(x) for x in geo.polar(p0, wedge_angle))
+    r_e, psi_e = (float(x) for x in geo.polar(e0, wedge_angle))
+    alpha_p = psi_p + math.pi - psi_e
+    if alpha_p < -SLACK_TOL:
+        return 0.0, "hidden", p0.copy(), math.nan, None
+    alpha_p = max(alpha_p, 0.0)
+    q_star, d_star = (np.asarray(x) for x in geo.star_target(np.float64(r_p), np.float64(psi_p), wedge_angle))
+    if r_e == 0.0:  # the evader starts at the corner: only S* sees where it goes next
+        return 0.0, "to_star", q_star, math.nan, None
+    t_e = r_e / v_e
+    k = v_p * t_e
+    alpha_end = min(2 * math.pi - wedge_angle - psi_e, geo.HALF_PI)
+    t_c = t_e * math.sin(alpha_end)
+    a1 = float(geo.class1_alpha(np.float64(r_p), np.float64(alpha_p), np.float64(k)))
+    if math.isfinite(a1) and a1 < alpha_end:
+        bound, strategy = t_e * math.sin(a1), "class1"
+        target = r_p * math.cos(a1 - alpha_p) * geo.unit(np.float64(psi_p + a1 - alpha_p))
+        window = bound
+    elif float(d_star) <= v_p * t_c:
+        bound, strategy, target, window = math.inf, "to_star", q_star, float(d_star) / v_p
+    else:
+        bound, strategy, target, window = t_e, "to_star", q_star, t_e * (1 - 1e-12)
+    if _min_slack(p0, target, window, psi_e, r_e, v_p, v_e, wedge_angle) >= -SLACK_TOL:
+        return bound, strategy, target, math.nan, None
+    if bound == t_e and strategy == "to_star":
+        # The race is lost (S* is out of reach by T_e) but the straight run to S* loses sight
+        # earlier: any run that keeps the disc visible until T_e is optimal. The run
+        # perpendicular to the last terminal line (polar angle psi_e - pi/2) is one when it works.
+        delta = psi_e - geo.HALF_PI - psi_p
+        foot = r_p * math.cos(delta) * geo.unit(np.float64(psi_e - geo.HALF_PI))
+        if 0 < delta <= geo.HALF_PI and _min_slack(p0, foot, window, psi_e, r_e, v_p, v_e,
+                                                     wedge_angle) >= -SLACK_TOL:
+            return bound, "class1", foot, math.nan, None
+    best: tuple | None = None
+    for alpha1 in _junction_roots(alpha_p, k / r_p, alpha_end):
+        t1 = t_e * math.sin(alpha1)
+        a_pt = geo.junction_point(np.float64(r_p), np.float64(psi_p), np.float64(alpha1), np.float64(alpha_p))
+        if _min_slack(p0, a_pt, t1, psi_e, r_e, v_p, v_e, wedge_angle) < -SLACK_TOL:
+            continue
+        total, stage2 = _ride(t1, float(np.hypot(*a_pt)), psi_e, r_e, v_p, v_e, wedge_angle, t_c, t_e)
+        if best is None or total > best[0]:
+            best = (total, a_pt, t1, stage2)
+    if best is None:
+        raise RuntimeError(f"no feasible corner strategy found for pursuer {p0.tolist()} evader {e0.tolist()} "
+                           f"wedge_angle={wedge_angle} v_p={v_p} v_e={v_e}; please report this configuration")
+    total, a_pt, t1, stage2 = best
+    return total, "class2", np.asarray(a_pt), t1, stage2
+
+
+def _junction_roots(alpha_p: float, lam: float, alpha_end: float) -> list[float]:
+    """All roots of the stage-1 equation in (alpha_p, alpha_end), largest first."""
+    lo, hi = alpha_p + 1e-12, alpha_end - 1e-12
+    if hi <= lo:
+        return []
+    grid = np.linspace(lo, hi, 2001)
+    g = geo.junction_residual(grid, alpha_p, lam)
+    roots = []
+    for i in np.nonzero(np.signbit(g[:-1]) != np.signbit(g[1:]))[0]:
+        roots.append(brentq(lambda a: float(geo.junction_residual(a, alpha_p, lam)), grid[i], grid[i + 1],
+                            xtol=1e-14))
+    return sorted(roots, reverse=True)
+
+
+def _ride(t1: float, rho: float, psi_e: float, r_e: float, v_p: float, v_e: float, wedge_angle: float,
+          t_c: float, t_e: float):
+    """Stage 2: stay on the terminal line at full speed; returns (tracking time, stage-2 info)."""
+
+    def adot(t: float) -> float:
+        return v_e / math.sqrt(max(r_e**2 - (v_e * t) ** 2, 1e-300))
+
+    def rhs(t: float, y: np.ndarray) -> list[float]:
+        return [-math.sqrt(max(v_p**2 - (y[0] * adot(t)) ** 2, 0.0))]
+
+    def fail(t: float, y: np.ndarray) -> float:
+        return v_p - y[0] * adot(t)
+
+    def apex(t: float, y: np.ndarray) -> float:
+        return y[0]
+
+    fail.terminal, fail.direction = True, -1  # type: ignore[attr-defined]
+    apex.terminal, apex.direction = True, -1  # type: ignore[attr-defined]
+    saturates = t_c < t_e
+    t_stop = t_c if saturates else t_e * (1 - 1e-13)
+    if fail(t1, np.array([rho])) <= 1e-12 * v_p or t_stop <= t1:
+        return t1, None
+    sol = solve_ivp(rhs, (t1, t_stop), [rho], events=(fail, apex), rtol=1e-11, atol=1e-13, dense_output=True)
+
+    def position(t: float) -> np.ndarray:
+        s = min(v_e * t / r_e, 1.0)
+        ang = min(psi_e + math.asin(s), 2 * math.pi - wedge_angle) - math.pi
+        r = max(float(sol.sol(t)[0]), 0.0)
+        return r * np.array([math.cos(ang), math.sin(ang)])
+
+    if len(sol.t_events[0]):
+        t_end = float(sol.t_events[0][0])
+        return t_end, (t_end, position)
+    t_end = float(sol.t_events[1][0]) if len(sol.t_events[1]) else float(sol.t[-1])
+    if len(sol.t_events[1]) or saturates:
+        return math.inf, (t_end, position)
+    return t_end, (t_end, position)  # matched the line until the evader reached the corner
+
+
+# Re-exported so that `from vistrack.policies.corner import solve_grid` works (defined after the
+# names corner_grid needs from this module).
+from vistrack.policies.corner_grid import GridSolution, solve_grid  # noqa: E402
+
+__all__ = ["STRATEGIES", "Corner", "CornerSolution", "GridSolution", "solve", "solve_grid"]

@@ -1,0 +1,130 @@
+"""Geometry of the corner game shared by the scalar solver and the vectorised grid solver.
+
+Frame (used by the whole project, see `vistrack.policies.corner`): the obstacle is the
+convex wedge with vertex at the origin O between polar angles -theta_o and 0; free space
+is psi in [0, 2 pi - theta_o] counter-clockwise from the edge on +x. The star region is
+S* = {psi in [pi - theta_o, pi]} plus O; the upper region U = (0, pi - theta_o), the lower
+region L = (pi, 2 pi - theta_o).
+
+Every function here works on the "canonical" problem: the pursuer in U (a pursuer in L is
+mirrored first with `mirror`, the reflection across the wedge's bisector, which swaps U and
+L and maps the free space and S* onto themselves).
+
+Reduced variables of the canonical problem (all arrays broadcast):
+    k       = v_p R_e / v_e: the distance the pursuer covers by the time T_e = R_e / v_e at
+              which the evader's reachable disc reaches the corner.
+    alpha   = asin(v_e t / R_e): half the angle the disc subtends at O; time is t = T_e sin(alpha).
+    alpha_p = psi_p + pi - psi_e: how far the disc's far tangent l_t (polar angle psi_e + alpha)
+              must turn before the opposite ray (angle psi_e + alpha - pi) reaches the pursuer.
+    alpha_s = 2 pi - theta_o - psi_e: alpha at which the disc touches the far edge; from then on
+              only S* sees the whole disc ("saturation").
+The pursuer keeps the disc visible iff psi_p(t) >= c(t) := min(psi_e + alpha, 2 pi - theta_o) - pi
+(for t < T_e; afterwards it must be in S*).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+TWO_PI = 2.0 * np.pi
+HALF_PI = 0.5 * np.pi
+
+
+def polar(points: np.ndarray, wedge_angle: float) -> tuple[np.ndarray, np.ndarray]:
+    """Radius and polar angle in [0, 2 pi) of (..., 2) points."""
+    p = np.asarray(points, dtype=np.float64)
+    r = np.hypot(p[..., 0], p[..., 1])
+    psi = np.mod(np.arctan2(p[..., 1], p[..., 0]), TWO_PI)
+    # A point on the +x edge computed as 2 pi - 1e-17 belongs to the edge, not the obstacle.
+    psi = np.where(TWO_PI - psi < 1e-12, 0.0, psi)
+    return r, psi
+
+
+def in_obstacle(points: np.ndarray, wedge_angle: float) -> np.ndarray:
+    """True where a point lies strictly inside the wedge obstacle."""
+    r, psi = polar(points, wedge_angle)
+    return (r > 0.0) & (psi > TWO_PI - wedge_angle + 1e-12)
+
+
+def mirror_matrix(wedge_angle: float) -> np.ndarray:
+    """Reflection across the wedge's bisector (polar angle pi - theta_o/2); its own inverse."""
+    c, s = np.cos(wedge_angle), np.sin(wedge_angle)
+    return np.array([[c, -s], [-s, -c]])
+
+
+def in_star(r: np.ndarray, psi: np.ndarray, wedge_angle: float) -> np.ndarray:
+    return (r == 0.0) | ((psi >= np.pi - wedge_angle - 1e-12) & (psi <= np.pi + 1e-12))
+
+
+def sweep_angle(psi: np.ndarray, alpha: np.ndarray, psi_e: np.ndarray, wedge_angle: float) -> np.ndarray:
+    """c(alpha): the polar angle the canonical pursuer must stay at or above."""
+    return np.minimum(psi_e + alpha, TWO_PI - wedge_angle) - np.pi
+
+
+def unit(angle: np.ndarray) -> np.ndarray:
+    return np.stack([np.cos(angle), np.sin(angle)], axis=-1)
+
+
+def star_target(r_p: np.ndarray, psi_p: np.ndarray, wedge_angle: float) -> tuple[np.ndarray, np.ndarray]:
+    """Closest point of S* to a canonical pursuer and its distance."""
+    delta = np.pi - wedge_angle - psi_p
+    foot = (r_p * np.cos(delta))[..., None] * unit(np.full_like(psi_p, np.pi - wedge_angle))
+    near = delta <= HALF_PI
+    point = np.where(near[..., None], foot, 0.0)
+    dist = np.where(near, r_p * np.sin(delta), r_p)
+    return point, dist
+
+
+def class1_alpha(r_p: np.ndarray, alpha_p: np.ndarray, k: np.ndarray) -> np.ndarray:
+    """Upper bound on survival ignoring the path constraint (the paper's class 1 terminal time).
+
+    The pursuer at time t lies in the disc of radius v_p t around p0; the ray at angle c(t)
+    catches that whole disc when R_p sin(alpha - alpha_p) > k sin(alpha), i.e. when
+    A sin(alpha) + B cos(alpha) < 0 with A = k - R_p cos(alpha_p), B = R_p sin(alpha_p).
+    Returns the first such alpha in (0, pi/2), or nan when the ray never catches the disc
+    before the evader reaches the corner.
+    """
+    a = k - r_p * np.cos(alpha_p)
+    b = r_p * np.sin(alpha_p)
+    with np.errstate(invalid="ignore"):
+        root = np.arctan2(b, -a)
+    return np.where((a < 0.0) & (root < HALF_PI), root, np.nan)
+
+
+def junction_residual(alpha: np.ndarray, alpha_p: np.ndarray, lam: np.ndarray) -> np.ndarray:
+    """G(alpha) = 0 <=> a straight run at full speed meets the ray c(t) with equal angular speed.
+
+    Stage 1 of the paper's class 2. With delta = alpha - alpha_p, the meeting point A on the ray
+    has radius rho = R_p sin(delta) cot(alpha) (equal angular speeds, independent of the speeds),
+    and |p0 A|^2 = R_p^2 [sin^2 delta + sin^2 alpha_p / sin^2 alpha] must equal (v_p t)^2 =
+    (k sin alpha)^2. Divided by R_p^2 (lam = k / R_p).
+    """
+    s = np.sin(alpha)
+    return (lam * s) ** 2 - np.sin(alpha - alpha_p) ** 2 - (np.sin(alpha_p) / s) ** 2
+
+
+def junction_point(r_p: np.ndarray, psi_p: np.ndarray, alpha: np.ndarray, alpha_p: np.ndarray) -> np.ndarray:
+    """The meeting point A of stage 1 (see `junction_residual`)."""
+    delta = alpha - alpha_p
+    rho = r_p * np.sin(delta) / np.tan(alpha)
+    return rho[..., None] * unit(psi_p + delta)
+
+
+def segment_slack(p0: np.ndarray, target: np.ndarray, v_p: np.ndarray, t: np.ndarray,
+                  psi_e: np.ndarray, r_e: np.ndarray, v_e: np.ndarray, wedge_angle: float) -> np.ndarray:
+    """psi_p(t) - c(t) for a pursuer running at full speed from p0 straight to `target` (then waiting).
+
+    Shapes: p0, target (..., 2); the other arrays broadcast against t of shape (..., M).
+    """
+    d = target - p0
+    length = np.hypot(d[..., 0], d[..., 1])
+    with np.errstate(invalid="ignore", divide="ignore"):
+        frac = np.where(length[..., None] > 0, np.minimum(v_p[..., None] * t / length[..., None], 1.0), 0.0)
+    pos = p0[..., None, :] + frac[..., None] * d[..., None, :]
+    psi = np.arctan2(pos[..., 1], pos[..., 0])
+    psi = np.where(psi < -HALF_PI, psi + TWO_PI, psi)  # canonical paths stay in [0, pi]
+    psi = np.where(np.hypot(pos[..., 0], pos[..., 1]) < 1e-12, np.pi, psi)  # at O: inside S*
+    s = np.clip(v_e[..., None] * t / r_e[..., None], 0.0, 1.0)
+    c = sweep_angle(psi, np.arcsin(s), psi_e[..., None], wedge_angle)
+    c = np.where(s >= 1.0, np.pi - wedge_angle, c)
+    return psi - c

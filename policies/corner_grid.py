@@ -1,0 +1,288 @@
+"""`solve_grid`: the corner solver vectorised over many start configurations.
+
+Same frame, same cases and same answers as `vistrack.policies.corner.solve` (see its module
+docstring), computed with array arithmetic instead of scalar scipy calls:
+
+* visibility along straight runs: 64 samples per run, then a golden-section refinement of
+  the smallest one (scalar `solve` uses 513 samples and scipy's bounded minimiser);
+* the stage-1 (switching time) equation: sign changes on a 384-point bracket grid, refined by
+  bisection, every root kept (scalar: a 2001-point grid and Brent's method);
+* stage 2: the ride along the terminal line in the scale-free variables alpha (half the
+  angle the evader's disc subtends at O) and beta (the inward tilt of the pursuer's velocity
+  from the tangential direction), d alpha/ds = cos(alpha) sin(beta),
+  d beta/ds = sin(beta - alpha), integrated with fixed-step RK4 until beta = 0 (the pursuer
+  can no longer match the line's angular speed), beta = pi/2 (it reaches O) or the line
+  reaches S* (scalar: solve_ivp on the radius in physical time). This form has no parameters
+  and no singularity at the end of the ride, which the time-domain equation has.
+
+Cells where a player is inside the obstacle get strategy "obstacle", time nan, heading nan
+(scalar `solve` raises ValueError there instead).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from vistrack.policies import corner_geometry as geo
+from vistrack.policies.corner import SLACK_TOL, STRATEGIES, validate_parameters
+
+STAR, TO_STAR, CLASS1, CLASS2, HIDDEN, OBSTACLE = range(6)
+_SAMPLES = 64
+_GOLDEN_ITERS = 32
+_ROOT_GRID = 384
+_BISECT_ITERS = 52
+_RIDE_STEP = 0.005
+_RIDE_MAX_STEPS = 6000
+
+
+@dataclass(frozen=True)
+class GridSolution:
+    """Arrays over the N cells: time (s, inf = pursuer wins), code (index into STRATEGIES),
+    heading ((N, 2) unit vectors), switch_time (class 2's T1, nan elsewhere)."""
+
+    time: np.ndarray
+    code: np.ndarray
+    heading: np.ndarray
+    switch_time: np.ndarray
+
+    @property
+    def strategy(self) -> np.ndarray:
+        """Strategy names, an (N,) array of str."""
+        return np.asarray(STRATEGIES)[self.code]
+
+
+def _points(value: object, name: str) -> np.ndarray:
+    arr = np.asarray(value, dtype=np.float64)
+    if arr.ndim == 1:
+        arr = arr[None, :]
+    if arr.ndim != 2 or arr.shape[1] != 2:
+        raise ValueError(f"{name} must have shape (N, 2) or (2,), got {np.shape(value)}")
+    bad = ~np.all(np.isfinite(arr), axis=1)
+    if bad.any():
+        i = int(np.argmax(bad))
+        raise ValueError(f"{name}[{i}] must be finite, got {arr[i].tolist()}")
+    return arr
+
+
+def solve_grid(pursuers: np.ndarray, evaders: np.ndarray, *, wedge_angle: float, v_p: float = 1.0,
+               v_e: float) -> GridSolution:
+    """Solve the corner game for N pursuer starts against N evader starts (or one evader).
+
+    Args:
+        pursuers: (N, 2) pursuer starts (or (2,)), solver frame.
+        evaders: (N, 2) evader starts, or a single (2,) evader for all cells.
+        wedge_angle, v_p, v_e: as for `solve`.
+    """
+    validate_parameters(wedge_angle, v_p, v_e)
+    p = _points(pursuers, "pursuers")
+    e = _points(evaders, "evaders")
+    if len(e) == 1 and len(p) > 1:
+        e = np.broadcast_to(e, p.shape).copy()
+    elif len(p) == 1 and len(e) > 1:
+        p = np.broadcast_to(p, e.shape).copy()
+    if len(p) != len(e):
+        raise ValueError(f"pursuers ({len(p)}) and evaders ({len(e)}) must have the same length or one row")
+    n = len(p)
+    time = np.full(n, np.nan)
+    code = np.full(n, OBSTACLE, dtype=np.int64)
+    heading = np.full((n, 2), np.nan)
+    switch = np.full(n, np.nan)
+
+    free = ~(geo.in_obstacle(p, wedge_angle) | geo.in_obstacle(e, wedge_angle))
+    r_p, psi_p = geo.polar(p, wedge_angle)
+    star = free & geo.in_star(r_p, psi_p, wedge_angle)
+    code[star], time[star] = STAR, np.inf
+    with np.errstate(invalid="ignore", divide="ignore"):
+        heading[star] = np.where(r_p[star, None] > 0, -p[star] / r_p[star, None], 0.0)
+
+    idx = np.nonzero(free & ~star)[0]
+    mirrored = psi_p[idx] > np.pi
+    m = geo.mirror_matrix(wedge_angle)
+    pc, ec = p[idx].copy(), e[idx].copy()
+    pc[mirrored], ec[mirrored] = pc[mirrored] @ m.T, ec[mirrored] @ m.T
+    t_c, c_code, target, t1 = _solve_canonical(pc, ec, wedge_angle, float(v_p), float(v_e))
+    time[idx], code[idx], switch[idx] = t_c, c_code, t1
+    d = target - pc
+    norm = np.hypot(d[:, 0], d[:, 1])
+    with np.errstate(invalid="ignore", divide="ignore"):
+        h = np.where((norm > 0)[:, None] & (c_code != HIDDEN)[:, None], d / norm[:, None], 0.0)
+    h[mirrored] = h[mirrored] @ m.T
+    heading[idx] = h
+    return GridSolution(time, code, heading, switch)
+
+
+def _min_slack(p0, target, t_end, psi_e, r_e, v_p, v_e, wedge_angle):
+    """Vectorised smallest slack along straight runs p0 -> target on [0, t_end] (per row)."""
+    n = len(p0)
+    out = np.full(n, np.inf)
+    # Every run here heads to a polar angle >= its start's, and a straight run's polar angle is
+    # monotone: if the sweep c(t) stays below the start angle the run is feasible, no sampling.
+    psi0 = geo.polar(p0, wedge_angle)[1]
+    s_end = np.clip(v_e * t_end / r_e, 0.0, 1.0)
+    c_end = np.where(s_end >= 1.0, np.pi - wedge_angle, geo.sweep_angle(psi0, np.arcsin(s_end), psi_e,
+                                                                        wedge_angle))
+    easy = (psi0 - c_end >= 0) | (t_end <= 0)
+    out[easy] = np.where(t_end[easy] > 0, psi0[easy] - c_end[easy], np.inf)
+    hard = np.nonzero(~easy)[0]
+    if len(hard):
+        out[hard] = _sampled_min_slack(p0[hard], target[hard], t_end[hard], psi_e[hard], r_e[hard], v_p, v_e,
+                                       wedge_angle)
+    return out
+
+
+def _sampled_min_slack(p0, target, t_end, psi_e, r_e, v_p, v_e, wedge_angle):
+    n = len(p0)
+    vp = np.full(n, v_p)
+    ve = np.full(n, v_e)
+
+    def slack(t):
+        return geo.segment_slack(p0, target, vp, t, psi_e, r_e, ve, wedge_angle)
+
+    ts = np.linspace(0.0, 1.0, _SAMPLES)[None, :] * t_end[:, None]
+    values = slack(ts)
+    i = np.argmin(values, axis=1)
+    best = values[np.arange(n), i]
+    lo = ts[np.arange(n), np.maximum(i - 1, 0)]
+    hi = ts[np.arange(n), np.minimum(i + 1, _SAMPLES - 1)]
+    g = (np.sqrt(5.0) - 1.0) / 2.0
+    for _ in range(_GOLDEN_ITERS):
+        a = hi - g * (hi - lo)
+        b = lo + g * (hi - lo)
+        va, vb = slack(np.stack([a, b], axis=1)).T
+        best = np.minimum(best, np.minimum(va, vb))
+        left = va < vb
+        hi = np.where(left, b, hi)
+        lo = np.where(left, lo, a)
+    return best
+
+
+def _solve_canonical(p0, e0, wedge_angle, v_p, v_e):
+    n = len(p0)
+    time = np.zeros(n)
+    code = np.full(n, HIDDEN, dtype=np.int64)
+    target = p0.copy()
+    t1_out = np.full(n, np.nan)
+    r_p, psi_p = geo.polar(p0, wedge_angle)
+    r_e, psi_e = geo.polar(e0, wedge_angle)
+    alpha_p = psi_p + np.pi - psi_e
+    visible = alpha_p >= -SLACK_TOL
+    alpha_p = np.maximum(alpha_p, 0.0)
+    q_star, d_star = geo.star_target(r_p, psi_p, wedge_angle)
+    at_corner = visible & (r_e == 0.0)
+    code[at_corner], target[at_corner] = TO_STAR, q_star[at_corner]
+    act = np.nonzero(visible & (r_e > 0.0))[0]
+    if len(act) == 0:
+        return time, code, target, t1_out
+    rp, pp, re, pe, ap = r_p[act], psi_p[act], r_e[act], psi_e[act], alpha_p[act]
+    t_e = re / v_e
+    k = v_p * t_e
+    alpha_end = np.minimum(2 * np.pi - wedge_angle - pe, geo.HALF_PI)
+    t_c = t_e * np.sin(alpha_end)
+    a1 = geo.class1_alpha(rp, ap, k)
+    caught = np.isfinite(a1) & (a1 < alpha_end)
+    a1s = np.where(caught, a1, 0.0)
+    foot = (rp * np.cos(a1s - ap))[:, None] * geo.unit(pp + a1s - ap)
+    won = ~caught & (d_star[act] <= v_p * t_c)
+    bound = np.where(caught, t_e * np.sin(a1s), np.where(won, np.inf, t_e))
+    cand = np.where(caught, CLASS1, TO_STAR)
+    tgt = np.where(caught[:, None], foot, q_star[act])
+    window = np.where(caught, bound, np.where(won, d_star[act] / v_p, t_e * (1 - 1e-12)))
+    p_act = p0[act]
+    ok = _min_slack(p_act, tgt, window, pe, re, v_p, v_e, wedge_angle) >= -SLACK_TOL
+
+    lost = ~ok & ~caught & ~won  # race lost, straight run to S* loses sight first: try l_f's foot
+    delta = pe - geo.HALF_PI - pp
+    try_foot = np.nonzero(lost & (delta > 0) & (delta <= geo.HALF_PI))[0]
+    if len(try_foot):
+        f2 = (rp[try_foot] * np.cos(delta[try_foot]))[:, None] * geo.unit(pe[try_foot] - geo.HALF_PI)
+        ok2 = _min_slack(p_act[try_foot], f2, window[try_foot], pe[try_foot], re[try_foot], v_p, v_e,
+                         wedge_angle) >= -SLACK_TOL
+        sel = try_foot[ok2]
+        ok[sel], cand[sel], tgt[sel] = True, CLASS1, f2[ok2]
+
+    time[act[ok]], code[act[ok]], target[act[ok]] = bound[ok], cand[ok], tgt[ok]
+    rest = np.nonzero(~ok)[0]
+    if len(rest):
+        tt, tg, t1 = _class2(p_act[rest], rp[rest], pp[rest], re[rest], pe[rest], ap[rest], k[rest],
+                             alpha_end[rest], v_p, v_e, wedge_angle)
+        cells = act[rest]
+        found = np.isfinite(t1)
+        if not found.all():
+            bad = cells[~found][0]
+            raise RuntimeError(f"no feasible corner strategy found for pursuer {p0[bad].tolist()} evader "
+                               f"{e0[bad].tolist()} wedge_angle={wedge_angle} v_p={v_p} v_e={v_e}")
+        time[cells], code[cells], target[cells], t1_out[cells] = tt, CLASS2, tg, t1
+    return time, code, target, t1_out
+
+
+def _class2(p0, rp, pp, re, pe, ap, k, alpha_end, v_p, v_e, wedge_angle):
+    """Best feasible class-2 candidate per row: (total time, stage-1 target, T1; nan T1 if none)."""
+    n = len(p0)
+    lam = k / rp
+    lo, hi = ap + 1e-12, alpha_end - 1e-12
+    grid = lo[:, None] + (hi - lo)[:, None] * np.linspace(0.0, 1.0, _ROOT_GRID)[None, :]
+    g = geo.junction_residual(grid, ap[:, None], lam[:, None])
+    change = (np.signbit(g[:, :-1]) != np.signbit(g[:, 1:])) & (hi > lo)[:, None]
+    row, col = np.nonzero(change)
+    a, b = grid[row, col], grid[row, col + 1]
+    ga = g[row, col]
+    for _ in range(_BISECT_ITERS):
+        mid = 0.5 * (a + b)
+        gm = geo.junction_residual(mid, ap[row], lam[row])
+        same = np.signbit(gm) == np.signbit(ga)
+        a, ga = np.where(same, mid, a), np.where(same, gm, ga)
+        b = np.where(same, b, mid)
+    alpha1 = 0.5 * (a + b)
+    t_e = re[row] / v_e
+    t1 = t_e * np.sin(alpha1)
+    a_pt = geo.junction_point(rp[row], pp[row], alpha1, ap[row])
+    feas = _min_slack(p0[row], a_pt, t1, pe[row], re[row], v_p, v_e, wedge_angle) >= -SLACK_TOL
+    rho = np.hypot(a_pt[:, 0], a_pt[:, 1])
+    alpha_sat = 2 * np.pi - wedge_angle - pe[row]
+    total = np.where(feas, _ride(alpha1, rho / k[row], alpha_sat) * t_e, -np.inf)
+    total = np.where(np.isnan(total), np.inf, total)
+    best_time = np.full(n, -np.inf)
+    np.maximum.at(best_time, row, total)
+    out_t1 = np.full(n, np.nan)
+    out_target = np.zeros((n, 2))
+    is_best = feas & (total == best_time[row])
+    out_t1[row[is_best]] = t1[is_best]
+    out_target[row[is_best]] = a_pt[is_best]
+    return best_time, out_target, out_t1
+
+
+def _ride(alpha1, u1, alpha_sat):
+    """Stage 2 in scale-free variables. Returns sin(alpha_end) (time / T_e), or nan for a win."""
+    with np.errstate(invalid="ignore", divide="ignore"):
+        beta = np.arccos(np.clip(u1 / np.cos(alpha1), 0.0, 1.0))
+    alpha = alpha1.copy()
+    out = np.sin(alpha1)  # immediate failure when beta == 0
+    live = np.nonzero(beta > 1e-12)[0]
+    a, bt, sat = alpha[live], beta[live], alpha_sat[live]
+    h = _RIDE_STEP
+
+    def f(x, y):
+        return np.cos(x) * np.sin(y), np.sin(y - x)
+
+    for _ in range(_RIDE_MAX_STEPS):
+        if len(live) == 0:
+            break
+        k1a, k1b = f(a, bt)
+        k2a, k2b = f(a + 0.5 * h * k1a, bt + 0.5 * h * k1b)
+        k3a, k3b = f(a + 0.5 * h * k2a, bt + 0.5 * h * k2b)
+        k4a, k4b = f(a + h * k3a, bt + h * k3b)
+        na = a + h / 6 * (k1a + 2 * k2a + 2 * k3a + k4a)
+        nb = bt + h / 6 * (k1b + 2 * k2b + 2 * k3b + k4b)
+        failed = nb <= 0.0
+        apex = nb >= geo.HALF_PI
+        saturated = ~failed & (na >= sat)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            a_fail = a + (na - a) * bt / (bt - nb)
+        out[live[failed]] = np.sin(a_fail[failed])
+        out[live[(apex | saturated) & ~failed]] = np.nan
+        keep = ~(failed | apex | saturated)
+        live, a, bt, sat = live[keep], na[keep], nb[keep], sat[keep]
+    out[live] = np.sin(np.minimum(a, geo.HALF_PI))  # still matching when the disc reaches O
+    return out
