@@ -1,0 +1,203 @@
+"""Leaderboard statistics from episode rows, written as Markdown and CSV.
+
+Per matchup (map, pursuer, evader) over its n episodes:
+
+- mean tracking time (s) with a two-sided 95% Student-t interval,
+  mean +- t_{0.975, n-1} * s / sqrt(n) (s the sample standard deviation; undefined for
+  n = 1, zero width when all episodes agree). Tracking times are capped at the horizon
+  (max_cycles * dt, a pursuer win), and the interval is not clipped to [0, horizon].
+- escape rate: the fraction of episodes the evader won (broke line of sight).
+- on corner maps, the mean and minimum of `ratio` = tracking time / min(T*, horizon),
+  T* the corner game's guaranteed tracking time from the episode's start positions
+  (so 1 means "exactly what the optimal pursuer guarantees"; an optimal pursuer never
+  scores below 1 - dt / T*).
+
+Rankings, per map: pursuers by their worst case over the evaders (the lowest mean
+tracking time: the quantity the paper's pursuer maximises; ties broken by the lower
+worst-case escape rate), evaders by their best case over the pursuers (the lowest mean
+tracking time they force; ties by the higher escape rate). The summary ranks pursuers
+by the mean of their per-map worst cases over the maps they all play.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+import os
+from collections import defaultdict
+from collections.abc import Iterable, Sequence
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import Any
+
+from scipy import stats as sstats
+
+
+@dataclass(frozen=True)
+class MatchupStats:
+    """Statistics of one matchup on one map (see the module docstring)."""
+
+    map: str
+    pursuer: str
+    evader: str
+    n: int
+    mean: float
+    ci_low: float
+    ci_high: float
+    escape_rate: float
+    mean_ratio: float | None
+    min_ratio: float | None
+
+    @property
+    def half_width(self) -> float:
+        return (self.ci_high - self.ci_low) / 2
+
+
+def t_interval(values: Sequence[float], level: float = 0.95) -> tuple[float, float, float]:
+    """(mean, low, high) of a Student-t confidence interval; low = high = nan when n < 2."""
+    n = len(values)
+    if n == 0:
+        raise ValueError("t_interval needs at least one value")
+    mean = math.fsum(values) / n
+    if n < 2:
+        return mean, math.nan, math.nan
+    var = math.fsum((v - mean) ** 2 for v in values) / (n - 1)
+    half = float(sstats.t.ppf(0.5 + level / 2, n - 1)) * math.sqrt(var / n)
+    return mean, mean - half, mean + half
+
+
+def matchup_stats(rows: Iterable[dict[str, Any]]) -> list[MatchupStats]:
+    """One `MatchupStats` per (map, pursuer, evader) present in `rows`, sorted by that key."""
+    groups: dict[tuple[str, str, str], list[dict[str, Any]]] = defaultdict(list)
+    for r in rows:
+        groups[(r["map"], r["pursuer"], r["evader"])].append(r)
+    out = []
+    for (m, p, e), rs in sorted(groups.items()):
+        mean, lo, hi = t_interval([float(r["tracking_time"]) for r in rs])
+        ratios = [float(r["ratio"]) for r in rs if r.get("ratio") is not None]
+        out.append(MatchupStats(
+            map=m, pursuer=p, evader=e, n=len(rs), mean=mean, ci_low=lo, ci_high=hi,
+            escape_rate=sum(r["winner"] == "evader" for r in rs) / len(rs),
+            mean_ratio=math.fsum(ratios) / len(ratios) if ratios else None,
+            min_ratio=min(ratios) if ratios else None))
+    return out
+
+
+def rank_pursuers(stats: Sequence[MatchupStats], map_label: str) -> list[MatchupStats]:
+    """Per pursuer on one map, its worst-case matchup; best pursuer first."""
+    worst: dict[str, MatchupStats] = {}
+    for s in stats:
+        if s.map == map_label:
+            w = worst.get(s.pursuer)
+            if w is None or (s.mean, -s.escape_rate) < (w.mean, -w.escape_rate):
+                worst[s.pursuer] = s
+    return sorted(worst.values(), key=lambda s: (-s.mean, s.escape_rate, s.pursuer))
+
+
+def rank_evaders(stats: Sequence[MatchupStats], map_label: str) -> list[MatchupStats]:
+    """Per evader on one map, its best-case matchup; best evader first."""
+    best: dict[str, MatchupStats] = {}
+    for s in stats:
+        if s.map == map_label:
+            b = best.get(s.evader)
+            if b is None or (s.mean, -s.escape_rate) < (b.mean, -b.escape_rate):
+                best[s.evader] = s
+    return sorted(best.values(), key=lambda s: (s.mean, -s.escape_rate, s.evader))
+
+
+def write_csv(stats: Sequence[MatchupStats], path: str | os.PathLike[str]) -> None:
+    """One line per matchup; empty cells for undefined values (CI with n = 1, ratios off corner maps)."""
+    fields = [*MatchupStats.__dataclass_fields__, "ci_half_width"]
+    with open(path, "w", newline="", encoding="utf-8") as f:
+        w = csv.DictWriter(f, fieldnames=fields, lineterminator="\n")
+        w.writeheader()
+        for s in stats:
+            d = {**asdict(s), "ci_half_width": s.half_width}
+            w.writerow({k: "" if v is None or (isinstance(v, float) and math.isnan(v)) else
+                        (f"{v:.6g}" if isinstance(v, float) else v) for k, v in d.items()})
+
+
+def _fmt_t(s: MatchupStats) -> str:
+    hw = "" if math.isnan(s.half_width) else f" ± {s.half_width:.1f}"
+    return f"{s.mean:.1f}{hw}"
+
+
+def _order(present: Iterable[str], preferred: Sequence[str] | None) -> list[str]:
+    present = set(present)
+    head = [x for x in (preferred or []) if x in present]
+    return head + sorted(present - set(head))
+
+
+def _table(header: Sequence[str], body: Iterable[Sequence[str]]) -> list[str]:
+    lines = ["| " + " | ".join(header) + " |", "|" + "|".join("---" for _ in header) + "|"]
+    lines += ["| " + " | ".join(row) + " |" for row in body]
+    return lines
+
+
+def summary_rankings(stats: Sequence[MatchupStats], maps: Sequence[str],
+                     role: str) -> list[tuple[str, dict[str, MatchupStats], float | None]]:
+    """Per policy of `role`, its per-map worst (pursuer) / best (evader) case and their mean.
+
+    The mean is over every map and only for policies that play every map; those come first
+    (pursuers: highest mean first; evaders: lowest first), then the rest by name.
+    """
+    rank = rank_pursuers if role == "pursuer" else rank_evaders
+    per: dict[str, dict[str, MatchupStats]] = defaultdict(dict)
+    for m in maps:
+        for s in rank(stats, m):
+            per[s.pursuer if role == "pursuer" else s.evader][m] = s
+    out = [(name, cases, math.fsum(c.mean for c in cases.values()) / len(maps)
+            if len(cases) == len(maps) else None) for name, cases in per.items()]
+    sign = -1 if role == "pursuer" else 1
+    return sorted(out, key=lambda x: (x[2] is None, sign * (x[2] or 0.0), x[0]))
+
+
+def markdown(stats: Sequence[MatchupStats], *, title: str = "Tournament leaderboard",
+             notes: Sequence[str] = (), maps: Sequence[str] | None = None,
+             pursuers: Sequence[str] | None = None, evaders: Sequence[str] | None = None) -> str:
+    """The leaderboard as Markdown: summary rankings, then per map the matrix and rankings."""
+    maps = _order((s.map for s in stats), maps)
+    lines = [f"# {title}", ""] + [f"{n}  " for n in notes]
+    lines += ["", "Cells: mean tracking time in s ± 95% t-interval half-width; escape rate = fraction "
+              "of episodes the evader broke line of sight. Pursuers rank by their worst case over "
+              "evaders, evaders by their best case over pursuers.", ""]
+    for role, what in (("pursuer", "worst case"), ("evader", "best case")):
+        lines += [f"## {role.capitalize()}s by {what} (mean tracking time, s)", ""]
+        ranked = summary_rankings(stats, maps, role)
+        body = []
+        for i, (name, cases, avg) in enumerate(ranked, 1):
+            cells = [f"{cases[m].mean:.1f} ({cases[m].evader if role == 'pursuer' else cases[m].pursuer})"
+                     if m in cases else "—" for m in maps]
+            body.append([str(i), f"`{name}`", *cells, "—" if avg is None else f"{avg:.1f}"])
+        lines += _table(["rank", role, *maps, "mean over maps"], body) + [""]
+    by_key = {(s.map, s.pursuer, s.evader): s for s in stats}
+    for m in maps:
+        ms = [s for s in stats if s.map == m]
+        ps = _order((s.pursuer for s in ms), pursuers)
+        es = _order((s.evader for s in ms), evaders)
+        n = sorted({s.n for s in ms})
+        lines += [f"## Map `{m}`", "", f"Episodes per matchup: {', '.join(map(str, n))}.", ""]
+        body = [[f"`{p}`", *(f"{_fmt_t(s)} ({s.escape_rate:.0%})" if (s := by_key.get((m, p, e)))
+                             else "—" for e in es)] for p in ps]
+        lines += ["Mean tracking time (s) ± CI (escape rate), pursuer rows × evader columns:", ""]
+        lines += _table(["pursuer \\ evader", *(f"`{e}`" for e in es)], body) + [""]
+        if any(s.mean_ratio is not None for s in ms):
+            body = [[f"`{p}`", *(f"{s.mean_ratio:.2f} (min {s.min_ratio:.2f})"
+                                 if (s := by_key.get((m, p, e))) and s.mean_ratio is not None else "—"
+                                 for e in es)] for p in ps]
+            lines += ["Mean (min) ratio of tracking time to min(T*, horizon), T* from the corner solver:", ""]
+            lines += _table(["pursuer \\ evader", *(f"`{e}`" for e in es)], body) + [""]
+        body = [[str(i), f"`{s.pursuer}`", f"`{s.evader}`", _fmt_t(s), f"{s.escape_rate:.0%}"]
+                for i, s in enumerate(rank_pursuers(stats, m), 1)]
+        lines += ["Pursuers by worst case:", ""]
+        lines += _table(["rank", "pursuer", "worst-case evader", "tracking time (s)", "escape rate"], body)
+        body = [[str(i), f"`{s.evader}`", f"`{s.pursuer}`", _fmt_t(s), f"{s.escape_rate:.0%}"]
+                for i, s in enumerate(rank_evaders(stats, m), 1)]
+        lines += ["", "Evaders by best case:", ""]
+        lines += _table(["rank", "evader", "best-case pursuer", "tracking time (s)", "escape rate"], body)
+        lines += [""]
+    return "\n".join(lines)
+
+
+def write_markdown(stats: Sequence[MatchupStats], path: str | os.PathLike[str], **kwargs: Any) -> None:
+    Path(path).write_text(markdown(stats, **kwargs), encoding="utf-8")

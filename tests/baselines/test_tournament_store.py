@@ -1,0 +1,118 @@
+"""The tournament's results store and leaderboard statistics, without playing episodes."""
+
+from __future__ import annotations
+
+import json
+import math
+import statistics
+
+import pytest
+from scipy import stats as sstats
+
+from vistrack.baselines.tournament import leaderboard
+from vistrack.baselines.tournament.store import RESULTS, ResultsStore, read_rows
+
+IDENTITY = {"maps": ["a"], "seeds": [0, 1]}
+
+
+def fake_row(pursuer: str, evader: str, m: str, seed: int, t: float, winner: str,
+             ratio: float | None = None) -> dict:
+    return {"pursuer": pursuer, "evader": evader, "map": m, "seed": seed, "tracking_time": t,
+            "winner": winner, "ratio": ratio}
+
+
+def test_rows_stream_and_reload(tmp_path):
+    with ResultsStore(tmp_path, "h1", IDENTITY) as store:
+        store.append(fake_row("p", "e", "a", 0, 1.5, "evader"))
+        # flushed per row: readable before close
+        assert [r["seed"] for r in read_rows(tmp_path / RESULTS)] == [0]
+        store.append(fake_row("p", "e", "a", 1, 2.0, "pursuer"))
+        store.append(fake_row("p", "e", "a", 1, 9.0, "pursuer"))  # a known key is not written twice
+    again = ResultsStore(tmp_path, "h1", IDENTITY)
+    assert len(again) == 2 and ("p", "e", "a", 1) in again
+    assert all(r["config_hash"] == "h1" for r in read_rows(tmp_path / RESULTS))
+    assert again.rows[("p", "e", "a", 1)]["tracking_time"] == 2.0
+
+
+@pytest.mark.parametrize("tail", ['{"pursuer": "p", "eva', '{"pursuer": "p"}'], ids=["cut", "no-newline"])
+def test_truncated_last_line_is_dropped_and_cut(tmp_path, tail):
+    with ResultsStore(tmp_path, "h1", IDENTITY) as store:
+        store.append(fake_row("p", "e", "a", 0, 1.5, "evader"))
+    good = (tmp_path / RESULTS).read_bytes()
+    with open(tmp_path / RESULTS, "a") as f:
+        f.write(tail)
+    with ResultsStore(tmp_path, "h1", IDENTITY) as store:
+        assert len(store) == 1
+        assert (tmp_path / RESULTS).read_bytes() == good  # the torn tail is cut before appending
+        store.append(fake_row("p", "e", "a", 1, 2.0, "pursuer"))
+    assert [r["seed"] for r in read_rows(tmp_path / RESULTS)] == [0, 1]
+
+
+def test_damaged_middle_line_is_an_error(tmp_path):
+    with ResultsStore(tmp_path, "h1", IDENTITY) as store:
+        store.append(fake_row("p", "e", "a", 0, 1.5, "evader"))
+    text = (tmp_path / RESULTS).read_text()
+    (tmp_path / RESULTS).write_text("garbage\n" + text)
+    with pytest.raises(ValueError, match="line 1 is not a JSON row"):
+        ResultsStore(tmp_path, "h1", IDENTITY)
+
+
+def test_other_config_is_refused_and_nothing_is_touched(tmp_path):
+    with ResultsStore(tmp_path, "h1", IDENTITY) as store:
+        store.append(fake_row("p", "e", "a", 0, 1.5, "evader"))
+    before = {p.name: p.read_bytes() for p in tmp_path.iterdir()}
+    with pytest.raises(ValueError, match=r"another config.*differing fields: seeds"):
+        ResultsStore(tmp_path, "h2", {"maps": ["a"], "seeds": [0, 1, 2]})
+    (tmp_path / "config.json").unlink()  # even without config.json the rows' hash is checked
+    with pytest.raises(ValueError, match="holds results of config 'h1'"):
+        ResultsStore(tmp_path, "h2", IDENTITY)
+    assert not (tmp_path / "config.json").exists()
+    assert (tmp_path / RESULTS).read_bytes() == before[RESULTS]
+
+
+def test_rows_are_strict_json(tmp_path):
+    with ResultsStore(tmp_path, "h1", IDENTITY) as store, pytest.raises(ValueError):
+        store.append(fake_row("p", "e", "a", 0, math.inf, "evader"))
+
+
+def test_t_interval_matches_scipy():
+    xs = [1.0, 2.5, 2.0, 4.0, 3.5]
+    mean, lo, hi = leaderboard.t_interval(xs)
+    ref = sstats.t.interval(0.95, len(xs) - 1, loc=statistics.mean(xs), scale=sstats.sem(xs))
+    assert mean == pytest.approx(statistics.mean(xs))
+    assert (lo, hi) == pytest.approx(ref)
+    assert math.isnan(leaderboard.t_interval([3.0])[1])
+    assert leaderboard.t_interval([2.0, 2.0])[1:] == (2.0, 2.0)
+
+
+def test_rankings_worst_and_best_case():
+    rows = []
+    # pursuer "strong" tracks 10 s vs "e1", 6 s vs "e2"; "weak" 12 s vs e1, 1 s vs e2.
+    for seed, jitter in enumerate((0.0, 0.5, -0.5)):
+        rows += [fake_row("strong", "e1", "m", seed, 10 + jitter, "pursuer"),
+                 fake_row("strong", "e2", "m", seed, 6 + jitter, "evader"),
+                 fake_row("weak", "e1", "m", seed, 12 + jitter, "pursuer"),
+                 fake_row("weak", "e2", "m", seed, 1 + jitter, "evader", ratio=0.5 + seed)]
+    st = leaderboard.matchup_stats(rows)
+    assert [(s.pursuer, s.evader) for s in leaderboard.rank_pursuers(st, "m")] == [("strong", "e2"),
+                                                                                   ("weak", "e2")]
+    assert [(s.evader, s.pursuer) for s in leaderboard.rank_evaders(st, "m")] == [("e2", "weak"),
+                                                                                  ("e1", "strong")]
+    weak_e2 = next(s for s in st if (s.pursuer, s.evader) == ("weak", "e2"))
+    assert weak_e2.escape_rate == 1.0 and weak_e2.mean == pytest.approx(1.0)
+    assert weak_e2.mean_ratio == pytest.approx(1.5) and weak_e2.min_ratio == pytest.approx(0.5)
+    md = leaderboard.markdown(st)
+    assert "| 1 | `strong` | 6.0 (e2) | 6.0 |" in md
+    assert "| `weak` | 12.0 ± 1.2 (0%) | 1.0 ± 1.2 (100%) |" in md
+
+
+def test_csv_round_trip(tmp_path):
+    rows = [fake_row("p", "e", "m", s, t, w) for s, (t, w) in enumerate([(1.0, "evader"), (3.0, "pursuer")])]
+    st = leaderboard.matchup_stats(rows)
+    leaderboard.write_csv(st, tmp_path / "lb.csv")
+    import csv
+
+    (rec,) = list(csv.DictReader(open(tmp_path / "lb.csv")))
+    assert float(rec["mean"]) == 2.0 and float(rec["escape_rate"]) == 0.5 and rec["mean_ratio"] == ""
+    assert float(rec["ci_high"]) == pytest.approx(2.0 + sstats.t.ppf(0.975, 1) * 1.0)
+    json.dumps(rec)
