@@ -1,0 +1,246 @@
+"""stable-baselines3 models as `Policy` objects, and their metadata sidecars.
+
+A saved model is two files side by side: ``NAME.zip`` (the SB3 archive) and ``NAME.json``
+(the sidecar written by `vistrack.baselines.train`): algorithm, role, map, opponents,
+speeds, steps, seed, evaluation score, package version and the observation signature
+(shape and layout of the observation the model was trained on). `load_policy` is the
+loader behind the ``vistrack.policy_loaders`` entry point, so that a path ending in
+``.zip`` works wherever a policy name does (`vistrack.policies.registry.make`, `play`,
+the stress test, the tournament).
+
+Two checks keep a model from being fed observations it was not trained on:
+
+* at load time, the sidecar's observation signature is compared with the signature that
+  the installed env gives for the same env arguments (an env whose observation layout
+  changed since training is refused);
+* at the first `SB3Policy.act`, the observation's shape is compared with the model's
+  observation space (a model used in an env with other arguments, e.g. another ray count).
+
+Both raise a ValueError that names the model and both layouts.
+
+torch and SB3 are imported only when a model is actually loaded; reading sidecars (for the
+registry listing) costs no torch import. Loading sets torch to one thread: a small MLP runs
+fastest that way, and on a 2-core machine shared with env workers torch's default thread
+pool stalls.
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from vistrack.envs.state import WorldState
+from vistrack.policies.registry import role_of
+
+SIDECAR_VERSION = 1
+ALGOS = ("ppo", "sac")
+
+
+def sidecar_path(model_path: str | Path) -> Path:
+    """``dir/NAME.zip`` -> ``dir/NAME.json``."""
+    p = Path(model_path)
+    return p.with_suffix(".json") if p.suffix == ".zip" else p.with_name(p.name + ".json")
+
+
+def write_sidecar(model_path: str | Path, meta: Mapping[str, Any]) -> Path:
+    """Write `meta` (JSON-safe) as the sidecar of `model_path`; returns the sidecar path."""
+    path = sidecar_path(model_path)
+    data = {"sidecar_version": SIDECAR_VERSION, **meta}
+    path.write_text(json.dumps(data, indent=2, sort_keys=True) + "\n")
+    return path
+
+
+def read_sidecar(model_path: str | Path) -> dict[str, Any]:
+    """The sidecar of `model_path`.
+
+    Raises:
+        ValueError: if the sidecar is missing, not JSON, or lacks a required key.
+    """
+    path = sidecar_path(model_path)
+    if not path.is_file():
+        raise ValueError(f"model {str(model_path)!r} has no metadata sidecar {path.name!r} next to it "
+                         "(models are saved with one by `vistrack train`)")
+    try:
+        meta = json.loads(path.read_text())
+    except json.JSONDecodeError as exc:
+        raise ValueError(f"model sidecar {str(path)!r} is not valid JSON: {exc}") from None
+    missing = [k for k in ("algo", "role", "env_kwargs", "observation") if k not in meta]
+    if missing:
+        raise ValueError(f"model sidecar {str(path)!r} lacks the keys {missing}")
+    if meta["algo"] not in ALGOS:
+        raise ValueError(f"model sidecar {str(path)!r}: algo {meta['algo']!r} is not one of {ALGOS}")
+    return meta
+
+
+def observation_signature(env_kwargs: Mapping[str, Any], agent: str) -> dict[str, Any]:
+    """Shape and layout of `agent`'s observation in a `TrackingEnv(**env_kwargs)`.
+
+    The layout is the env's own description of the observation vector (field names and
+    sizes) when it offers one, so that two layouts of equal size still differ.
+    """
+    from vistrack.envs.tracking import TrackingEnv
+
+    env = TrackingEnv(**dict(env_kwargs))
+    try:
+        space = env.observation_space(agent)
+        layout_fn = getattr(env, "observation_layout", None)
+        layout = _json_layout(layout_fn(agent)) if callable(layout_fn) else None
+        name = str(env.metadata.get("name", type(env).__name__))
+    finally:
+        env.close()
+    return {"shape": [int(n) for n in space.shape], "layout": layout, "env": name}
+
+
+def _json_layout(layout: Any) -> Any:
+    """A layout (mapping field -> slice/size, or a sequence of pairs) as plain JSON."""
+    def size(v: Any) -> Any:
+        if isinstance(v, slice):
+            return [v.start, v.stop]
+        if isinstance(v, tuple | list):
+            return [size(x) for x in v]
+        return v if isinstance(v, str | type(None)) else int(v)
+
+    if isinstance(layout, Mapping):
+        return [[str(k), size(v)] for k, v in layout.items()]
+    return [[str(k), size(v)] for k, v in layout]
+
+
+def check_signature(model_path: str | Path, trained: Mapping[str, Any], current: Mapping[str, Any]) -> None:
+    """Raise a ValueError if the trained and current observation signatures differ."""
+    keys = ("shape", "layout", "env")
+    if all(_norm(trained.get(k)) == _norm(current.get(k)) for k in keys):
+        return
+    raise ValueError(
+        f"model {str(model_path)!r} was trained on observations {_describe(trained)}, but this env "
+        f"gives {_describe(current)}: the observation layout changed; retrain the model "
+        "(`vistrack train ...`) or use the env version it was trained for")
+
+
+def _norm(v: Any) -> Any:
+    return json.loads(json.dumps(v))
+
+
+def _describe(sig: Mapping[str, Any]) -> str:
+    text = f"{sig.get('env')} shape {tuple(sig.get('shape') or ())}"
+    layout = sig.get("layout")
+    if layout:
+        text += " (" + ", ".join(f"{name}:{size}" for name, size in layout) + ")"
+    return text
+
+
+class SB3Policy:
+    """Any SB3 model as a `Policy`: deterministic `predict` on the agent's own observation.
+
+    The world state is ignored (a learned policy is unprivileged). Actions are float32,
+    clipped to [-1, 1]^2 (SAC squashes already; PPO's Gaussian mean may overshoot).
+
+    Args:
+        model: a stable-baselines3 `BaseAlgorithm` (PPO, SAC, ...).
+        agent: the agent id it controls, e.g. "evader_0".
+        deterministic: use the mean action (True for evaluation).
+        name: how error messages name the model (its path, by default "model").
+        meta: the sidecar, if the model came from a file.
+    """
+
+    def __init__(self, model: Any, agent: str, *, deterministic: bool = True, name: str = "model",
+                 meta: Mapping[str, Any] | None = None) -> None:
+        role_of(agent)  # validates the agent id
+        self.model = model
+        self.agent = agent
+        self.deterministic = deterministic
+        self.name = name
+        self.meta = dict(meta) if meta is not None else None
+        self._state: Any = None
+        self._episode_start = np.ones((1,), dtype=bool)
+
+    def reset(self, seed: int | None = None) -> None:
+        self._state = None
+        self._episode_start = np.ones((1,), dtype=bool)
+
+    def act(self, obs: np.ndarray, state: WorldState | None = None) -> np.ndarray:
+        obs = np.asarray(obs, dtype=np.float32)
+        expected = tuple(self.model.observation_space.shape)
+        if obs.shape != expected:
+            layout = "" if self.meta is None else " " + _describe(self.meta["observation"])
+            raise ValueError(
+                f"{self.name} expects observations of shape {expected}{layout}, but {self.agent} "
+                f"gets shape {obs.shape}: it was trained for another observation layout "
+                "(other env arguments or env version)")
+        action, self._state = self.model.predict(obs, state=self._state, episode_start=self._episode_start,
+                                                 deterministic=self.deterministic)
+        self._episode_start = np.zeros((1,), dtype=bool)
+        return np.clip(np.asarray(action, dtype=np.float32).reshape(2), -1.0, 1.0)
+
+
+def algo_class(algo: str) -> Any:
+    """The SB3 class for "ppo" or "sac" (imports SB3)."""
+    if algo not in ALGOS:
+        raise ValueError(f"algo must be one of {ALGOS}, got {algo!r}")
+    import stable_baselines3 as sb3
+
+    return {"ppo": sb3.PPO, "sac": sb3.SAC}[algo]
+
+
+def use_one_torch_thread() -> None:
+    """Pin torch to one intra-op and one inter-op thread (idempotent)."""
+    import torch
+
+    if torch.get_num_threads() != 1:
+        torch.set_num_threads(1)
+    try:
+        torch.set_num_interop_threads(1)
+    except RuntimeError:  # only settable before the first parallel op; already 1 or in use
+        pass
+
+
+def load_model(path: str | Path, *, check_env: bool = True) -> tuple[Any, dict[str, Any]]:
+    """Load a saved model and its sidecar, refusing one trained for another observation layout.
+
+    Args:
+        path: the model's ``.zip``.
+        check_env: compare the sidecar's observation signature with the installed env's.
+
+    Returns:
+        (model, sidecar).
+
+    Raises:
+        ValueError: missing file or sidecar, or an observation layout mismatch.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise ValueError(f"model file {str(path)!r} does not exist")
+    meta = read_sidecar(path)
+    if check_env:
+        current = observation_signature(meta["env_kwargs"], meta.get("agent", f"{meta['role']}_0"))
+        check_signature(path, meta["observation"], current)
+    use_one_torch_thread()
+    model = algo_class(meta["algo"]).load(str(path), device="cpu")
+    if list(model.observation_space.shape) != list(meta["observation"]["shape"]):
+        raise ValueError(f"model {str(path)!r}: its observation space {model.observation_space.shape} "
+                         f"disagrees with its sidecar {meta['observation']['shape']}")
+    return model, meta
+
+
+def load_policy(path: str | Path, agent: str, **kwargs: Any) -> SB3Policy:
+    """The ``vistrack.policy_loaders`` entry point: a saved model as a Policy for `agent`.
+
+    Args:
+        path: the model's ``.zip`` (with its ``.json`` sidecar next to it).
+        agent: agent id, whose role must be the model's role.
+        **kwargs: `deterministic` (default True).
+
+    Raises:
+        ValueError: see `load_model`, or a role mismatch, or an unknown keyword.
+    """
+    deterministic = bool(kwargs.pop("deterministic", True))
+    if kwargs:
+        raise ValueError(f"unknown keyword(s) for a learned policy: {sorted(kwargs)}")
+    meta = read_sidecar(path)
+    if role_of(agent) != meta["role"]:
+        raise ValueError(f"model {str(path)!r} is a policy for the {meta['role']} role and cannot control {agent!r}")
+    model, meta = load_model(path)
+    return SB3Policy(model, agent, deterministic=deterministic, name=f"model {str(path)!r}", meta=meta)
