@@ -57,15 +57,12 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.integrate import solve_ivp
-from scipy.optimize import brentq, minimize_scalar
-
 from vistrack.policies import corner_geometry as geo
+from vistrack.policies.corner_class2 import SLACK_TOL, Class2Path, Game, best_exit, junction_roots, ride
 
 STRATEGIES = ("star", "to_star", "class1", "class2", "hidden", "obstacle")
 """The six categories of the paper's strategy partition, in the paper's order."""
 
-SLACK_TOL = 1e-9  # rad: visibility slack accepted as zero (roundoff at the touching points)
 
 
 @dataclass(frozen=True)
@@ -157,14 +154,13 @@ class CornerSolution:
     evader: np.ndarray
     _target: np.ndarray = field(repr=False)
     _v_p: float = field(repr=False)
-    _stage2: object | None = field(default=None, repr=False)  # (t_end, callable t -> (2,) position)
+    _stage2: Class2Path | None = field(default=None, repr=False)
     _mirror: np.ndarray | None = field(default=None, repr=False)
 
     def position(self, t: float) -> np.ndarray:
         """Pursuer position on the optimal trajectory at time t >= 0 (held at the end)."""
         if self._stage2 is not None and t >= self.switch_time:
-            t_end, pos = self._stage2  # type: ignore[misc]
-            q = np.asarray(pos(min(t, t_end)))
+            q = np.asarray(self._stage2(min(t, self._stage2.t_end)))
         else:
             p0 = self._canonical(self.pursuer)
             d = self._target - p0
@@ -178,7 +174,7 @@ class CornerSolution:
         if math.isfinite(self.time):
             return self.time
         if self._stage2 is not None:
-            return float(self._stage2[0])  # type: ignore[index]
+            return self._stage2.t_end
         length = float(np.hypot(*(self._target - self._canonical(self.pursuer))))
         return length / self._v_p
 
@@ -249,29 +245,6 @@ def solve(pursuer: Sequence[float] | np.ndarray, evader: Sequence[float] | np.nd
     return CornerSolution(time, strategy, heading, switch, p, e, target, v_p, stage2, mirror)
 
 
-def _min_slack(p0: np.ndarray, target: np.ndarray, t_end: float, psi_e: float, r_e: float,
-               v_p: float, v_e: float, wedge_angle: float) -> float:
-    """Smallest visibility slack psi_p(t) - c(t) along a straight full-speed run on [0, t_end]."""
-    if t_end <= 0:
-        return math.inf
-    args = (np.float64(v_p), np.float64(psi_e), np.float64(r_e), np.float64(v_e))
-
-    def slack(t: np.ndarray) -> np.ndarray:
-        return geo.segment_slack(p0, target, args[0], np.atleast_1d(t), args[1], args[2], args[3],
-                                 wedge_angle)
-
-    ts = np.linspace(0.0, t_end, 513)
-    values = slack(ts)
-    i = int(np.argmin(values))
-    lo, hi = ts[max(i - 1, 0)], ts[min(i + 1, len(ts) - 1)]
-    best = float(values[i])
-    if hi > lo:
-        res = minimize_scalar(lambda t: float(slack(np.array([t]))[0]), bounds=(lo, hi), method="bounded",
-                              options={"xatol": 1e-12 * max(t_end, 1.0)})
-        best = min(best, float(res.fun))
-    return best
-
-
 def _solve_canonical(p0: np.ndarray, e0: np.ndarray, wedge_angle: float, v_p: float, v_e: float):
     """Pursuer in U. Returns (time, strategy, stage-1 target, switch time, stage-2 info)."""
     r_p, psi_p = (float(x) for x in geo.polar(p0, wedge_angle))
@@ -283,10 +256,10 @@ def _solve_canonical(p0: np.ndarray, e0: np.ndarray, wedge_angle: float, v_p: fl
     q_star, d_star = (np.asarray(x) for x in geo.star_target(np.float64(r_p), np.float64(psi_p), wedge_angle))
     if r_e == 0.0:  # the evader starts at the corner: only S* sees where it goes next
         return 0.0, "to_star", q_star, math.nan, None
-    t_e = r_e / v_e
+    game = Game(psi_e, r_e, v_p, v_e, wedge_angle)
+    t_e, t_c = game.t_e, game.t_c
     k = v_p * t_e
     alpha_end = min(2 * math.pi - wedge_angle - psi_e, geo.HALF_PI)
-    t_c = t_e * math.sin(alpha_end)
     a1 = float(geo.class1_alpha(np.float64(r_p), np.float64(alpha_p), np.float64(k)))
     if math.isfinite(a1) and a1 < alpha_end:
         bound, strategy = t_e * math.sin(a1), "class1"
@@ -296,7 +269,7 @@ def _solve_canonical(p0: np.ndarray, e0: np.ndarray, wedge_angle: float, v_p: fl
         bound, strategy, target, window = math.inf, "to_star", q_star, float(d_star) / v_p
     else:
         bound, strategy, target, window = t_e, "to_star", q_star, t_e * (1 - 1e-12)
-    if _min_slack(p0, target, window, psi_e, r_e, v_p, v_e, wedge_angle) >= -SLACK_TOL:
+    if game.min_slack(p0, target, 0.0, window) >= -SLACK_TOL:
         return bound, strategy, target, math.nan, None
     if bound == t_e and strategy == "to_star":
         # The race is lost (S* is out of reach by T_e) but the straight run to S* loses sight
@@ -304,76 +277,27 @@ def _solve_canonical(p0: np.ndarray, e0: np.ndarray, wedge_angle: float, v_p: fl
         # perpendicular to the last terminal line (polar angle psi_e - pi/2) is one when it works.
         delta = psi_e - geo.HALF_PI - psi_p
         foot = r_p * math.cos(delta) * geo.unit(np.float64(psi_e - geo.HALF_PI))
-        if 0 < delta <= geo.HALF_PI and _min_slack(p0, foot, window, psi_e, r_e, v_p, v_e,
-                                                     wedge_angle) >= -SLACK_TOL:
+        if 0 < delta <= geo.HALF_PI and game.min_slack(p0, foot, 0.0, window) >= -SLACK_TOL:
             return bound, "class1", foot, math.nan, None
     best: tuple | None = None
-    for alpha1 in _junction_roots(alpha_p, k / r_p, alpha_end):
+    for alpha1 in junction_roots(alpha_p, k / r_p, alpha_end):
         t1 = t_e * math.sin(alpha1)
         a_pt = geo.junction_point(np.float64(r_p), np.float64(psi_p), np.float64(alpha1), np.float64(alpha_p))
-        if _min_slack(p0, a_pt, t1, psi_e, r_e, v_p, v_e, wedge_angle) < -SLACK_TOL:
+        if game.min_slack(p0, a_pt, 0.0, t1) < -SLACK_TOL:
             continue
-        total, stage2 = _ride(t1, float(np.hypot(*a_pt)), psi_e, r_e, v_p, v_e, wedge_angle, t_c, t_e)
+        t_ride, wins, pos = ride(game, t1, float(np.hypot(*a_pt)))
+        if wins:
+            total, path = math.inf, Class2Path(t1, t_ride, pos, None, v_p)
+        else:
+            total, t_x, exit_target = best_exit(game, t1, t_ride, pos)
+            path = Class2Path(t1, t_x, pos, exit_target, v_p)
         if best is None or total > best[0]:
-            best = (total, a_pt, t1, stage2)
+            best = (total, a_pt, t1, path)
     if best is None:
         raise RuntimeError(f"no feasible corner strategy found for pursuer {p0.tolist()} evader {e0.tolist()} "
                            f"wedge_angle={wedge_angle} v_p={v_p} v_e={v_e}; please report this configuration")
-    total, a_pt, t1, stage2 = best
-    return total, "class2", np.asarray(a_pt), t1, stage2
-
-
-def _junction_roots(alpha_p: float, lam: float, alpha_end: float) -> list[float]:
-    """All roots of the stage-1 equation in (alpha_p, alpha_end), largest first."""
-    lo, hi = alpha_p + 1e-12, alpha_end - 1e-12
-    if hi <= lo:
-        return []
-    grid = np.linspace(lo, hi, 2001)
-    g = geo.junction_residual(grid, alpha_p, lam)
-    roots = []
-    for i in np.nonzero(np.signbit(g[:-1]) != np.signbit(g[1:]))[0]:
-        roots.append(brentq(lambda a: float(geo.junction_residual(a, alpha_p, lam)), grid[i], grid[i + 1],
-                            xtol=1e-14))
-    return sorted(roots, reverse=True)
-
-
-def _ride(t1: float, rho: float, psi_e: float, r_e: float, v_p: float, v_e: float, wedge_angle: float,
-          t_c: float, t_e: float):
-    """Stage 2: stay on the terminal line at full speed; returns (tracking time, stage-2 info)."""
-
-    def adot(t: float) -> float:
-        return v_e / math.sqrt(max(r_e**2 - (v_e * t) ** 2, 1e-300))
-
-    def rhs(t: float, y: np.ndarray) -> list[float]:
-        return [-math.sqrt(max(v_p**2 - (y[0] * adot(t)) ** 2, 0.0))]
-
-    def fail(t: float, y: np.ndarray) -> float:
-        return v_p - y[0] * adot(t)
-
-    def apex(t: float, y: np.ndarray) -> float:
-        return y[0]
-
-    fail.terminal, fail.direction = True, -1  # type: ignore[attr-defined]
-    apex.terminal, apex.direction = True, -1  # type: ignore[attr-defined]
-    saturates = t_c < t_e
-    t_stop = t_c if saturates else t_e * (1 - 1e-13)
-    if fail(t1, np.array([rho])) <= 1e-12 * v_p or t_stop <= t1:
-        return t1, None
-    sol = solve_ivp(rhs, (t1, t_stop), [rho], events=(fail, apex), rtol=1e-11, atol=1e-13, dense_output=True)
-
-    def position(t: float) -> np.ndarray:
-        s = min(v_e * t / r_e, 1.0)
-        ang = min(psi_e + math.asin(s), 2 * math.pi - wedge_angle) - math.pi
-        r = max(float(sol.sol(t)[0]), 0.0)
-        return r * np.array([math.cos(ang), math.sin(ang)])
-
-    if len(sol.t_events[0]):
-        t_end = float(sol.t_events[0][0])
-        return t_end, (t_end, position)
-    t_end = float(sol.t_events[1][0]) if len(sol.t_events[1]) else float(sol.t[-1])
-    if len(sol.t_events[1]) or saturates:
-        return math.inf, (t_end, position)
-    return t_end, (t_end, position)  # matched the line until the evader reached the corner
+    total, a_pt, t1, path = best
+    return total, "class2", np.asarray(a_pt), t1, path
 
 
 # Re-exported so that `from vistrack.policies.corner import solve_grid` works (defined after the

@@ -56,7 +56,7 @@ def in_star(r: np.ndarray, psi: np.ndarray, wedge_angle: float) -> np.ndarray:
     return (r == 0.0) | ((psi >= np.pi - wedge_angle - 1e-12) & (psi <= np.pi + 1e-12))
 
 
-def sweep_angle(psi: np.ndarray, alpha: np.ndarray, psi_e: np.ndarray, wedge_angle: float) -> np.ndarray:
+def sweep_angle(alpha: np.ndarray, psi_e: np.ndarray, wedge_angle: float) -> np.ndarray:
     """c(alpha): the polar angle the canonical pursuer must stay at or above."""
     return np.minimum(psi_e + alpha, TWO_PI - wedge_angle) - np.pi
 
@@ -110,21 +110,44 @@ def junction_point(r_p: np.ndarray, psi_p: np.ndarray, alpha: np.ndarray, alpha_
     return rho[..., None] * unit(psi_p + delta)
 
 
-def segment_slack(p0: np.ndarray, target: np.ndarray, v_p: np.ndarray, t: np.ndarray,
-                  psi_e: np.ndarray, r_e: np.ndarray, v_e: np.ndarray, wedge_angle: float) -> np.ndarray:
-    """psi_p(t) - c(t) for a pursuer running at full speed from p0 straight to `target` (then waiting).
+def sweep_at(t: np.ndarray, psi_e: np.ndarray, r_e: np.ndarray, v_e: np.ndarray,
+             wedge_angle: float) -> np.ndarray:
+    """c(t) in absolute time, including the jump to S*'s ray when the disc reaches O at T_e."""
+    s = np.clip(v_e * t / r_e, 0.0, 1.0)
+    c = sweep_angle(np.arcsin(s), psi_e, wedge_angle)
+    return np.where(s >= 1.0, np.pi - wedge_angle, c)
 
-    Shapes: p0, target (..., 2); the other arrays broadcast against t of shape (..., M).
+
+def canonical_angle(points: np.ndarray) -> np.ndarray:
+    """Polar angle of points on canonical paths (which stay in [0, pi]); O counts as inside S*."""
+    psi = np.arctan2(points[..., 1], points[..., 0])
+    psi = np.where(psi < -HALF_PI, psi + TWO_PI, psi)
+    return np.where(np.hypot(points[..., 0], points[..., 1]) < 1e-12, np.pi, psi)
+
+
+def cone_distance(x: np.ndarray, c: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Distance from canonical points x (..., 2) to the cone {psi >= c} and the closest point."""
+    r = np.hypot(x[..., 0], x[..., 1])
+    d = c - canonical_angle(x)
+    foot = (r * np.cos(d))[..., None] * unit(c)
+    dist = np.where(d <= 0, 0.0, np.where(d <= HALF_PI, r * np.sin(d), r))
+    point = np.where((d <= 0)[..., None], x, np.where((d <= HALF_PI)[..., None], foot, 0.0))
+    return dist, point
+
+
+def segment_slack(p0: np.ndarray, target: np.ndarray, v_p: np.ndarray, t: np.ndarray,
+                  psi_e: np.ndarray, r_e: np.ndarray, v_e: np.ndarray, wedge_angle: float,
+                  t0: np.ndarray | float = 0.0) -> np.ndarray:
+    """psi_p(t) - c(t) for a pursuer leaving p0 at time t0 straight for `target` at full speed.
+
+    It waits at the target once there. Shapes: p0, target (..., 2); v_p, psi_e, r_e, v_e, t0
+    broadcast against the leading dimensions; t (..., M) absolute times >= t0.
     """
     d = target - p0
     length = np.hypot(d[..., 0], d[..., 1])
+    elapsed = np.maximum(t - np.asarray(t0)[..., None], 0.0)
     with np.errstate(invalid="ignore", divide="ignore"):
-        frac = np.where(length[..., None] > 0, np.minimum(v_p[..., None] * t / length[..., None], 1.0), 0.0)
+        frac = np.where(length[..., None] > 0, np.minimum(v_p[..., None] * elapsed / length[..., None], 1.0),
+                        0.0)
     pos = p0[..., None, :] + frac[..., None] * d[..., None, :]
-    psi = np.arctan2(pos[..., 1], pos[..., 0])
-    psi = np.where(psi < -HALF_PI, psi + TWO_PI, psi)  # canonical paths stay in [0, pi]
-    psi = np.where(np.hypot(pos[..., 0], pos[..., 1]) < 1e-12, np.pi, psi)  # at O: inside S*
-    s = np.clip(v_e[..., None] * t / r_e[..., None], 0.0, 1.0)
-    c = sweep_angle(psi, np.arcsin(s), psi_e[..., None], wedge_angle)
-    c = np.where(s >= 1.0, np.pi - wedge_angle, c)
-    return psi - c
+    return canonical_angle(pos) - sweep_at(t, psi_e[..., None], r_e[..., None], v_e[..., None], wedge_angle)

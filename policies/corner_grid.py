@@ -7,13 +7,9 @@ docstring), computed with array arithmetic instead of scalar scipy calls:
   the smallest one (scalar `solve` uses 513 samples and scipy's bounded minimiser);
 * the stage-1 (switching time) equation: sign changes on a 384-point bracket grid, refined by
   bisection, every root kept (scalar: a 2001-point grid and Brent's method);
-* stage 2: the ride along the terminal line in the scale-free variables alpha (half the
-  angle the evader's disc subtends at O) and beta (the inward tilt of the pursuer's velocity
-  from the tangential direction), d alpha/ds = cos(alpha) sin(beta),
-  d beta/ds = sin(beta - alpha), integrated with fixed-step RK4 until beta = 0 (the pursuer
-  can no longer match the line's angular speed), beta = pi/2 (it reaches O) or the line
-  reaches S* (scalar: solve_ivp on the radius in physical time). This form has no parameters
-  and no singularity at the end of the ride, which the time-domain equation has.
+* stage 2 and its exit: fixed-step RK4 in scale-free variables and a three-round zoom over
+  tangent exits (`corner_grid_ride`; scalar: solve_ivp on the radius in physical time and a
+  golden-section search over exits).
 
 Cells where a player is inside the obstacle get strategy "obstacle", time nan, heading nan
 (scalar `solve` raises ValueError there instead).
@@ -26,6 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from vistrack.policies import corner_geometry as geo
+from vistrack.policies import corner_grid_ride as ride_grid
 from vistrack.policies.corner import SLACK_TOL, STRATEGIES, validate_parameters
 
 STAR, TO_STAR, CLASS1, CLASS2, HIDDEN, OBSTACLE = range(6)
@@ -33,8 +30,6 @@ _SAMPLES = 64
 _GOLDEN_ITERS = 32
 _ROOT_GRID = 384
 _BISECT_ITERS = 52
-_RIDE_STEP = 0.005
-_RIDE_MAX_STEPS = 6000
 
 
 @dataclass(frozen=True)
@@ -120,9 +115,7 @@ def _min_slack(p0, target, t_end, psi_e, r_e, v_p, v_e, wedge_angle):
     # Every run here heads to a polar angle >= its start's, and a straight run's polar angle is
     # monotone: if the sweep c(t) stays below the start angle the run is feasible, no sampling.
     psi0 = geo.polar(p0, wedge_angle)[1]
-    s_end = np.clip(v_e * t_end / r_e, 0.0, 1.0)
-    c_end = np.where(s_end >= 1.0, np.pi - wedge_angle, geo.sweep_angle(psi0, np.arcsin(s_end), psi_e,
-                                                                        wedge_angle))
+    c_end = geo.sweep_at(t_end, psi_e, r_e, v_e, wedge_angle)
     easy = (psi0 - c_end >= 0) | (t_end <= 0)
     out[easy] = np.where(t_end[easy] > 0, psi0[easy] - c_end[easy], np.inf)
     hard = np.nonzero(~easy)[0]
@@ -217,6 +210,15 @@ def _solve_canonical(p0, e0, wedge_angle, v_p, v_e):
     return time, code, target, t1_out
 
 
+def _subset(records, rows: np.ndarray):
+    """The ride records of `rows`, renumbered 0..len(rows)-1."""
+    r, a, b = records
+    new = np.full(int(r.max(initial=-1)) + 1, -1)
+    new[rows] = np.arange(len(rows))
+    keep = new[r] >= 0
+    return new[r[keep]], a[keep], b[keep]
+
+
 def _class2(p0, rp, pp, re, pe, ap, k, alpha_end, v_p, v_e, wedge_angle):
     """Best feasible class-2 candidate per row: (total time, stage-1 target, T1; nan T1 if none)."""
     n = len(p0)
@@ -241,8 +243,14 @@ def _class2(p0, rp, pp, re, pe, ap, k, alpha_end, v_p, v_e, wedge_angle):
     feas = _min_slack(p0[row], a_pt, t1, pe[row], re[row], v_p, v_e, wedge_angle) >= -SLACK_TOL
     rho = np.hypot(a_pt[:, 0], a_pt[:, 1])
     alpha_sat = 2 * np.pi - wedge_angle - pe[row]
-    total = np.where(feas, _ride(alpha1, rho / k[row], alpha_sat) * t_e, -np.inf)
-    total = np.where(np.isnan(total), np.inf, total)
+    end, records = ride_grid.ride(alpha1, rho / k[row], alpha_sat)
+    total = np.where(np.isnan(end), np.inf, end * t_e)
+    finite = np.nonzero(feas & np.isfinite(total))[0]
+    total[finite] = ride_grid.best_exit(alpha1[finite], np.arcsin(end[finite]),
+                                        _subset(records, finite), k[row][finite], t_e[finite],
+                                        pe[row][finite], re[row][finite], alpha_sat[finite], v_p, v_e,
+                                        wedge_angle)
+    total = np.where(feas, total, -np.inf)
     best_time = np.full(n, -np.inf)
     np.maximum.at(best_time, row, total)
     out_t1 = np.full(n, np.nan)
@@ -251,38 +259,3 @@ def _class2(p0, rp, pp, re, pe, ap, k, alpha_end, v_p, v_e, wedge_angle):
     out_t1[row[is_best]] = t1[is_best]
     out_target[row[is_best]] = a_pt[is_best]
     return best_time, out_target, out_t1
-
-
-def _ride(alpha1, u1, alpha_sat):
-    """Stage 2 in scale-free variables. Returns sin(alpha_end) (time / T_e), or nan for a win."""
-    with np.errstate(invalid="ignore", divide="ignore"):
-        beta = np.arccos(np.clip(u1 / np.cos(alpha1), 0.0, 1.0))
-    alpha = alpha1.copy()
-    out = np.sin(alpha1)  # immediate failure when beta == 0
-    live = np.nonzero(beta > 1e-12)[0]
-    a, bt, sat = alpha[live], beta[live], alpha_sat[live]
-    h = _RIDE_STEP
-
-    def f(x, y):
-        return np.cos(x) * np.sin(y), np.sin(y - x)
-
-    for _ in range(_RIDE_MAX_STEPS):
-        if len(live) == 0:
-            break
-        k1a, k1b = f(a, bt)
-        k2a, k2b = f(a + 0.5 * h * k1a, bt + 0.5 * h * k1b)
-        k3a, k3b = f(a + 0.5 * h * k2a, bt + 0.5 * h * k2b)
-        k4a, k4b = f(a + h * k3a, bt + h * k3b)
-        na = a + h / 6 * (k1a + 2 * k2a + 2 * k3a + k4a)
-        nb = bt + h / 6 * (k1b + 2 * k2b + 2 * k3b + k4b)
-        failed = nb <= 0.0
-        apex = nb >= geo.HALF_PI
-        saturated = ~failed & (na >= sat)
-        with np.errstate(invalid="ignore", divide="ignore"):
-            a_fail = a + (na - a) * bt / (bt - nb)
-        out[live[failed]] = np.sin(a_fail[failed])
-        out[live[(apex | saturated) & ~failed]] = np.nan
-        keep = ~(failed | apex | saturated)
-        live, a, bt, sat = live[keep], na[keep], nb[keep], sat[keep]
-    out[live] = np.sin(np.minimum(a, geo.HALF_PI))  # still matching when the disc reaches O
-    return out

@@ -1,0 +1,125 @@
+"""Vectorised stage 2 of class 2 for `solve_grid`: the ride on l_t and the best tangent exit.
+
+Scale-free variables (canonical frame of `corner_geometry`): alpha (t = T_e sin alpha) and
+beta, the inward tilt of the riding pursuer's velocity from the tangential direction, so that
+its radius is r = k cos(alpha) cos(beta) with k = v_p T_e. Riding at full speed while matching
+l_t's angular speed gives, in a parameter s,
+    d alpha / ds = cos(alpha) sin(beta),    d beta / ds = sin(beta - alpha),
+which has no parameters and no singularity where the ride ends (beta = 0: the pursuer can no
+longer match; beta = pi/2: it reaches O). See `corner_class2` for why and how the ride is left
+on a straight tangent run (the exit) when that tracks longer.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from vistrack.policies import corner_geometry as geo
+
+SLACK_TOL = 1e-9
+_RIDE_STEP = 0.005
+_RIDE_MAX_STEPS = 6000
+_EXIT_LEVELS = 24
+_EXIT_ROUNDS = 3
+_SURVIVAL_SAMPLES = 96
+_BISECT_ITERS = 40
+
+
+def ride(alpha1: np.ndarray, u1: np.ndarray, alpha_sat: np.ndarray):
+    """Integrate the ride. Returns (end, records).
+
+    end: sin(alpha) where the ride fails (time / T_e), nan where the pursuer wins (reaches O or
+    l_t reaches S* at alpha_sat). records: (row, alpha, beta) arrays of every step, for exits.
+    """
+    with np.errstate(invalid="ignore", divide="ignore"):
+        beta = np.arccos(np.clip(u1 / np.cos(alpha1), 0.0, 1.0))
+    out = np.sin(alpha1)  # immediate failure when beta == 0
+    live = np.nonzero(beta > 1e-12)[0]
+    a, bt, sat = alpha1[live].copy(), beta[live], alpha_sat[live]
+    rec_row, rec_a, rec_b = [np.arange(len(alpha1))], [alpha1.copy()], [beta.copy()]
+    h = _RIDE_STEP
+
+    def f(x, y):
+        return np.cos(x) * np.sin(y), np.sin(y - x)
+
+    for _ in range(_RIDE_MAX_STEPS):
+        if len(live) == 0:
+            break
+        k1a, k1b = f(a, bt)
+        k2a, k2b = f(a + 0.5 * h * k1a, bt + 0.5 * h * k1b)
+        k3a, k3b = f(a + 0.5 * h * k2a, bt + 0.5 * h * k2b)
+        k4a, k4b = f(a + h * k3a, bt + h * k3b)
+        na = a + h / 6 * (k1a + 2 * k2a + 2 * k3a + k4a)
+        nb = bt + h / 6 * (k1b + 2 * k2b + 2 * k3b + k4b)
+        failed = nb <= 0.0
+        apex = nb >= geo.HALF_PI
+        saturated = ~failed & (na >= sat)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            a_fail = a + (na - a) * bt / (bt - nb)
+        out[live[failed]] = np.sin(a_fail[failed])
+        out[live[(apex | saturated) & ~failed]] = np.nan
+        rec_row.append(live)
+        rec_a.append(np.where(failed, a_fail, na))
+        rec_b.append(np.where(failed, 0.0, nb))
+        keep = ~(failed | apex | saturated)
+        live, a, bt, sat = live[keep], na[keep], nb[keep], sat[keep]
+    out[live] = np.sin(np.minimum(a, geo.HALF_PI))  # still matching when the disc reaches O
+    return out, (np.concatenate(rec_row), np.concatenate(rec_a), np.concatenate(rec_b))
+
+
+def _beta_at(records, rows: np.ndarray, alpha: np.ndarray) -> np.ndarray:
+    """Interpolate the recorded rides: beta of ride `rows` at `alpha` (alpha grows along a ride)."""
+    r, a, b = records
+    order = np.lexsort((a, r))
+    key = r[order] * 4.0 + a[order]  # alpha < pi/2 < 4: one increasing key over all rides
+    return np.interp(rows * 4.0 + alpha, key, b[order])
+
+
+def _tangent_survival(x, t_x, v, psi_e, r_e, t_e, t_last, v_p, v_e, wedge_angle):
+    """First time a straight full-speed run from x at t_x along v loses the disc (inf: never)."""
+    far = x + v * (v_p * (t_e - t_x + 1.0))[:, None]
+    vp = np.full(len(x), v_p)
+    ve = np.full(len(x), v_e)
+    ts = t_x[:, None] + (t_last - t_x)[:, None] * np.linspace(0.0, 1.0, _SURVIVAL_SAMPLES)[None, :]
+    slack = geo.segment_slack(x, far, vp, ts, psi_e, r_e, ve, wedge_angle, t_x)
+    bad = slack < -SLACK_TOL
+    anybad = bad.any(axis=1)
+    i = np.argmax(bad, axis=1)
+    rows = np.arange(len(x))
+    hi = ts[rows, i]
+    lo = ts[rows, np.maximum(i - 1, 0)]
+    for _ in range(_BISECT_ITERS):
+        mid = 0.5 * (lo + hi)
+        s = geo.segment_slack(x, far, vp, mid[:, None], psi_e, r_e, ve, wedge_angle, t_x)[:, 0]
+        worse = s < -SLACK_TOL
+        hi, lo = np.where(worse, mid, hi), np.where(worse, lo, mid)
+    out = np.where(i == 0, t_x, hi)
+    out = np.where(hi >= t_e, t_e, out)  # alive until the disc reaches O, but not in S* then
+    return np.where(anybad, out, np.inf)
+
+
+def best_exit(alpha1, alpha_fail, records, k, t_e, psi_e, r_e, alpha_sat, v_p, v_e, wedge_angle):
+    """Best tangent exit from each finite ride: tracking time (>= the ride's own end) per row."""
+    n = len(alpha1)
+    best = t_e * np.sin(alpha_fail)
+    if n == 0:
+        return best
+    lo, hi = alpha1.copy(), alpha_fail.copy()
+    t_last = np.where(alpha_sat < geo.HALF_PI, t_e * np.sin(np.minimum(alpha_sat, geo.HALF_PI)), t_e)
+    rows = np.repeat(np.arange(n), _EXIT_LEVELS)
+    frac = np.tile(np.linspace(0.0, 1.0, _EXIT_LEVELS), n)
+    for _ in range(_EXIT_ROUNDS):
+        alpha = lo[rows] + (hi - lo)[rows] * frac
+        beta = _beta_at(records, rows, alpha)
+        c = geo.sweep_angle(alpha, psi_e[rows], wedge_angle)
+        x = (k[rows] * np.cos(alpha) * np.cos(beta))[:, None] * geo.unit(c)
+        v = -np.sin(beta)[:, None] * geo.unit(c) + np.cos(beta)[:, None] * geo.unit(c + geo.HALF_PI)
+        t_x = t_e[rows] * np.sin(alpha)
+        value = _tangent_survival(x, t_x, v, psi_e[rows], r_e[rows], t_e[rows], t_last[rows], v_p, v_e,
+                                  wedge_angle).reshape(n, _EXIT_LEVELS)
+        j = np.argmax(value, axis=1)
+        best = np.maximum(best, value[np.arange(n), j])
+        step = (hi - lo) / (_EXIT_LEVELS - 1)
+        centre = lo + step * j
+        lo, hi = np.maximum(centre - step, alpha1), np.minimum(centre + step, alpha_fail)
+    return best
