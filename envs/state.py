@@ -13,9 +13,13 @@ policies see the exact world: `TrackingEnv.world_state()` returns it every step 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any
+from functools import cached_property
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from vistrack.envs.visibility import Occluders
 
 
 @dataclass(frozen=True, eq=False)
@@ -35,6 +39,13 @@ class TrackingMap:
     bounds: tuple[float, float, float, float] | None = None
     spawn: dict[str, list[float]] | None = None
     params: dict[str, Any] = field(default_factory=dict)
+
+    @cached_property
+    def occluders(self) -> Occluders:
+        """The obstacles prepared for `vistrack.envs.visibility` sight tests (built once)."""
+        from vistrack.envs.visibility import Occluders
+
+        return Occluders(self.obstacles)
 
 
 @dataclass(frozen=True, eq=False)

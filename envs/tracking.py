@@ -1,0 +1,429 @@
+"""Tracking: visibility-based pursuit-evasion among polygonal obstacles (PettingZoo ParallelEnv).
+
+One or more pursuers must keep a line of sight (LOS) to an evader among static polygonal
+obstacles (Zou, Emadi, Bhattacharya, "On the Optimal Policies for Visibility-Based Target
+Tracking"). Both sides are holonomic discs; the episode ends the step the evader is hidden
+from every pursuer (the evader wins) or is truncated after `max_cycles` steps (the pursuers win).
+
+| Import            | `from vistrack.envs import tracking_v0`                                   |
+|-------------------|---------------------------------------------------------------------------|
+| Registry ids      | PettingZoo "vistrack/tracking-v0"; Gymnasium "vistrack/Evader-v0",        |
+|                   | "vistrack/Pursuer-v0" (single-agent views, `vistrack.baselines`)          |
+| Agents            | `["pursuer_0", ..., "pursuer_{n-1}", "evader_0"]`, n = `n_pursuers` (1)   |
+| Action shape      | (2,) float32 in [-1, 1]^2                                                 |
+| Observation shape | (5 + 5 (A - 1) + n_rays + 2 n_corners,) float32, A = n + 1 (34 default)   |
+| State shape       | (4 A + 1 + n,) float32                                                    |
+
+Frame and units: world coordinates in m, time in s, angles in rad counter-clockwise from +x
+(`vistrack.envs.state`). The "corner" map is exactly the corner solver's frame.
+
+## Actions
+A velocity command: the action is clipped to the unit disc and scaled by the agent's max speed
+(`v_p` or `v_e`), so (1, 0) moves at full speed along +x. NaN/inf or a wrong shape raises a
+ValueError naming the agent. Agents pass through each other and slide along obstacles and the
+bounds; they never overlap an obstacle (see `vistrack.envs.world`).
+
+## Observations (per agent, every entry clipped to the Box bounds)
+With `L` = the map size (larger side of the bounds) and `c` = the bounds' centre:
+
+| Index             | Meaning                                                          | Range   |
+|-------------------|------------------------------------------------------------------|---------|
+| 0:2               | own position, (p - c) / (L / 2)                                  | [-1, 1] |
+| 2:4               | own velocity / own max speed                                     | [-1, 1] |
+| 4                 | elapsed fraction, step / max_cycles                              | [0, 1]  |
+| 5+5k : 7+5k       | other agent k: relative position (p_k - p) / L                   | [-1, 1] |
+| 7+5k : 9+5k       | other agent k: velocity / its max speed                          | [-1, 1] |
+| 9+5k              | other agent k: 1 if the line of sight to it is clear, else 0     | [0, 1]  |
+| 5A : 5A+R         | range scan, R = n_rays: distance to the nearest obstacle or wall | [0, 1]  |
+|                   | along angle 2 pi j / R (world frame, j = 0 along +x), / L        |         |
+| 5A+R : 5A+R+2K    | K = n_corners nearest convex obstacle vertices inside the bounds,| [-1, 1] |
+|                   | relative (v - p) / L, nearest first (x, y pairs); with fewer     |         |
+|                   | corners the farthest repeats, all zeros on a map without any     |         |
+
+Other agents come in this order: for a pursuer the evader first, then the other pursuers by
+index; for the evader the pursuers by index. `state()` is the global state: for each agent in
+`possible_agents` order own position and velocity as above (4 A values), the elapsed fraction,
+then each pursuer's LOS flag to the evader.
+
+Privileged (analytic) policies read the exact world from `TrackingEnv.world_state()`, a
+`vistrack.envs.state.WorldState` snapshot (map, time, positions, velocities, speeds, radius,
+visibility): the one documented accessor; never reach into private attributes.
+
+## Line of sight, termination, truncation
+A pursuer sees the evader when the segment between their centres meets no obstacle interior
+(grazing a vertex still sees; exact, see `vistrack.envs.visibility`). After every step: if no
+pursuer sees the evader, every agent is terminated (evader wins); otherwise, at step
+`max_cycles` every agent is truncated (pursuers win). Termination wins a tie at the last step.
+
+## Rewards (`reward=`)
+* "zero_sum" (default): per step that ends with the evader visible, every pursuer gets +dt and
+  the evader -dt; the step that breaks LOS gives 0. A pursuer's return is the tracking time.
+* "sparse": 0 per step; at the end +1 to the winner's side and -1 to the other.
+* a callable `fn(state: WorldState, terminated, truncated) -> {agent: reward}` (missing agents
+  get 0; keep it picklable, e.g. a module-level function, if the env must pickle).
+
+## Infos (per agent, every step)
+"visible" (a pursuer: it sees the evader; the evader: some pursuer sees it), "time" (elapsed s);
+at the end "winner" ("evader" or "pursuer"), and on termination "broke_at": the evader's (2,)
+position when LOS broke.
+
+## reset
+`reset(seed=None, options=None)`: a new pymunk world every episode. Starts are uniformly random
+free positions (map spawn boxes if given) with every pursuer seeing the evader, drawn from the
+env's RNG (`np_random`, reseeded by `seed`). `options={"pursuer": (x, y), "evader": (x, y)}`
+places agents exactly ("pursuer" means "pursuer_0"; agent ids work too; other keys are ignored,
+as PettingZoo's API test passes junk options); ValueError if a position overlaps an obstacle or
+leaves the bounds, or if the given positions are not mutually visible.
+
+## Arguments
+`TrackingEnv(config: EnvConfig | None = None, *, render_mode=None, **overrides)`, overrides
+being `EnvConfig` fields (a mistyped name raises `ConfigError`, a ValueError and TypeError):
+map ("corner"), v_p (1.0 m/s), v_e (0.8 m/s), dt (0.05 s), max_cycles (600 steps), radius
+(0.1 m), n_rays (16), n_corners (4), n_pursuers (1), reward ("zero_sum"), wedge_angle
+(pi/2 rad, "corner" only), map_seed (0, "random" only). render_mode: "human" or "rgb_array".
+
+## Version History
+* v0: initial release.
+"""
+
+from __future__ import annotations
+
+from collections import deque
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+from gymnasium import logger, spaces
+from gymnasium.utils import seeding
+from pettingzoo import ParallelEnv
+from vistrack.envs.config import ConfigError, EnvConfig
+from vistrack.envs.maps import convex_vertex_mask, load_map
+from vistrack.envs.state import WorldState
+from vistrack.envs.visibility import RayCaster, line_of_sight, ray_directions
+from vistrack.envs.world import World
+
+TRAIL = 120  # steps of trail kept for rendering
+
+
+class TrackingEnv(ParallelEnv):
+    """The tracking game as a PettingZoo ParallelEnv (the module docstring is its doc page)."""
+
+    metadata = {"name": "tracking_v0", "render_modes": ["human", "rgb_array"], "render_fps": 30,
+                "is_parallelizable": True}
+
+    def __init__(self, config: EnvConfig | None = None, *, render_mode: str | None = None,
+                 **overrides: Any) -> None:
+        if config is not None and not isinstance(config, EnvConfig):
+            raise ConfigError(f"config must be an EnvConfig, got {type(config).__name__}")
+        self.config = (config or EnvConfig()).with_overrides(**overrides)
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ConfigError(f"render_mode must be None or one of {self.metadata['render_modes']}, "
+                              f"got {render_mode!r}")
+        self.render_mode = render_mode
+        cfg = self.config
+        self.map = load_map(cfg.map, **cfg.map_params()) if isinstance(cfg.map, str) else load_map(cfg.map)
+        self.possible_agents = cfg.agent_ids()
+        self.agents: list[str] = []
+        n = cfg.n_pursuers
+        a_count = n + 1
+        self._n = n
+        self._max_speeds = np.array([cfg.v_p] * n + [cfg.v_e], dtype=np.float64)
+        self._world = World(self.map, cfg.radius, self._max_speeds, cfg.dt)
+        x0, y0, x1, y1 = self._world.box
+        self._centre = np.array([(x0 + x1) / 2, (y0 + y1) / 2])
+        self._scale = self._world.scale
+        # geometry for observations: every obstacle edge plus the walls, convex corners in bounds
+        edges_p = [p for p in self.map.obstacles]
+        edges_q = [np.roll(p, -1, axis=0) for p in self.map.obstacles]
+        if self.map.bounds is not None:
+            box = np.array([[x0, y0], [x1, y0], [x1, y1], [x0, y1]])
+            edges_p.append(box)
+            edges_q.append(np.roll(box, -1, axis=0))
+        self._rays = RayCaster(ray_directions(cfg.n_rays),
+                               np.concatenate(edges_p) if edges_p else np.zeros((0, 2)),
+                               np.concatenate(edges_q) if edges_q else np.zeros((0, 2)),
+                               self._scale) if cfg.n_rays else None
+        corners = [p[convex_vertex_mask(p)] for p in self.map.obstacles]
+        allc = np.concatenate(corners) if corners else np.zeros((0, 2))
+        if self.map.bounds is not None and len(allc):
+            inside = ((allc[:, 0] > x0) & (allc[:, 0] < x1) & (allc[:, 1] > y0) & (allc[:, 1] < y1))
+            allc = allc[inside]
+        self._corners = allc
+        self._corner_cols = np.minimum(np.arange(cfg.n_corners), max(len(allc) - 1, 0))
+        # the other agents of each agent, in observation order
+        ev = n
+        others = []
+        for i in range(a_count):
+            others.append([ev] + [j for j in range(n) if j != i] if i < n else list(range(n)))
+        self._others = np.array(others, dtype=np.intp).reshape(a_count, a_count - 1)
+        self._rows = np.arange(a_count)[:, None]
+        # observation layout
+        self._o_other = 5
+        self._o_rays = 5 + 5 * (a_count - 1)
+        self._o_corners = self._o_rays + cfg.n_rays
+        dim = self._o_corners + 2 * cfg.n_corners
+        low = np.full(dim, -1.0, dtype=np.float32)
+        high = np.ones(dim, dtype=np.float32)
+        low[4] = 0.0
+        low[self._o_other + 4:self._o_rays:5] = 0.0
+        low[self._o_rays:self._o_corners] = 0.0
+        self._low, self._high = low, high
+        self.observation_spaces = {a: spaces.Box(low, high, dtype=np.float32) for a in self.possible_agents}
+        self.action_spaces = {a: spaces.Box(-1.0, 1.0, (2,), dtype=np.float32)
+                              for a in self.possible_agents}
+        s_dim = 4 * a_count + 1 + n
+        s_low = np.full(s_dim, -1.0, dtype=np.float32)
+        s_low[4 * a_count:] = 0.0
+        self.state_space = spaces.Box(s_low, np.ones(s_dim, dtype=np.float32), dtype=np.float32)
+        self.np_random, self._np_random_seed = seeding.np_random(None)
+        self._step = 0
+        self._vis = np.ones((a_count, a_count), dtype=bool)
+        self._trail: deque[np.ndarray] = deque(maxlen=TRAIL)
+        self._broke_at: np.ndarray | None = None
+        self._renderer: Any = None
+
+    # ------------------------------------------------------------ PettingZoo API
+
+    def observation_space(self, agent: str) -> spaces.Box:
+        return self.observation_spaces[agent]
+
+    def action_space(self, agent: str) -> spaces.Box:
+        return self.action_spaces[agent]
+
+    @property
+    def max_cycles(self) -> int:
+        return self.config.max_cycles
+
+    @max_cycles.setter
+    def max_cycles(self, value: int) -> None:  # pettingzoo.test.parallel_api_test sets it
+        self.config = self.config.with_overrides(max_cycles=value)
+
+    def reset(self, seed: int | None = None, options: dict[str, Any] | None = None
+              ) -> tuple[dict[str, np.ndarray], dict[str, dict[str, Any]]]:
+        if seed is not None:
+            self.np_random, self._np_random_seed = seeding.np_random(seed)
+        cfg = self.config
+        self._world = World(self.map, cfg.radius, self._max_speeds, cfg.dt)
+        self._place(self._parse_options(options))
+        self.agents = list(self.possible_agents)
+        self._step = 0
+        self._broke_at = None
+        self._vis = self._los_matrix()
+        self._trail.clear()
+        if self.render_mode is not None:
+            self._trail.append(self._world.positions.copy())
+        seen = self._vis[:self._n, self._n]
+        infos = {a: {"visible": bool(seen[i]) if i < self._n else True, "time": 0.0}
+                 for i, a in enumerate(self.agents)}
+        obs = self._observe()
+        if self.render_mode == "human":
+            self.render()
+        return obs, infos
+
+    def step(self, actions: Mapping[str, Any]) -> tuple[dict[str, np.ndarray], dict[str, float],
+                                                       dict[str, bool], dict[str, bool],
+                                                       dict[str, dict[str, Any]]]:
+        if not self.agents:
+            raise RuntimeError("step() on a finished episode: call reset() first")
+        cfg = self.config
+        self._world.move(self._commands(actions))
+        self._step += 1
+        t = self._step * cfg.dt
+        self._vis = self._los_matrix()
+        seen = self._vis[:self._n, self._n]
+        terminated = not bool(seen.any())
+        truncated = not terminated and self._step >= cfg.max_cycles
+        agents = self.agents
+        rewards = self._rewards(terminated, truncated)
+        infos: dict[str, dict[str, Any]] = {
+            a: {"visible": bool(seen[i]) if i < self._n else not terminated, "time": t}
+            for i, a in enumerate(agents)}
+        if terminated or truncated:
+            winner = "evader" if terminated else "pursuer"
+            if terminated:
+                self._broke_at = self._world.positions[self._n].copy()
+            for info in infos.values():
+                info["winner"] = winner
+                if terminated:
+                    info["broke_at"] = self._broke_at.copy()
+        obs = self._observe()
+        terms = dict.fromkeys(agents, terminated)
+        truncs = dict.fromkeys(agents, truncated)
+        if self.render_mode is not None:
+            self._trail.append(self._world.positions.copy())
+        if terminated or truncated:
+            self.agents = []
+        if self.render_mode == "human":
+            self.render()
+        return obs, rewards, terms, truncs, infos
+
+    def state(self) -> np.ndarray:
+        w = self._world
+        a_count = self._n + 1
+        out = np.empty(4 * a_count + 1 + self._n, dtype=np.float64)
+        own = np.concatenate([(w.positions - self._centre) * (2.0 / self._scale),
+                              w.velocities / self._max_speeds[:, None]], axis=1)
+        out[:4 * a_count] = own.ravel()
+        out[4 * a_count] = self._step / self.config.max_cycles
+        out[4 * a_count + 1:] = self._vis[:self._n, self._n]
+        return np.clip(out, self.state_space.low, self.state_space.high).astype(np.float32)
+
+    def world_state(self) -> WorldState:
+        """The exact world now (a snapshot with copied arrays): the privileged policies' accessor."""
+        w = self._world
+        ids = self.possible_agents
+        return WorldState(
+            map=self.map, time=self._step * self.config.dt, dt=self.config.dt,
+            positions={a: w.positions[i].copy() for i, a in enumerate(ids)},
+            velocities={a: w.velocities[i].copy() for i, a in enumerate(ids)},
+            max_speeds={a: float(self._max_speeds[i]) for i, a in enumerate(ids)},
+            radius=self.config.radius,
+            visible={a: bool(self._vis[i, self._n]) for i, a in enumerate(ids[:self._n])})
+
+    def render(self) -> np.ndarray | None:
+        if self.render_mode is None:
+            logger.warn("render() called without a render_mode: pass render_mode='rgb_array' or 'human'")
+            return None
+        if self._renderer is None:
+            from vistrack.envs.render import Renderer
+
+            self._renderer = Renderer(self.map, self._world.box, self.metadata["render_fps"],
+                                      human=self.render_mode == "human")
+        return self._renderer.draw(self._world.positions, self._n, self.config.radius,
+                                   self._vis[:self._n, self._n], list(self._trail), self._broke_at)
+
+    def close(self) -> None:
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
+
+    def __getstate__(self) -> dict[str, Any]:
+        state = self.__dict__.copy()
+        state["_renderer"] = None
+        return state
+
+    # ------------------------------------------------------------ internals
+
+    def _parse_options(self, options: Mapping[str, Any] | None) -> dict[int, np.ndarray]:
+        placed: dict[int, np.ndarray] = {}
+        if not options:
+            return placed
+        if not isinstance(options, Mapping):
+            raise ValueError(f"options must be a dict, got {type(options).__name__}")
+        names = {"pursuer": 0, "evader": self._n, **{a: i for i, a in enumerate(self.possible_agents)}}
+        for key, value in options.items():
+            if key not in names:
+                continue  # unrelated options (PettingZoo's API test passes some)
+            try:
+                p = np.asarray(value, dtype=np.float64)
+            except (TypeError, ValueError):
+                raise ValueError(f"options[{key!r}] must be an (x, y) pair, got {value!r}") from None
+            if p.shape != (2,) or not np.all(np.isfinite(p)):
+                raise ValueError(f"options[{key!r}] must be a finite (x, y) pair, got {value!r}")
+            if names[key] in placed:
+                raise ValueError(f"options place {self.possible_agents[names[key]]} twice")
+            if not self._world.is_free(float(p[0]), float(p[1])):
+                raise ValueError(f"options[{key!r}] = {tuple(p.tolist())} overlaps an obstacle or a wall "
+                                 f"(the agent disc of radius {self.config.radius} m must be free)")
+            placed[names[key]] = p
+        return placed
+
+    def _place(self, placed: dict[int, np.ndarray]) -> None:
+        w, n, occ = self._world, self._n, self.map.occluders
+        spawn = self.map.spawn or {}
+        boxes = [spawn.get("pursuer")] * n + [spawn.get("evader")]
+        if len(placed) == n + 1:
+            for i in range(n):
+                if not line_of_sight(placed[i], placed[n], occ):
+                    raise ValueError(f"options: {self.possible_agents[i]} at {tuple(placed[i].tolist())} "
+                                     f"does not see the evader at {tuple(placed[n].tolist())}")
+        for _ in range(10_000):
+            pos = [placed[i] if i in placed else
+                   w.sample_free(self.np_random, None if boxes[i] is None else tuple(boxes[i]))
+                   for i in range(n + 1)]
+            if all(line_of_sight(pos[i], pos[n], occ) for i in range(n)):
+                w.positions[:] = np.array(pos)
+                w.velocities[:] = 0.0
+                return
+        raise RuntimeError(f"map {self.map.name!r}: no mutually visible start found for {placed}")
+
+    def _commands(self, actions: Mapping[str, Any]) -> np.ndarray:
+        agents = self.agents
+        if not isinstance(actions, Mapping):
+            raise ValueError(f"actions must be a dict agent -> action, got {type(actions).__name__}")
+        cmd = np.empty((len(agents), 2), dtype=np.float64)
+        for i, a in enumerate(agents):
+            if a not in actions:
+                raise ValueError(f"no action for {a}; step() needs one for each of {agents}")
+            x = actions[a]
+            if type(x) is np.ndarray and x.shape == (2,) and x.dtype.kind == "f":
+                cmd[i] = x  # the common case, without a conversion
+                continue
+            try:
+                x = np.asarray(x, dtype=np.float64)
+            except (TypeError, ValueError):
+                raise ValueError(f"action for {a} must be 2 numbers, got {actions[a]!r}") from None
+            if x.shape != (2,):
+                raise ValueError(f"action for {a} must have shape (2,), got shape {x.shape}")
+            cmd[i] = x
+        if len(actions) != len(agents):
+            extra = sorted(set(actions) - set(agents))
+            raise ValueError(f"actions for unknown or finished agents {extra}")
+        if not np.isfinite(cmd).all():
+            bad = agents[int(np.flatnonzero(~np.isfinite(cmd).all(axis=1))[0])]
+            raise ValueError(f"action for {bad} is not finite: {actions[bad]!r}")
+        norm = np.sqrt(cmd[:, 0] * cmd[:, 0] + cmd[:, 1] * cmd[:, 1])
+        factor = self._max_speeds / np.maximum(norm, 1.0)
+        cmd *= factor[:, None]
+        return cmd
+
+    def _los_matrix(self) -> np.ndarray:
+        p = self._world.positions
+        a_count = self._n + 1
+        vis = np.ones((a_count, a_count), dtype=bool)
+        occ = self.map.occluders
+        for i in range(a_count):
+            for j in range(i + 1, a_count):
+                vis[i, j] = vis[j, i] = line_of_sight(p[i], p[j], occ)
+        return vis
+
+    def _rewards(self, terminated: bool, truncated: bool) -> dict[str, float]:
+        reward = self.config.reward
+        agents = self.agents
+        if reward == "zero_sum":
+            r = 0.0 if terminated else self.config.dt
+            return {a: (r if a.startswith("pursuer") else -r) for a in agents}
+        if reward == "sparse":
+            r = -1.0 if terminated else (1.0 if truncated else 0.0)
+            return {a: (r if a.startswith("pursuer") else -r) for a in agents}
+        got = reward(self.world_state(), terminated, truncated)  # type: ignore[operator]
+        return {a: float(got.get(a, 0.0)) for a in agents}
+
+    def _observe(self) -> dict[str, np.ndarray]:
+        w = self._world
+        pos, vel = w.positions, w.velocities
+        inv = 1.0 / self._scale
+        a_count = self._n + 1
+        obs = np.empty((a_count, len(self._low)), dtype=np.float64)
+        obs[:, 0:2] = (pos - self._centre) * (2.0 * inv)
+        own_vel = vel / self._max_speeds[:, None]
+        obs[:, 2:4] = own_vel
+        obs[:, 4] = self._step / self.config.max_cycles
+        others = self._others
+        blk = obs[:, self._o_other:self._o_rays].reshape(a_count, a_count - 1, 5)
+        blk[:, :, 0:2] = (pos[others] - pos[:, None, :]) * inv
+        blk[:, :, 2:4] = own_vel[others]
+        blk[:, :, 4] = self._vis[self._rows, others]
+        if self._rays is not None:
+            obs[:, self._o_rays:self._o_corners] = self._rays(pos) * inv
+        if len(self._corner_cols):
+            c = self._corners
+            if len(c):
+                d2 = (c[:, 0] - pos[:, :1]) ** 2 + (c[:, 1] - pos[:, 1:]) ** 2
+                near = c[np.argsort(d2, axis=1)[:, self._corner_cols]]      # (A, k, 2)
+                obs[:, self._o_corners:] = ((near - pos[:, None, :]) * inv).reshape(a_count, -1)
+            else:
+                obs[:, self._o_corners:] = 0.0
+        out = np.empty(obs.shape, dtype=np.float32)
+        np.clip(obs, self._low, self._high, out=out, casting="unsafe")
+        return {a: out[i] for i, a in enumerate(self.agents)}

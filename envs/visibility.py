@@ -1,0 +1,308 @@
+"""Exact line of sight among polygonal obstacles, and range scans.
+
+Frame and units as in `vistrack.envs.state`. Definition: two points see each other when the
+segment between them meets no obstacle's *interior*. Touching the boundary does not block:
+a sight line that grazes a vertex or runs along an edge still sees (the paper's terminal
+line through a corner is the last instant of visibility). A point inside an obstacle sees
+nothing (a degenerate segment a == b "sees" iff a is not inside an obstacle).
+
+Exactness: every decision is a sign of an orientation determinant. The vectorised float path
+accepts a sign only when it exceeds Shewchuk's forward error bound; the rare segments with an
+uncertain sign (grazing, collinear, endpoints on edges) are decided again in exact rational
+arithmetic (floats are dyadic rationals: scaled to Python ints). A scalar query first asks a
+pymunk space whether anything lies within a margin (1e-5 of the obstacles' extent) of the
+segment (~2 us); only a near miss runs the vectorised test.
+
+Use an `Occluders` built once per obstacle set (or pass a `TrackingMap`, which caches one);
+passing a plain list of polygons rebuilds it on every call.
+"""
+
+from __future__ import annotations
+
+import itertools
+from collections.abc import Sequence
+from fractions import Fraction
+from typing import Any
+
+import numpy as np
+import pymunk
+
+_ERR = 1e-15  # relative orientation error bound: > Shewchuk's ccwerrboundA = (3 + 16 eps) eps
+QUICK_MARGIN = 1e-5  # pymunk quick-accept margin, relative to the obstacles' extent (>= 1 m)
+
+
+class Occluders:
+    """Obstacle edges prepared for vectorised sight tests (picklable; the pymunk part is rebuilt).
+
+    Args:
+        polygons: simple polygons, (n, 2) arrays in either orientation, pairwise disjoint.
+    """
+
+    def __init__(self, polygons: Sequence[np.ndarray]) -> None:
+        polys = []
+        for i, p in enumerate(polygons):
+            arr = np.ascontiguousarray(p, dtype=np.float64)
+            if arr.ndim != 2 or arr.shape[1] != 2 or len(arr) < 3 or not np.all(np.isfinite(arr)):
+                raise ValueError(f"obstacle {i} must be a finite (n>=3, 2) array, got shape {arr.shape}")
+            polys.append(arr)
+        self.polygons: tuple[np.ndarray, ...] = tuple(polys)
+        if polys:
+            p = np.concatenate(polys)
+            q = np.concatenate([np.roll(x, -1, axis=0) for x in polys])
+        else:
+            p = q = np.zeros((0, 2))
+        self.starts = np.cumsum([0] + [len(x) for x in polys[:-1]]).astype(np.intp)
+        self.edge_poly = np.repeat(np.arange(len(polys)), [len(x) for x in polys])
+        self.px, self.py, self.qx, self.qy = (np.ascontiguousarray(c) for c in (p[:, 0], p[:, 1],
+                                                                                 q[:, 0], q[:, 1]))
+        self.lo = np.minimum(p, q)
+        self.hi = np.maximum(p, q)
+        extent = float(np.ptp(p, axis=0).max()) if len(p) else 1.0
+        # chipmunk's swept-circle test loses ~sqrt(eps) * extent**2 / r: keep r well above that
+        self.margin = QUICK_MARGIN * max(1.0, extent)
+        self._space: pymunk.Space | None = None
+
+    def __getstate__(self) -> dict[str, Any]:
+        state = self.__dict__.copy()
+        state["_space"] = None
+        return state
+
+    @property
+    def n_edges(self) -> int:
+        return len(self.px)
+
+    def space(self) -> pymunk.Space:
+        """A static pymunk space of the obstacles (convex pieces), built on first use."""
+        if self._space is None:
+            from vistrack.envs.maps import convex_pieces, signed_area
+
+            space = pymunk.Space()
+            for poly in self.polygons:
+                ccw = poly if signed_area(poly) > 0 else poly[::-1]
+                for piece in convex_pieces(ccw):
+                    space.add(pymunk.Poly(space.static_body, [tuple(v) for v in piece]))
+            self._space = space
+        return self._space
+
+
+ObstaclesLike = Any  # Occluders | TrackingMap | Sequence[np.ndarray]
+_ALL = pymunk.ShapeFilter()
+
+
+def as_occluders(obstacles: ObstaclesLike) -> Occluders:
+    """An `Occluders` from an `Occluders`, a `TrackingMap` (cached on it) or a list of polygons."""
+    if isinstance(obstacles, Occluders):
+        return obstacles
+    occ = getattr(obstacles, "occluders", None)
+    if isinstance(occ, Occluders):
+        return occ
+    return Occluders(obstacles)
+
+
+def line_of_sight(a: Sequence[float], b: Sequence[float], obstacles: ObstaclesLike) -> bool:
+    """Whether points `a` and `b` see each other (exact; see the module docstring)."""
+    occ = as_occluders(obstacles)
+    ax, ay = float(a[0]), float(a[1])
+    bx, by = float(b[0]), float(b[1])
+    if occ.n_edges == 0:
+        return True
+    space = occ.space()
+    if (space.segment_query_first((ax, ay), (bx, by), occ.margin, _ALL) is None
+            and not space.point_query((ax, ay), occ.margin, _ALL)):
+        return True
+    seg = np.array([[ax, ay]]), np.array([[bx, by]])
+    return not bool(blocked(seg[0], seg[1], occ)[0])
+
+
+def line_of_sight_many(a: np.ndarray, b: np.ndarray, obstacles: ObstaclesLike) -> np.ndarray:
+    """(N,) bool: whether a[i] sees b[i]; `a` or `b` may be a single (2,) point."""
+    a = np.asarray(a, dtype=np.float64)
+    b = np.asarray(b, dtype=np.float64)
+    a, b = np.broadcast_arrays(np.atleast_2d(a), np.atleast_2d(b))
+    return ~blocked(a, b, as_occluders(obstacles))
+
+
+def visible_points(viewer: Sequence[float], points: np.ndarray, obstacles: ObstaclesLike) -> np.ndarray:
+    """(N,) bool: which of `points` (N, 2) the point `viewer` sees."""
+    return line_of_sight_many(np.asarray(viewer, dtype=np.float64), points, obstacles)
+
+
+def _orient(ax: np.ndarray, ay: np.ndarray, bx: np.ndarray, by: np.ndarray,
+            cx: np.ndarray, cy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Float orient(a, b, c) (> 0: counter-clockwise) and whether its sign is certain."""
+    left = (ax - cx) * (by - cy)
+    right = (ay - cy) * (bx - cx)
+    det = left - right
+    return det, np.abs(det) > _ERR * (np.abs(left) + np.abs(right))
+
+
+def blocked(a: np.ndarray, b: np.ndarray, occ: Occluders) -> np.ndarray:
+    """(N,) bool: whether segment a[i]-b[i] meets an obstacle interior. `a`, `b`: (N, 2)."""
+    n = len(a)
+    out = np.zeros(n, dtype=bool)
+    if occ.n_edges == 0 or n == 0:
+        return out
+    ax, ay = a[:, :1], a[:, 1:2]
+    bx, by = b[:, :1], b[:, 1:2]
+    px, py, qx, qy = occ.px, occ.py, occ.qx, occ.qy
+    # edges whose bounding box meets the segment's: the only ones that can touch it
+    near = ((np.minimum(ax, bx) <= occ.hi[:, 0]) & (np.maximum(ax, bx) >= occ.lo[:, 0])
+            & (np.minimum(ay, by) <= occ.hi[:, 1]) & (np.maximum(ay, by) >= occ.lo[:, 1]))
+    o1, c1 = _orient(ax, ay, bx, by, px, py)
+    o2, c2 = _orient(ax, ay, bx, by, qx, qy)
+    o3, c3 = _orient(px, py, qx, qy, ax, ay)
+    o4, c4 = _orient(px, py, qx, qy, bx, by)
+    straddle = (py > ay) != (qy > ay)  # edges the horizontal ray from a may cross (winding number)
+    unsure = (near & ~(c1 & c2 & c3 & c4)) | (straddle & ~c3)
+    cross = near & ((o1 > 0) != (o2 > 0)) & ((o3 > 0) != (o4 > 0))
+    out |= cross.any(axis=1)
+    # no crossing and no touching: the whole segment is inside an obstacle iff `a` is
+    up = qy > ay
+    wind = ((straddle & up & (o3 > 0)).astype(np.int32)
+            - (straddle & ~up & (o3 < 0)).astype(np.int32))
+    inside = (np.add.reduceat(wind, occ.starts, axis=1) != 0).any(axis=1)
+    out |= inside
+    rows = np.flatnonzero(unsure.any(axis=1))
+    for r in rows:
+        out[r] = _exact_blocked(a[r], b[r], occ)
+    return out
+
+
+# ---------------------------------------------------------------- exact fallback
+# Floats are dyadic rationals, so one power-of-two scale turns every coordinate of a query into
+# an exact Python int; orientations are then exact integer determinants.
+
+Pt = tuple[int, int]
+
+
+def _iorient(a: Pt, b: Pt, c: Pt) -> int:
+    d = (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0])
+    return (d > 0) - (d < 0)
+
+
+def _within(p: Pt, a: Pt, b: Pt) -> bool:
+    """p (collinear with a-b, checked by the caller) lies on the closed segment a-b."""
+    return min(a[0], b[0]) <= p[0] <= max(a[0], b[0]) and min(a[1], b[1]) <= p[1] <= max(a[1], b[1])
+
+
+def _strictly_inside(m: Pt, poly: list[Pt]) -> bool:
+    """m in the open interior of a simple polygon (False on its boundary); winding number."""
+    wn = 0
+    k = len(poly)
+    for i in range(k):
+        p, q = poly[i], poly[(i + 1) % k]
+        o = _iorient(p, q, m)
+        if o == 0 and _within(m, p, q):
+            return False
+        if p[1] <= m[1] < q[1] and o > 0:
+            wn += 1
+        elif q[1] <= m[1] < p[1] and o < 0:
+            wn -= 1
+    return wn != 0
+
+
+def _exact_blocked_poly(a: Pt, b: Pt, poly: list[Pt]) -> bool:
+    """Segment a-b meets the interior of `poly` (all integer coordinates)."""
+    if a == b:
+        return _strictly_inside(a, poly)
+    ts = {Fraction(0), Fraction(1)}
+    dx, dy = b[0] - a[0], b[1] - a[1]
+    den = dx * dx + dy * dy
+    k = len(poly)
+    for i in range(k):
+        p, q = poly[i], poly[(i + 1) % k]
+        o1, o2 = _iorient(a, b, p), _iorient(a, b, q)
+        if o1 * o2 < 0 and _iorient(p, q, a) * _iorient(p, q, b) < 0:
+            return True  # proper crossing of an edge: the segment enters the interior
+        if o1 == 0 and _within(p, a, b):
+            ts.add(Fraction((p[0] - a[0]) * dx + (p[1] - a[1]) * dy, den))
+    # between consecutive touching points the open piece misses the boundary: test its midpoint
+    cuts = sorted(ts)
+    for t0, t1 in itertools.pairwise(cuts):
+        t = (t0 + t1) / 2
+        num, q = t.numerator, t.denominator
+        mid = (a[0] * q + num * dx, a[1] * q + num * dy)
+        if _strictly_inside(mid, [(x * q, y * q) for x, y in poly]):
+            return True
+    return False
+
+
+def _exact_blocked(a: np.ndarray, b: np.ndarray, occ: Occluders) -> bool:
+    lo = np.minimum(a, b)
+    hi = np.maximum(a, b)
+    for poly in occ.polygons:
+        plo, phi = poly.min(axis=0), poly.max(axis=0)
+        if np.any(hi < plo) or np.any(lo > phi):
+            continue  # bounding boxes apart: neither touching nor inside
+        ratios = [float(v).as_integer_ratio() for v in (*a, *b, *poly.ravel())]
+        scale = max(d for _, d in ratios)  # all powers of two: the max is their lcm
+        ints = [n * (scale // d) for n, d in ratios]
+        pts = list(zip(ints[0::2], ints[1::2], strict=True))
+        if _exact_blocked_poly(pts[0], pts[1], pts[2:]):
+            return True
+    return False
+
+
+# ---------------------------------------------------------------- range scans
+
+def ray_directions(n_rays: int) -> np.ndarray:
+    """(n_rays, 2) unit vectors at angles 2 pi k / n_rays, k = 0 along +x."""
+    ang = 2 * np.pi * np.arange(n_rays) / max(n_rays, 1)
+    d = np.stack([np.cos(ang), np.sin(ang)], axis=1)
+    d[np.abs(d) < 1e-12] = 0.0  # axis rays exactly on the axes (cos(pi/2) is 6e-17)
+    return d
+
+
+class RayCaster:
+    """Range scans from any origins along fixed directions against fixed segments.
+
+    Everything that depends only on the directions and segments is precomputed, so a scan of
+    A origins x R rays x E segments costs a few numpy operations on (A, R, E) arrays. A ray
+    within 1e-6 rad of parallel to a segment ignores it: segments come from closed polygons
+    and boxes, so such a ray still meets the neighbouring segment at the shared end point.
+
+    Args:
+        directions: (R, 2) unit directions.
+        p, q: (E, 2) segment end points (obstacle edges, walls).
+        max_range: the value returned where a ray hits nothing.
+    """
+
+    def __init__(self, directions: np.ndarray, p: np.ndarray, q: np.ndarray, max_range: float) -> None:
+        d = np.asarray(directions, dtype=np.float64).reshape(-1, 2)
+        p = np.asarray(p, dtype=np.float64).reshape(-1, 2)
+        q = np.asarray(q, dtype=np.float64).reshape(-1, 2)
+        ex, ey = q[:, 0] - p[:, 0], q[:, 1] - p[:, 1]
+        dx, dy = d[:, 0, None], d[:, 1, None]
+        den = dx * ey - dy * ex                                 # (R, E): cross(d, e)
+        ok = np.abs(den) > 1e-6 * np.hypot(ex, ey)
+        inv = np.full(den.shape, np.nan)                         # NaN compares False: no hit
+        np.divide(1.0, den, out=inv, where=ok)
+        self._inv = inv
+        # ray o + t d meets edge p + u e at t = (cross(p, e) - cross(o, e)) / den,
+        # u = (cross(p, d) - cross(o, d)) / den
+        self._k = (p[:, 0] * dy - p[:, 1] * dx) * inv            # (R, E)
+        self._c = p[:, 0] * ey - p[:, 1] * ex                    # (E,)
+        self._ex, self._ey = ex, ey
+        self._dx, self._dy = d[:, 0], d[:, 1]
+        self.max_range = float(max_range)
+        self.n_rays = len(d)
+        self.n_segments = len(p)
+
+    def __call__(self, origins: np.ndarray) -> np.ndarray:
+        """(A, R) distance from each origin (A, 2) along each direction to the first segment."""
+        o = np.asarray(origins, dtype=np.float64)
+        if self.n_segments == 0:
+            return np.full((len(o), self.n_rays), self.max_range)
+        ox, oy = o[:, 0, None], o[:, 1, None]
+        t = (self._c - (ox * self._ey - oy * self._ex))[:, None, :] * self._inv
+        u = self._k - (ox * self._dy - oy * self._dx)[:, :, None] * self._inv
+        miss = ~((t >= 0.0) & (u >= 0.0) & (u <= 1.0))
+        np.putmask(t, miss, self.max_range)
+        return t.min(axis=2)
+
+
+def cast_rays(origins: np.ndarray, directions: np.ndarray, p: np.ndarray, q: np.ndarray,
+              max_range: float) -> np.ndarray:
+    """(A, R) distance from each origin along each unit direction to the first segment p-q
+    (one-off form of `RayCaster`, which precomputes the parts that do not move)."""
+    return RayCaster(directions, p, q, max_range)(np.atleast_2d(origins))
