@@ -15,23 +15,27 @@ line of sight holds at every step time before T*(p_0, e_0) up to one step of sam
 * Where the solver cannot answer ("hidden": LOS is already lost; or a player numerically on
   the obstacle's boundary) it moves towards the nearest point of S*.
 
-On any other map (no wedge_angle) it plays the same receding-horizon rule around one local
-corner: the convex vertex visible to both players with the least d_p + d_e (the distance
-weighting of the pursuit fields, `vistrack.policies.fields`, without the evader term); with
-no such vertex it moves straight at the evader.
+On any other map (no wedge_angle) there is no guarantee to keep, and it follows the local
+corner game of one corner: the convex vertex visible to both players with the least
+d_p + d_e, i.e. exactly the distance-weighted pursuit field without the evader term
+(`FieldPursuer(weighting="distance", evader_weight=0)`, tabulated game, straight at the
+evader when no vertex is shared).
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from vistrack.envs.state import TrackingMap, WorldState
-from vistrack.policies.base import heading_to_action
 from vistrack.policies.corner import Corner, CornerSolution, solve
-from vistrack.policies.geometry import MapCorners, vertices_visible
+from vistrack.policies.fields import FieldPursuer
+from vistrack.policies.geometry import MapCorners, edge_clearance, inside_obstacle
+
+
+_EXACT: dict[float, Corner] = {}
 
 
 def exact_corner(tracking_map: TrackingMap) -> Corner | None:
@@ -40,16 +44,11 @@ def exact_corner(tracking_map: TrackingMap) -> Corner | None:
     if theta is None:
         return None
     theta = float(theta)
-    return Corner(np.zeros(2), np.array([1.0, 0.0]), np.array([math.cos(theta), -math.sin(theta)]))
-
-
-def dominant_corner(mc: MapCorners, p: np.ndarray, e: np.ndarray) -> int | None:
-    """Index of the convex vertex seen by both p and e with the least |p - v| + |e - v|, or None."""
-    both = vertices_visible(p[None], mc)[0] & vertices_visible(e[None], mc)[0]
-    if not both.any():
-        return None
-    d = np.hypot(*(mc.vertices - p).T) + np.hypot(*(mc.vertices - e).T)
-    return int(np.argmin(np.where(both, d, np.inf)))
+    corner = _EXACT.get(theta)
+    if corner is None:
+        corner = Corner(np.zeros(2), np.array([1.0, 0.0]), np.array([math.cos(theta), -math.sin(theta)]))
+        _EXACT[theta] = corner
+    return corner
 
 
 def star_heading(p_local: np.ndarray, wedge_angle: float) -> np.ndarray:
@@ -93,34 +92,63 @@ def solve_memo(p_local: np.ndarray, e_local: np.ndarray, *, wedge_angle: float, 
     return sol
 
 
-def receding_step(corner: Corner, p: np.ndarray, e: np.ndarray, *, v_p: float, v_e: float,
-                  dt: float) -> np.ndarray:
-    """World velocity command (fraction of v_p, norm <= 1) for one step of the corner plan."""
-    theta = corner.wedge_angle
-    p_loc, e_loc = corner.to_local(p), corner.to_local(e)
-    try:
-        sol = solve_memo(p_loc, e_loc, wedge_angle=theta, v_p=v_p, v_e=v_e)
-    except ValueError:  # a player on the obstacle boundary up to roundoff
-        return corner.vec_to_world(star_heading(p_loc, theta))
-    if sol.strategy == "star":
-        return np.zeros(2)
-    if sol.strategy == "hidden":
-        return corner.vec_to_world(star_heading(p_loc, theta))
-    chord = (np.asarray(sol.position(dt)) - p_loc) / (v_p * dt)
+def _chord(sol: CornerSolution, p_local: np.ndarray, t: float, v_p: float, dt: float) -> np.ndarray:
+    """Local command that moves from p_local to the plan's position at time t in one step."""
+    chord = (np.asarray(sol.position(t)) - p_local) / (v_p * dt)
     n = float(np.hypot(*chord))
-    if n > 1.0:  # roundoff only: the optimal trajectory runs at full speed
-        chord = chord / n
-    return corner.vec_to_world(chord)
+    return chord / n if n > 1.0 else chord  # > 1 by roundoff only: the plan runs at full speed
+
+
+def plan_realisable(sol: CornerSolution, corner: Corner, tracking_map: TrackingMap, radius: float,
+                    samples: int = 33) -> bool:
+    """Whether the env can carry out the plan: every sampled point of its trajectory is inside
+    the map's bounds and at least `radius` from every obstacle (the env's agents are discs).
+
+    The solver's game is in the unbounded plane with point players; a plan that runs into a
+    wall of the arena, or through the vertex O itself, cannot be followed by a disc agent.
+    """
+    end = sol.end_time()
+    ts = np.linspace(0.0, end, samples) if math.isfinite(end) and end > 0 else np.zeros(1)
+    if math.isfinite(sol.switch_time):
+        ts = np.append(ts, sol.switch_time)
+    pts = corner.to_world(np.array([sol.position(float(t)) for t in ts]))
+    slack = 1e-9 * max(1.0, float(np.abs(pts).max()))
+    if tracking_map.bounds is not None:
+        x0, y0, x1, y1 = tracking_map.bounds
+        r = radius - slack
+        inside = ((pts[:, 0] >= x0 + r) & (pts[:, 0] <= x1 - r) & (pts[:, 1] >= y0 + r) & (pts[:, 1] <= y1 - r))
+        if not inside.all():
+            return False
+    mc = MapCorners.of(tracking_map)
+    return bool(np.all(edge_clearance(pts, mc) >= radius - slack) and not inside_obstacle(pts, mc).any())
+
+
+@dataclass
+class _Plan:
+    solution: CornerSolution
+    t0: float  # episode time at which it was solved
+    realisable: bool
 
 
 @dataclass
 class CornerPursuer:
-    """Receding-horizon optimal corner pursuer (see the module docstring)."""
+    """Receding-horizon optimal corner pursuer (see the module docstring).
+
+    Attributes:
+        agent: the pursuer it drives.
+        commit: once a solve gives T* = inf, follow that winning plan to its end instead of
+            re-solving (its remainder stays feasible against the shrinking reachable discs,
+            so it keeps winning; this only saves solver calls). A step that leaves the plan
+            (e.g. pushed off by an obstacle) drops it and re-solves.
+    """
 
     agent: str
+    commit: bool = True
+    _elsewhere: FieldPursuer | None = field(default=None, init=False, repr=False)
+    _plan: _Plan | None = field(default=None, init=False, repr=False)
 
     def reset(self, seed: int | None = None) -> None:
-        return None
+        self._plan = None
 
     def act(self, obs: np.ndarray, state: WorldState) -> np.ndarray:
         p = np.asarray(state.positions[self.agent], dtype=np.float64)
@@ -129,10 +157,44 @@ class CornerPursuer:
         v_p, v_e = float(state.max_speeds[self.agent]), float(state.max_speeds[evader])
         corner = exact_corner(state.map)
         if corner is None:
-            mc = MapCorners.of(state.map)
-            k = dominant_corner(mc, p, e)
-            if k is None:
-                return heading_to_action(e - p)
-            corner = mc.corners[k]
-        cmd = receding_step(corner, p, e, v_p=v_p, v_e=v_e, dt=float(state.dt))
+            if self._elsewhere is None:
+                self._elsewhere = FieldPursuer(self.agent, weighting="distance", evader_weight=0.0)
+            return self._elsewhere.act(obs, state)
+        cmd = self._step(corner, state, p, e, v_p, v_e)
         return np.clip(cmd, -1.0, 1.0).astype(np.float32)
+
+    def _step(self, corner: Corner, state: WorldState, p: np.ndarray, e: np.ndarray, v_p: float,
+              v_e: float) -> np.ndarray:
+        theta, dt, now = corner.wedge_angle, float(state.dt), float(state.time)
+        p_loc, e_loc = corner.to_local(p), corner.to_local(e)
+        plan = self._plan
+        if plan is not None:
+            elapsed = now - plan.t0
+            drift = np.hypot(*(np.asarray(plan.solution.position(elapsed)) - p_loc))
+            finished = elapsed >= plan.solution.end_time() and math.isfinite(plan.solution.time)
+            if drift > 1e-6 * max(1.0, float(np.hypot(*p_loc))) or finished:
+                plan = self._plan = None
+            elif self.commit and math.isinf(plan.solution.time):
+                return self._follow(corner, plan, p_loc, now, v_p, dt)
+        try:
+            sol = solve_memo(p_loc, e_loc, wedge_angle=theta, v_p=v_p, v_e=v_e)
+        except ValueError:  # a player on the obstacle boundary up to roundoff
+            return corner.vec_to_world(star_heading(p_loc, theta))
+        if sol.strategy == "star":
+            self._plan = None
+            return np.zeros(2)
+        if sol.strategy == "hidden":
+            self._plan = None
+            return corner.vec_to_world(star_heading(p_loc, theta))
+        ok = plan_realisable(sol, corner, state.map, float(state.radius))
+        if ok or plan is None or not plan.realisable:
+            plan = self._plan = _Plan(sol, now, ok)
+        return self._follow(corner, plan, p_loc, now, v_p, dt)
+
+    @staticmethod
+    def _follow(corner: Corner, plan: _Plan, p_loc: np.ndarray, now: float, v_p: float,
+                dt: float) -> np.ndarray:
+        elapsed = now - plan.t0
+        if elapsed >= plan.solution.end_time():
+            return np.zeros(2)  # a winning plan's end: in S* (or at O); hold
+        return corner.vec_to_world(_chord(plan.solution, p_loc, elapsed + dt, v_p, dt))

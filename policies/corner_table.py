@@ -95,54 +95,85 @@ class CornerTable:
         Returns:
             time (K,) in s and heading (K, 2) unit vectors (zero where T = 0).
         """
-        th = self.wedge_angle
         p = np.asarray(pursuers, dtype=np.float64).reshape(-1, 2)
-        e = np.asarray(evaders, dtype=np.float64).reshape(-1, 2)
-        c, s = math.cos(th), math.sin(th)
-        mirror = np.array([[c, -s], [-s, -c]])  # reflection across the bisector pi - theta/2
-        psi_p = np.mod(np.arctan2(p[:, 1], p[:, 0]), 2 * math.pi)
-        low = psi_p > math.pi
-        pc = np.where(low[:, None], p @ mirror.T, p)
-        ec = np.where(low[:, None], e @ mirror.T, e)
-        r_p, r_e = np.hypot(*pc.T), np.hypot(*ec.T)
-        psi_p = np.mod(np.arctan2(pc[:, 1], pc[:, 0]), 2 * math.pi)
-        psi_e = np.mod(np.arctan2(ec[:, 1], ec[:, 0]), 2 * math.pi)
-        psi_e = np.where(2 * math.pi - psi_e < 1e-12, 0.0, psi_e)
-        top = 2 * math.pi - th
-        star = (r_p == 0.0) | ((psi_p >= math.pi - th - 1e-12) & (psi_p <= math.pi + 1e-12))
-        hidden = ~star & ((psi_e > psi_p + math.pi) | (r_e == 0.0) | (psi_e > top + 1e-12)
-                          | (psi_p > top + 1e-12))
-        with np.errstate(divide="ignore", invalid="ignore"):
-            fe = np.clip((psi_p + math.pi - psi_e) / (psi_p + math.pi), 0.0, 1.0) * (N_E - 1)
-            fp = np.clip(psi_p / (math.pi - th), 0.0, 1.0) * (N_P - 1)
-            fr = (np.clip(np.log(r_p / r_e), L_MIN, L_MAX) - L_MIN) / (L_MAX - L_MIN) * (N_R - 1)
-        fr = np.nan_to_num(fr)
-        v = _trilinear(self.values, fe, fp, fr)
-        q, h = v[:, 0], v[:, 1:]
-        n = np.hypot(*h.T)
-        h = np.where((n > 1e-12)[:, None], h / np.where(n > 1e-12, n, 1.0)[:, None], 0.0)
-        with np.errstate(divide="ignore"):
-            time = np.where(q <= 0.0, np.inf, r_e / (v_e * np.maximum(q, 1e-300)))
-        with np.errstate(invalid="ignore", divide="ignore"):
-            to_o = np.where((r_p > 0)[:, None], -pc / r_p[:, None], 0.0)
-        time = np.where(star, np.inf, np.where(hidden, 0.0, time))
-        h = np.where(star[:, None], to_o, np.where(hidden[:, None], 0.0, h))
-        h = np.where(low[:, None], h @ mirror.T, h)
-        return time, h
+        return _query(self.values, np.zeros(len(p), dtype=np.int64), np.full(len(p), self.wedge_angle),
+                      p, np.asarray(evaders, dtype=np.float64).reshape(-1, 2), v_e)
+
+
+@dataclass(frozen=True, eq=False)
+class TableStack:
+    """Several tables (one speed ratio, several wedge angles) queried in one vectorised call.
+
+    Attributes:
+        wedges: (G,) the wedge angle of each table.
+        values: (G * nodes, 3) the tables' node values, concatenated.
+    """
+
+    wedges: np.ndarray
+    values: np.ndarray
+
+    def query(self, group: np.ndarray, pursuers: np.ndarray, evaders: np.ndarray, *,
+              v_e: float) -> tuple[np.ndarray, np.ndarray]:
+        """Like `CornerTable.query`, row k in the frame of table `group[k]`."""
+        g = np.asarray(group, dtype=np.int64)
+        return _query(self.values, g * (N_E * N_P * N_R), self.wedges[g],
+                      np.asarray(pursuers, dtype=np.float64).reshape(-1, 2),
+                      np.asarray(evaders, dtype=np.float64).reshape(-1, 2), v_e)
+
+
+def _query(values: np.ndarray, base: np.ndarray, th: np.ndarray, p: np.ndarray, e: np.ndarray,
+           v_e: float) -> tuple[np.ndarray, np.ndarray]:
+    """Rows k: pursuer p[k] and evader e[k] in the frame of wedge th[k], table at node base[k]."""
+    pi, two_pi = math.pi, 2 * math.pi
+    c, s = np.cos(th), np.sin(th)
+    psi_p = np.mod(np.arctan2(p[:, 1], p[:, 0]), two_pi)
+    low = psi_p > pi  # mirror L onto U: reflection across the bisector pi - theta/2
+    cm, sm = np.where(low, c, 1.0), np.where(low, s, 0.0)
+    sign = np.where(low, -1.0, 1.0)
+
+    def mirror(v: np.ndarray) -> np.ndarray:  # [[c, -s], [-s, -c]] on low rows, identity else
+        return np.stack([cm * v[:, 0] - sm * v[:, 1], -sm * v[:, 0] + sign * cm * v[:, 1]], axis=1)
+
+    pc, ec = mirror(p), mirror(e)
+    r_p, r_e = np.hypot(pc[:, 0], pc[:, 1]), np.hypot(ec[:, 0], ec[:, 1])
+    psi_p = np.mod(np.arctan2(pc[:, 1], pc[:, 0]), two_pi)
+    psi_e = np.mod(np.arctan2(ec[:, 1], ec[:, 0]), two_pi)
+    psi_e = np.where(two_pi - psi_e < 1e-12, 0.0, psi_e)
+    top = two_pi - th
+    star = (r_p == 0.0) | ((psi_p >= pi - th - 1e-12) & (psi_p <= pi + 1e-12))
+    hidden = ~star & ((psi_e > psi_p + pi) | (r_e == 0.0) | (psi_e > top + 1e-12) | (psi_p > top + 1e-12))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        fe = np.clip((psi_p + pi - psi_e) / (psi_p + pi), 0.0, 1.0) * (N_E - 1)
+        fp = np.clip(psi_p / (pi - th), 0.0, 1.0) * (N_P - 1)
+        fr = (np.clip(np.log(r_p / r_e), L_MIN, L_MAX) - L_MIN) * ((N_R - 1) / (L_MAX - L_MIN))
+    fr = np.where(np.isfinite(fr), fr, 0.0)
+    v = _trilinear(values, base, fe, fp, fr)
+    q, h = v[:, 0], v[:, 1:]
+    n = np.hypot(h[:, 0], h[:, 1])
+    ok = n > 1e-12
+    h = h / np.where(ok, n, 1.0)[:, None]
+    with np.errstate(invalid="ignore", divide="ignore"):
+        to_o = -pc / np.where(r_p > 0, r_p, np.inf)[:, None]
+        time = np.where(q <= 0.0, np.inf, r_e / (v_e * np.maximum(q, 1e-300)))
+    time = np.where(star, np.inf, np.where(hidden, 0.0, time))
+    h = np.where(star[:, None], to_o, np.where((hidden | ~ok)[:, None], 0.0, h))
+    return time, mirror(h)
 
 
 _OFFSETS = np.array([(di * N_P + dj) * N_R + dk for di in (0, 1) for dj in (0, 1) for dk in (0, 1)])
 _BITS = np.array([(di, dj, dk) for di in (0, 1) for dj in (0, 1) for dk in (0, 1)], dtype=np.float64)
 
 
-def _trilinear(values: np.ndarray, fe: np.ndarray, fp: np.ndarray, fr: np.ndarray) -> np.ndarray:
-    """Trilinear interpolation of the flat (N_E*N_P*N_R, C) node values at fractional indices."""
-    f = np.stack([fe, fp, fr], axis=1)
-    i0 = np.minimum(f.astype(np.int64), np.array([N_E - 2, N_P - 2, N_R - 2]))
-    t = f - i0
-    base = (i0[:, 0] * N_P + i0[:, 1]) * N_R + i0[:, 2]
+def _trilinear(values: np.ndarray, base: np.ndarray, fe: np.ndarray, fp: np.ndarray,
+               fr: np.ndarray) -> np.ndarray:
+    """Trilinear interpolation of flat (nodes, C) node values at fractional indices (+ row offsets)."""
+    i0 = np.minimum(fe.astype(np.int64), N_E - 2)
+    j0 = np.minimum(fp.astype(np.int64), N_P - 2)
+    k0 = np.minimum(fr.astype(np.int64), N_R - 2)
+    t = np.stack([fe - i0, fp - j0, fr - k0], axis=1)
     w = np.prod(np.where(_BITS[None] > 0, t[:, None, :], 1.0 - t[:, None, :]), axis=2)  # (K, 8)
-    return np.einsum("kc,kcv->kv", w, values[base[:, None] + _OFFSETS[None]])
+    idx = base + (i0 * N_P + j0) * N_R + k0
+    return np.einsum("kc,kcv->kv", w, values[idx[:, None] + _OFFSETS[None]])
 
 
 _TABLES: OrderedDict[tuple[float, float], CornerTable] = OrderedDict()
@@ -160,3 +191,22 @@ def table(wedge_angle: float, ratio: float) -> CornerTable:
     else:
         _TABLES.move_to_end(key)
     return t
+
+
+_STACKS: OrderedDict[tuple[tuple[float, ...], float], TableStack] = OrderedDict()
+
+
+def stack(wedges: tuple[float, ...], ratio: float) -> TableStack:
+    """The (cached) stack of the tables of `wedges` (in that order) for one speed ratio."""
+    key = (tuple(float(w) for w in wedges), float(ratio))
+    st = _STACKS.get(key)
+    if st is None:
+        tabs = [table(w, ratio) for w in key[0]]
+        st = TableStack(np.array(key[0], dtype=np.float64),
+                        np.concatenate([t.values for t in tabs]) if tabs else np.zeros((0, 3)))
+        _STACKS[key] = st
+        while len(_STACKS) > 16:
+            _STACKS.popitem(last=False)
+    else:
+        _STACKS.move_to_end(key)
+    return st

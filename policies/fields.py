@@ -1,0 +1,191 @@
+"""Pursuit fields (paper §IV): the corner solver applied locally at every shared convex corner.
+
+World frame and units as in `vistrack.envs.state`. For a pursuer at p and an evader at e:
+
+* V* = the convex (non-reflex) obstacle vertices that both p and e see
+  (`vistrack.policies.geometry.vertices_visible`); reflex vertices are never in V*.
+* Each vertex i of V* is a local semi-infinite corner (`Corner.from_polygon`: the vertex and
+  its two edges). Both players are mapped into its solver frame and the corner game is solved
+  there; the solver's heading is mapped back to the world (`MapCorners.vec_to_world`), giving
+  v_i and T_i. By default the game is looked up in the tabulated solver answers of
+  `vistrack.policies.corner_table` (one table per wedge angle and speed ratio, built on first
+  use in ~0.3 s); ``exact=True`` calls `solve_grid` instead (one vectorised call per wedge
+  angle: right for many points at once, e.g. quiver plots, but 0.1-20 ms per call).
+  Corners whose local game says "hidden" (T_i = 0) or "obstacle" are dropped from V*: the
+  players do see each other (else the episode would be over), so the infinite wedge that the
+  local model extends from the vertex's edges is not the real map there.
+* Distance weighting: w_j = 1 for j = argmin_i d_i with d_i = |p - v_i| + |e - v_i|, 0 for the
+  others (paper eq. distance). The winner's heading is used whatever its T_j, including the
+  solver's star-region convention (towards the vertex) when T_j = inf.
+* Time weighting: w_i = 1 / T_i (paper eq. weighted_sum). T_i = inf (the pursuer already
+  sees around corner i for good) gives w_i = 0; T_i = 0 cannot occur (dropped, see above),
+  and a small positive T_i makes its corner dominate, as the paper intends.
+* The field f = sum_i w_i v_i / |sum_i w_i v_i|; the pursuer moves at full speed along
+  h = (f + lam * u) / |f + lam * u| where u is the unit vector from p to e and lam
+  (`evader_weight`, default 0.5) is the paper's extra term towards the evader.
+* Fallback: when no corner contributes (V* empty, every weight zero, or the weighted sum
+  cancels), h = u: the pursuer moves straight at the evader (the greedy pursuer).
+
+`field_headings` evaluates the field for many pursuer positions at once (quiver plots);
+`FieldPursuer` is the policy (registered as "field-distance" and "field-time").
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from vistrack.envs.state import WorldState
+from vistrack.policies.base import heading_to_action
+from vistrack.policies.corner import STRATEGIES, solve_grid
+from vistrack.policies.corner_table import stack
+from vistrack.policies.geometry import MapCorners, vertices_visible
+
+WEIGHTINGS = ("distance", "time")
+HIDDEN, OBSTACLE = STRATEGIES.index("hidden"), STRATEGIES.index("obstacle")
+
+
+@dataclass(frozen=True)
+class LocalSolutions:
+    """Corner-game answers for (pursuer, evader, corner) triples.
+
+    Attributes:
+        point: (K,) index of the pursuer point of each triple.
+        corner: (K,) index into `MapCorners.corners`.
+        time: (K,) T_i in s (inf: the pursuer wins around that corner).
+        heading: (K, 2) world unit heading v_i.
+        code: (K,) strategy code (index into `vistrack.policies.corner.STRATEGIES`; -1 when
+            the times come from the table, which does not keep strategies).
+    """
+
+    point: np.ndarray
+    corner: np.ndarray
+    time: np.ndarray
+    heading: np.ndarray
+    code: np.ndarray
+
+
+def solve_local(mc: MapCorners, pursuers: np.ndarray, evader: np.ndarray, *, v_p: float, v_e: float,
+                exact: bool = False, mask: np.ndarray | None = None) -> LocalSolutions:
+    """Solve the corner game at every corner of V* for each pursuer point against one evader.
+
+    Args:
+        mc: the map's corners.
+        pursuers: (N, 2) pursuer positions (world).
+        evader: (2,) evader position (world).
+        v_p, v_e: speed bounds in m/s.
+        exact: call `solve_grid` (exact; 0.1-20 ms per call and wedge angle) instead of the
+            tabulated game of `vistrack.policies.corner_table` (~0.1 ms; T* within a few per
+            cent except within a grid cell of its jumps).
+        mask: optional (N, M) extra filter on the (point, corner) pairs.
+
+    Returns:
+        The non-hidden, non-obstacle triples with their times and world headings.
+    """
+    p = np.asarray(pursuers, dtype=np.float64).reshape(-1, 2)
+    e = np.asarray(evader, dtype=np.float64).reshape(2)
+    both = vertices_visible(p, mc) & vertices_visible(e[None], mc)
+    if mask is not None:
+        both &= mask
+    point, corner = np.nonzero(both)
+    time = np.empty(len(point))
+    heading = np.empty((len(point), 2))
+    code = np.empty(len(point), dtype=np.int64)
+    if len(point):
+        p_loc = mc.to_local(p[point], corner)
+        e_loc = mc.to_local(np.broadcast_to(e, (len(point), 2)), corner)
+        if exact:
+            wedges = mc.wedge[corner]
+            for w in np.unique(wedges):
+                sel = wedges == w
+                sol = solve_grid(p_loc[sel], e_loc[sel], wedge_angle=float(w), v_p=v_p, v_e=v_e)
+                time[sel] = sol.time
+                code[sel] = sol.code
+                heading[sel] = np.nan_to_num(sol.heading)
+        else:
+            st = stack(tuple(mc.wedge_values), v_e / v_p)
+            time, heading = st.query(mc.wedge_group[corner], p_loc, e_loc, v_e=v_e)
+            code[:] = -1  # the table keeps no strategies
+        heading = mc.vec_to_world(heading, corner)
+    keep = (code != HIDDEN) & (code != OBSTACLE) & (time > 0)
+    return LocalSolutions(point[keep], corner[keep], time[keep], heading[keep], code[keep])
+
+
+def field_headings(mc: MapCorners, pursuers: np.ndarray, evader: np.ndarray, *, v_p: float, v_e: float,
+                   weighting: str = "time", evader_weight: float = 0.5,
+                   exact: bool = False) -> tuple[np.ndarray, np.ndarray]:
+    """The pursuit-field heading at each pursuer position.
+
+    Returns:
+        headings: (N, 2) unit vectors h (see the module docstring; zero only where p == e).
+        fallback: (N,) bool, True where no corner contributed and h points at the evader.
+    """
+    if weighting not in WEIGHTINGS:
+        raise ValueError(f"weighting must be one of {WEIGHTINGS}, got {weighting!r}")
+    if not np.isfinite(evader_weight) or evader_weight < 0:
+        raise ValueError(f"evader_weight must be a finite number >= 0, got {evader_weight!r}")
+    p = np.asarray(pursuers, dtype=np.float64).reshape(-1, 2)
+    e = np.asarray(evader, dtype=np.float64).reshape(2)
+    loc = solve_local(mc, p, e, v_p=v_p, v_e=v_e, exact=exact)
+    total = np.zeros((len(p), 2))
+    if weighting == "time":
+        w = np.where(np.isfinite(loc.time), 1.0 / loc.time, 0.0)
+        np.add.at(total, loc.point, w[:, None] * loc.heading)
+    elif len(loc.point):
+        v = mc.vertices[loc.corner]
+        d = np.hypot(*(p[loc.point] - v).T) + np.hypot(*(e - v).T)
+        order = np.lexsort((loc.corner, d, loc.point))  # per point: smallest d, then lowest corner
+        pts = loc.point[order]
+        win = order[np.r_[True, pts[1:] != pts[:-1]]]
+        total[loc.point[win]] = loc.heading[win]
+    u = _unit(e - p)
+    f = _unit(total)
+    fallback = ~np.any(f != 0, axis=1)
+    h = _unit(f + evader_weight * u)
+    h = np.where((fallback | ~np.any(h != 0, axis=1))[:, None], u, h)
+    return h, fallback
+
+
+def _unit(v: np.ndarray) -> np.ndarray:
+    n = np.hypot(v[..., 0], v[..., 1])[..., None]
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return np.where(n > 0, v / np.where(n > 0, n, 1.0), 0.0)
+
+
+@dataclass
+class FieldPursuer:
+    """Follows the pursuit field at full speed (paper §IV; see the module docstring).
+
+    Attributes:
+        agent: the pursuer it drives.
+        weighting: "distance" (argmin d_p + d_e) or "time" (w_i = 1 / T_i).
+        evader_weight: lam, weight of the unit vector towards the evader (0 = pure field).
+        exact: solve every local corner game exactly (`solve_grid`) instead of looking it up
+            in the tabulated game (`vistrack.policies.corner_table`, the default: ~20x faster).
+    """
+
+    agent: str
+    weighting: str = "time"
+    evader_weight: float = 0.5
+    exact: bool = False
+    last_fallback: bool = field(default=False, init=False)
+
+    def __post_init__(self) -> None:
+        if self.weighting not in WEIGHTINGS:
+            raise ValueError(f"weighting must be one of {WEIGHTINGS}, got {self.weighting!r}")
+        if not np.isfinite(self.evader_weight) or self.evader_weight < 0:
+            raise ValueError(f"evader_weight must be a finite number >= 0, got {self.evader_weight!r}")
+
+    def reset(self, seed: int | None = None) -> None:
+        self.last_fallback = False
+
+    def act(self, obs: np.ndarray, state: WorldState) -> np.ndarray:
+        me = state.positions[self.agent]
+        evader = min(state.evaders, key=lambda a: float(np.hypot(*(state.positions[a] - me))))
+        h, fb = field_headings(MapCorners.of(state.map), me[None], state.positions[evader],
+                               v_p=state.max_speeds[self.agent], v_e=state.max_speeds[evader],
+                               weighting=self.weighting, evader_weight=self.evader_weight,
+                               exact=self.exact)
+        self.last_fallback = bool(fb[0])
+        return heading_to_action(h[0])

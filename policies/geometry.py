@@ -1,0 +1,196 @@
+"""Map geometry that the privileged policies share: obstacle corners and vectorised sight tests.
+
+World frame and units as in `vistrack.envs.state` (metres, radians CCW from +x). Obstacle
+polygons may come in either orientation; they are normalised to counter-clockwise here.
+
+* `MapCorners` caches, per `TrackingMap`, every obstacle vertex, which of them are convex
+  (interior angle < pi: the only ones an evader can hide behind), a solver `Corner` for each
+  convex one, and the obstacle edges as arrays.
+* `vertices_visible(points, mc)` says which convex vertices each point sees: the segment from
+  the point to the vertex crosses no obstacle edge properly and does not leave the vertex into
+  its own polygon's interior. Grazing another vertex counts as visible.
+* `segments_clear(a, b, mc)` is the plain segment test (proper crossings only), used by the
+  scripted policies to plan straight moves; it is not the env's line of sight, which stays the
+  only authority on who sees whom.
+
+Everything is numpy-vectorised over points, vertices and edges, so a decision on a 20-vertex
+map costs tens of microseconds.
+"""
+
+from __future__ import annotations
+
+import math
+import weakref
+from dataclasses import dataclass
+
+import numpy as np
+
+from vistrack.envs.state import TrackingMap
+from vistrack.policies.corner import Corner
+
+_EPS = 1e-12
+
+
+@dataclass(frozen=True, eq=False)
+class MapCorners:
+    """Convex obstacle corners and edges of one map (build with `MapCorners.of`).
+
+    Attributes:
+        corners: solver corners of the convex vertices, in vertex order.
+        vertices: (M, 2) positions of the convex vertices.
+        prev, next: (M, 2) the polygon neighbours of each convex vertex (CCW order).
+        wedge: (M,) obstacle angle theta_o of each corner.
+        wedge_values: the distinct wedge angles, sorted.
+        wedge_group: (M,) index of each corner's wedge angle in `wedge_values`.
+        rot: (M, 2, 2) world -> local rotations (local = (world - vertex) @ rot[m].T).
+        polygon: (M,) index of the obstacle each corner belongs to.
+        edges: (K, 2, 2) every obstacle edge (start, end).
+        polygons: the obstacles, counter-clockwise.
+    """
+
+    corners: tuple[Corner, ...]
+    vertices: np.ndarray
+    prev: np.ndarray
+    next: np.ndarray
+    wedge: np.ndarray
+    wedge_values: tuple[float, ...]
+    wedge_group: np.ndarray
+    rot: np.ndarray
+    polygon: np.ndarray
+    edges: np.ndarray
+    polygons: tuple[np.ndarray, ...]
+
+    @classmethod
+    def of(cls, tracking_map: TrackingMap) -> MapCorners:
+        """The (cached) corners of `tracking_map`."""
+        cached = _CACHE.get(id(tracking_map))
+        if cached is not None and cached[0]() is tracking_map:
+            return cached[1]
+        mc = cls._build(tracking_map)
+        _CACHE[id(tracking_map)] = (weakref.ref(tracking_map), mc)
+        return mc
+
+    @classmethod
+    def _build(cls, tracking_map: TrackingMap) -> MapCorners:
+        polys = tuple(_ccw(np.asarray(p, dtype=np.float64)) for p in tracking_map.obstacles)
+        corners, verts, prevs, nexts, owner = [], [], [], [], []
+        for k, poly in enumerate(polys):
+            n = len(poly)
+            for i in range(n):
+                v, a, b = poly[i], poly[i - 1], poly[(i + 1) % n]
+                if cross2(v - a, b - v) <= _EPS * max(1.0, float(np.abs(poly).max())) ** 2:
+                    continue  # reflex or straight: nothing hides behind it
+                corners.append(Corner.from_polygon(poly, i))
+                verts.append(v)
+                prevs.append(a)
+                nexts.append(b)
+                owner.append(k)
+        edges = [np.stack([poly, np.roll(poly, -1, axis=0)], axis=1) for poly in polys]
+        eye = np.eye(2)
+        wedge = np.array([c.wedge_angle for c in corners], dtype=np.float64)
+        values, group = np.unique(wedge, return_inverse=True)
+        return cls(
+            corners=tuple(corners),
+            vertices=np.array(verts, dtype=np.float64).reshape(-1, 2),
+            prev=np.array(prevs, dtype=np.float64).reshape(-1, 2),
+            next=np.array(nexts, dtype=np.float64).reshape(-1, 2),
+            wedge=wedge,
+            wedge_values=tuple(float(w) for w in values),
+            wedge_group=group.astype(np.int64).reshape(-1),
+            rot=np.array([c.vec_to_local(eye).T for c in corners], dtype=np.float64).reshape(-1, 2, 2),
+            polygon=np.array(owner, dtype=np.int64),
+            edges=np.concatenate(edges) if edges else np.zeros((0, 2, 2)),
+            polygons=polys,
+        )
+
+    def to_local(self, points: np.ndarray, index: np.ndarray) -> np.ndarray:
+        """Points (N, 2) in the local frames of corners `index` (N,) -> (N, 2)."""
+        d = np.asarray(points, dtype=np.float64) - self.vertices[index]
+        return np.einsum("nij,nj->ni", self.rot[index], d)
+
+    def vec_to_world(self, vectors: np.ndarray, index: np.ndarray) -> np.ndarray:
+        """Local vectors (N, 2) of corners `index` (N,) -> world vectors (N, 2)."""
+        return np.einsum("nji,nj->ni", self.rot[index], np.asarray(vectors, dtype=np.float64))
+
+
+_CACHE: dict[int, tuple[weakref.ref, MapCorners]] = {}
+
+
+def _ccw(poly: np.ndarray) -> np.ndarray:
+    x, y = poly[:, 0], poly[:, 1]
+    area2 = float(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1)))
+    return poly if area2 > 0 else poly[::-1].copy()
+
+
+def cross2(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """z-component of the cross product of (..., 2) vectors."""
+    return a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
+
+
+def _proper_crossings(a: np.ndarray, b: np.ndarray, edges: np.ndarray) -> np.ndarray:
+    """(..., 2) segments a-b against (K, 2, 2) edges -> (..., K) proper-crossing mask."""
+    a = a[..., None, :]
+    b = b[..., None, :]
+    c, d = edges[:, 0], edges[:, 1]
+    ab = b - a
+    cd = d - c
+    o1 = cross2(ab, c - a)
+    o2 = cross2(ab, d - a)
+    o3 = cross2(cd, a - c)
+    o4 = cross2(cd, b - c)
+    return (o1 * o2 < 0) & (o3 * o4 < 0)
+
+
+def segments_clear(a: np.ndarray, b: np.ndarray, mc: MapCorners) -> np.ndarray:
+    """Whether each segment a[i]-b[i] ((..., 2) arrays) crosses no obstacle edge properly."""
+    a = np.asarray(a, dtype=np.float64)
+    b = np.asarray(b, dtype=np.float64)
+    if len(mc.edges) == 0:
+        return np.ones(np.broadcast_shapes(a.shape, b.shape)[:-1], dtype=bool)
+    return ~_proper_crossings(a, b, mc.edges).any(axis=-1)
+
+
+def vertices_visible(points: np.ndarray, mc: MapCorners) -> np.ndarray:
+    """(N, 2) points -> (N, M) mask: point n sees convex vertex m."""
+    pts = np.asarray(points, dtype=np.float64).reshape(-1, 2)
+    m = len(mc.vertices)
+    if m == 0:
+        return np.zeros((len(pts), 0), dtype=bool)
+    a = np.broadcast_to(pts[:, None, :], (len(pts), m, 2))
+    v = np.broadcast_to(mc.vertices[None], (len(pts), m, 2))
+    clear = ~_proper_crossings(a, v, mc.edges).any(axis=-1)
+    d = a - v  # direction from the vertex back to the point
+    inside = (cross2(mc.next - mc.vertices, d) > 0) & (cross2(mc.vertices - mc.prev, d) > 0)
+    return clear & ~inside
+
+
+def polar(points: np.ndarray) -> np.ndarray:
+    """Polar angles in [0, 2 pi) of local-frame points (..., 2)."""
+    p = np.asarray(points, dtype=np.float64)
+    return np.mod(np.arctan2(p[..., 1], p[..., 0]), 2 * math.pi)
+
+
+def edge_clearance(points: np.ndarray, mc: MapCorners) -> np.ndarray:
+    """(N, 2) points -> (N,) distance to the nearest obstacle edge (inf without obstacles)."""
+    pts = np.asarray(points, dtype=np.float64).reshape(-1, 2)
+    if len(mc.edges) == 0:
+        return np.full(len(pts), np.inf)
+    c, d = mc.edges[:, 0], mc.edges[:, 1]
+    cd = d - c
+    t = np.einsum("nkj,kj->nk", pts[:, None, :] - c, cd) / np.maximum(np.einsum("kj,kj->k", cd, cd), _EPS)
+    foot = c + np.clip(t, 0.0, 1.0)[..., None] * cd
+    return np.hypot(*(pts[:, None, :] - foot).transpose(2, 0, 1)).min(axis=1)
+
+
+def inside_obstacle(points: np.ndarray, mc: MapCorners) -> np.ndarray:
+    """(N, 2) points -> (N,) whether each lies strictly inside some obstacle (even-odd rule)."""
+    pts = np.asarray(points, dtype=np.float64).reshape(-1, 2)
+    out = np.zeros(len(pts), dtype=bool)
+    for poly in mc.polygons:
+        a, b = poly, np.roll(poly, -1, axis=0)
+        x, y = pts[:, 0:1], pts[:, 1:2]
+        straddle = (a[:, 1] > y) != (b[:, 1] > y)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            xs = a[:, 0] + (y - a[:, 1]) * (b[:, 0] - a[:, 0]) / (b[:, 1] - a[:, 1])
+        out |= (np.sum(straddle & (x < xs), axis=1) % 2) == 1
+    return out
