@@ -169,8 +169,8 @@ def validate_map(name: str, obstacles: Sequence[Any], bounds: Any = None,
         raise ValueError(f"{source}: obstacles must be a list of polygons")
     polys = [_polygon(p, i, source) for i, p in enumerate(obstacles)]
     shapes = [Polygon(p) for p in polys]
-    tree = shapely.STRtree(shapes)
-    for i, j in zip(*tree.query(shapes, predicate="intersects"), strict=True):
+    pairs = shapely.STRtree(shapes).query(shapes, predicate="intersects") if shapes else [[], []]
+    for i, j in zip(*pairs, strict=True):
         if i < j:
             raise ValueError(f"{source}: obstacles {i} and {j} overlap or touch "
                              "(merge them into one polygon or move them apart)")

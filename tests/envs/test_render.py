@@ -1,0 +1,62 @@
+"""Rendering draws the scene (not a blank frame) headlessly, and `vistrack render` writes a GIF."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from vistrack.envs import render as rnd
+from vistrack.envs.tracking import TrackingEnv
+
+
+def colour_pixels(frame: np.ndarray, colour: tuple[int, int, int]) -> int:
+    return int(np.all(frame == np.array(colour, dtype=np.uint8), axis=2).sum())
+
+
+def test_rgb_frame_shows_obstacles_agents_shadow_and_los():
+    env = TrackingEnv(map="pillars", render_mode="rgb_array")
+    env.reset(seed=0, options={"pursuer": (1.0, 1.0), "evader": (18.0, 2.0)})
+    frame = env.render()
+    assert frame.dtype == np.uint8 and frame.shape == (640, 640, 3)
+    assert colour_pixels(frame, rnd.OBSTACLE) > 1000
+    assert colour_pixels(frame, rnd.PURSUER) > 10 and colour_pixels(frame, rnd.EVADER) > 10
+    assert colour_pixels(frame, rnd.SEEN) > 100               # the sight line, (1, 1) to (18, 2)
+    assert colour_pixels(frame, rnd.BACKGROUND) > 1000
+    assert len(np.unique(frame.reshape(-1, 3), axis=0)) > 5    # shadow blend, trails, ...
+    for _ in range(5):
+        env.step({"pursuer_0": np.array([0.0, 1.0]), "evader_0": np.array([0.0, 1.0])})
+    moved = env.render()
+    assert not np.array_equal(moved, frame)
+    env.close()
+
+
+def test_frame_after_escape_marks_the_break():
+    env = TrackingEnv(map="corner", render_mode="rgb_array")
+    env.reset(options={"pursuer": (-2.0, -3.0), "evader": (1.0, 3.0)})
+    while env.agents:
+        env.step({"pursuer_0": np.zeros(2), "evader_0": np.array([0.0, -1.0])})
+    frame = env.render()
+    assert colour_pixels(frame, rnd.BROKEN) > 50   # red sight line and the cross
+
+
+def test_human_mode_returns_none_and_no_mode_warns():
+    env = TrackingEnv(map="corner", render_mode="human")
+    env.reset(seed=0)
+    assert env.render() is None
+    env.close()
+    plain = TrackingEnv(map="corner")
+    plain.reset(seed=0)
+    with pytest.warns(UserWarning, match="render_mode"):
+        assert plain.render() is None
+
+
+def test_render_command_writes_a_gif(tmp_path, capsys):
+    import imageio.v2 as imageio
+    from vistrack.baselines.cli import main
+
+    out = tmp_path / "ep.gif"
+    assert main(["render", "--map", "office", "--seed", "1", "--max-steps", "30", "--out", str(out)]) == 0
+    frames = imageio.mimread(out)
+    assert len(frames) >= 2 and frames[0].shape[:2] == (448, 640)
+    assert str(out) in capsys.readouterr().out
+    assert main(["render", "--out", str(tmp_path / "ep.avi")]) == 2
+    assert main(["render", "--pursuer", "nobody", "--out", str(out)]) == 2
