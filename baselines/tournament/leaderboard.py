@@ -4,8 +4,8 @@ Per matchup (map, pursuer, evader) over its n episodes:
 
 - mean tracking time (s) with a two-sided 95% Student-t interval,
   mean +- t_{0.975, n-1} * s / sqrt(n) (s the sample standard deviation; undefined for
-  n = 1, zero width when all episodes agree). Tracking times are capped at the horizon
-  (max_cycles * dt, a pursuer win), and the interval is not clipped to [0, horizon].
+  n = 1, zero width when all episodes agree), clipped to [0, horizon] when the horizon
+  (max_cycles * dt: tracking times cannot exceed it, the pursuer wins there) is given.
 - escape rate: the fraction of episodes the evader won (broke line of sight).
 - on corner maps, the mean and minimum of `ratio` = tracking time / min(T*, horizon),
   T* the corner game's guaranteed tracking time from the episode's start positions
@@ -50,6 +50,7 @@ class MatchupStats:
 
     @property
     def half_width(self) -> float:
+        """Half the interval's width (nan for n = 1; of the clipped interval when clipped)."""
         return (self.ci_high - self.ci_low) / 2
 
 
@@ -66,14 +67,21 @@ def t_interval(values: Sequence[float], level: float = 0.95) -> tuple[float, flo
     return mean, mean - half, mean + half
 
 
-def matchup_stats(rows: Iterable[dict[str, Any]]) -> list[MatchupStats]:
-    """One `MatchupStats` per (map, pursuer, evader) present in `rows`, sorted by that key."""
+def matchup_stats(rows: Iterable[dict[str, Any]], horizon: float | None = None) -> list[MatchupStats]:
+    """One `MatchupStats` per (map, pursuer, evader) present in `rows`, sorted by that key.
+
+    Args:
+        rows: episode rows (tracking_time, winner, optional ratio).
+        horizon: if given, confidence intervals are clipped to [0, horizon].
+    """
     groups: dict[tuple[str, str, str], list[dict[str, Any]]] = defaultdict(list)
     for r in rows:
         groups[(r["map"], r["pursuer"], r["evader"])].append(r)
     out = []
     for (m, p, e), rs in sorted(groups.items()):
         mean, lo, hi = t_interval([float(r["tracking_time"]) for r in rs])
+        if horizon is not None and not math.isnan(lo):
+            lo, hi = max(lo, 0.0), min(hi, horizon)
         ratios = [float(r["ratio"]) for r in rs if r.get("ratio") is not None]
         out.append(MatchupStats(
             map=m, pursuer=p, evader=e, n=len(rs), mean=mean, ci_low=lo, ci_high=hi,
@@ -118,8 +126,8 @@ def write_csv(stats: Sequence[MatchupStats], path: str | os.PathLike[str]) -> No
 
 
 def _fmt_t(s: MatchupStats) -> str:
-    hw = "" if math.isnan(s.half_width) else f" ± {s.half_width:.1f}"
-    return f"{s.mean:.1f}{hw}"
+    ci = "" if math.isnan(s.ci_low) else f" [{s.ci_low:.1f}, {s.ci_high:.1f}]"
+    return f"{s.mean:.1f}{ci}"
 
 
 def _order(present: Iterable[str], preferred: Sequence[str] | None) -> list[str]:
@@ -158,7 +166,7 @@ def markdown(stats: Sequence[MatchupStats], *, title: str = "Tournament leaderbo
     """The leaderboard as Markdown: summary rankings, then per map the matrix and rankings."""
     maps = _order((s.map for s in stats), maps)
     lines = [f"# {title}", ""] + [f"{n}  " for n in notes]
-    lines += ["", "Cells: mean tracking time in s ± 95% t-interval half-width; escape rate = fraction "
+    lines += ["", "Cells: mean tracking time in s [95% confidence interval]; escape rate = fraction "
               "of episodes the evader broke line of sight. Pursuers rank by their worst case over "
               "evaders, evaders by their best case over pursuers.", ""]
     for role, what in (("pursuer", "worst case"), ("evader", "best case")):
@@ -179,7 +187,7 @@ def markdown(stats: Sequence[MatchupStats], *, title: str = "Tournament leaderbo
         lines += [f"## Map `{m}`", "", f"Episodes per matchup: {', '.join(map(str, n))}.", ""]
         body = [[f"`{p}`", *(f"{_fmt_t(s)} ({s.escape_rate:.0%})" if (s := by_key.get((m, p, e)))
                              else "—" for e in es)] for p in ps]
-        lines += ["Mean tracking time (s) ± CI (escape rate), pursuer rows × evader columns:", ""]
+        lines += ["Mean tracking time (s) [95% CI] (escape rate), pursuer rows × evader columns:", ""]
         lines += _table(["pursuer \\ evader", *(f"`{e}`" for e in es)], body) + [""]
         if any(s.mean_ratio is not None for s in ms):
             body = [[f"`{p}`", *(f"{s.mean_ratio:.2f} (min {s.min_ratio:.2f})"

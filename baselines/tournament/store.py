@@ -5,9 +5,10 @@ appended and flushed one at a time, so a killed run loses at most the episodes i
 flight; the OS keeps flushed rows even when the process is killed (no fsync: power loss
 is out of scope). On open, the store reads the rows already there, keeps them, and
 drops a truncated last line (a kill mid-write) by cutting the file back to its last
-complete row; a damaged line anywhere else is an error, never silently skipped. A
-results file or config.json written under another config hash is refused with an
-error that names the differing config fields.
+complete row; a damaged line anywhere else is an error, never silently skipped. Rows
+of another config hash are refused with an error that names the differing config
+fields (from config.json, the identity of the config that wrote the rows); a folder
+with a config.json but no rows (a run stopped before its first episode) is reused.
 """
 
 from __future__ import annotations
@@ -66,8 +67,11 @@ def _scan(path: Path) -> Iterator[tuple[dict[str, Any], int]]:
 class ResultsStore:
     """Append-only episode rows for one config hash in one output folder.
 
+    Nothing is written until the first `append` (then the folder and config.json are
+    created), so a run refused or failing before its first episode leaves no trace.
+
     Args:
-        out: output folder (created if missing).
+        out: output folder (created on the first append).
         config_hash: hash of the config these rows belong to.
         identity: the config's identity (stored in config.json, used to explain a mismatch).
 
@@ -77,47 +81,52 @@ class ResultsStore:
 
     def __init__(self, out: str | os.PathLike[str], config_hash: str, identity: dict[str, Any]) -> None:
         self.out = Path(out)
-        self.out.mkdir(parents=True, exist_ok=True)
         self.path = self.out / RESULTS
         self.config_hash = config_hash
-        self._check_config(identity)  # refuses before anything is written
+        self.identity = identity
         self.rows: dict[Key, dict[str, Any]] = {}
+        self._fh: IO[str] | None = None
         good_end = 0
         if self.path.exists():
             for row, end in _scan(self.path):
                 if row.get("config_hash") != config_hash:
-                    raise ValueError(
-                        f"{str(self.path)!r} holds results of config {row.get('config_hash')!r}, not of "
-                        f"this config {config_hash!r}; use another --out folder or remove the old results")
+                    raise ValueError(self._mismatch(f"holds results of config {row.get('config_hash')!r}"))
                 self.rows.setdefault(row_key(row), row)
                 good_end = end
-            if good_end < self.path.stat().st_size:
-                with open(self.path, "r+b") as f:  # drop the truncated tail so appends start clean
-                    f.truncate(good_end)
-        self._write_config(identity)
-        self._fh: IO[str] | None = None
+        old = self._old_config()
+        if self.rows and old is not None and old.get("config_hash") != config_hash:
+            raise ValueError(self._mismatch(f"has a config.json of config {old.get('config_hash')!r}"))
+        if self.path.exists() and good_end < self.path.stat().st_size:
+            with open(self.path, "r+b") as f:  # drop the truncated tail so appends start clean
+                f.truncate(good_end)
 
-    def _check_config(self, identity: dict[str, Any]) -> None:
-        cpath = self.out / CONFIG
-        if cpath.exists():
-            try:
-                old = json.loads(cpath.read_text())
-            except ValueError:
-                raise ValueError(f"{str(cpath)!r} is not valid JSON; remove it to start afresh") from None
-            if old.get("config_hash") != self.config_hash:
-                fields = _diff(old.get("config", {}), identity)
-                raise ValueError(
-                    f"{str(self.out)!r} holds a tournament of another config ({old.get('config_hash')!r}, "
-                    f"this one is {self.config_hash!r}; differing fields: {', '.join(fields) or 'unknown'}); "
-                    "results are never mixed: use another --out folder or remove the old one")
-
-    def _write_config(self, identity: dict[str, Any]) -> None:
+    def _old_config(self) -> dict[str, Any] | None:
         cpath = self.out / CONFIG
         if not cpath.exists():
-            tmp = cpath.with_suffix(".tmp")
-            record = {"config_hash": self.config_hash, "config": identity}
-            tmp.write_text(json.dumps(record, indent=1, sort_keys=True) + "\n")
-            os.replace(tmp, cpath)
+            return None
+        try:
+            old = json.loads(cpath.read_text())
+        except ValueError:
+            raise ValueError(f"{str(cpath)!r} is not valid JSON; remove it to start afresh") from None
+        return old if isinstance(old, dict) else {}
+
+    def _mismatch(self, what: str) -> str:
+        old = self._old_config()
+        fields = ""
+        if old is not None and old.get("config_hash") != self.config_hash:
+            diff = _diff(old.get("config", {}), self.identity)
+            fields = f"; differing config fields: {', '.join(diff) or 'none recorded'}"
+        return (f"{str(self.out)!r} {what}, not of this config {self.config_hash!r}{fields}. Results of "
+                "different configs are never mixed: use another --out folder or remove the old results")
+
+    def _write_config(self) -> None:
+        """config.json, written with the first row (so a run that fails early leaves none)."""
+        self.out.mkdir(parents=True, exist_ok=True)
+        cpath = self.out / CONFIG
+        tmp = cpath.with_suffix(".tmp")
+        record = {"config_hash": self.config_hash, "config": self.identity}
+        tmp.write_text(json.dumps(record, indent=1, sort_keys=True) + "\n")
+        os.replace(tmp, cpath)
 
     def __contains__(self, key: Key) -> bool:
         return key in self.rows
@@ -132,6 +141,9 @@ class ResultsStore:
         if key in self.rows:
             return
         if self._fh is None:
+            old = self._old_config()
+            if old is None or old.get("config_hash") != self.config_hash:
+                self._write_config()
             self._fh = open(self.path, "a", encoding="utf-8")
         self._fh.write(json.dumps(row, allow_nan=False, separators=(",", ":")) + "\n")
         self._fh.flush()

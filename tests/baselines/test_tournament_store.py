@@ -61,13 +61,27 @@ def test_other_config_is_refused_and_nothing_is_touched(tmp_path):
     with ResultsStore(tmp_path, "h1", IDENTITY) as store:
         store.append(fake_row("p", "e", "a", 0, 1.5, "evader"))
     before = {p.name: p.read_bytes() for p in tmp_path.iterdir()}
-    with pytest.raises(ValueError, match=r"another config.*differing fields: seeds"):
+    with pytest.raises(ValueError, match=r"results of config 'h1'.*differing config fields: seeds"):
         ResultsStore(tmp_path, "h2", {"maps": ["a"], "seeds": [0, 1, 2]})
+    assert {p.name: p.read_bytes() for p in tmp_path.iterdir()} == before
     (tmp_path / "config.json").unlink()  # even without config.json the rows' hash is checked
     with pytest.raises(ValueError, match="holds results of config 'h1'"):
         ResultsStore(tmp_path, "h2", IDENTITY)
     assert not (tmp_path / "config.json").exists()
     assert (tmp_path / RESULTS).read_bytes() == before[RESULTS]
+
+
+def test_nothing_written_before_the_first_row(tmp_path):
+    out = tmp_path / "out"
+    ResultsStore(out, "h1", IDENTITY).close()
+    assert not out.exists()
+    with ResultsStore(out, "h1", IDENTITY) as store:
+        store.append(fake_row("p", "e", "a", 0, 1.5, "evader"))
+    assert json.loads((out / "config.json").read_text()) == {"config_hash": "h1", "config": IDENTITY}
+    (out / RESULTS).unlink()  # config.json without rows: another config may take the folder
+    with ResultsStore(out, "h2", {"seeds": [5]}) as store:
+        store.append(fake_row("p", "e", "a", 5, 1.0, "pursuer"))
+    assert json.loads((out / "config.json").read_text())["config_hash"] == "h2"
 
 
 def test_rows_are_strict_json(tmp_path):
@@ -103,7 +117,10 @@ def test_rankings_worst_and_best_case():
     assert weak_e2.mean_ratio == pytest.approx(1.5) and weak_e2.min_ratio == pytest.approx(0.5)
     md = leaderboard.markdown(st)
     assert "| 1 | `strong` | 6.0 (e2) | 6.0 |" in md
-    assert "| `weak` | 12.0 ± 1.2 (0%) | 1.0 ± 1.2 (100%) |" in md
+    assert "| `weak` | 12.0 [10.8, 13.2] (0%) | 1.0 [-0.2, 2.2] (100%) |" in md
+    clipped = {(s.pursuer, s.evader): s for s in leaderboard.matchup_stats(rows, horizon=12.5)}
+    assert clipped[("weak", "e2")].ci_low == 0.0 and clipped[("weak", "e1")].ci_high == 12.5
+    assert clipped[("weak", "e2")].ci_high == pytest.approx(weak_e2.ci_high)
 
 
 def test_csv_round_trip(tmp_path):

@@ -1,0 +1,59 @@
+"""`vistrack tournament`: every pursuer x evader x map x N seeded episodes, leaderboard and figures."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+HELP = ("play a tournament (default: the main job: built-in maps, analytic, field, scripted and "
+        "learned policies) and write its leaderboard, heatmaps and GIFs")
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("config", nargs="?", default=None,
+                        help="TOML config file (default: the built-in default job, see "
+                             "vistrack/baselines/tournament/default.toml)")
+    parser.add_argument("--out", default="runs/tournament",
+                        help="output folder: results.jsonl, leaderboard.md/.csv, PNGs, GIFs "
+                             "(an interrupted run resumes here; default: %(default)s)")
+    parser.add_argument("--workers", type=int, default=None,
+                        help="worker processes (default: the config's; 0 = every core)")
+    parser.add_argument("--episodes", type=int, default=None,
+                        help="episodes per matchup per map (overrides the config's episodes/seeds)")
+    parser.add_argument("--gifs", type=int, default=None,
+                        help="GIFs of interesting matchups per map (default: the config's; 0 = none)")
+    parser.add_argument("--backend", choices=("local", "ray"), default="local",
+                        help="local process pool, or a Ray cluster (RAY_ADDRESS, else a local "
+                             "Ray instance; needs the 'ray' extra)")
+    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+    parser.add_argument("--check", action="store_true",
+                        help="validate the config, print the plan and exit without playing")
+
+
+def run(args: argparse.Namespace) -> int:
+    from vistrack.baselines.tournament import config as tconfig
+    from vistrack.baselines.tournament.report import write_report
+    from vistrack.baselines.tournament.runner import run_tournament
+
+    if args.workers is not None and args.workers < 0:
+        raise ValueError(f"--workers must be >= 0, got {args.workers}")
+    if args.episodes is not None and args.episodes < 1:
+        raise ValueError(f"--episodes must be >= 1, got {args.episodes}")
+    cfg = tconfig.load(args.config, episodes=args.episodes, workers=args.workers, gifs=args.gifs)
+    n = sum(len(cfg.matchups(m)) for m in cfg.maps)
+    print(f"tournament {cfg.hash}: {len(cfg.pursuers)} pursuers x {len(cfg.evaders)} evaders, "
+          f"{len(cfg.maps)} maps ({n} matchups) x {len(cfg.seeds)} episodes = {n * len(cfg.seeds)} "
+          f"episodes, {cfg.n_workers()} workers -> {args.out}", file=sys.stderr)
+    if args.check:
+        for m in cfg.maps:
+            print(f"  map {m.label}: {len(cfg.matchups(m))} matchups", file=sys.stderr)
+        return 0
+    summary = run_tournament(cfg, args.out, backend=args.backend, progress=not args.no_progress)
+    if summary.resumed:
+        print(f"resumed: {summary.resumed} episodes were already done, played {summary.played}",
+              file=sys.stderr)
+    rep = write_report(cfg, args.out)
+    print(f"wrote {rep.leaderboard_md}, {rep.leaderboard_csv}, {len(rep.heatmaps)} heatmaps, "
+          f"{len(rep.gifs)} GIFs", file=sys.stderr)
+    print(rep.leaderboard_md.read_text().split("\n## Map", 1)[0].rstrip())
+    return 0

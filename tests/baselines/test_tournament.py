@@ -1,0 +1,176 @@
+"""End-to-end tournaments: a tiny one checked against its episode rows, resume after a kill."""
+
+from __future__ import annotations
+
+import csv
+import math
+import os
+import signal
+import statistics
+import subprocess
+import sys
+import time
+from collections import defaultdict
+
+import pytest
+from scipy import stats as sstats
+
+from vistrack.baselines.tournament import config as tconfig
+from vistrack.baselines.tournament.report import write_report
+from vistrack.baselines.tournament.runner import run_tournament
+from vistrack.baselines.tournament.store import RESULTS, read_rows
+
+TINY = {
+    "episodes": 3, "dt": 0.1, "max_cycles": 50, "workers": 1, "gifs": 1,
+    "policies": {"pursuers": ["corner", "greedy"], "evaders": ["random", "tangent"]},
+    "maps": [{"name": "corner", "wedge_deg": 90}, {"name": "office"}],
+}
+TINY_TOML = """
+episodes = 3
+dt = 0.1
+max_cycles = 50
+workers = 1
+gifs = 0
+[policies]
+pursuers = ["corner", "greedy"]
+evaders = ["random", "tangent"]
+[[maps]]
+name = "corner"
+wedge_deg = 90
+[[maps]]
+name = "office"
+"""
+TOTAL = 2 * 2 * 2 * 3  # maps x pursuers x evaders x episodes
+
+
+def by_key(rows):
+    return {(r["pursuer"], r["evader"], r["map"], r["seed"]): r for r in rows}
+
+
+@pytest.fixture(scope="module")
+def reference(tmp_path_factory):
+    """An uninterrupted run of TINY: (config, out folder, rows by key)."""
+    cfg = tconfig.from_dict(TINY)
+    out = tmp_path_factory.mktemp("reference")
+    summary = run_tournament(cfg, out, progress=False)
+    assert (summary.total, summary.resumed, summary.played) == (TOTAL, 0, TOTAL)
+    rows = read_rows(out / RESULTS)
+    assert len(rows) == TOTAL
+    return cfg, out, by_key(rows)
+
+
+def test_rows_share_starts_and_carry_t_star(reference):
+    cfg, _, rows = reference
+    starts = defaultdict(set)
+    for (p, e, m, seed), r in rows.items():
+        assert r["config_hash"] == cfg.hash
+        assert r["winner"] in ("evader", "pursuer")
+        assert (r["broke_at"] is None) == (r["winner"] == "pursuer")
+        assert math.isclose(r["tracking_time"], r["steps"] * cfg.dt)
+        starts[(m, seed)].add(tuple((a, tuple(v)) for a, v in sorted(r["start"].items())))
+        if m == "office":
+            assert r["t_star"] is None and r["ratio"] is None
+            continue
+        t_star = math.inf if r["t_star"] == "inf" else r["t_star"]
+        cap = min(t_star, cfg.horizon)
+        assert r["ratio"] == pytest.approx(r["tracking_time"] / cap)
+        if p == "corner":  # the optimal pursuer's guarantee, up to two control periods
+            assert r["tracking_time"] >= cap - 2 * cfg.dt - 1e-9, r
+    assert all(len(s) == 1 for s in starts.values()), "every matchup of a map starts alike"
+    assert len({next(iter(s)) for (m, _), s in starts.items() if m == "office"}) == 3
+
+
+def test_leaderboard_matches_rows(reference):
+    cfg, out, rows = reference
+    rep = write_report(cfg, out)
+    groups = defaultdict(list)
+    for r in rows.values():
+        groups[(r["map"], r["pursuer"], r["evader"])].append(r)
+    lines = list(csv.DictReader(open(rep.leaderboard_csv)))
+    assert len(lines) == len(groups) == 8
+    for line in lines:
+        rs = groups[(line["map"], line["pursuer"], line["evader"])]
+        ts = [r["tracking_time"] for r in rs]
+        mean = sum(ts) / len(ts)
+        half = sstats.t.ppf(0.975, len(ts) - 1) * statistics.stdev(ts) / math.sqrt(len(ts))
+        assert int(line["n"]) == 3
+        assert float(line["mean"]) == pytest.approx(mean, rel=1e-5)
+        assert float(line["ci_low"]) == pytest.approx(max(0.0, mean - half), rel=1e-5, abs=1e-6)
+        assert float(line["ci_high"]) == pytest.approx(min(cfg.horizon, mean + half), rel=1e-5, abs=1e-6)
+        assert float(line["escape_rate"]) == pytest.approx(sum(r["winner"] == "evader" for r in rs) / 3)
+        if line["map"] == "corner":
+            ratios = [r["ratio"] for r in rs]
+            assert float(line["mean_ratio"]) == pytest.approx(sum(ratios) / 3, rel=1e-5)
+            assert float(line["min_ratio"]) == pytest.approx(min(ratios), rel=1e-5)
+        else:
+            assert line["mean_ratio"] == line["min_ratio"] == ""
+    md = rep.leaderboard_md.read_text()
+    for m in ("corner", "office"):  # the best pursuer by worst case, straight from the rows
+        worst = {p: min(sum(r["tracking_time"] for r in groups[(m, p, e)]) / 3 for e in ("random", "tangent"))
+                 for p in ("corner", "greedy")}
+        best = max(worst, key=lambda p: (worst[p], p == "corner"))  # ties: the md breaks them by escape rate
+        section = md.split(f"## Map `{m}`")[1].split("Pursuers by worst case:")[1]
+        first = section.split("| 1 | `")[1].split("`")[0]
+        assert worst[first] == pytest.approx(worst[best])
+    assert [p.name for p in rep.heatmaps] == ["heatmap_corner.png", "heatmap_office.png"]
+    assert len(rep.gifs) == 2 and all(0 < g.stat().st_size < 1_000_000 for g in rep.gifs)
+    assert all(g.name in md and p.name in md for g, p in zip(rep.gifs, rep.heatmaps, strict=True))
+
+
+def test_restricted_policy_plays_only_its_maps(tmp_path):
+    raw = {**TINY, "episodes": 1, "policies": {"pursuers": ["greedy", {"name": "corner", "maps": ["corner"]}],
+                                               "evaders": ["random"]}}
+    cfg = tconfig.from_dict(raw)
+    run_tournament(cfg, tmp_path, progress=False)
+    keys = {(r["pursuer"], r["map"]) for r in read_rows(tmp_path / RESULTS)}
+    assert keys == {("greedy", "corner"), ("greedy", "office"), ("corner", "corner")}
+
+
+def test_interrupted_pool_run_resumes_to_the_same_rows(reference, tmp_path):
+    """Two worker processes, interrupted after 5 rows, restarted: exactly the reference rows."""
+    cfg, _, ref = reference
+    cfg2 = tconfig.replace(cfg, workers=2)
+
+    def interrupt(row, seen=[]):  # noqa: B006  (counts rows across calls)
+        seen.append(row)
+        if len(seen) == 5:
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        run_tournament(cfg2, tmp_path, progress=False, on_row=interrupt)
+    assert len(read_rows(tmp_path / RESULTS)) == 5
+    summary = run_tournament(cfg2, tmp_path, progress=False)
+    assert (summary.resumed, summary.played) == (5, TOTAL - 5)
+    rows = read_rows(tmp_path / RESULTS)
+    assert len(rows) == TOTAL and by_key(rows) == ref
+
+
+def test_killed_cli_run_resumes_to_the_same_rows(reference, tmp_path):
+    """SIGKILL a `vistrack tournament` process partway, tear its last line, restart it."""
+    cfg_file = tmp_path / "tiny.toml"
+    cfg_file.write_text(TINY_TOML)
+    out = tmp_path / "out"
+    cmd = [sys.executable, "-m", "vistrack.baselines.cli", "tournament", str(cfg_file), "--out", str(out),
+           "--no-progress"]
+    env = {**os.environ, "SDL_VIDEODRIVER": "dummy", "MPLBACKEND": "Agg"}
+    proc = subprocess.Popen(cmd, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    results = out / RESULTS
+    deadline = time.monotonic() + 60
+    try:
+        while time.monotonic() < deadline and proc.poll() is None:
+            if results.exists() and results.read_bytes().count(b"\n") >= 4:
+                break
+            time.sleep(0.01)
+    finally:
+        proc.send_signal(signal.SIGKILL)
+        proc.wait()
+    done = len(read_rows(results))
+    assert 4 <= done < TOTAL, f"the kill should land partway, got {done} of {TOTAL} rows"
+    with open(results, "a") as f:  # as if killed in the middle of a write
+        f.write('{"config_hash": "' + tconfig.load(cfg_file).hash + '", "pursuer": "gre')
+    proc = subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    assert f"resumed: {done} episodes were already done, played {TOTAL - done}" in proc.stderr
+    rows = read_rows(results)
+    assert len(rows) == TOTAL and by_key(rows) == reference[2]
+    assert results.read_text().count("\n") == TOTAL  # the torn line is gone, no duplicates
