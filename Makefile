@@ -34,6 +34,12 @@ lint: $(STAMP)
 
 bench: $(STAMP)
 	$(BIN)/python scripts/bench_corner.py
+	# env steps/s beside mpe2 simple_tag: mpe2 pulls pygame-ce, which clashes with pygame, so own venv
+	test -f .venv-bench/.installed || ($(PY) -m venv .venv-bench \
+		&& .venv-bench/bin/pip install --quiet -e ".[bench]" \
+		&& .venv-bench/bin/pip install --quiet --force-reinstall --no-deps pygame-ce \
+		&& touch .venv-bench/.installed)
+	.venv-bench/bin/python scripts/bench_env.py
 
 clean:
 	rm -rf $(VENV) runs
