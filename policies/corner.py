@@ -143,6 +143,8 @@ class CornerSolution:
         strategy: one of STRATEGIES.
         heading: (2,) unit vector of the pursuer's initial velocity (zero if hidden or at O).
         switch_time: class 2's switching time T1 between the stages (nan otherwise).
+        exit_time (property): class 2's time of leaving l_t for a straight run (nan if it rides
+            l_t to the end, as in the paper).
         pursuer, evader: the start positions.
     """
 
@@ -168,6 +170,13 @@ class CornerSolution:
             frac = 1.0 if length == 0 else min(self._v_p * max(t, 0.0) / length, 1.0)
             q = p0 + frac * d
         return self._canonical(q)
+
+    @property
+    def exit_time(self) -> float:
+        """Class 2: when the pursuer leaves l_t for its straight exit run (nan: no exit)."""
+        if self._stage2 is not None and self._stage2.exits:
+            return self._stage2.t_x
+        return math.nan
 
     def end_time(self) -> float:
         """Time after which the trajectory is constant (or the tracking time if finite)."""

@@ -4,8 +4,9 @@ Canonical frame of `corner_geometry` (pursuer in U). The optimal class-2 path fo
     stage 1: a straight full-speed run that meets the terminal line l_t with equal angular
              speed at the switching time T1 (a root of `junction_residual`; all roots tried);
     stage 2: ride l_t at full speed, turning inward as fast as matching its angular speed allows;
-    exit:    at the best time t_x of the ride, leave l_t on the straight run that is optimal from
-             there (the upper bound of a straight run from (x, t_x), when it keeps the disc visible).
+    exit:    at the best time t_x of the ride, leave l_t on the straight run tangent to the ride
+             (velocity continuous, as optimal control with a first-order state constraint has it),
+             and keep running straight until the disc is lost or S* is reached.
 The exit is where this module departs from the paper, which rides l_t until the angular speeds
 part. Leaving l_t is allowed (the paper's Proposition 1 only shows the pursuer cannot *arrive*
 on l_t faster than it turns), and a later straight run can outlast the ride: the ride spends
@@ -28,7 +29,7 @@ from scipy.optimize import brentq, minimize_scalar
 from vistrack.policies import corner_geometry as geo
 
 SLACK_TOL = 1e-9  # rad: visibility slack accepted as zero (roundoff at the touching points)
-_EXIT_SAMPLES = 160
+_EXIT_SAMPLES = 64
 _GOLDEN_ITERS = 30
 
 
@@ -62,30 +63,6 @@ class Game:
                               options={"xatol": 1e-12 * max(t1, 1.0)})
         return min(float(values[i]), float(res.fun))
 
-    def continuation(self, x: np.ndarray, t_x: float) -> tuple[float, np.ndarray, float]:
-        """Upper bound on tracking from x at time t_x over all paths, and the straight run to it.
-
-        Returns (bound, target, arrival time). The bound is the first time the pursuer's disc of
-        radius v_p (t - t_x) around x misses the cone {psi >= c(t)}; inf when S* can be reached.
-        """
-
-        def gap(t: float) -> float:
-            return self.v_p * (t - t_x) - float(geo.cone_distance(x, np.float64(self.sweep(t)))[0])
-
-        ts = np.linspace(t_x, self.t_c * (1 - 1e-12), 257)[1:]
-        values = np.array([gap(t) for t in ts])
-        neg = np.nonzero(values < 0)[0]
-        if len(neg):
-            i = int(neg[0])
-            lo = ts[i - 1] if i > 0 else t_x
-            t_catch = brentq(gap, lo, ts[i], xtol=1e-14) if gap(lo) > 0 else lo
-            return t_catch, geo.cone_distance(x, np.float64(self.sweep(t_catch)))[1], t_catch
-        d_star, q = geo.cone_distance(x, np.float64(math.pi - self.wedge))
-        if float(d_star) <= self.v_p * (self.t_c - t_x):
-            return math.inf, q, t_x + float(d_star) / self.v_p
-        return self.t_e, q, self.t_e * (1 - 1e-12)
-
-
     def survival_along(self, x: np.ndarray, t_x: float, direction: np.ndarray) -> float:
         """Tracking time of a straight full-speed run from x at t_x along `direction` (never stopping)."""
         far = x + direction * self.v_p * (self.t_e - t_x + 1.0)
@@ -109,15 +86,21 @@ class Game:
 
 
 def junction_roots(alpha_p: float, lam: float, alpha_end: float) -> list[float]:
-    """All roots of the stage-1 equation in (alpha_p, alpha_end), largest first."""
+    """All roots of the stage-1 equation in [alpha_p, alpha_end), largest first.
+
+    alpha_p = 0 (pursuer, O and evader collinear: the pursuer starts on l_t) is itself a root,
+    with the junction at the pursuer's start (T1 = 0), when the pursuer can match l_t's initial
+    angular speed (lam >= 1, i.e. v_p / R_p >= v_e / R_e).
+    """
     lo, hi = alpha_p + 1e-12, alpha_end - 1e-12
+    start = [alpha_p] if alpha_p <= SLACK_TOL and lam >= 1.0 else []
     if hi <= lo:
-        return []
+        return start
     grid = np.linspace(lo, hi, 2001)
     g = geo.junction_residual(grid, alpha_p, lam)
     roots = [brentq(lambda a: float(geo.junction_residual(a, alpha_p, lam)), grid[i], grid[i + 1], xtol=1e-14)
              for i in np.nonzero(np.signbit(g[:-1]) != np.signbit(g[1:]))[0]]
-    return sorted(roots, reverse=True)
+    return sorted(roots + start, reverse=True)
 
 
 def ride(game: Game, t1: float, rho: float) -> tuple[float, bool, Callable[[float], np.ndarray]]:
@@ -173,6 +156,7 @@ class Class2Path:
                  exit_target: np.ndarray | None, v_p: float) -> None:
         self.t1, self.t_x, self._ride, self.v_p = t1, t_x, ride_pos, v_p
         self._x = ride_pos(t_x)
+        self.exits = exit_target is not None
         self._target = self._x if exit_target is None else np.asarray(exit_target)
         self.t_end = t_x + float(np.hypot(*(self._target - self._x))) / v_p
 
@@ -189,22 +173,14 @@ def best_exit(game: Game, t1: float, t_end: float,
               position: Callable[[float], np.ndarray]) -> tuple[float, float, np.ndarray | None]:
     """Best exit from the ride on [t1, t_end]: (tracking time, exit time, exit target or None)."""
 
-    velocity = getattr(position, "velocity", None)
+    velocity = getattr(position, "velocity")
 
     def value(t_x: float) -> tuple[float, np.ndarray | None]:
-        """Best of two straight exits at t_x: the bound-attaining run and the tangent run."""
-        x = position(t_x)
-        bound, target, arrival = game.continuation(x, t_x)
-        best: tuple[float, np.ndarray | None] = (-math.inf, None)
-        if game.min_slack(x, target, t_x, arrival) >= -SLACK_TOL:
-            best = (bound, target)
-        if velocity is not None and bound > best[0]:
-            v = velocity(t_x)
-            t_tan = game.survival_along(x, t_x, v)
-            if t_tan > best[0]:
-                horizon = t_tan if math.isfinite(t_tan) else game.t_c
-                best = (t_tan, x + v * game.v_p * max(horizon - t_x, 0.0))
-        return best
+        """Tracking time of the straight tangent run leaving the ride at t_x, and where it stops."""
+        x, v = position(t_x), velocity(t_x)
+        t_tan = game.survival_along(x, t_x, v)
+        horizon = t_tan if math.isfinite(t_tan) else game.t_c
+        return t_tan, x + v * game.v_p * max(horizon - t_x, 0.0)
 
     best = (t_end, t_end, None)
     ts = np.linspace(t1, t_end, _EXIT_SAMPLES)

@@ -106,7 +106,9 @@ def junction_residual(alpha: np.ndarray, alpha_p: np.ndarray, lam: np.ndarray) -
 def junction_point(r_p: np.ndarray, psi_p: np.ndarray, alpha: np.ndarray, alpha_p: np.ndarray) -> np.ndarray:
     """The meeting point A of stage 1 (see `junction_residual`)."""
     delta = alpha - alpha_p
-    rho = r_p * np.sin(delta) / np.tan(alpha)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        # delta = 0 (collinear start, see corner_class2.junction_roots): the junction is p0 itself.
+        rho = np.where(delta > 1e-12, r_p * np.sin(delta) / np.tan(alpha), r_p)
     return rho[..., None] * unit(psi_p + delta)
 
 

@@ -237,6 +237,10 @@ def _class2(p0, rp, pp, re, pe, ap, k, alpha_end, v_p, v_e, wedge_angle):
         a, ga = np.where(same, mid, a), np.where(same, gm, ga)
         b = np.where(same, b, mid)
     alpha1 = 0.5 * (a + b)
+    # Collinear start (alpha_p = 0): the pursuer is already on l_t; its start is a junction (T1 = 0)
+    # when it can match l_t's initial angular speed (see corner_class2.junction_roots).
+    on_line = np.nonzero((ap <= SLACK_TOL) & (lam >= 1.0))[0]
+    row, alpha1 = np.concatenate([row, on_line]), np.concatenate([alpha1, ap[on_line]])
     t_e = re[row] / v_e
     t1 = t_e * np.sin(alpha1)
     a_pt = geo.junction_point(rp[row], pp[row], alpha1, ap[row])

@@ -83,6 +83,19 @@ def test_simple_cases():
     assert s.time == math.inf and s.strategy == "to_star"
 
 
+def test_collinear_start_is_continuous():
+    # Pursuer, O and evader exactly collinear: the pursuer starts on l_t (T1 = 0). T* is the limit
+    # of the visible side, not an error.
+    p = np.array([-2.9899497487437183] * 2)
+    exact = solve(p, (1.5, 1.5), wedge_angle=RIGHT, v_e=0.5)
+    near = solve(p + [0.0, 1e-7], (1.5, 1.5), wedge_angle=RIGHT, v_e=0.5)
+    assert exact.strategy == near.strategy == "class2"
+    assert exact.switch_time == 0.0
+    assert exact.time == pytest.approx(near.time, rel=1e-4)
+    grid = solve_grid(p, np.array([1.5, 1.5]), wedge_angle=RIGHT, v_e=0.5)
+    assert grid.time[0] == pytest.approx(exact.time, rel=1e-5)
+
+
 def test_race_lost_time_is_evader_time_to_corner():
     # Pursuer far out on the +x edge side, evader below it in angle: c(t) never binds; S* is
     # at distance 10 sin(pi/2 - 0.05) ~ 10 but the evader reaches the corner after 1 s.
@@ -135,7 +148,9 @@ def test_grid_agrees_with_solve_cell_by_cell(seed):
         s = solve(pursuers[i], evaders[i], wedge_angle=theta, v_e=v_e)
         assert grid.strategy[i] == s.strategy, i
         if math.isfinite(s.time):
-            assert grid.time[i] == pytest.approx(s.time, rel=1e-6, abs=1e-9)
+            # class 2's exit search differs (golden section vs a 3-round zoom): agree to 1e-5
+            rel = 1e-5 if s.strategy == "class2" else 1e-9
+            assert grid.time[i] == pytest.approx(s.time, rel=rel, abs=1e-9)
         else:
             assert grid.time[i] == math.inf
         np.testing.assert_allclose(grid.heading[i], s.heading, atol=1e-6)
