@@ -41,6 +41,13 @@ class TrackingMap:
     params: dict[str, Any] = field(default_factory=dict)
 
     @cached_property
+    def pieces(self) -> tuple[tuple[np.ndarray, ...], ...]:
+        """Each obstacle split into convex counter-clockwise pieces (for pymunk; built once)."""
+        from vistrack.envs.maps import convex_pieces
+
+        return tuple(tuple(convex_pieces(p)) for p in self.obstacles)
+
+    @cached_property
     def occluders(self) -> Occluders:
         """The obstacles prepared for `vistrack.envs.visibility` sight tests (built once)."""
         from vistrack.envs.visibility import Occluders

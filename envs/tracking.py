@@ -68,7 +68,8 @@ at the end "winner" ("evader" or "pursuer"), and on termination "broke_at": the 
 position when LOS broke.
 
 ## reset
-`reset(seed=None, options=None)`: a new pymunk world every episode. Starts are uniformly random
+`reset(seed=None, options=None)`: clears the world (positions, velocities, time; the pymunk
+space holds only the static map, so nothing of an episode survives it). Starts are uniformly random
 free positions (map spawn boxes if given) with every pursuer seeing the evader, drawn from the
 env's RNG (`np_random`, reseeded by `seed`). `options={"pursuer": (x, y), "evader": (x, y)}`
 places agents exactly ("pursuer" means "pursuer_0"; agent ids work too; other keys are ignored,
@@ -88,6 +89,7 @@ map ("corner"), v_p (1.0 m/s), v_e (0.8 m/s), dt (0.05 s), max_cycles (600 steps
 
 from __future__ import annotations
 
+import math
 from collections import deque
 from collections.abc import Mapping
 from typing import Any
@@ -128,6 +130,7 @@ class TrackingEnv(ParallelEnv):
         a_count = n + 1
         self._n = n
         self._max_speeds = np.array([cfg.v_p] * n + [cfg.v_e], dtype=np.float64)
+        self._speed_list = [float(v) for v in self._max_speeds]
         self._world = World(self.map, cfg.radius, self._max_speeds, cfg.dt)
         x0, y0, x1, y1 = self._world.box
         self._centre = np.array([(x0 + x1) / 2, (y0 + y1) / 2])
@@ -139,16 +142,21 @@ class TrackingEnv(ParallelEnv):
             box = np.array([[x0, y0], [x1, y0], [x1, y1], [x0, y1]])
             edges_p.append(box)
             edges_q.append(np.roll(box, -1, axis=0))
+        inv = 1.0 / self._scale
+        self._inv_scale = inv
+        self._centre_n = self._centre * (2.0 * inv)
+        self._inv_speed = (1.0 / self._max_speeds)[:, None]
+        # the scan runs in map-size units, so it returns the observation values directly
         self._rays = RayCaster(ray_directions(cfg.n_rays),
-                               np.concatenate(edges_p) if edges_p else np.zeros((0, 2)),
-                               np.concatenate(edges_q) if edges_q else np.zeros((0, 2)),
-                               self._scale) if cfg.n_rays else None
+                               np.concatenate(edges_p) * inv if edges_p else np.zeros((0, 2)),
+                               np.concatenate(edges_q) * inv if edges_q else np.zeros((0, 2)),
+                               1.0) if cfg.n_rays else None
         corners = [p[convex_vertex_mask(p)] for p in self.map.obstacles]
         allc = np.concatenate(corners) if corners else np.zeros((0, 2))
         if self.map.bounds is not None and len(allc):
             inside = ((allc[:, 0] > x0) & (allc[:, 0] < x1) & (allc[:, 1] > y0) & (allc[:, 1] < y1))
             allc = allc[inside]
-        self._corners = allc
+        self._corners_n = allc * inv
         self._corner_cols = np.minimum(np.arange(cfg.n_corners), max(len(allc) - 1, 0))
         # the other agents of each agent, in observation order
         ev = n
@@ -202,8 +210,7 @@ class TrackingEnv(ParallelEnv):
               ) -> tuple[dict[str, np.ndarray], dict[str, dict[str, Any]]]:
         if seed is not None:
             self.np_random, self._np_random_seed = seeding.np_random(seed)
-        cfg = self.config
-        self._world = World(self.map, cfg.radius, self._max_speeds, cfg.dt)
+        self._world.clear()  # the pymunk space holds only static shapes: reused, see World
         self._place(self._parse_options(options))
         self.agents = list(self.possible_agents)
         self._step = 0
@@ -347,34 +354,32 @@ class TrackingEnv(ParallelEnv):
                 return
         raise RuntimeError(f"map {self.map.name!r}: no mutually visible start found for {placed}")
 
-    def _commands(self, actions: Mapping[str, Any]) -> np.ndarray:
+    def _commands(self, actions: Mapping[str, Any]) -> list[tuple[float, float]]:
+        """Validated actions -> velocity commands in m/s (plain floats: A is small)."""
         agents = self.agents
         if not isinstance(actions, Mapping):
             raise ValueError(f"actions must be a dict agent -> action, got {type(actions).__name__}")
-        cmd = np.empty((len(agents), 2), dtype=np.float64)
+        if len(actions) != len(agents) or not all(a in actions for a in agents):
+            missing = [a for a in agents if a not in actions]
+            if missing:
+                raise ValueError(f"no action for {missing[0]}; step() needs one for each of {agents}")
+            raise ValueError(f"actions for unknown or finished agents {sorted(set(actions) - set(agents))}")
+        cmd = []
         for i, a in enumerate(agents):
-            if a not in actions:
-                raise ValueError(f"no action for {a}; step() needs one for each of {agents}")
             x = actions[a]
-            if type(x) is np.ndarray and x.shape == (2,) and x.dtype.kind == "f":
-                cmd[i] = x  # the common case, without a conversion
-                continue
-            try:
-                x = np.asarray(x, dtype=np.float64)
-            except (TypeError, ValueError):
-                raise ValueError(f"action for {a} must be 2 numbers, got {actions[a]!r}") from None
-            if x.shape != (2,):
-                raise ValueError(f"action for {a} must have shape (2,), got shape {x.shape}")
-            cmd[i] = x
-        if len(actions) != len(agents):
-            extra = sorted(set(actions) - set(agents))
-            raise ValueError(f"actions for unknown or finished agents {extra}")
-        if not np.isfinite(cmd).all():
-            bad = agents[int(np.flatnonzero(~np.isfinite(cmd).all(axis=1))[0])]
-            raise ValueError(f"action for {bad} is not finite: {actions[bad]!r}")
-        norm = np.sqrt(cmd[:, 0] * cmd[:, 0] + cmd[:, 1] * cmd[:, 1])
-        factor = self._max_speeds / np.maximum(norm, 1.0)
-        cmd *= factor[:, None]
+            if not (type(x) is np.ndarray and x.shape == (2,) and x.dtype.kind == "f"):
+                try:
+                    x = np.asarray(x, dtype=np.float64)
+                except (TypeError, ValueError):
+                    raise ValueError(f"action for {a} must be 2 numbers, got {actions[a]!r}") from None
+                if x.shape != (2,):
+                    raise ValueError(f"action for {a} must have shape (2,), got shape {x.shape}")
+            ax, ay = float(x[0]), float(x[1])
+            norm = math.hypot(ax, ay)
+            if not math.isfinite(norm):
+                raise ValueError(f"action for {a} is not finite: {actions[a]!r}")
+            k = self._speed_list[i] / (norm if norm > 1.0 else 1.0)  # clip to the unit disc
+            cmd.append((ax * k, ay * k))
         return cmd
 
     def _los_matrix(self) -> np.ndarray:
@@ -401,27 +406,26 @@ class TrackingEnv(ParallelEnv):
 
     def _observe(self) -> dict[str, np.ndarray]:
         w = self._world
-        pos, vel = w.positions, w.velocities
-        inv = 1.0 / self._scale
+        pos = w.positions
         a_count = self._n + 1
+        pn = pos * self._inv_scale                           # positions in map-size units
         obs = np.empty((a_count, len(self._low)), dtype=np.float64)
-        obs[:, 0:2] = (pos - self._centre) * (2.0 * inv)
-        own_vel = vel / self._max_speeds[:, None]
+        obs[:, 0:2] = pn * 2.0 - self._centre_n
+        own_vel = w.velocities * self._inv_speed
         obs[:, 2:4] = own_vel
         obs[:, 4] = self._step / self.config.max_cycles
         others = self._others
         blk = obs[:, self._o_other:self._o_rays].reshape(a_count, a_count - 1, 5)
-        blk[:, :, 0:2] = (pos[others] - pos[:, None, :]) * inv
+        blk[:, :, 0:2] = pn[others] - pn[:, None, :]
         blk[:, :, 2:4] = own_vel[others]
         blk[:, :, 4] = self._vis[self._rows, others]
         if self._rays is not None:
-            obs[:, self._o_rays:self._o_corners] = self._rays(pos) * inv
+            obs[:, self._o_rays:self._o_corners] = self._rays(pn)
         if len(self._corner_cols):
-            c = self._corners
-            if len(c):
-                d2 = (c[:, 0] - pos[:, :1]) ** 2 + (c[:, 1] - pos[:, 1:]) ** 2
-                near = c[np.argsort(d2, axis=1)[:, self._corner_cols]]      # (A, k, 2)
-                obs[:, self._o_corners:] = ((near - pos[:, None, :]) * inv).reshape(a_count, -1)
+            if len(self._corners_n):
+                rel = self._corners_n[None, :, :] - pn[:, None, :]          # (A, C, 2)
+                order = np.argsort(np.einsum("acx,acx->ac", rel, rel), axis=1)[:, self._corner_cols]
+                obs[:, self._o_corners:] = rel[self._rows, order].reshape(a_count, -1)
             else:
                 obs[:, self._o_corners:] = 0.0
         out = np.empty(obs.shape, dtype=np.float32)

@@ -256,10 +256,12 @@ def ray_directions(n_rays: int) -> np.ndarray:
 class RayCaster:
     """Range scans from any origins along fixed directions against fixed segments.
 
-    Everything that depends only on the directions and segments is precomputed, so a scan of
-    A origins x R rays x E segments costs a few numpy operations on (A, R, E) arrays. A ray
-    within 1e-6 rad of parallel to a segment ignores it: segments come from closed polygons
-    and boxes, so such a ray still meets the neighbouring segment at the shared end point.
+    For ray o + t d and segment p + u e, both t and u are affine in the origin o:
+    t = (cross(p, e) - cross(o, e)) / den and u = (cross(p, d) - cross(o, d)) / den with
+    den = cross(d, e). The coefficients of every (ray, segment) pair are precomputed, so a scan of
+    A origins is one (2 E R, 2) @ (2, A) product plus a few masks. A ray within 1e-6 rad of
+    parallel to a segment ignores it: segments come from closed polygons and boxes, so such a
+    ray still meets the neighbouring segment at the shared end point.
 
     Args:
         directions: (R, 2) unit directions.
@@ -273,32 +275,35 @@ class RayCaster:
         q = np.asarray(q, dtype=np.float64).reshape(-1, 2)
         ex, ey = q[:, 0] - p[:, 0], q[:, 1] - p[:, 1]
         dx, dy = d[:, 0, None], d[:, 1, None]
-        den = dx * ey - dy * ex                                 # (R, E): cross(d, e)
+        den = dx * ey - dy * ex                                  # (R, E): cross(d, e)
         ok = np.abs(den) > 1e-6 * np.hypot(ex, ey)
-        inv = np.full(den.shape, np.nan)                         # NaN compares False: no hit
+        inv = np.zeros(den.shape)
         np.divide(1.0, den, out=inv, where=ok)
-        self._inv = inv
-        # ray o + t d meets edge p + u e at t = (cross(p, e) - cross(o, e)) / den,
-        # u = (cross(p, d) - cross(o, d)) / den
-        self._k = (p[:, 0] * dy - p[:, 1] * dx) * inv            # (R, E)
-        self._c = p[:, 0] * ey - p[:, 1] * ex                    # (E,)
-        self._ex, self._ey = ex, ey
-        self._dx, self._dy = d[:, 0], d[:, 1]
+        t0 = np.where(ok, (p[:, 0] * ey - p[:, 1] * ex) * inv, np.inf)  # parallel: never the nearest
+        u0 = np.where(ok, (p[:, 0] * dy - p[:, 1] * dx) * inv, 0.5)
+        # rows ordered (t or u, segment, ray) so that the nearest hit is a first-axis reduction
+        ex_b, ey_b = np.broadcast_to(ex, den.shape), np.broadcast_to(ey, den.shape)
+        dx_b, dy_b = np.broadcast_to(dx, den.shape), np.broadcast_to(dy, den.shape)
+        t_rows = np.stack([t0, -ey_b * inv, ex_b * inv], axis=-1).transpose(1, 0, 2)   # (E, R, 3)
+        u_rows = np.stack([u0, -dy_b * inv, dx_b * inv], axis=-1).transpose(1, 0, 2)
+        coef = np.concatenate([t_rows, u_rows]).reshape(-1, 3)
+        self._lin = np.ascontiguousarray(coef[:, 1:])              # (2 E R, 2)
+        self._const = np.ascontiguousarray(coef[:, :1])            # (2 E R, 1)
         self.max_range = float(max_range)
         self.n_rays = len(d)
         self.n_segments = len(p)
 
     def __call__(self, origins: np.ndarray) -> np.ndarray:
         """(A, R) distance from each origin (A, 2) along each direction to the first segment."""
-        o = np.asarray(origins, dtype=np.float64)
-        if self.n_segments == 0:
-            return np.full((len(o), self.n_rays), self.max_range)
-        ox, oy = o[:, 0, None], o[:, 1, None]
-        t = (self._c - (ox * self._ey - oy * self._ex))[:, None, :] * self._inv
-        u = self._k - (ox * self._dy - oy * self._dx)[:, :, None] * self._inv
-        miss = ~((t >= 0.0) & (u >= 0.0) & (u <= 1.0))
-        np.putmask(t, miss, self.max_range)
-        return t.min(axis=2)
+        o = np.asarray(origins, dtype=np.float64).reshape(-1, 2)
+        a_count, re = len(o), self.n_rays * self.n_segments
+        if re == 0:
+            return np.full((a_count, self.n_rays), self.max_range)
+        tu = self._lin @ o.T + self._const                        # (2 E R, A)
+        t, u = tu[:re], tu[re:]
+        np.putmask(t, (t < 0.0) | (u < 0.0) | (u > 1.0), np.inf)
+        nearest = t.reshape(self.n_segments, self.n_rays * a_count).min(axis=0)
+        return np.minimum(nearest.reshape(self.n_rays, a_count).T, self.max_range)
 
 
 def cast_rays(origins: np.ndarray, directions: np.ndarray, p: np.ndarray, q: np.ndarray,

@@ -11,8 +11,12 @@ swept-circle "collide and slide" on pymunk queries: sweep the disc along the dis
 contact, drop the displacement's component into the contact normal and sweep the rest, at most
 `MAX_SLIDES` times. Every accepted position is checked with a point query (clearance >= radius)
 and the bounds; a position that fails is never taken, so the invariant holds whatever the speed,
-wall thickness or corner sharpness. The space is rebuilt from the map at every reset and after
-unpickling (pymunk copies do not replay exactly), which keeps episodes bit-reproducible.
+wall thickness or corner sharpness.
+
+Reproducibility: the pymunk space holds only static shapes and is only queried, never stepped,
+so no episode state lives in it (pymunk copies of a stepped space do not replay exactly; nothing
+here depends on that). Agent state is plain float64 arrays. The space is built from the map once
+per env and rebuilt after unpickling.
 """
 
 from __future__ import annotations
@@ -21,7 +25,7 @@ from typing import Any
 
 import numpy as np
 import pymunk
-from vistrack.envs.maps import convex_pieces, view_box
+from vistrack.envs.maps import view_box
 from vistrack.envs.state import TrackingMap
 
 OBSTACLE = 0b01  # pymunk collision categories
@@ -60,8 +64,8 @@ class World:
     def _build(self) -> None:
         space = pymunk.Space()
         static = space.static_body
-        for poly in self.map.obstacles:
-            for piece in convex_pieces(poly):
+        for pieces in self.map.pieces:
+            for piece in pieces:
                 shape = pymunk.Poly(static, [tuple(v) for v in piece])
                 shape.filter = pymunk.ShapeFilter(categories=OBSTACLE)
                 space.add(shape)
@@ -82,6 +86,11 @@ class World:
     def __setstate__(self, state: dict[str, Any]) -> None:
         self.__dict__.update(state)
         self._build()
+
+    def clear(self) -> None:
+        """Forget the agents' state (positions and velocities to zero) for a new episode."""
+        self.positions[:] = 0.0
+        self.velocities[:] = 0.0
 
     # ------------------------------------------------------------ queries
 
@@ -109,16 +118,15 @@ class World:
 
     # ------------------------------------------------------------ motion
 
-    def move(self, velocity: np.ndarray) -> None:
+    def move(self, velocity: Any) -> None:
         """Advance every agent by one period with commanded velocities (A, 2) in m/s."""
-        for i in range(len(self.positions)):
-            vx, vy = velocity[i]
-            x0, y0 = self.positions[i]
-            x, y = self._slide(x0, y0, vx * self.dt, vy * self.dt)
-            self.positions[i, 0] = x
-            self.positions[i, 1] = y
-            self.velocities[i, 0] = (x - x0) / self.dt
-            self.velocities[i, 1] = (y - y0) / self.dt
+        dt = self.dt
+        pos, vel = self.positions, self.velocities
+        for i, (vx, vy) in enumerate(velocity):
+            x0, y0 = float(pos[i, 0]), float(pos[i, 1])
+            x, y = self._slide(x0, y0, float(vx) * dt, float(vy) * dt)
+            pos[i] = (x, y)
+            vel[i] = ((x - x0) / dt, (y - y0) / dt)
 
     def _slide(self, x: float, y: float, dx: float, dy: float) -> tuple[float, float]:
         space = self._space

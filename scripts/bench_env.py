@@ -18,29 +18,32 @@ from typing import Any
 import numpy as np
 
 
-def steps_per_second(make: Callable[[], Any], steps: int, seed: int = 0, repeats: int = 3) -> float:
-    """Best of `repeats` timed runs of `steps` parallel-env steps with pre-sampled actions."""
-    env = make()
-    env.reset(seed=seed)
-    rng = np.random.default_rng(seed)
-    agents = list(env.possible_agents)
-    pool = [{a: rng.uniform(-1.0, 1.0, size=env.action_space(a).shape).astype(np.float32)
-             for a in agents} for _ in range(1024)]
-    if getattr(env.action_space(agents[0]), "low", None) is not None:
-        low = {a: env.action_space(a).low for a in agents}
-        high = {a: env.action_space(a).high for a in agents}
-        pool = [{a: np.clip(act[a], low[a], high[a]) for a in agents} for act in pool]
-    best = 0.0
-    for _ in range(repeats):
-        env.reset(seed=seed)
-        start = time.perf_counter()
+class Runner:
+    """One env with a pool of pre-sampled actions; `run(steps)` times a stretch of steps."""
+
+    def __init__(self, make: Callable[[], Any], seed: int = 0) -> None:
+        self.env = make()
+        self.env.reset(seed=seed)
+        rng = np.random.default_rng(seed)
+        agents = list(self.env.possible_agents)
+        spaces = {a: self.env.action_space(a) for a in agents}
+        self.pool = [{a: np.clip(rng.uniform(-1.0, 1.0, size=spaces[a].shape), spaces[a].low,
+                                 spaces[a].high).astype(np.float32) for a in agents}
+                     for _ in range(1024)]
+        self.best_wall = 0.0
+        self.best_cpu = 0.0
+
+    def run(self, steps: int) -> None:
+        env, pool = self.env, self.pool
+        env.reset()
+        wall, cpu = time.perf_counter(), time.process_time()
         for k in range(steps):
             env.step(pool[k & 1023])
             if not env.agents:
                 env.reset()
-        best = max(best, steps / (time.perf_counter() - start))
-    env.close()
-    return best
+        wall, cpu = time.perf_counter() - wall, time.process_time() - cpu
+        self.best_wall = max(self.best_wall, steps / wall)
+        self.best_cpu = max(self.best_cpu, steps / max(cpu, 1e-9))
 
 
 def main() -> None:
@@ -51,32 +54,34 @@ def main() -> None:
 
     from vistrack.envs.tracking import TrackingEnv
 
-    rows: list[tuple[str, float]] = []
+    runners: dict[str, Runner] = {}
     for name in ("corner", "pillars"):
-        rate = steps_per_second(lambda name=name: TrackingEnv(map=name, max_cycles=10**9), args.steps,
-                                repeats=args.repeats)
-        rows.append((f"vistrack tracking_v0 map={name}", rate))
+        runners[f"vistrack tracking_v0 map={name}"] = Runner(
+            lambda name=name: TrackingEnv(map=name, max_cycles=10**9))
+    mpe_label = None
     try:
         import mpe2
     except ImportError:
-        mpe = None
         print("mpe2 not installed (pip install -e '.[bench]' in a separate venv: see `make bench`)")
     else:
-        mod = getattr(mpe2, "simple_tag_v3", None)
-        if mod is None:
-            import importlib
+        import importlib
 
-            mod = importlib.import_module(next(f"mpe2.simple_tag_v{v}" for v in (4, 3)
-                                               if importlib.util.find_spec(f"mpe2.simple_tag_v{v}")))
-        label = f"mpe2 {mod.__name__.rsplit('.', 1)[1]} continuous (default 1 good, 3 adversaries)"
-        mpe = steps_per_second(lambda: mod.parallel_env(continuous_actions=True, max_cycles=10**9),
-                               args.steps, repeats=args.repeats)
-        rows.append((label, mpe))
-    width = max(len(r[0]) for r in rows)
-    print(f"{'env':<{width}}  steps/s  vs mpe2")
-    for label, rate in rows:
-        ratio = f"{rate / mpe:6.1f}x" if mpe else "     -"
-        print(f"{label:<{width}}  {rate:7.0f}  {ratio}")
+        mod = getattr(mpe2, "simple_tag_v3", None)
+        if mod is None:  # mpe2 >= 1.2 ships simple_tag as v4
+            mod = importlib.import_module("mpe2.simple_tag_v4")
+        mpe_label = f"mpe2 {mod.__name__.rsplit('.', 1)[1]} continuous (1 good, 3 adversaries)"
+        runners[mpe_label] = Runner(lambda: mod.parallel_env(continuous_actions=True, max_cycles=10**9))
+    for _ in range(args.repeats):  # interleaved rounds: every env sees the same machine load
+        for runner in runners.values():
+            runner.run(args.steps)
+    ref = runners[mpe_label] if mpe_label else None
+    width = max(len(k) for k in runners)
+    print(f"{'env (best of ' + str(args.repeats) + ' rounds)':<{width}}  steps/s  vs mpe2  "
+          "steps/cpu-s  vs mpe2")
+    for label, r in runners.items():
+        rw = f"{r.best_wall / ref.best_wall:6.1f}x" if ref else "      -"
+        rc = f"{r.best_cpu / ref.best_cpu:6.1f}x" if ref else "      -"
+        print(f"{label:<{width}}  {r.best_wall:7.0f}  {rw}  {r.best_cpu:11.0f}  {rc}")
 
 
 if __name__ == "__main__":
