@@ -3,7 +3,7 @@
 Same frame, same cases and same answers as `vistrack.policies.corner.solve` (see its module
 docstring), computed with array arithmetic instead of scalar scipy calls:
 
-* visibility along straight runs: 64 samples per run, then a golden-section refinement of
+* visibility along straight runs: 32 samples per run, then a golden-section refinement of
   the smallest one (scalar `solve` uses 513 samples and scipy's bounded minimiser);
 * the stage-1 (switching time) equation: sign changes on a 384-point bracket grid, refined by
   bisection, every root kept (scalar: a 2001-point grid and Brent's method);
@@ -26,8 +26,8 @@ from vistrack.policies import corner_grid_ride as ride_grid
 from vistrack.policies.corner import SLACK_TOL, STRATEGIES, validate_parameters
 
 STAR, TO_STAR, CLASS1, CLASS2, HIDDEN, OBSTACLE = range(6)
-_SAMPLES = 64
-_GOLDEN_ITERS = 32
+_SAMPLES = 32
+_GOLDEN_ITERS = 28
 _ROOT_GRID = 384
 _BISECT_ITERS = 52
 
