@@ -23,7 +23,7 @@ A velocity command: the action is clipped to the unit disc and scaled by the age
 ValueError naming the agent. Agents pass through each other and slide along obstacles and the
 bounds; they never overlap an obstacle (see `vistrack.envs.world`).
 
-## Observations (per agent, every entry clipped to the Box bounds)
+## Observations (per agent; on open maps, without bounds, clipped to the Box)
 With `L` = the map size (larger side of the bounds) and `c` = the bounds' centre:
 
 | Index             | Meaning                                                          | Range   |
@@ -428,6 +428,9 @@ class TrackingEnv(ParallelEnv):
                 obs[:, self._o_corners:] = rel[self._rows, order].reshape(a_count, -1)
             else:
                 obs[:, self._o_corners:] = 0.0
-        out = np.empty(obs.shape, dtype=np.float32)
-        np.clip(obs, self._low, self._high, out=out, casting="unsafe")
+        if self.map.bounds is None:  # agents may leave the view box of an open map
+            np.clip(obs, self._low, self._high, out=obs)
+        # with bounds every entry is in its range by construction (float64 roundoff is far below
+        # float32 resolution, so the cast cannot leave the Box)
+        out = obs.astype(np.float32)
         return {a: out[i] for i, a in enumerate(self.agents)}

@@ -218,3 +218,30 @@ def test_random_map_seed_and_wedge_kwargs():
     assert a.map.name == "random-3" and b.map.name == "random-4"
     c = TrackingEnv(map="corner", wedge_angle=1.0)
     assert c.map.params["wedge_angle"] == 1.0
+
+
+@pytest.mark.parametrize("map_name", ["corner", "pillars", "office", "random"])
+def test_observations_stay_in_their_box(map_name):
+    """Full-speed random play, pressing into walls: every observation and state in its space."""
+    env = TrackingEnv(map=map_name, n_pursuers=2, v_p=3.0, v_e=3.0, max_cycles=150)
+    rng = np.random.default_rng(0)
+    for seed in range(3):
+        obs, _ = env.reset(seed=seed)
+        while env.agents:
+            assert all(env.observation_space(a).contains(o) for a, o in obs.items())
+            assert env.state_space.contains(env.state())
+            acts = {a: (rng.normal(size=2) * 3).astype(np.float32) for a in env.agents}
+            obs, *_ = env.step(acts)
+        assert all(env.observation_space(a).contains(o) for a, o in obs.items())
+
+
+def test_open_map_observations_are_clipped():
+    from vistrack.envs.maps import validate_map
+
+    open_map = validate_map("open", [[(0.0, 0.0), (1.0, 0.0), (1.0, 1.0)]], None)
+    env = TrackingEnv(map=open_map, v_p=50.0, v_e=50.0, max_cycles=40)
+    obs, _ = env.reset(seed=0)
+    while env.agents:
+        obs, *_ = env.step({"pursuer_0": np.array([1.0, 0.0]), "evader_0": np.array([1.0, 0.01])})
+    assert obs["pursuer_0"][0] == 1.0  # far beyond the view box: clipped
+    assert env.observation_space("pursuer_0").contains(obs["pursuer_0"])
