@@ -81,7 +81,7 @@ class Renderer:
         ev = self._px(*positions[n_pursuers])
         for i in range(n_pursuers):
             pg.draw.line(canvas, SEEN if seen[i] else BROKEN, self._px(*positions[i]), ev, 2)
-        r_px = max(3, round(radius * self._s))
+        r_px = max(5, round(radius * self._s))  # px: visible even when the disc is tiny
         for i, colour in enumerate(colours):
             pg.draw.circle(canvas, colour, self._px(*positions[i]), r_px)
         if broke_at is not None:
