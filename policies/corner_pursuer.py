@@ -12,8 +12,13 @@ line of sight holds at every step time before T*(p_0, e_0) up to one step of sam
 * Inside S* ("star") it holds still: S* sees all free space and holding never leaves it.
 * The race to S* ("to_star") follows the solver's straight run, which stops on S*: no
   overshoot out of S* on the far side, whatever dt.
-* Where the solver cannot answer ("hidden": LOS is already lost; or a player numerically on
-  the obstacle's boundary) it moves towards the nearest point of S*.
+* Where the solver cannot answer ("hidden": LOS is already lost; a player numerically on the
+  obstacle's boundary; or the solver raising RuntimeError, counted in `solver_errors`) it
+  keeps its current plan if it has one, else moves towards the nearest point of S*.
+* Plans the arena cannot carry out (`plan_realisable`: through a wall of the bounds, or
+  closer than the agent radius to the obstacle, e.g. through O) are not adopted while the
+  current plan is still realisable; the current plan stays feasible in the game, so the
+  guarantee of the start is kept whenever the start's own plan was realisable.
 
 On any other map (no wedge_angle) there is no guarantee to keep, and it follows the local
 corner game of one corner: the convex vertex visible to both players with the least
@@ -25,6 +30,7 @@ evader when no vertex is shared).
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -140,10 +146,13 @@ class CornerPursuer:
             re-solving (its remainder stays feasible against the shrinking reachable discs,
             so it keeps winning; this only saves solver calls). A step that leaves the plan
             (e.g. pushed off by an obstacle) drops it and re-solves.
+        solver_errors: solves that raised RuntimeError (the solver found no strategy: a solver
+            bug); the pursuer then keeps its current plan or heads for S*.
     """
 
     agent: str
     commit: bool = True
+    solver_errors: int = field(default=0, init=False)
     _elsewhere: FieldPursuer | None = field(default=None, init=False, repr=False)
     _plan: _Plan | None = field(default=None, init=False, repr=False)
 
@@ -179,6 +188,12 @@ class CornerPursuer:
         try:
             sol = solve_memo(p_loc, e_loc, wedge_angle=theta, v_p=v_p, v_e=v_e)
         except ValueError:  # a player on the obstacle boundary up to roundoff
+            return corner.vec_to_world(star_heading(p_loc, theta))
+        except RuntimeError as exc:  # the solver found no strategy: its bug, counted and warned
+            self.solver_errors += 1
+            warnings.warn(f"corner pursuer: {exc}; heading for S* instead", RuntimeWarning, stacklevel=2)
+            if plan is not None:
+                return self._follow(corner, plan, p_loc, now, v_p, dt)
             return corner.vec_to_world(star_heading(p_loc, theta))
         if sol.strategy == "star":
             self._plan = None

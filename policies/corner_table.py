@@ -15,16 +15,16 @@ the canonical pursuer in U:
 (u_e is the share of the turn the disc's far tangent has left before the evader hides: the
 hidden boundary is the grid face u_e = 0, so T* -> 0 there is never interpolated across)
 
-tabulated by ONE `solve_grid` call on a regular grid (`N_E` x `N_P` x `N_R` nodes,
+tabulated by `solve_grid` on a regular grid (`N_E` x `N_P` x `N_R` nodes,
 l in [ln(1/32), ln 32]; beyond that range l is clamped). Each node stores the inverse
 normalised time q = R_e / (v_e T*) (0 for T* = inf; capped at `Q_MAX`) and the unit heading. A query interpolates q and the heading trilinearly (the heading then
-re-normalised) and returns T = R_e / (v_e q) (inf for q = 0).
+re-normalised) and returns T = R_e / (v_e q) (inf for q <= 1e-12).
 
 Exact, not interpolated: a pursuer in S* (or at O) gets T = inf and the heading towards O
 (the solver's convention); a hidden evader (psi_e > psi_p + pi for the canonical pursuer)
 gets T = 0 and a zero heading; an evader at O gets T = 0.
 
-Accuracy (against `solve_grid` at random configurations, tests/policies/test_corner_table.py):
+Accuracy (against `solve_grid` at random configurations, tests/policies/test_game_table.py):
 interpolation smooths the jumps of T* (the race lost or won, class 2 turning into a win)
 over one grid cell; elsewhere T is within a few per cent. Use it where an approximate T* is
 good enough (the pursuit fields' weights and headings), never for the corner pursuer's
@@ -58,15 +58,18 @@ class CornerTable:
         ratio: a = v_e / v_p.
         values: (N_E * N_P * N_R, 3) per node (C order over u_e, u_p, l): q and the canonical
             unit heading.
+        solver_failures: nodes at which `solve_grid` raised (a solver bug); they copy the
+            nearest answered node along u_e.
     """
 
     wedge_angle: float
     ratio: float
     values: np.ndarray
+    solver_failures: int = 0
 
     @classmethod
     def build(cls, wedge_angle: float, ratio: float) -> CornerTable:
-        """Tabulate with one `solve_grid` call (~66k cells, ~0.2 s)."""
+        """Tabulate with `solve_grid` (~66k cells in 8 chunks, ~0.3 s)."""
         th = float(wedge_angle)
         up = np.linspace(_U_EPS, 1 - _U_EPS, N_P) * (math.pi - th)
         ue = np.linspace(_U_EPS, 1 - _U_EPS, N_E)
@@ -76,13 +79,19 @@ class CornerTable:
         pe = np.minimum(pe, 2 * math.pi - th - _U_EPS)  # beyond the far edge: the edge itself
         e = np.stack([np.cos(pe), np.sin(pe)], axis=-1).reshape(-1, 2)
         p = (r[..., None] * np.stack([np.cos(pp), np.sin(pp)], axis=-1)).reshape(-1, 2)
-        sol = solve_grid(p, e, wedge_angle=th, v_p=1.0, v_e=float(ratio))
-        with np.errstate(divide="ignore"):
-            q = np.where(np.isinf(sol.time), 0.0, 1.0 / (float(ratio) * sol.time))
-        q = np.where((sol.code == _HIDDEN) | (sol.code == _OBSTACLE) | (q > Q_MAX), Q_MAX, q)
-        heading = np.nan_to_num(sol.heading)
-        values = np.concatenate([q.reshape(-1, 1), heading], axis=1)
-        return cls(th, float(ratio), values)
+        parts = [_solve_robust(pc, ec, th, float(ratio))
+                 for pc, ec in zip(np.array_split(p, 8), np.array_split(e, 8), strict=True)]
+        time, code, heading = (np.concatenate(x) for x in zip(*parts, strict=True))
+        with np.errstate(divide="ignore", invalid="ignore"):
+            q = np.where(np.isinf(time), 0.0, 1.0 / (float(ratio) * time))
+        q = np.where((code == _HIDDEN) | (code == _OBSTACLE) | (q > Q_MAX), Q_MAX, q)
+        values = np.concatenate([q.reshape(-1, 1), heading], axis=1).reshape(N_E, N_P, N_R, 3)
+        failed = ~np.isfinite(values).all(axis=-1)
+        if failed.any():  # nodes the solver could not answer: copy the nearest answered node in u_e
+            for i, j, k in zip(*np.nonzero(failed), strict=True):
+                ok = np.nonzero(~failed[:, j, k])[0]
+                values[i, j, k] = values[ok[np.argmin(np.abs(ok - i))], j, k] if len(ok) else (1.0, 0.0, 0.0)
+        return cls(th, float(ratio), values.reshape(-1, 3), int(failed.sum()))
 
     def query(self, pursuers: np.ndarray, evaders: np.ndarray, *, v_e: float) -> tuple[np.ndarray, np.ndarray]:
         """Approximate (T*, heading) for (K, 2) pursuers against (K, 2) evaders, solver frame.
@@ -100,23 +109,33 @@ class CornerTable:
                       p, np.asarray(evaders, dtype=np.float64).reshape(-1, 2), v_e)
 
 
-@dataclass(frozen=True, eq=False)
 class TableStack:
     """Several tables (one speed ratio, several wedge angles) queried in one vectorised call.
 
-    Attributes:
-        wedges: (G,) the wedge angle of each table.
-        values: (G * nodes, 3) the tables' node values, concatenated.
+    Each table is built the first time a query needs it (a map with many distinct corners
+    pays only for the ones the players meet).
+
+    Args:
+        wedges: the wedge angle of each table (group).
+        ratio: the speed ratio a = v_e / v_p.
     """
 
-    wedges: np.ndarray
-    values: np.ndarray
+    def __init__(self, wedges: tuple[float, ...], ratio: float) -> None:
+        self.wedges = np.array(wedges, dtype=np.float64)
+        self.ratio = float(ratio)
+        self.values = np.zeros((len(wedges) * N_E * N_P * N_R, 3))  # pages untouched until built
+        self._built = np.zeros(len(wedges), dtype=bool)
 
     def query(self, group: np.ndarray, pursuers: np.ndarray, evaders: np.ndarray, *,
               v_e: float) -> tuple[np.ndarray, np.ndarray]:
         """Like `CornerTable.query`, row k in the frame of table `group[k]`."""
         g = np.asarray(group, dtype=np.int64)
-        return _query(self.values, g * (N_E * N_P * N_R), self.wedges[g],
+        missing = np.unique(g[~self._built[g]])
+        nodes = N_E * N_P * N_R
+        for k in missing:
+            self.values[k * nodes:(k + 1) * nodes] = table(float(self.wedges[k]), self.ratio).values
+            self._built[k] = True
+        return _query(self.values, g * nodes, self.wedges[g],
                       np.asarray(pursuers, dtype=np.float64).reshape(-1, 2),
                       np.asarray(evaders, dtype=np.float64).reshape(-1, 2), v_e)
 
@@ -154,10 +173,26 @@ def _query(values: np.ndarray, base: np.ndarray, th: np.ndarray, p: np.ndarray, 
     h = h / np.where(ok, n, 1.0)[:, None]
     with np.errstate(invalid="ignore", divide="ignore"):
         to_o = -pc / np.where(r_p > 0, r_p, np.inf)[:, None]
-        time = np.where(q <= 0.0, np.inf, r_e / (v_e * np.maximum(q, 1e-300)))
+        time = np.where(q <= 1e-12, np.inf, r_e / (v_e * np.maximum(q, 1e-12)))
     time = np.where(star, np.inf, np.where(hidden, 0.0, time))
     h = np.where(star[:, None], to_o, np.where((hidden | ~ok)[:, None], 0.0, h))
     return time, mirror(h)
+
+
+def _solve_robust(p: np.ndarray, e: np.ndarray, theta: float, ratio: float
+                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """`solve_grid` on a batch; if it raises for some cell, bisect the batch so that only the
+    offending cells are left out (time nan, code -1, heading nan). Build calls it on 8 chunks,
+    so that a rare failing cell costs a few small solves."""
+    try:
+        sol = solve_grid(p, e, wedge_angle=theta, v_p=1.0, v_e=ratio)
+        return sol.time, sol.code, np.nan_to_num(sol.heading)
+    except RuntimeError:
+        if len(p) == 1:
+            return np.full(1, np.nan), np.full(1, -1), np.full((1, 2), np.nan)
+    h = len(p) // 2
+    a, b = _solve_robust(p[:h], e[:h], theta, ratio), _solve_robust(p[h:], e[h:], theta, ratio)
+    return tuple(np.concatenate([x, y]) for x, y in zip(a, b, strict=True))  # type: ignore[return-value]
 
 
 _OFFSETS = np.array([(di * N_P + dj) * N_R + dk for di in (0, 1) for dj in (0, 1) for dk in (0, 1)])
@@ -201,9 +236,7 @@ def stack(wedges: tuple[float, ...], ratio: float) -> TableStack:
     key = (tuple(float(w) for w in wedges), float(ratio))
     st = _STACKS.get(key)
     if st is None:
-        tabs = [table(w, ratio) for w in key[0]]
-        st = TableStack(np.array(key[0], dtype=np.float64),
-                        np.concatenate([t.values for t in tabs]) if tabs else np.zeros((0, 3)))
+        st = TableStack(*key)
         _STACKS[key] = st
         while len(_STACKS) > 16:
             _STACKS.popitem(last=False)

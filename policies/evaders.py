@@ -164,6 +164,8 @@ class TangentEvader:
                     sol = solve_memo(p, e, wedge_angle=exact.wedge_angle, v_p=v_p, v_e=v_e)
                 except ValueError:  # a player on the obstacle's boundary up to roundoff
                     return _away(p, e)
+                except RuntimeError:  # the solver found no strategy (its bug): go round the corner
+                    return heading_to_action(around_heading(exact, p, e, _clearance(state)))
                 time = np.array([sol.time])
                 tangent = np.array([sol.strategy in ("class1", "class2") and 0 < sol.time < math.inf])
         else:  # elsewhere: every corner seen by both, from the tabulated game

@@ -40,7 +40,7 @@ class MapCorners:
         vertices: (M, 2) positions of the convex vertices.
         prev, next: (M, 2) the polygon neighbours of each convex vertex (CCW order).
         wedge: (M,) obstacle angle theta_o of each corner.
-        wedge_values: the distinct wedge angles, sorted.
+        wedge_values: the distinct wedge angles (equal up to 1e-9 rad counts as one), sorted.
         wedge_group: (M,) index of each corner's wedge angle in `wedge_values`.
         rot: (M, 2, 2) world -> local rotations (local = (world - vertex) @ rot[m].T).
         polygon: (M,) index of the obstacle each corner belongs to.
@@ -88,7 +88,10 @@ class MapCorners:
         edges = [np.stack([poly, np.roll(poly, -1, axis=0)], axis=1) for poly in polys]
         eye = np.eye(2)
         wedge = np.array([c.wedge_angle for c in corners], dtype=np.float64)
-        values, group = np.unique(wedge, return_inverse=True)
+        # group equal angles up to roundoff (a regular pentagon's five 108 degree corners differ
+        # by 1e-16): one game table per group, built for the group's first exact angle
+        _, first, group = np.unique(np.round(wedge, 9), return_index=True, return_inverse=True)
+        values = wedge[first]
         return cls(
             corners=tuple(corners),
             vertices=np.array(verts, dtype=np.float64).reshape(-1, 2),

@@ -1,0 +1,237 @@
+"""The stress test of the corner pursuer's guarantee: play it against an evader from many starts.
+
+Setting: the `corner` map (solver frame: wedge vertex at O, edges along polar angles 0 and
+-theta_o; bounds [-10, 10]^2), pursuer speed v_p, evader speed v_e = speed_ratio * v_p, the
+env's own seeded random mutually visible starts (`vistrack.policies.play.sample_starts`).
+For every start, T* = T*(p0, e0) is the corner solver's guaranteed tracking time; then the
+analytic "corner" pursuer plays the named evader with `vistrack.policies.play.play`.
+
+Starts (`starts=`): "env" takes the env's random start of each seed (uniform free, mutually
+visible positions in the bounds: at the default speeds most have T* = inf, and any escape
+from those is a violation); "finite" (the default) also requires a finite T*, which is where
+an evader can escape and the bound is tight. A start that does not qualify is redrawn from
+the seeds (seed, 1), (seed, 2), ... Either way the start must also be *realisable*: the
+solver's optimal plan from it stays inside the arena's walls and at least one agent radius
+from the obstacle (`vistrack.policies.corner_pursuer.plan_realisable`). The corner game is
+played in the unbounded plane by point players; the env's arena has walls at +-10 m and disc
+agents, and a plan that runs into a wall or through the vertex O cannot be carried out, so
+the guarantee does not apply there. The report counts these redraws (`unrealisable`).
+
+Per episode (times in s):
+
+* escape time: the first step time at which LOS is broken, (steps + 1) * dt; inf when the
+  pursuer won (the episode was truncated at the horizon).
+* horizon: `horizon_factor` * R_e / v_e (+ 2 steps), R_e = |e0|. Any finite T* is at most
+  R_e / v_e (then the disc reaches the corner), and a pursuer with T* = inf is in S* by then
+  and holds still there, so nothing about the guarantee happens after R_e / v_e; the extra
+  time only lets slow evaders finish their escapes for the ratio statistics.
+* violation: LOS broken before T* - 2 dt (any escape when T* = inf): the guarantee failed.
+* early: LOS broken before T* itself (stricter than a violation, reported separately).
+* ratio: escape time / T* over the starts with finite T* (inf when the evader never escaped).
+* solver_errors: solves that raised RuntimeError (the corner solver found no strategy: a
+  solver bug), in the pursuer during the episode or for the start itself (then redrawn).
+
+`run_stress` streams `StressEpisode`s; `StressSummary` folds them into the report whose
+`to_dict()` has the keys episodes, violations, min_ratio, median_ratio, pursuer_wins (and
+more: early, finite_t_star, evader_wins, violation_seeds, worst_seed, the settings).
+Non-finite ratios are reported as None (JSON null) and mean "no escape".
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+from collections.abc import Iterator
+from dataclasses import asdict, dataclass, field
+from typing import Any
+
+import numpy as np
+
+from vistrack.envs.tracking import TrackingEnv
+from vistrack.policies.corner import CornerSolution, solve
+from vistrack.policies.corner_pursuer import exact_corner, plan_realisable
+from vistrack.policies.play import play
+from vistrack.policies.registry import make
+
+STARTS = ("finite", "env")
+MAX_REDRAWS = 10_000
+
+
+@dataclass(frozen=True)
+class StressConfig:
+    """One stress run.
+
+    Attributes:
+        wedge_deg: obstacle angle theta_o in degrees, in (0, 180).
+        speed_ratio: a = v_e / v_p > 0.
+        evader: evader policy (registry name or model path).
+        episodes: number of seeded random starts.
+        seed: first seed (episodes use seed, seed + 1, ...).
+        dt: control period in s.
+        radius: agents' radius in m.
+        v_p: pursuer speed in m/s.
+        horizon_factor: horizon in units of R_e / v_e (>= 1).
+        starts: "finite" or "env" (see the module docstring).
+        pursuer: the pursuer under test; the guarantee is the analytic "corner" pursuer's, any
+            other name measures how a baseline fares against the same bound T*.
+        realisable_only: redraw starts whose optimal plan the arena cannot carry out (walls,
+            agent radius); False keeps them, to measure that modelling difference.
+    """
+
+    wedge_deg: float = 90.0
+    speed_ratio: float = 0.8
+    evader: str = "tangent"
+    episodes: int = 500
+    seed: int = 0
+    dt: float = 0.05
+    radius: float = 0.1
+    v_p: float = 1.0
+    horizon_factor: float = 2.0
+    starts: str = "finite"
+    pursuer: str = "corner"
+    realisable_only: bool = True
+
+    def __post_init__(self) -> None:
+        if self.starts not in STARTS:
+            raise ValueError(f"starts must be one of {STARTS}, got {self.starts!r}")
+        if not (math.isfinite(self.wedge_deg) and 0.0 < self.wedge_deg < 180.0):
+            raise ValueError(f"wedge_deg must be in (0, 180), got {self.wedge_deg!r}")
+        for name in ("speed_ratio", "dt", "radius", "v_p"):
+            v = getattr(self, name)
+            if not (math.isfinite(v) and v > 0):
+                raise ValueError(f"{name} must be a finite number > 0, got {v!r}")
+        if self.episodes < 1:
+            raise ValueError(f"episodes must be >= 1, got {self.episodes!r}")
+        if not (math.isfinite(self.horizon_factor) and self.horizon_factor >= 1.0):
+            raise ValueError(f"horizon_factor must be >= 1, got {self.horizon_factor!r}")
+
+    @property
+    def v_e(self) -> float:
+        return self.speed_ratio * self.v_p
+
+    def env_kwargs(self) -> dict[str, Any]:
+        return {"map": "corner", "wedge_angle": math.radians(self.wedge_deg), "v_p": self.v_p,
+                "v_e": self.v_e, "dt": self.dt, "radius": self.radius}
+
+
+@dataclass(frozen=True)
+class StressEpisode:
+    """One start of a stress run (see the module docstring for the definitions)."""
+
+    seed: int
+    start: dict[str, tuple[float, float]]
+    t_star: float
+    strategy: str
+    escape_time: float
+    horizon_steps: int
+    violation: bool
+    early: bool
+    unrealisable: int = 0
+    solver_errors: int = 0
+
+    @property
+    def ratio(self) -> float:
+        return self.escape_time / self.t_star if math.isfinite(self.t_star) else math.nan
+
+
+def run_stress(cfg: StressConfig) -> Iterator[StressEpisode]:
+    """Play the corner pursuer against `cfg.evader` from `cfg.episodes` seeded starts, streamed."""
+    base = cfg.env_kwargs()
+    lineup = {"pursuer_0": make(cfg.pursuer, "pursuer_0"), "evader_0": make(cfg.evader, "evader_0")}
+    sampler = TrackingEnv(**base)
+    for seed in range(cfg.seed, cfg.seed + cfg.episodes):
+        start, sol, skipped, failed = draw_start(sampler, seed, cfg)
+        e0 = np.array(start["evader_0"])
+        r_e = float(np.hypot(*e0))
+        steps = math.ceil(cfg.horizon_factor * r_e / cfg.v_e / cfg.dt) + 2
+        errors = getattr(lineup["pursuer_0"], "solver_errors", 0)
+        result = next(play(lineup, [seed], env_kwargs={**base, "max_cycles": steps}, starts={seed: start}))
+        errors = getattr(lineup["pursuer_0"], "solver_errors", 0) - errors
+        escape = (result.steps + 1) * cfg.dt if result.winner == "evader" else math.inf
+        yield StressEpisode(
+            seed=seed, start=start, t_star=float(sol.time), strategy=sol.strategy, escape_time=escape,
+            horizon_steps=steps, violation=escape < sol.time - 2 * cfg.dt, early=escape < sol.time,
+            unrealisable=skipped, solver_errors=errors + failed)
+
+
+def draw_start(env: TrackingEnv, seed: int, cfg: StressConfig
+               ) -> tuple[dict[str, tuple[float, float]], CornerSolution, int, int]:
+    """Episode `seed`'s start, its corner solution, and how many draws were skipped as
+    unrealisable and because the solver raised.
+
+    See `starts` in the module docstring.
+    """
+    theta = math.radians(cfg.wedge_deg)
+    unrealisable = failed = 0
+    for k in range(MAX_REDRAWS):
+        sub = seed if k == 0 else int(np.random.SeedSequence((seed, k)).generate_state(1)[0])
+        env.reset(seed=sub)
+        state = env.world_state()
+        start = {a: (float(q[0]), float(q[1])) for a, q in state.positions.items()}
+        try:
+            sol = solve(start["pursuer_0"], start["evader_0"], wedge_angle=theta, v_p=cfg.v_p, v_e=cfg.v_e)
+        except RuntimeError as exc:  # the solver found no strategy (its bug): no T* to test against
+            warnings.warn(f"stress: start of seed {seed} skipped: {exc}", RuntimeWarning, stacklevel=2)
+            failed += 1
+            continue
+        if cfg.starts == "finite" and not math.isfinite(sol.time):
+            continue
+        if (cfg.realisable_only and sol.strategy != "star"
+                and not plan_realisable(sol, exact_corner(state.map), state.map, cfg.radius)):
+            unrealisable += 1
+            continue
+        return start, sol, unrealisable, failed
+    raise ValueError(f"no start with finite T* in {MAX_REDRAWS} draws (seed {seed}): the pursuer wins "
+                     f"everywhere at wedge {cfg.wedge_deg} deg, speed ratio {cfg.speed_ratio}; use starts='env'")
+
+
+@dataclass
+class StressSummary:
+    """Running totals of a stress run; `to_dict()` is the report."""
+
+    cfg: StressConfig
+    episodes: int = 0
+    violations: int = 0
+    early: int = 0
+    pursuer_wins: int = 0
+    unrealisable: int = 0
+    solver_errors: int = 0
+    violation_seeds: list[int] = field(default_factory=list)
+    _ratios: list[float] = field(default_factory=list)
+    _ratio_seeds: list[int] = field(default_factory=list)
+
+    def add(self, ep: StressEpisode) -> None:
+        self.episodes += 1
+        self.violations += ep.violation
+        self.early += ep.early
+        self.unrealisable += ep.unrealisable
+        self.solver_errors += ep.solver_errors
+        self.pursuer_wins += not math.isfinite(ep.escape_time)
+        if ep.violation:
+            self.violation_seeds.append(ep.seed)
+        if math.isfinite(ep.t_star):
+            self._ratios.append(ep.ratio)
+            self._ratio_seeds.append(ep.seed)
+
+    def to_dict(self) -> dict[str, Any]:
+        r = np.array(self._ratios)
+        worst = int(np.argmin(r)) if len(r) else None
+
+        def num(x: float | None) -> float | None:
+            return None if x is None or not math.isfinite(x) else round(float(x), 6)
+
+        return {
+            "episodes": self.episodes,
+            "violations": self.violations,
+            "min_ratio": num(float(r.min())) if len(r) else None,
+            "median_ratio": num(float(np.median(r))) if len(r) else None,
+            "pursuer_wins": self.pursuer_wins,
+            "evader_wins": self.episodes - self.pursuer_wins,
+            "early": self.early,
+            "unrealisable": self.unrealisable,
+            "solver_errors": self.solver_errors,
+            "finite_t_star": len(r),
+            "violation_seeds": self.violation_seeds[:50],
+            "worst_seed": None if worst is None else self._ratio_seeds[worst],
+            **{k: v for k, v in asdict(self.cfg).items()},
+        }

@@ -1,0 +1,75 @@
+"""The stress test: the corner pursuer's guarantee T* holds against every built-in evader.
+
+Large dt (0.25 s) and a short horizon keep the sweep affordable; the guarantee is checked at
+that dt (violation: LOS broken before T* - 2 dt) and, stricter, no escape before T* at all.
+"""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from vistrack.baselines.cli import main
+from vistrack.baselines.stress import StressConfig, StressSummary, run_stress
+from vistrack.policies.registry import entries
+
+EVADERS = [e.name for e in entries("evader") if e.kind != "learned"]
+# (wedge deg, speed ratio, starts, episodes): 500 starts per evader over four corner games
+SWEEP = [(90.0, 0.8, "finite", 150), (45.0, 0.5, "finite", 125), (135.0, 1.2, "finite", 125),
+         (60.0, 1.0, "env", 100)]
+
+
+def summary(**kw) -> dict:
+    cfg = StressConfig(**{"dt": 0.25, "horizon_factor": 1.2, **kw})
+    s = StressSummary(cfg)
+    for ep in run_stress(cfg):
+        s.add(ep)
+    return s.to_dict()
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("evader", EVADERS)
+def test_no_violation_over_500_starts(evader):
+    total = 0
+    for wedge, ratio, starts, n in SWEEP:
+        r = summary(evader=evader, wedge_deg=wedge, speed_ratio=ratio, starts=starts, episodes=n, seed=1000)
+        assert r["violations"] == 0, r
+        assert r["early"] == 0, r  # not even within the 2 dt slack
+        assert r["solver_errors"] == 0, r
+        total += r["episodes"]
+    assert total >= 500
+
+
+def test_tangent_evader_attains_the_bound():
+    """The best response escapes at T* (up to a step) from some start: the bound is tight."""
+    r = summary(evader="tangent", wedge_deg=90.0, speed_ratio=0.8, episodes=40, seed=0)
+    assert r["violations"] == 0 and r["early"] == 0
+    assert r["min_ratio"] is not None and r["min_ratio"] < 1.1
+
+
+def test_a_weak_pursuer_shows_violations():
+    """The harness can fail: the greedy pursuer loses LOS before T* against the best response."""
+    r = summary(evader="tangent", pursuer="greedy", wedge_deg=90.0, speed_ratio=0.8, episodes=40, seed=0)
+    assert r["violations"] > 0
+
+
+def test_cli_json(capsys):
+    rc = main(["stress", "--map", "corner", "--wedge-deg", "90", "--speed-ratio", "0.8", "--evader", "tangent",
+               "--episodes", "5", "--dt", "0.25", "--json", "--no-progress"])
+    assert rc == 0
+    out = json.loads(capsys.readouterr().out)
+    for key in ("episodes", "violations", "min_ratio", "median_ratio", "pursuer_wins"):
+        assert key in out
+    assert out["episodes"] == 5 and out["violations"] == 0
+
+
+@pytest.mark.parametrize("argv, match", [
+    (["--wedge-deg", "200"], "wedge_deg"),
+    (["--speed-ratio", "0"], "speed_ratio"),
+    (["--evader", "nope"], "unknown evader policy 'nope'"),
+    (["--episodes", "0"], "episodes"),
+], ids=["wedge", "ratio", "evader", "episodes"])
+def test_cli_bad_input(argv, match, capsys):
+    assert main(["stress", "--no-progress", *argv]) == 2
+    assert match in capsys.readouterr().err

@@ -1,0 +1,65 @@
+"""The tabulated corner game (vistrack.policies.corner_table) against the exact solve_grid."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from vistrack.policies.corner import STRATEGIES, solve_grid
+from vistrack.policies.corner_table import table
+
+CASES = [(math.pi / 2, 0.8), (0.7, 1.2), (2.3, 0.5)]
+
+
+def configs(theta: float, n: int, seed: int) -> tuple[np.ndarray, np.ndarray]:
+    rng = np.random.default_rng(seed)
+    top = 2 * math.pi - theta
+    ang_p, ang_e = rng.uniform(0, top, n), rng.uniform(0, top, n)
+    r_e = rng.uniform(0.5, 8.0, n)
+    r_p = r_e * np.exp(rng.uniform(math.log(1 / 20), math.log(20), n))
+    return (r_p[:, None] * np.c_[np.cos(ang_p), np.sin(ang_p)],
+            r_e[:, None] * np.c_[np.cos(ang_e), np.sin(ang_e)])
+
+
+@pytest.mark.parametrize("theta, ratio", CASES, ids=[f"{math.degrees(t):.0f}deg-a{a}" for t, a in CASES])
+def test_table_close_to_exact(theta, ratio):
+    p, e = configs(theta, 4000, seed=7)
+    exact = solve_grid(p, e, wedge_angle=theta, v_p=1.0, v_e=ratio)
+    t, h = table(theta, ratio).query(p, e, v_e=ratio)
+    hidden = exact.code == STRATEGIES.index("hidden")
+    assert ((t == 0) == hidden).all()  # hidden is decided exactly, never interpolated
+    star = exact.code == STRATEGIES.index("star")
+    assert np.isinf(t[star]).all()
+    live = ~hidden & ~star
+    assert (np.isinf(t[live]) == np.isinf(exact.time[live])).mean() > 0.94
+    fin = live & np.isfinite(t) & np.isfinite(exact.time)
+    rel = np.abs(t[fin] - exact.time[fin]) / exact.time[fin]
+    assert np.median(rel) < 0.01 and (rel < 0.05).mean() > 0.8
+    cos = np.sum(h[live] * exact.heading[live], axis=1)
+    assert (cos > math.cos(math.radians(2.0))).mean() > 0.95
+    assert np.hypot(*h[live].T) == pytest.approx(np.ones(live.sum()))
+
+
+def test_scale_invariance_and_speed():
+    theta, ratio = math.pi / 2, 0.8
+    p, e = configs(theta, 200, seed=3)
+    t1, h1 = table(theta, ratio).query(p, e, v_e=ratio)
+    t2, h2 = table(theta, ratio).query(3 * p, 3 * e, v_e=ratio)
+    fin = np.isfinite(t1)
+    assert t2[fin] == pytest.approx(3 * t1[fin], rel=1e-9)
+    assert h2 == pytest.approx(h1, abs=1e-9)
+    t3, _ = table(theta, ratio).query(p, e, v_e=2 * ratio)  # same ratio (v_p implied): half the time
+    assert t3[fin] == pytest.approx(t1[fin] / 2)
+
+
+def test_lower_region_by_mirror_symmetry():
+    theta, ratio = 1.1, 0.9
+    c, s = math.cos(theta), math.sin(theta)
+    m = np.array([[c, -s], [-s, -c]])  # reflection across the wedge bisector
+    p, e = configs(theta, 300, seed=5)
+    t1, h1 = table(theta, ratio).query(p, e, v_e=ratio)
+    t2, h2 = table(theta, ratio).query(p @ m.T, e @ m.T, v_e=ratio)
+    assert t2 == pytest.approx(t1, rel=1e-9)
+    assert h2 == pytest.approx(h1 @ m.T, abs=1e-9)

@@ -1,0 +1,140 @@
+"""play(): the shared episode loop, checked against a hand-written env loop."""
+
+from __future__ import annotations
+
+import itertools
+import json
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import pytest
+
+from vistrack.envs.state import WorldState
+from vistrack.envs.tracking import TrackingEnv
+from vistrack.policies.play import EpisodeResult, build_lineup, play, sample_starts
+from vistrack.policies.registry import make
+
+KW = {"map": "corner", "dt": 0.2, "max_cycles": 60, "n_rays": 4}
+
+
+@dataclass
+class Frozen:
+    """Never moves."""
+
+    agent: str
+
+    def reset(self, seed: int | None = None) -> None:
+        return None
+
+    def act(self, obs: np.ndarray, state: WorldState) -> np.ndarray:
+        return np.zeros(2, dtype=np.float32)
+
+
+def _by_hand(lineup: dict, seed: int, start: dict | None) -> tuple[int, bool, np.ndarray, float]:
+    """Independent loop: (steps LOS held, evader won, evader position at the end, pursuer return)."""
+    env = TrackingEnv(**KW)
+    pols = {a: make(n, a) if isinstance(n, str) else n for a, n in lineup.items()}
+    for p in pols.values():
+        p.reset(seed=seed)
+    obs, _ = env.reset(seed=seed, options=start)
+    ret, held = 0.0, 0
+    while env.agents:
+        st = env.world_state()
+        obs, rew, term, trunc, _ = env.step({a: pols[a].act(obs[a], st) for a in env.agents})
+        ret += rew["pursuer_0"]
+        if any(term.values()):
+            return held, True, env.world_state().positions["evader_0"], ret
+        held += 1
+    return held, False, env.world_state().positions["evader_0"], ret
+
+
+@pytest.mark.parametrize("evader", ["tangent", "random"], ids=["tangent", "random"])
+def test_matches_hand_loop(evader):
+    lineup = {"pursuer_0": "random", "evader_0": evader}
+    results = list(play(lineup, [0, 1, 2, 3], env_kwargs=KW))
+    assert [r.seed for r in results] == [0, 1, 2, 3]
+    for r in results:
+        held, won, e_end, ret = _by_hand(lineup, r.seed, None)
+        assert r.steps == held
+        assert r.tracking_time == pytest.approx(held * KW["dt"])
+        assert r.tracking_time == pytest.approx(ret)  # the env's zero-sum return is the tracking time
+        assert (r.winner == "evader") == won
+        if won:
+            assert r.broke_at == pytest.approx(tuple(e_end))
+        else:
+            assert r.broke_at is None and r.steps == KW["max_cycles"]
+
+
+def test_evader_escapes_from_frozen_pursuer():
+    start = {"pursuer_0": (4.0, 1.0), "evader_0": (1.0, 3.0)}
+    r = next(play({"pursuer_0": Frozen("pursuer_0"), "evader_0": "to-corner"}, [5], env_kwargs=KW,
+                  starts={5: start}, record=True))
+    assert r.winner == "evader" and r.broke_at is not None
+    assert r.start == start
+    from vistrack.envs.visibility import line_of_sight
+    from vistrack.envs.maps import load_map
+
+    assert not line_of_sight(r.start["pursuer_0"], r.broke_at, load_map("corner"))
+    for a, traj in r.trajectory.items():
+        assert traj.shape == (r.steps + 1, 2)
+        assert traj[0] == pytest.approx(start[a])
+
+
+def test_starts_are_exact_and_paired():
+    seeds = [3, 4, 5]
+    starts = sample_starts(KW, seeds)
+    assert starts == sample_starts(KW, seeds)  # seeded
+    env = TrackingEnv(**KW)
+    env.reset(seed=4)
+    assert starts[4]["evader_0"] == pytest.approx(tuple(env.world_state().positions["evader_0"]))
+    a = list(play({"pursuer_0": "greedy", "evader_0": "tangent"}, seeds, env_kwargs=KW, starts=starts))
+    b = list(play({"pursuer_0": "field-time", "evader_0": "tangent"}, seeds, env_kwargs=KW, starts=starts))
+    assert [r.start for r in a] == [r.start for r in b] == [starts[s] for s in seeds]
+
+
+def test_deterministic_and_json_rows():
+    lineup = {"pursuer_0": "max-min-escape", "evader_0": "waypoints"}
+    a = [r.to_row() for r in play(lineup, range(3), env_kwargs=KW)]
+    b = [r.to_row() for r in play(lineup, range(3), env_kwargs=KW)]
+    assert a == b
+    json.dumps(a, allow_nan=False)
+    rec = next(play(lineup, [0], env_kwargs=KW, record=True))
+    row = rec.to_row(include_trajectory=True)
+    assert len(row["trajectory"]["evader_0"]) == rec.steps + 1
+    json.dumps(row, allow_nan=False)
+
+
+def test_streams_lazily():
+    def seeds():
+        yield 0
+        raise AssertionError("play asked for a second seed before the first result was used")
+
+    gen = play({"pursuer_0": "greedy", "evader_0": "random"}, seeds(), env_kwargs=KW)
+    assert isinstance(next(gen), EpisodeResult)
+
+
+def test_non_finite_row_values_become_null():
+    r = EpisodeResult(0, 1, math.inf, "pursuer", None, {"pursuer_0": (0.0, 1.0)})
+    assert r.to_row()["tracking_time"] is None
+
+
+@pytest.mark.parametrize("lineup, match", [
+    ({"pursuer_0": "greedy"}, "missing"),
+    ({"pursuer_0": "greedy", "evader_0": "random", "evader_1": "random"}, "unknown"),
+    ({"pursuer_0": "greedy", "evader_0": 3}, "must be a policy name"),
+    ({"pursuer_0": "greedy", "evader_0": Frozen("evader_7")}, "policy for 'evader_7'"),
+    ({"pursuer_0": "nope", "evader_0": "random"}, "valid pursuer policies: .*greedy"),
+], ids=["missing", "extra", "type", "wrong-agent", "unknown-name"])
+def test_bad_lineups(lineup, match):
+    with pytest.raises(ValueError, match=match):
+        build_lineup(lineup, ["pursuer_0", "evader_0"])
+
+
+def test_every_pair_plays():
+    from vistrack.policies.registry import names
+
+    for pursuer, evader in itertools.product(names("pursuer"), names("evader")):
+        (r,) = play({"pursuer_0": pursuer, "evader_0": evader}, [1],
+                    env_kwargs={**KW, "map": "pillars", "max_cycles": 8})
+        assert r.winner in ("evader", "pursuer") and 0 <= r.steps <= 8
