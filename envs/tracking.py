@@ -99,9 +99,10 @@ from gymnasium import logger, spaces
 from gymnasium.utils import seeding
 from pettingzoo import ParallelEnv
 from vistrack.envs.config import ConfigError, EnvConfig
-from vistrack.envs.maps import convex_vertex_mask, load_map
+from vistrack.envs.maps import load_map
+from vistrack.envs.observation import Observer
 from vistrack.envs.state import WorldState
-from vistrack.envs.visibility import RayCaster, line_of_sight, ray_directions
+from vistrack.envs.visibility import line_of_sight
 from vistrack.envs.world import World
 
 TRAIL = 120  # steps of trail kept for rendering
@@ -132,57 +133,11 @@ class TrackingEnv(ParallelEnv):
         self._max_speeds = np.array([cfg.v_p] * n + [cfg.v_e], dtype=np.float64)
         self._speed_list = [float(v) for v in self._max_speeds]
         self._world = World(self.map, cfg.radius, self._max_speeds, cfg.dt)
-        x0, y0, x1, y1 = self._world.box
-        self._centre = np.array([(x0 + x1) / 2, (y0 + y1) / 2])
-        self._scale = self._world.scale
-        # geometry for observations: every obstacle edge plus the walls, convex corners in bounds
-        edges_p = [p for p in self.map.obstacles]
-        edges_q = [np.roll(p, -1, axis=0) for p in self.map.obstacles]
-        if self.map.bounds is not None:
-            box = np.array([[x0, y0], [x1, y0], [x1, y1], [x0, y1]])
-            edges_p.append(box)
-            edges_q.append(np.roll(box, -1, axis=0))
-        inv = 1.0 / self._scale
-        self._inv_scale = inv
-        self._centre_n = self._centre * (2.0 * inv)
-        self._inv_speed = (1.0 / self._max_speeds)[:, None]
-        # the scan runs in map-size units, so it returns the observation values directly
-        self._rays = RayCaster(ray_directions(cfg.n_rays),
-                               np.concatenate(edges_p) * inv if edges_p else np.zeros((0, 2)),
-                               np.concatenate(edges_q) * inv if edges_q else np.zeros((0, 2)),
-                               1.0) if cfg.n_rays else None
-        corners = [p[convex_vertex_mask(p)] for p in self.map.obstacles]
-        allc = np.concatenate(corners) if corners else np.zeros((0, 2))
-        if self.map.bounds is not None and len(allc):
-            inside = ((allc[:, 0] > x0) & (allc[:, 0] < x1) & (allc[:, 1] > y0) & (allc[:, 1] < y1))
-            allc = allc[inside]
-        self._corners_n = allc * inv
-        self._corner_cols = np.minimum(np.arange(cfg.n_corners), max(len(allc) - 1, 0))
-        # the other agents of each agent, in observation order
-        ev = n
-        others = []
-        for i in range(a_count):
-            others.append([ev] + [j for j in range(n) if j != i] if i < n else list(range(n)))
-        self._others = np.array(others, dtype=np.intp).reshape(a_count, a_count - 1)
-        self._rows = np.arange(a_count)[:, None]
-        # observation layout
-        self._o_other = 5
-        self._o_rays = 5 + 5 * (a_count - 1)
-        self._o_corners = self._o_rays + cfg.n_rays
-        dim = self._o_corners + 2 * cfg.n_corners
-        low = np.full(dim, -1.0, dtype=np.float32)
-        high = np.ones(dim, dtype=np.float32)
-        low[4] = 0.0
-        low[self._o_other + 4:self._o_rays:5] = 0.0
-        low[self._o_rays:self._o_corners] = 0.0
-        self._low, self._high = low, high
-        self.observation_spaces = {a: spaces.Box(low, high, dtype=np.float32) for a in self.possible_agents}
+        self._observer = Observer(self.map, self._world, n, cfg.n_rays, cfg.n_corners)
+        self.observation_spaces = {a: self._observer.observation_space() for a in self.possible_agents}
         self.action_spaces = {a: spaces.Box(-1.0, 1.0, (2,), dtype=np.float32)
                               for a in self.possible_agents}
-        s_dim = 4 * a_count + 1 + n
-        s_low = np.full(s_dim, -1.0, dtype=np.float32)
-        s_low[4 * a_count:] = 0.0
-        self.state_space = spaces.Box(s_low, np.ones(s_dim, dtype=np.float32), dtype=np.float32)
+        self.state_space = self._observer.state_space()
         self.np_random, self._np_random_seed = seeding.np_random(None)
         self._step = 0
         self._vis = np.ones((a_count, a_count), dtype=bool)
@@ -265,15 +220,7 @@ class TrackingEnv(ParallelEnv):
         return obs, rewards, terms, truncs, infos
 
     def state(self) -> np.ndarray:
-        w = self._world
-        a_count = self._n + 1
-        out = np.empty(4 * a_count + 1 + self._n, dtype=np.float64)
-        own = np.concatenate([(w.positions - self._centre) * (2.0 / self._scale),
-                              w.velocities / self._max_speeds[:, None]], axis=1)
-        out[:4 * a_count] = own.ravel()
-        out[4 * a_count] = self._step / self.config.max_cycles
-        out[4 * a_count + 1:] = self._vis[:self._n, self._n]
-        return np.clip(out, self.state_space.low, self.state_space.high).astype(np.float32)
+        return self._observer.state(self._world, self._vis, self._step / self.config.max_cycles)
 
     def world_state(self) -> WorldState:
         """The exact world now (a snapshot with copied arrays): the privileged policies' accessor."""
@@ -405,32 +352,5 @@ class TrackingEnv(ParallelEnv):
         return {a: float(got.get(a, 0.0)) for a in agents}
 
     def _observe(self) -> dict[str, np.ndarray]:
-        w = self._world
-        pos = w.positions
-        a_count = self._n + 1
-        pn = pos * self._inv_scale                           # positions in map-size units
-        obs = np.empty((a_count, len(self._low)), dtype=np.float64)
-        obs[:, 0:2] = pn * 2.0 - self._centre_n
-        own_vel = w.velocities * self._inv_speed
-        obs[:, 2:4] = own_vel
-        obs[:, 4] = self._step / self.config.max_cycles
-        others = self._others
-        blk = obs[:, self._o_other:self._o_rays].reshape(a_count, a_count - 1, 5)
-        blk[:, :, 0:2] = pn[others] - pn[:, None, :]
-        blk[:, :, 2:4] = own_vel[others]
-        blk[:, :, 4] = self._vis[self._rows, others]
-        if self._rays is not None:
-            obs[:, self._o_rays:self._o_corners] = self._rays(pn)
-        if len(self._corner_cols):
-            if len(self._corners_n):
-                rel = self._corners_n[None, :, :] - pn[:, None, :]          # (A, C, 2)
-                order = np.argsort(np.einsum("acx,acx->ac", rel, rel), axis=1)[:, self._corner_cols]
-                obs[:, self._o_corners:] = rel[self._rows, order].reshape(a_count, -1)
-            else:
-                obs[:, self._o_corners:] = 0.0
-        if self.map.bounds is None:  # agents may leave the view box of an open map
-            np.clip(obs, self._low, self._high, out=obs)
-        # with bounds every entry is in its range by construction (float64 roundoff is far below
-        # float32 resolution, so the cast cannot leave the Box)
-        out = obs.astype(np.float32)
+        out = self._observer.observe(self._world, self._vis, self._step / self.config.max_cycles)
         return {a: out[i] for i, a in enumerate(self.agents)}

@@ -1,0 +1,109 @@
+"""Observation and global-state vectors of the tracking env (layout: `vistrack.envs.tracking`).
+
+Frame: world coordinates in m; every length is divided by the map size L (the larger side of
+the view box), positions are taken relative to the box centre, velocities are divided by each
+agent's max speed. Ranges hold by construction on a bounded map (so no clipping is paid there);
+on an open map agents can leave the view box, and the vectors are clipped to their Box.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from gymnasium import spaces
+from vistrack.envs.maps import convex_vertex_mask
+from vistrack.envs.state import TrackingMap
+from vistrack.envs.visibility import RayCaster, ray_directions
+from vistrack.envs.world import World
+
+
+class Observer:
+    """Builds every agent's observation (one (A, D) array per step) and the global state.
+
+    Args:
+        tmap: the map.
+        world: the env's world (its view box and max speeds fix the normalisation).
+        n_pursuers: agents 0..n-1 are pursuers, agent n the evader.
+        n_rays: range-scan rays (0: none).
+        n_corners: nearest convex obstacle corners per observation.
+    """
+
+    def __init__(self, tmap: TrackingMap, world: World, n_pursuers: int, n_rays: int, n_corners: int) -> None:
+        n = n_pursuers
+        a_count = n + 1
+        self.n, self.a_count, self.open = n, a_count, tmap.bounds is None
+        x0, y0, x1, y1 = world.box
+        inv = 1.0 / world.scale
+        self._inv = inv
+        self._centre_n = np.array([(x0 + x1) / 2, (y0 + y1) / 2]) * (2.0 * inv)
+        self._inv_speed = (1.0 / world.max_speeds)[:, None]
+        # the scan sees every obstacle edge and the walls, in map-size units: it returns the
+        # observation values directly
+        polys = list(tmap.obstacles)
+        if tmap.bounds is not None:
+            polys.append(np.array([[x0, y0], [x1, y0], [x1, y1], [x0, y1]]))
+        p = np.concatenate(polys) * inv if polys else np.zeros((0, 2))
+        q = np.concatenate([np.roll(x, -1, axis=0) for x in polys]) * inv if polys else np.zeros((0, 2))
+        self._rays = RayCaster(ray_directions(n_rays), p, q, 1.0) if n_rays else None
+        corners = [x[convex_vertex_mask(x)] for x in tmap.obstacles]
+        allc = np.concatenate(corners) if corners else np.zeros((0, 2))
+        if tmap.bounds is not None and len(allc):
+            allc = allc[(allc[:, 0] > x0) & (allc[:, 0] < x1) & (allc[:, 1] > y0) & (allc[:, 1] < y1)]
+        self._corners_n = allc * inv
+        self._corner_cols = np.minimum(np.arange(n_corners), max(len(allc) - 1, 0))
+        # the other agents of each agent, in observation order: a pursuer sees the evader first
+        others = [[n] + [j for j in range(n) if j != i] if i < n else list(range(n)) for i in range(a_count)]
+        self._others = np.array(others, dtype=np.intp).reshape(a_count, a_count - 1)
+        self._rows = np.arange(a_count)[:, None]
+        self.o_rays = 5 + 5 * (a_count - 1)
+        self.o_corners = self.o_rays + n_rays
+        dim = self.o_corners + 2 * n_corners
+        low = np.full(dim, -1.0, dtype=np.float32)
+        low[4] = 0.0
+        low[9:self.o_rays:5] = 0.0
+        low[self.o_rays:self.o_corners] = 0.0
+        self.low, self.high = low, np.ones(dim, dtype=np.float32)
+        s_low = np.full(4 * a_count + 1 + n, -1.0, dtype=np.float32)
+        s_low[4 * a_count:] = 0.0
+        self.state_low, self.state_high = s_low, np.ones_like(s_low)
+
+    def observation_space(self) -> spaces.Box:
+        return spaces.Box(self.low, self.high, dtype=np.float32)
+
+    def state_space(self) -> spaces.Box:
+        return spaces.Box(self.state_low, self.state_high, dtype=np.float32)
+
+    def observe(self, world: World, vis: np.ndarray, elapsed: float) -> np.ndarray:
+        """(A, D) float32: row i is agent i's observation. `vis`: (A, A) LOS matrix."""
+        a_count = self.a_count
+        pn = world.positions * self._inv                          # positions in map-size units
+        obs = np.empty((a_count, len(self.low)), dtype=np.float64)
+        obs[:, 0:2] = pn * 2.0 - self._centre_n
+        own_vel = world.velocities * self._inv_speed
+        obs[:, 2:4] = own_vel
+        obs[:, 4] = elapsed
+        others = self._others
+        blk = obs[:, 5:self.o_rays].reshape(a_count, a_count - 1, 5)
+        blk[:, :, 0:2] = pn[others] - pn[:, None, :]
+        blk[:, :, 2:4] = own_vel[others]
+        blk[:, :, 4] = vis[self._rows, others]
+        if self._rays is not None:
+            obs[:, self.o_rays:self.o_corners] = self._rays(pn)
+        if len(self._corner_cols):
+            if len(self._corners_n):
+                rel = self._corners_n[None, :, :] - pn[:, None, :]          # (A, C, 2)
+                order = np.argsort(np.einsum("acx,acx->ac", rel, rel), axis=1)[:, self._corner_cols]
+                obs[:, self.o_corners:] = rel[self._rows, order].reshape(a_count, -1)
+            else:
+                obs[:, self.o_corners:] = 0.0
+        if self.open:
+            np.clip(obs, self.low, self.high, out=obs)
+        # bounded: every entry is in range by construction (float64 roundoff is far below
+        # float32 resolution, so the cast cannot leave the Box)
+        return obs.astype(np.float32)
+
+    def state(self, world: World, vis: np.ndarray, elapsed: float) -> np.ndarray:
+        """The global state: own position and velocity of each agent, elapsed fraction, LOS flags."""
+        own = np.concatenate([world.positions * (2.0 * self._inv) - self._centre_n,
+                              world.velocities * self._inv_speed], axis=1)
+        out = np.concatenate([own.ravel(), [elapsed], vis[:self.n, self.n]])
+        return np.clip(out, self.state_low, self.state_high).astype(np.float32)
