@@ -155,7 +155,7 @@ def _episode(env: Any, policies: Mapping[str, Policy], seed: int, start: Start |
     steps = 0
     while True:
         actions = {a: policies[a].act(obs[a], state) for a in env.agents}
-        obs, _, terminations, truncations, infos = env.step(actions)
+        obs, _, terminations, truncations, _ = env.step(actions)
         state = env.world_state()
         if any(terminations.values()):
             evader = next(a for a in state.positions if a.startswith("evader"))

@@ -80,8 +80,8 @@ def _text(r: dict) -> str:
         return "inf (no escape)" if x is None else f"{x:.4f}"
 
     lines = [
-        f"stress: {r['pursuer']} pursuer vs {r['evader']} | wedge {r['wedge_deg']:g} deg, v_e/v_p {r['speed_ratio']:g}, "
-        f"dt {r['dt']:g} s, radius {r['radius']:g} m, starts {r['starts']}",
+        (f"stress: {r['pursuer']} pursuer vs {r['evader']} | wedge {r['wedge_deg']:g} deg, "
+         f"v_e/v_p {r['speed_ratio']:g}, dt {r['dt']:g} s, radius {r['radius']:g} m, starts {r['starts']}"),
         f"  episodes        {r['episodes']}",
         f"  violations      {r['violations']}   (LOS broken before T* - 2 dt)",
         f"  early escapes   {r['early']}   (LOS broken before T*)",

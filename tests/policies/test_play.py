@@ -41,7 +41,7 @@ def _by_hand(lineup: dict, seed: int, start: dict | None) -> tuple[int, bool, np
     ret, held = 0.0, 0
     while env.agents:
         st = env.world_state()
-        obs, rew, term, trunc, _ = env.step({a: pols[a].act(obs[a], st) for a in env.agents})
+        obs, rew, term, _, _ = env.step({a: pols[a].act(obs[a], st) for a in env.agents})
         ret += rew["pursuer_0"]
         if any(term.values()):
             return held, True, env.world_state().positions["evader_0"], ret
