@@ -60,3 +60,12 @@ def test_render_command_writes_a_gif(tmp_path, capsys):
     assert str(out) in capsys.readouterr().out
     assert main(["render", "--out", str(tmp_path / "ep.avi")]) == 2
     assert main(["render", "--pursuer", "nobody", "--out", str(out)]) == 2
+
+
+def test_render_command_writes_an_mp4(tmp_path):
+    pytest.importorskip("imageio_ffmpeg")
+    from vistrack.baselines.cli import main
+
+    out = tmp_path / "ep.mp4"
+    assert main(["render", "--map", "corner", "--max-steps", "20", "--stride", "1", "--out", str(out)]) == 0
+    assert out.stat().st_size > 1000 and out.read_bytes()[4:8] == b"ftyp"  # an MP4 container
