@@ -143,7 +143,12 @@ class TournamentConfig:
                 for e in self.evaders if e.plays_on(m)]
 
     def n_workers(self) -> int:
-        return self.workers if self.workers > 0 else (os.cpu_count() or 1)
+        """Worker processes to use: `workers`, or with 0 the cores this process may run on."""
+        if self.workers > 0:
+            return self.workers
+        if hasattr(os, "sched_getaffinity"):
+            return max(1, len(os.sched_getaffinity(0)))
+        return os.cpu_count() or 1
 
 
 def _package_version() -> str:

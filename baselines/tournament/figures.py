@@ -3,10 +3,9 @@
 Heatmap cells show the mean tracking time (s; colour from 0 to the horizon) and the
 escape rate; matchups not played on a map (a policy restricted to other maps) are grey.
 
-"Interesting" matchups of a map, in order: the decisive one (the best pursuer, by worst
-case, against its worst-case evader: the map's game value as far as this line-up
-goes), then the most contested ones (escape rate closest to 1/2, ties by the wider
-confidence interval). Each GIF replays, with the env's "rgb_array" rendering, the
+"Interesting" matchups of a map, in order: the champions' matchup (the best pursuer by
+worst case against the best evader by best case), then the most contested ones (escape
+rate closest to 1/2, ties by the wider confidence interval). Each GIF replays, with the env's "rgb_array" rendering, the
 episode of the matchup whose tracking time is the median of its episodes, from the
 stored start positions: episodes are deterministic given (matchup, map, seed), so the
 replay is the recorded episode. Frames are subsampled to at most `max_frames` and
@@ -23,7 +22,7 @@ from typing import Any
 
 import numpy as np
 
-from vistrack.baselines.tournament.leaderboard import MatchupStats, rank_pursuers
+from vistrack.baselines.tournament.leaderboard import MatchupStats, rank_evaders, rank_pursuers
 
 
 def heatmap(stats: Sequence[MatchupStats], map_label: str, path: str | os.PathLike[str], *,
@@ -76,8 +75,9 @@ def interesting(stats: Sequence[MatchupStats], map_label: str, k: int) -> list[M
     ms = [s for s in stats if s.map == map_label]
     if not ms or k <= 0:
         return []
-    ranked = rank_pursuers(stats, map_label)
-    chosen = [ranked[0]]
+    p_best = rank_pursuers(stats, map_label)[0].pursuer
+    e_best = rank_evaders(stats, map_label)[0].evader
+    chosen = [s for s in ms if (s.pursuer, s.evader) == (p_best, e_best)] or [ms[0]]
 
     def contested(s: MatchupStats) -> tuple[float, float, str, str]:
         hw = 0.0 if math.isnan(s.half_width) else s.half_width

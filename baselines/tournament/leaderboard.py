@@ -14,8 +14,9 @@ Per matchup (map, pursuer, evader) over its n episodes:
 
 Rankings, per map: pursuers by their worst case over the evaders (the lowest mean
 tracking time: the quantity the paper's pursuer maximises; ties broken by the lower
-worst-case escape rate), evaders by their best case over the pursuers (the lowest mean
-tracking time they force; ties by the higher escape rate). The summary ranks pursuers
+worst-case escape rate, then by the higher mean over all evaders), evaders by their best
+case over the pursuers (the lowest mean tracking time they force; ties by the higher
+escape rate, then by the lower mean over all pursuers). The summary ranks pursuers
 by the mean of their per-map worst cases over the maps they all play.
 """
 
@@ -91,26 +92,41 @@ def matchup_stats(rows: Iterable[dict[str, Any]], horizon: float | None = None) 
     return out
 
 
-def rank_pursuers(stats: Sequence[MatchupStats], map_label: str) -> list[MatchupStats]:
-    """Per pursuer on one map, its worst-case matchup; best pursuer first."""
-    worst: dict[str, MatchupStats] = {}
+def _rank(stats: Sequence[MatchupStats], map_label: str, role: str) -> list[MatchupStats]:
+    sign = -1.0 if role == "pursuer" else 1.0  # pursuers want long tracking, evaders short
+    extreme: dict[str, MatchupStats] = {}
+    means: dict[str, list[float]] = defaultdict(list)
     for s in stats:
-        if s.map == map_label:
-            w = worst.get(s.pursuer)
-            if w is None or (s.mean, -s.escape_rate) < (w.mean, -w.escape_rate):
-                worst[s.pursuer] = s
-    return sorted(worst.values(), key=lambda s: (-s.mean, s.escape_rate, s.pursuer))
+        if s.map != map_label:
+            continue
+        name = s.pursuer if role == "pursuer" else s.evader
+        means[name].append(s.mean)
+        x = extreme.get(name)
+        # the pursuer's worst case and the evader's best case are both the least tracking time
+        if x is None or (s.mean, -s.escape_rate) < (x.mean, -x.escape_rate):
+            extreme[name] = s
+    avg = {n: math.fsum(v) / len(v) for n, v in means.items()}
+    return sorted(extreme.values(), key=lambda s: (
+        sign * s.mean, -sign * s.escape_rate, sign * avg[s.pursuer if role == "pursuer" else s.evader],
+        s.pursuer if role == "pursuer" else s.evader))
+
+
+def rank_pursuers(stats: Sequence[MatchupStats], map_label: str) -> list[MatchupStats]:
+    """Per pursuer on one map, its worst-case matchup; best pursuer first.
+
+    Order: the highest worst-case mean tracking time, then the lowest escape rate there,
+    then the highest mean over all its evaders, then the name.
+    """
+    return _rank(stats, map_label, "pursuer")
 
 
 def rank_evaders(stats: Sequence[MatchupStats], map_label: str) -> list[MatchupStats]:
-    """Per evader on one map, its best-case matchup; best evader first."""
-    best: dict[str, MatchupStats] = {}
-    for s in stats:
-        if s.map == map_label:
-            b = best.get(s.evader)
-            if b is None or (s.mean, -s.escape_rate) < (b.mean, -b.escape_rate):
-                best[s.evader] = s
-    return sorted(best.values(), key=lambda s: (s.mean, -s.escape_rate, s.evader))
+    """Per evader on one map, its best-case matchup; best evader first.
+
+    Order: the lowest best-case mean tracking time, then the highest escape rate there,
+    then the lowest mean over all its pursuers, then the name.
+    """
+    return _rank(stats, map_label, "evader")
 
 
 def write_csv(stats: Sequence[MatchupStats], path: str | os.PathLike[str]) -> None:

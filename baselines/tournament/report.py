@@ -14,9 +14,10 @@ import os
 import re
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 from vistrack.baselines.tournament import figures, leaderboard
-from vistrack.baselines.tournament.config import TournamentConfig
+from vistrack.baselines.tournament.config import TournamentConfig, replace
 from vistrack.baselines.tournament.store import RESULTS, read_rows
 
 
@@ -35,9 +36,33 @@ def _slug(name: str) -> str:
     return re.sub(r"[^A-Za-z0-9_.-]+", "-", stem).strip("-") or "x"
 
 
+def _gif_job(job: tuple[dict[str, Any], dict[str, Any], str, str]) -> int:
+    row, env_kwargs, path, caption = job
+    return figures.write_gif(figures.render_episode(row, env_kwargs), path, caption=caption)
+
+
+def _run_gif_jobs(jobs: list[tuple[dict[str, Any], dict[str, Any], str, str]], workers: int) -> None:
+    if workers <= 1 or len(jobs) <= 1:
+        for job in jobs:
+            _gif_job(job)
+        return
+    from vistrack.baselines.tournament.runner import _context
+
+    with _context().Pool(min(workers, len(jobs))) as pool:
+        pool.map(_gif_job, jobs, chunksize=1)
+
+
 def write_report(cfg: TournamentConfig, out: str | os.PathLike[str], *, gifs: int | None = None,
-                 heatmaps: bool = True) -> Report:
-    """Write the leaderboard, heatmaps and (`gifs` per map, default the config's) GIFs."""
+                 heatmaps: bool = True, workers: int | None = None) -> Report:
+    """Write the leaderboard, heatmaps and GIFs (stale ones of earlier reports are removed).
+
+    Args:
+        cfg: the config whose rows (by hash) are reported.
+        out: the results folder.
+        gifs: GIFs per map (default: the config's).
+        heatmaps: write the heatmap PNGs.
+        workers: processes rendering GIFs (default: the config's; 0 = every core).
+    """
     out = Path(out)
     rows = [r for r in read_rows(out / RESULTS) if r.get("config_hash") == cfg.hash]
     if not rows:
@@ -49,6 +74,9 @@ def write_report(cfg: TournamentConfig, out: str | os.PathLike[str], *, gifs: in
     rep = Report(out / "leaderboard.md", out / "leaderboard.csv")
     leaderboard.write_csv(stats, rep.leaderboard_csv)
     k = cfg.gifs if gifs is None else gifs
+    for old in [*out.glob("heatmap_*.png"), *out.glob("episode_*.gif")]:
+        old.unlink()
+    jobs: list[tuple[dict[str, Any], dict[str, Any], str, str]] = []
     extra: dict[str, list[str]] = {m: [] for m in maps}
     for m in cfg.maps:
         if not any(s.map == m.label for s in stats):
@@ -67,10 +95,11 @@ def write_report(cfg: TournamentConfig, out: str | os.PathLike[str], *, gifs: in
                 path = out / f"episode_{_slug(m.label)}_{_slug(s.pursuer)}_vs_{_slug(s.evader)}.gif"
                 caption = (f"{m.label}: {s.pursuer} vs {s.evader}, seed {row['seed']}, "
                            f"{row['tracking_time']:.1f} s ({row['winner']} wins)")
-                figures.write_gif(figures.render_episode(row, env_kwargs), path, caption=caption)
+                jobs.append((dict(row), env_kwargs, str(path), caption))
                 rep.gifs.append(path)
                 extra[m.label].append(f"[{s.pursuer} vs {s.evader}, seed {row['seed']}, "
                                       f"{row['tracking_time']:.1f} s]({path.name})")
+    _run_gif_jobs(jobs, cfg.n_workers() if workers is None else replace(cfg, workers=workers).n_workers())
     seeds = cfg.seeds
     seed_text = (f"{seeds[0]}..{seeds[-1]}" if list(seeds) == list(range(seeds[0], seeds[-1] + 1))
                  else ", ".join(map(str, seeds)))

@@ -133,3 +133,27 @@ def test_csv_round_trip(tmp_path):
     assert float(rec["mean"]) == 2.0 and float(rec["escape_rate"]) == 0.5 and rec["mean_ratio"] == ""
     assert float(rec["ci_high"]) == pytest.approx(2.0 + sstats.t.ppf(0.975, 1) * 1.0)
     json.dumps(rec)
+
+
+def test_ranking_ties_fall_back_to_the_mean_over_opponents():
+    rows = []
+    for seed in range(2):  # both pursuers hold the horizon against e1; "a" is better against e2
+        rows += [fake_row("b", "e1", "m", seed, 30.0, "pursuer"), fake_row("a", "e1", "m", seed, 30.0, "pursuer"),
+                 fake_row("b", "e2", "m", seed, 30.0, "pursuer"), fake_row("a", "e2", "m", seed, 30.0, "pursuer"),
+                 fake_row("b", "e3", "m", seed, 30.0, "pursuer"), fake_row("a", "e3", "m", seed, 30.0, "pursuer")]
+    rows[-1]["tracking_time"] = 29.0  # "a" vs e3 seed 1: now "a" has the lower worst case
+    st = leaderboard.matchup_stats(rows)
+    assert [s.pursuer for s in leaderboard.rank_pursuers(st, "m")] == ["b", "a"]
+    rows[-1]["tracking_time"] = 30.0
+    rows[0]["tracking_time"] = rows[1]["tracking_time"] = 30.0
+    st = leaderboard.matchup_stats(rows)
+    assert [s.pursuer for s in leaderboard.rank_pursuers(st, "m")] == ["a", "b"]  # all tied: by name
+    assert [s.evader for s in leaderboard.rank_evaders(st, "m")] == ["e1", "e2", "e3"]
+    rows[2]["tracking_time"] = 20.0  # "b" vs e2 seed 0: e2 is now the best evader by best case
+    st = leaderboard.matchup_stats(rows)
+    assert [s.evader for s in leaderboard.rank_evaders(st, "m")][0] == "e2"
+    rows = [fake_row("b", "e1", "m", 0, 20.0, "pursuer"), fake_row("z", "e1", "m", 0, 20.0, "pursuer"),
+            fake_row("b", "e2", "m", 0, 25.0, "pursuer"), fake_row("z", "e2", "m", 0, 30.0, "pursuer")]
+    st = leaderboard.matchup_stats(rows)
+    assert [s.pursuer for s in leaderboard.rank_pursuers(st, "m")] == ["z", "b"]  # equal worst, better mean
+    assert [s.evader for s in leaderboard.rank_evaders(st, "m")] == ["e1", "e2"]

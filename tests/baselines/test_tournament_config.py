@@ -1,0 +1,146 @@
+"""Tournament configs: the default job, validation errors that name the field, config hashes."""
+
+from __future__ import annotations
+
+import copy
+
+import pytest
+
+from vistrack.baselines.cli import main
+from vistrack.baselines.tournament import config as tconfig
+from vistrack.baselines.tournament.runner import run_tournament
+from vistrack.policies import registry
+
+BASE = {
+    "episodes": 2, "dt": 0.1, "max_cycles": 20, "workers": 1, "gifs": 0,
+    "policies": {"pursuers": ["greedy"], "evaders": ["random"]},
+    "maps": [{"name": "corner", "wedge_deg": 60}, "office"],
+}
+
+
+def with_(path: str, value):
+    raw = copy.deepcopy(BASE)
+    *head, last = path.split(".")
+    d = raw
+    for k in head:
+        d = d[k]
+    d[last] = value
+    return raw
+
+
+def test_default_config_is_the_main_job():
+    cfg = tconfig.load()
+    maps = {m.name for m in cfg.maps}
+    assert maps == {"corner", "pillars", "office", "random"}
+    pursuers = {p.name for p in cfg.pursuers}
+    evaders = {e.name for e in cfg.evaders}
+    assert {"corner", "field-time", "field-distance", "greedy"} <= pursuers
+    assert {"tangent", "to-corner", "waypoints", "random"} <= evaders
+    learned = {(e.role, e.name) for e in registry.entries() if e.kind == "learned"}
+    assert learned <= {("pursuer", p) for p in pursuers} | {("evader", e) for e in evaders}
+    corner = next(m for m in cfg.maps if m.name == "corner")
+    assert corner.params == {"wedge_deg": 90}
+
+
+def test_overrides_and_seeds():
+    cfg = tconfig.from_dict(BASE)
+    assert cfg.seeds == (0, 1) and cfg.horizon == pytest.approx(2.0)
+    assert tconfig.from_dict({**BASE, "episodes": 3, "seed": 10}).seeds == (10, 11, 12)
+    assert tconfig.from_dict({k: v for k, v in BASE.items() if k != "episodes"} | {"seeds": [4, 2]}).seeds == (4, 2)
+    assert tconfig.load(episodes=3).seeds == (0, 1, 2)
+
+
+def test_hash_covers_outcomes_not_workers():
+    h = tconfig.from_dict(BASE).hash
+    assert tconfig.from_dict({**BASE, "workers": 2, "gifs": 3}).hash == h
+    for change in ({"episodes": 3}, {"v_e": 0.9}, {"dt": 0.05}, {"max_cycles": 21},
+                   {"maps": [{"name": "corner", "wedge_deg": 61}, "office"]}):
+        assert tconfig.from_dict({**BASE, **change}).hash != h, change
+
+
+@pytest.mark.parametrize(("raw", "match"), [
+    (with_("policies.pursuers", ["greedy", "grredy"]),
+     r"policies\.pursuers\[1\]: unknown pursuer policy 'grredy'; valid pursuer policies: .*corner.*greedy"),
+    (with_("policies.evaders", ["tangent", "greedy"]),
+     r"policies\.evaders\[1\]: unknown evader policy 'greedy'; valid evader policies: .*to-corner"),
+    (with_("policies.evaders", ["missing.zip"]), r"policies\.evaders\[0\]: model file 'missing.zip' does not exist"),
+    (with_("policies.evaders", []), r"'policies\.evaders' is empty"),
+    (with_("policies.pursuers", [{"name": "greedy", "maps": ["attic"]}]),
+     r"policies\.pursuers\[0\]\.maps: unknown map\(s\) \['attic'\]; maps of this config: \['corner', 'office'\]"),
+    (with_("policies.pursuers", [{"name": "greedy", "map": ["corner"]}]), r"policies\.pursuers\[0\] must be"),
+    (with_("policies.learned", "yes"), r"'policies\.learned' must be true or false"),
+    (with_("policies.teams", 2), r"unknown config field\(s\) \['policies\.teams'\]"),
+    (with_("maps", [{"name": "attic"}]),
+     r"maps\[0\]\.name: unknown map 'attic'; built-in maps: corner, office, pillars, random"),
+    (with_("maps", ["nowhere.json"]), r"maps\[0\]\.name: map file 'nowhere.json' does not exist"),
+    (with_("maps", [{"name": "corner", "wedge_deg": 200}]), r"maps\[0\] \('corner'\): wedge_deg must be"),
+    (with_("maps", [{"name": "office", "wedge_deg": 90}]), r"maps\[0\] \('office'\): .*takes params"),
+    (with_("maps", [{"name": "random", "map_seed": -1}]), r"maps\[0\] \('random'\): map_seed"),
+    (with_("maps", ["corner", "corner"]), r"duplicate map labels \['corner'\]"),
+    (with_("maps", []), r"'maps' must be a non-empty list"),
+    (with_("episodes", "3"), r"'episodes' must be an integer, got '3'"),
+    (with_("episodes", 0), r"'episodes' must be >= 1"),
+    (with_("v_e", -1.0), r"'v_e' must be > 0"),
+    (with_("dt", True), r"'dt' must be a finite number"),
+    (with_("max_cycles", 2.5), r"'max_cycles' must be an integer"),
+    ({**BASE, "seeds": [1, 1]}, r"'seeds' has duplicates"),
+    ({**BASE, "seeds": [1, 2, 3]}, r"'episodes' \(2\) and 'seeds' \(3 seeds\) disagree"),
+    ({**BASE, "episode": 3}, r"unknown config field\(s\) \['episode'\]; valid fields: .*'episodes'"),
+], ids=lambda x: "" if isinstance(x, dict) else x[:40])
+def test_bad_config_names_the_field(raw, match):
+    with pytest.raises(ValueError, match=match):
+        tconfig.from_dict(raw)
+
+
+def test_bad_toml_file(tmp_path):
+    bad = tmp_path / "bad.toml"
+    bad.write_text("episodes = [\n")
+    with pytest.raises(ValueError, match="is not valid TOML"):
+        tconfig.load(bad)
+    with pytest.raises(ValueError, match="does not exist"):
+        tconfig.load(tmp_path / "none.toml")
+
+
+def test_cli_bad_config_is_one_line_and_plays_nothing(tmp_path, capsys):
+    cfg = tmp_path / "c.toml"
+    cfg.write_text('[policies]\npursuers = ["greedy"]\nevaders = ["nobody"]\n[[maps]]\nname = "corner"\n')
+    out = tmp_path / "out"
+    assert main(["tournament", str(cfg), "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("vistrack tournament: error: config field policies.evaders[0]: unknown evader policy")
+    assert "\n" not in err and not out.exists()
+
+
+def test_policy_that_cannot_play_a_map_fails_before_any_episode(tmp_path):
+    class CornerOnly:
+        def __init__(self, agent):
+            self.agent = agent
+
+        def reset(self, seed=None):
+            pass
+
+        def act(self, obs, state):
+            if "wedge_angle" not in state.map.params:
+                raise ValueError("needs the corner map")
+            return obs[:2] * 0
+
+    registry.register("test-corner-only", "pursuer", CornerOnly, "test only")
+    try:
+        cfg = tconfig.from_dict(with_("policies.pursuers", ["greedy", "test-corner-only"]))
+        with pytest.raises(ValueError, match=r"pursuer policy 'test-corner-only' cannot play map 'office': "
+                                             r"needs the corner map \(restrict it"):
+            run_tournament(cfg, tmp_path / "out", progress=False)
+        assert not (tmp_path / "out").exists()
+        ok = with_("policies.pursuers", ["greedy", {"name": "test-corner-only", "maps": ["corner"]}])
+        summary = run_tournament(tconfig.from_dict(ok), tmp_path / "out", progress=False)
+        assert summary.played == 3 * 2
+    finally:
+        registry._REGISTRY.pop(("pursuer", "test-corner-only"))
+
+
+def test_results_of_another_config_are_refused(tmp_path):
+    run_tournament(tconfig.from_dict(BASE), tmp_path, progress=False)
+    before = (tmp_path / "results.jsonl").read_bytes()
+    with pytest.raises(ValueError, match=r"not of this config .*differing config fields: .*max_cycles"):
+        run_tournament(tconfig.from_dict({**BASE, "max_cycles": 30}), tmp_path, progress=False)
+    assert (tmp_path / "results.jsonl").read_bytes() == before
