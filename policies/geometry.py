@@ -188,12 +188,13 @@ def edge_clearance(points: np.ndarray, mc: MapCorners) -> np.ndarray:
 def inside_obstacle(points: np.ndarray, mc: MapCorners) -> np.ndarray:
     """(N, 2) points -> (N,) whether each lies strictly inside some obstacle (even-odd rule)."""
     pts = np.asarray(points, dtype=np.float64).reshape(-1, 2)
-    out = np.zeros(len(pts), dtype=bool)
-    for poly in mc.polygons:
-        a, b = poly, np.roll(poly, -1, axis=0)
-        x, y = pts[:, 0:1], pts[:, 1:2]
-        straddle = (a[:, 1] > y) != (b[:, 1] > y)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            xs = a[:, 0] + (y - a[:, 1]) * (b[:, 0] - a[:, 0]) / (b[:, 1] - a[:, 1])
-        out |= (np.sum(straddle & (x < xs), axis=1) % 2) == 1
-    return out
+    if len(mc.edges) == 0:
+        return np.zeros(len(pts), dtype=bool)
+    a, b = mc.edges[:, 0], mc.edges[:, 1]
+    x, y = pts[:, 0:1], pts[:, 1:2]
+    straddle = (a[:, 1] > y) != (b[:, 1] > y)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        xs = a[:, 0] + (y - a[:, 1]) * (b[:, 0] - a[:, 0]) / (b[:, 1] - a[:, 1])
+    hits = (straddle & (x < xs)).astype(np.int64)  # (N, K), edges grouped by polygon
+    starts = np.cumsum([0] + [len(p) for p in mc.polygons[:-1]])
+    return (np.add.reduceat(hits, starts, axis=1) % 2 == 1).any(axis=1)

@@ -128,3 +128,18 @@ def test_field_pursuer_runs_in_concave_rooms():
         results = list(play({"pursuer_0": pol, "evader_0": "to-corner"}, range(3),
                             env_kwargs={"map": "office", "dt": 0.2, "max_cycles": 40}))
         assert len(results) == 3
+
+
+@pytest.mark.parametrize("name", ["office", "random"])
+def test_point_geometry_matches_shapely(name):
+    from shapely.geometry import Point, Polygon
+
+    tmap = load_map(name)
+    mc = MapCorners.of(tmap)
+    rng = np.random.default_rng(5)
+    pts = rng.uniform(tmap.bounds[:2], tmap.bounds[2:], size=(500, 2))
+    polys = [Polygon(p) for p in tmap.obstacles]
+    inside = np.array([any(pg.contains(Point(*q)) for pg in polys) for q in pts])
+    dist = np.array([min(pg.exterior.distance(Point(*q)) for pg in polys) for q in pts])
+    assert (inside_obstacle(pts, mc) == inside).all()
+    assert edge_clearance(pts, mc) == pytest.approx(dist, abs=1e-9)

@@ -1,0 +1,103 @@
+"""Decision time of every registered policy on the 19-vertex `pillars` map (goal: <= 1 ms).
+
+States are random mutually visible pursuer/evader pairs in free space, drawn before timing.
+Each policy decides on every state once untimed (warm-up: the pursuit fields' game tables
+are built on first use), then `--repeats` passes are timed with CPU time (this machine is
+shared); the best pass counts. Printed beside two peers measured in the same run: the greedy
+pursuer (the cheapest useful policy) and the raw exact line-of-sight query between the two
+players (`vistrack.envs.visibility.line_of_sight`), which every env step performs. Three
+reference rows follow (not the goal's setting): the fields with exact local games
+(``exact=True``) and the corner pursuer on the corner map, where every decision is an exact
+scalar solve (its guarantee needs the exact trajectory).
+
+    python scripts/bench_policies.py --states 200 --repeats 5
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+import numpy as np
+
+from vistrack.envs.maps import load_map
+from vistrack.envs.state import WorldState
+from vistrack.envs.visibility import line_of_sight
+from vistrack.policies.geometry import MapCorners, edge_clearance, inside_obstacle
+from vistrack.policies.registry import entries, make
+
+
+def states(map_name: str, n: int, seed: int) -> list[WorldState]:
+    tmap = load_map(map_name)
+    mc = MapCorners.of(tmap)
+    rng = np.random.default_rng(seed)
+    x0, y0, x1, y1 = tmap.bounds
+    out: list[WorldState] = []
+    while len(out) < n:
+        p, e = rng.uniform((x0, y0), (x1, y1), size=(2, 2))
+        pts = np.array([p, e])
+        if inside_obstacle(pts, mc).any() or (edge_clearance(pts, mc) < 0.1).any() or not line_of_sight(p, e, tmap):
+            continue
+        out.append(WorldState(map=tmap, time=0.0, dt=0.05, positions={"pursuer_0": p, "evader_0": e},
+                              velocities={"pursuer_0": np.zeros(2), "evader_0": np.zeros(2)},
+                              max_speeds={"pursuer_0": 1.0, "evader_0": 0.8}, radius=0.1,
+                              visible={"pursuer_0": True}))
+    return out
+
+
+def best_cpu_per_call(fn, items: list, repeats: int) -> float:
+    """Best-of-`repeats` CPU seconds per call of fn over items."""
+    best = float("inf")
+    for _ in range(repeats):
+        t = time.process_time()
+        for it in items:
+            fn(it)
+        best = min(best, (time.process_time() - t) / len(items))
+    return best
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--map", default="pillars")
+    ap.add_argument("--states", type=int, default=200)
+    ap.add_argument("--repeats", type=int, default=5)
+    ap.add_argument("--seed", type=int, default=0)
+    args = ap.parse_args()
+    sts = states(args.map, args.states, args.seed)
+    n_vertices = sum(len(p) for p in sts[0].map.obstacles)
+    print(f"map {args.map!r}: {n_vertices} vertices, {len(MapCorners.of(sts[0].map).vertices)} convex; "
+          f"{len(sts)} states, best of {args.repeats} passes, CPU time per decision")
+    occ = sts[0].map
+    los = best_cpu_per_call(lambda s: line_of_sight(s.positions["pursuer_0"], s.positions["evader_0"], occ),
+                            sts, args.repeats)
+    rows = [("peer: line_of_sight query", "-", los)]
+    for entry in entries():
+        if entry.kind == "learned":
+            continue
+        agent = f"{entry.role}_0"
+        pol = make(entry.name, agent)
+        pol.reset(seed=0)
+        for s in sts:  # warm-up, untimed
+            pol.act(None, s)
+        rows.append((f"{entry.role} {entry.name}", entry.kind, best_cpu_per_call(lambda s: pol.act(None, s),
+                                                                                 sts, args.repeats)))
+    # for reference, not the goal's setting: the exact local games, and the corner pursuer on
+    # the corner map, where it calls the exact scalar solver every step (its guarantee needs it)
+    for weighting in ("distance", "time"):
+        pol = make(f"field-{weighting}", "pursuer_0", exact=True)
+        few = sts[: max(10, len(sts) // 10)]
+        rows.append((f"pursuer field-{weighting} exact=True", "analytic",
+                     best_cpu_per_call(lambda s: pol.act(None, s), few, 1)))
+    corner_states = states("corner", max(10, len(sts) // 10), args.seed)
+    pol = make("corner", "pursuer_0")
+    rows.append(("pursuer corner, corner map", "analytic",
+                 best_cpu_per_call(lambda s: (pol.reset(), pol.act(None, s)), corner_states, 1)))
+    greedy = next(t for name, _, t in rows if name == "pursuer greedy")
+    print(f"{'policy':32s} {'kind':9s} {'ms/decision':>12s} {'x greedy':>9s}  goal <= 1 ms")
+    for name, kind, t in rows:
+        ok = "ok" if t <= 1e-3 else "OVER"
+        print(f"{name:32s} {kind:9s} {t * 1e3:12.3f} {t / greedy:9.1f}  {ok}")
+
+
+if __name__ == "__main__":
+    main()
