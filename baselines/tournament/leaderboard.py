@@ -182,9 +182,9 @@ def markdown(stats: Sequence[MatchupStats], *, title: str = "Tournament leaderbo
     """The leaderboard as Markdown: summary rankings, then per map the matrix and rankings."""
     maps = _order((s.map for s in stats), maps)
     lines = [f"# {title}", ""] + [f"{n}  " for n in notes]
-    lines += ["", "Cells: mean tracking time in s [95% confidence interval]; escape rate = fraction "
-              "of episodes the evader broke line of sight. Pursuers rank by their worst case over "
-              "evaders, evaders by their best case over pursuers.", ""]
+    lines += ["", ("Cells: mean tracking time in s [95% confidence interval]; escape rate = fraction "
+                   "of episodes the evader broke line of sight. Pursuers rank by their worst case over "
+                   "evaders, evaders by their best case over pursuers."), ""]
     for role, what in (("pursuer", "worst case"), ("evader", "best case")):
         lines += [f"## {role.capitalize()}s by {what} (mean tracking time, s)", ""]
         ranked = summary_rankings(stats, maps, role)

@@ -104,11 +104,10 @@ def write_report(cfg: TournamentConfig, out: str | os.PathLike[str], *, gifs: in
     seed_text = (f"{seeds[0]}..{seeds[-1]}" if list(seeds) == list(range(seeds[0], seeds[-1] + 1))
                  else ", ".join(map(str, seeds)))
     notes = [f"Config `{cfg.source}`, hash `{cfg.hash}`; {len(rows)} episodes.",
-             f"Seeds {seed_text} (the same start positions for every matchup of a map); "
-             f"v_p = {cfg.v_p:g} m/s, v_e = {cfg.v_e:g} m/s, dt = {cfg.dt:g} s, "
-             f"horizon {cfg.horizon:g} s ({cfg.max_cycles} steps: a pursuer win).",
-             "95% confidence intervals: Student t over the episodes of a matchup, clipped to "
-             "[0, horizon]."]
+             (f"Seeds {seed_text} (the same start positions for every matchup of a map); "
+              f"v_p = {cfg.v_p:g} m/s, v_e = {cfg.v_e:g} m/s, dt = {cfg.dt:g} s, "
+              f"horizon {cfg.horizon:g} s ({cfg.max_cycles} steps: a pursuer win)."),
+             "95% confidence intervals: Student t over the episodes of a matchup, clipped to [0, horizon]."]
     md = leaderboard.markdown(stats, notes=notes, maps=maps, pursuers=pursuers, evaders=evaders)
     for label, links in extra.items():
         if links:

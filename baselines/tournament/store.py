@@ -17,7 +17,7 @@ import json
 import os
 from collections.abc import Iterator
 from pathlib import Path
-from typing import IO, Any
+from typing import IO, Any, Self
 
 RESULTS = "results.jsonl"
 CONFIG = "config.json"
@@ -144,7 +144,7 @@ class ResultsStore:
             old = self._old_config()
             if old is None or old.get("config_hash") != self.config_hash:
                 self._write_config()
-            self._fh = open(self.path, "a", encoding="utf-8")
+            self._fh = open(self.path, "a", encoding="utf-8")  # noqa: SIM115  (held open for appends)
         self._fh.write(json.dumps(row, allow_nan=False, separators=(",", ":")) + "\n")
         self._fh.flush()
         self.rows[key] = row
@@ -154,7 +154,7 @@ class ResultsStore:
             self._fh.close()
             self._fh = None
 
-    def __enter__(self) -> ResultsStore:
+    def __enter__(self) -> Self:
         return self
 
     def __exit__(self, *exc: object) -> None:

@@ -14,7 +14,6 @@ from collections import defaultdict
 
 import pytest
 from scipy import stats as sstats
-
 from vistrack.baselines.tournament import config as tconfig
 from vistrack.baselines.tournament.report import write_report
 from vistrack.baselines.tournament.runner import run_tournament
@@ -62,7 +61,7 @@ def reference(tmp_path_factory):
 def test_rows_share_starts_and_carry_t_star(reference):
     cfg, _, rows = reference
     starts = defaultdict(set)
-    for (p, e, m, seed), r in rows.items():
+    for (p, _e, m, seed), r in rows.items():
         assert r["config_hash"] == cfg.hash
         assert r["winner"] in ("evader", "pursuer")
         assert (r["broke_at"] is None) == (r["winner"] == "pursuer")
@@ -86,7 +85,8 @@ def test_leaderboard_matches_rows(reference):
     groups = defaultdict(list)
     for r in rows.values():
         groups[(r["map"], r["pursuer"], r["evader"])].append(r)
-    lines = list(csv.DictReader(open(rep.leaderboard_csv)))
+    with open(rep.leaderboard_csv) as f:
+        lines = list(csv.DictReader(f))
     assert len(lines) == len(groups) == 8
     for line in lines:
         rs = groups[(line["map"], line["pursuer"], line["evader"])]
@@ -168,7 +168,7 @@ def test_killed_cli_run_resumes_to_the_same_rows(reference, tmp_path):
     assert 4 <= done < TOTAL, f"the kill should land partway, got {done} of {TOTAL} rows"
     with open(results, "a") as f:  # as if killed in the middle of a write
         f.write('{"config_hash": "' + tconfig.load(cfg_file).hash + '", "pursuer": "gre')
-    proc = subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=120)
+    proc = subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=120, check=False)
     assert proc.returncode == 0, proc.stderr
     assert f"resumed: {done} episodes were already done, played {TOTAL - done}" in proc.stderr
     rows = read_rows(results)

@@ -5,7 +5,6 @@ from __future__ import annotations
 import copy
 
 import pytest
-
 from vistrack.baselines.cli import main
 from vistrack.baselines.tournament import config as tconfig
 from vistrack.baselines.tournament.runner import run_tournament

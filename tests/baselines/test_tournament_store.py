@@ -8,7 +8,6 @@ import statistics
 
 import pytest
 from scipy import stats as sstats
-
 from vistrack.baselines.tournament import leaderboard
 from vistrack.baselines.tournament.store import RESULTS, ResultsStore, read_rows
 
@@ -129,7 +128,8 @@ def test_csv_round_trip(tmp_path):
     leaderboard.write_csv(st, tmp_path / "lb.csv")
     import csv
 
-    (rec,) = list(csv.DictReader(open(tmp_path / "lb.csv")))
+    with open(tmp_path / "lb.csv") as f:
+        (rec,) = list(csv.DictReader(f))
     assert float(rec["mean"]) == 2.0 and float(rec["escape_rate"]) == 0.5 and rec["mean_ratio"] == ""
     assert float(rec["ci_high"]) == pytest.approx(2.0 + sstats.t.ppf(0.975, 1) * 1.0)
     json.dumps(rec)
@@ -151,7 +151,7 @@ def test_ranking_ties_fall_back_to_the_mean_over_opponents():
     assert [s.evader for s in leaderboard.rank_evaders(st, "m")] == ["e1", "e2", "e3"]
     rows[2]["tracking_time"] = 20.0  # "b" vs e2 seed 0: e2 is now the best evader by best case
     st = leaderboard.matchup_stats(rows)
-    assert [s.evader for s in leaderboard.rank_evaders(st, "m")][0] == "e2"
+    assert leaderboard.rank_evaders(st, "m")[0].evader == "e2"
     rows = [fake_row("b", "e1", "m", 0, 20.0, "pursuer"), fake_row("z", "e1", "m", 0, 20.0, "pursuer"),
             fake_row("b", "e2", "m", 0, 25.0, "pursuer"), fake_row("z", "e2", "m", 0, 30.0, "pursuer")]
     st = leaderboard.matchup_stats(rows)
