@@ -25,6 +25,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--backend", choices=("local", "ray"), default="local",
                         help="local process pool, or a Ray cluster (RAY_ADDRESS, else a local "
                              "Ray instance; needs the 'ray' extra)")
+    parser.add_argument("--fresh", action="store_true",
+                        help="discard the results already in --out (needed after a config or code "
+                             "change: results of another config are never mixed)")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
     parser.add_argument("--check", action="store_true",
                         help="validate the config, print the plan and exit without playing")
@@ -48,6 +51,10 @@ def run(args: argparse.Namespace) -> int:
         for m in cfg.maps:
             print(f"  map {m.label}: {len(cfg.matchups(m))} matchups", file=sys.stderr)
         return 0
+    if args.fresh:
+        from vistrack.baselines.tournament.store import discard
+
+        discard(args.out)
     summary = run_tournament(cfg, args.out, backend=args.backend, progress=not args.no_progress)
     if summary.resumed:
         print(f"resumed: {summary.resumed} episodes were already done, played {summary.played}",

@@ -32,12 +32,16 @@ A policy given as a table may restrict itself to some maps (`maps = [...]`, matc
 map labels and names); matchups of that policy on other maps are not played (the corner
 pursuer is only defined on the corner map). The config hash covers everything that
 decides an episode's outcome (line-up, maps with their parameters and file contents,
-seeds, speeds, dt, max_cycles, package version), not `workers` or `gifs`.
+seeds, speeds, dt, max_cycles, package version, and a digest of the code that plays the
+episodes: the files of vistrack.envs and vistrack.policies and, when learned policies
+play, of vistrack.baselines with its shipped models), not `workers` or `gifs`. So
+results are never resumed across a code change; start such a run with `--fresh`.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import functools
 import hashlib
 import importlib.metadata
 import json
@@ -106,6 +110,7 @@ class TournamentConfig:
     workers: int = 0
     gifs: int = 2
     source: str = "<default>"
+    code: tuple[tuple[str, str], ...] = ()
 
     @property
     def horizon(self) -> float:
@@ -129,6 +134,7 @@ class TournamentConfig:
             "seeds": list(self.seeds),
             "v_p": self.v_p, "v_e": self.v_e, "dt": self.dt, "max_cycles": self.max_cycles,
             "version": _package_version(),
+            "code": dict(self.code),
         }
 
     @property
@@ -156,6 +162,29 @@ def _package_version() -> str:
         return importlib.metadata.version("vistrack")
     except importlib.metadata.PackageNotFoundError:  # running from a plain checkout
         return "unknown"
+
+
+@functools.cache
+def _tree_digest(folder: str) -> str:
+    """sha256 over the relative paths and contents of a package folder's .py/.json/.zip files."""
+    h = hashlib.sha256()
+    root = Path(folder)
+    for f in sorted(root.rglob("*")):
+        if f.suffix in (".py", ".json", ".zip") and f.is_file() and "__pycache__" not in f.parts:
+            h.update(f.relative_to(root).as_posix().encode() + b"\0" + f.read_bytes() + b"\0")
+    return h.hexdigest()[:16]
+
+
+def code_digest(learned: bool) -> tuple[tuple[str, str], ...]:
+    """Digests of the code that decides outcomes (with `learned`: also vistrack.baselines and its models)."""
+    import vistrack.baselines
+    import vistrack.envs
+    import vistrack.policies
+
+    pkgs = [("envs", vistrack.envs), ("policies", vistrack.policies)]
+    if learned:
+        pkgs.append(("baselines", vistrack.baselines))
+    return tuple((name, _tree_digest(str(Path(mod.__file__).parent))) for name, mod in pkgs)
 
 
 def _sha256(path: Path) -> str:
@@ -238,10 +267,14 @@ def _resolve_policy(name: str, maps: tuple[str, ...], role: str, where: str, bas
                      f"{valid} (or a path to a saved model .zip)")
 
 
-def _learned(role: str) -> list[PolicySpec]:
+def _registry_entries() -> list[Any]:
     from vistrack.policies import registry
 
-    return [PolicySpec(e.name) for e in registry.entries(role) if e.kind == "learned"]
+    return registry.entries()
+
+
+def _learned(role: str) -> list[PolicySpec]:
+    return [PolicySpec(e.name) for e in _registry_entries() if e.role == role and e.kind == "learned"]
 
 
 def _maps(raw: dict[str, Any], base: Path) -> list[MapSpec]:
@@ -323,12 +356,15 @@ def from_dict(raw: dict[str, Any], *, base: Path | None = None, source: str = "<
                 raise ValueError(f"config field policies.{role}s[{i}].maps: unknown map(s) {bad}; "
                                  f"maps of this config: {sorted(map_names)}")
         lineup[role] = specs
+    learned_kinds = {(e.role, e.name) for e in _registry_entries() if e.kind == "learned"}
+    learned_used = any(s.digest or (role, s.name) in learned_kinds
+                       for role in ("pursuer", "evader") for s in lineup[role])
     cfg = TournamentConfig(
         pursuers=tuple(lineup["pursuer"]), evaders=tuple(lineup["evader"]), maps=tuple(maps),
         seeds=_seeds(raw), v_p=_number(raw, "v_p", 1.0), v_e=_number(raw, "v_e", 0.8),
         dt=_number(raw, "dt", 0.05), max_cycles=_integer(raw, "max_cycles", 400, minimum=1),
         workers=_integer(raw, "workers", 0, minimum=0), gifs=_integer(raw, "gifs", 2, minimum=0),
-        source=source)
+        source=source, code=code_digest(learned_used))
     if not any(cfg.matchups(m) for m in cfg.maps):
         raise ValueError("config: no matchup is played on any map (check the policies' 'maps' restrictions)")
     return cfg

@@ -26,6 +26,12 @@ Key = tuple[str, str, str, int]
 """(pursuer, evader, map label, seed): one episode."""
 
 
+def discard(out: str | os.PathLike[str]) -> None:
+    """Remove the results and config.json of a folder (`vistrack tournament --fresh`)."""
+    for name in (RESULTS, CONFIG):
+        (Path(out) / name).unlink(missing_ok=True)
+
+
 def row_key(row: dict[str, Any]) -> Key:
     return (row["pursuer"], row["evader"], row["map"], int(row["seed"]))
 
@@ -117,7 +123,8 @@ class ResultsStore:
             diff = _diff(old.get("config", {}), self.identity)
             fields = f"; differing config fields: {', '.join(diff) or 'none recorded'}"
         return (f"{str(self.out)!r} {what}, not of this config {self.config_hash!r}{fields}. Results of "
-                "different configs are never mixed: use another --out folder or remove the old results")
+                "different configs are never mixed: use another --out folder, or --fresh to discard "
+                "the old results")
 
     def _write_config(self) -> None:
         """config.json, written with the first row (so a run that fails early leaves none)."""

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import copy
+import json
 
 import pytest
 from vistrack.baselines.cli import main
@@ -143,3 +144,34 @@ def test_results_of_another_config_are_refused(tmp_path):
     with pytest.raises(ValueError, match=r"not of this config .*differing config fields: .*max_cycles"):
         run_tournament(tconfig.from_dict({**BASE, "max_cycles": 30}), tmp_path, progress=False)
     assert (tmp_path / "results.jsonl").read_bytes() == before
+
+
+def test_hash_covers_the_code_and_learned_models():
+    from vistrack.policies.scripted import RandomPolicy
+
+    code = dict(tconfig.from_dict(BASE).identity()["code"])
+    assert set(code) == {"envs", "policies"} and all(len(v) == 16 for v in code.values())
+    registry.register("test-learned", "evader", RandomPolicy, "test only", kind="learned")
+    try:
+        cfg = tconfig.from_dict(with_("policies.evaders", ["random", "test-learned"]))
+        assert set(cfg.identity()["code"]) == {"envs", "policies", "baselines"}
+        learned = tconfig.from_dict({**BASE, "policies": {**BASE["policies"], "learned": True}})
+        assert [e.name for e in learned.evaders] == ["random", "test-learned"]
+    finally:
+        registry._REGISTRY.pop(("evader", "test-learned"))
+
+
+def test_cli_fresh_discards_results_of_another_config(tmp_path, capsys):
+    cfg = tmp_path / "c.toml"
+    text = ('episodes = 1\nmax_cycles = 10\nworkers = 1\ngifs = 0\n[policies]\npursuers = ["greedy"]\n'
+            'evaders = ["random"]\n[[maps]]\nname = "office"\n')
+    cfg.write_text(text)
+    out = str(tmp_path / "out")
+    assert main(["tournament", str(cfg), "--out", out, "--no-progress"]) == 0
+    cfg.write_text(text.replace("max_cycles = 10", "max_cycles = 12"))
+    capsys.readouterr()
+    assert main(["tournament", str(cfg), "--out", out, "--no-progress"]) == 2
+    assert "differing config fields: max_cycles" in capsys.readouterr().err
+    assert main(["tournament", str(cfg), "--out", out, "--no-progress", "--fresh"]) == 0
+    assert json.loads((tmp_path / "out" / "config.json").read_text())["config"]["max_cycles"] == 12
+    assert len((tmp_path / "out" / "results.jsonl").read_text().splitlines()) == 1
