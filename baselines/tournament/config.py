@@ -65,14 +65,21 @@ class PolicySpec:
     """One policy of the line-up.
 
     Attributes:
-        name: registry name or path to a saved model.
+        name: registry name, or a model path as written in the config (its name in results).
         maps: map labels/names this policy plays on (empty = every map).
         digest: sha256 of the model file when `name` is a path, else "".
+        path: the model file, resolved against the config's folder ("" for registry names).
     """
 
     name: str
     maps: tuple[str, ...] = ()
     digest: str = ""
+    path: str = ""
+
+    @property
+    def source(self) -> str:
+        """What `vistrack.policies.registry.make` builds this policy from."""
+        return self.path or self.name
 
     def plays_on(self, m: MapSpec) -> bool:
         return not self.maps or m.label in self.maps or m.name in self.maps
@@ -147,6 +154,11 @@ class TournamentConfig:
         """(pursuer, evader) pairs played on map `m`, in config order."""
         return [(p.name, e.name) for p in self.pursuers if p.plays_on(m)
                 for e in self.evaders if e.plays_on(m)]
+
+    def sources(self) -> dict[tuple[str, str], str]:
+        """(role, policy name) -> what to build it from (the resolved model path or the name)."""
+        return {**{("pursuer", p.name): p.source for p in self.pursuers},
+                **{("evader", e.name): e.source for e in self.evaders}}
 
     def n_workers(self) -> int:
         """Worker processes to use: `workers`, or with 0 the cores this process may run on."""
@@ -261,7 +273,7 @@ def _resolve_policy(name: str, maps: tuple[str, ...], role: str, where: str, bas
     if name.endswith(".zip"):
         if not path.is_file():
             raise ValueError(f"config field {where}: model file {name!r} does not exist")
-        return PolicySpec(str(path), maps, _sha256(path))
+        return PolicySpec(name, maps, _sha256(path), str(path.resolve()))
     valid = ", ".join(registry.names(role))
     raise ValueError(f"config field {where}: unknown {role} policy {name!r}; valid {role} policies: "
                      f"{valid} (or a path to a saved model .zip)")

@@ -21,7 +21,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from vistrack.baselines.tournament.leaderboard import MatchupStats, rank_evaders, rank_pursuers
+from vistrack.baselines.tournament.leaderboard import MatchupStats, rank_evaders, rank_pursuers, short
 
 
 def heatmap(stats: Sequence[MatchupStats], map_label: str, path: str | os.PathLike[str], *,
@@ -52,8 +52,8 @@ def heatmap(stats: Sequence[MatchupStats], map_label: str, path: str | os.PathLi
             dark = s.mean < 0.6 * horizon
             ax.text(j, i, f"{s.mean:.1f}\n{s.escape_rate:.0%} esc", ha="center", va="center",
                     fontsize=7.5, color="white" if dark else "black")
-    ax.set_xticks(range(len(es)), [_short(e) for e in es], rotation=30, ha="right", fontsize=8)
-    ax.set_yticks(range(len(ps)), [_short(p) for p in ps], fontsize=8)
+    ax.set_xticks(range(len(es)), [short(e) for e in es], rotation=30, ha="right", fontsize=8)
+    ax.set_yticks(range(len(ps)), [short(p) for p in ps], fontsize=8)
     ax.set_xlabel("evader")
     ax.set_ylabel("pursuer")
     n = sorted({s.n for s in by_key.values()})
@@ -62,11 +62,6 @@ def heatmap(stats: Sequence[MatchupStats], map_label: str, path: str | os.PathLi
     fig.tight_layout()
     fig.savefig(path)
     plt.close(fig)
-
-
-def _short(name: str) -> str:
-    """Model paths shown by their file stem."""
-    return Path(name).stem if name.endswith(".zip") else name
 
 
 def interesting(stats: Sequence[MatchupStats], map_label: str, k: int) -> list[MatchupStats]:
@@ -100,14 +95,22 @@ def median_row(rows: Sequence[Mapping[str, Any]], s: MatchupStats) -> Mapping[st
 
 
 def render_episode(row: Mapping[str, Any], env_kwargs: Mapping[str, Any], *,
-                   max_frames: int = 80) -> list[np.ndarray]:
-    """Replay one stored episode with "rgb_array" rendering; at most `max_frames` frames (+ the last)."""
+                   lineup: Mapping[str, str] | None = None, max_frames: int = 80) -> list[np.ndarray]:
+    """Replay one stored episode with "rgb_array" rendering; at most `max_frames` frames (+ the last).
+
+    Args:
+        row: the episode's row (policies, seed, start positions, steps).
+        env_kwargs: the map's TrackingEnv kwargs.
+        lineup: agent id -> what to build each policy from (default: the row's policy names).
+        max_frames: frames kept (every k-th step).
+    """
     from vistrack.envs.tracking import TrackingEnv
     from vistrack.policies.play import build_lineup
 
     env = TrackingEnv(render_mode="rgb_array", **dict(env_kwargs))
     try:
-        policies = build_lineup({"pursuer_0": row["pursuer"], "evader_0": row["evader"]}, env.possible_agents)
+        lineup = lineup or {"pursuer_0": row["pursuer"], "evader_0": row["evader"]}
+        policies = build_lineup(dict(lineup), env.possible_agents)
         seed = int(row["seed"])
         for p in policies.values():
             p.reset(seed=seed)

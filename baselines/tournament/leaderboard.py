@@ -141,6 +141,11 @@ def write_csv(stats: Sequence[MatchupStats], path: str | os.PathLike[str]) -> No
                         (f"{v:.6g}" if isinstance(v, float) else v) for k, v in d.items()})
 
 
+def short(name: str) -> str:
+    """A policy's display name: model paths by their file stem, registry names as they are."""
+    return Path(name).stem if name.endswith(".zip") else name
+
+
 def _fmt_t(s: MatchupStats) -> str:
     ci = "" if math.isnan(s.ci_low) else f" [{s.ci_low:.1f}, {s.ci_high:.1f}]"
     return f"{s.mean:.1f}{ci}"
@@ -190,9 +195,9 @@ def markdown(stats: Sequence[MatchupStats], *, title: str = "Tournament leaderbo
         ranked = summary_rankings(stats, maps, role)
         body = []
         for i, (name, cases, avg) in enumerate(ranked, 1):
-            cells = [f"{cases[m].mean:.1f} ({cases[m].evader if role == 'pursuer' else cases[m].pursuer})"
+            cells = [f"{cases[m].mean:.1f} ({short(cases[m].evader if role == 'pursuer' else cases[m].pursuer)})"
                      if m in cases else "—" for m in maps]
-            body.append([str(i), f"`{name}`", *cells, "—" if avg is None else f"{avg:.1f}"])
+            body.append([str(i), f"`{short(name)}`", *cells, "—" if avg is None else f"{avg:.1f}"])
         lines += _table(["rank", role, *maps, "mean over maps"], body) + [""]
     by_key = {(s.map, s.pursuer, s.evader): s for s in stats}
     for m in maps:
@@ -201,21 +206,21 @@ def markdown(stats: Sequence[MatchupStats], *, title: str = "Tournament leaderbo
         es = _order((s.evader for s in ms), evaders)
         n = sorted({s.n for s in ms})
         lines += [f"## Map `{m}`", "", f"Episodes per matchup: {', '.join(map(str, n))}.", ""]
-        body = [[f"`{p}`", *(f"{_fmt_t(s)} ({s.escape_rate:.0%})" if (s := by_key.get((m, p, e)))
+        body = [[f"`{short(p)}`", *(f"{_fmt_t(s)} ({s.escape_rate:.0%})" if (s := by_key.get((m, p, e)))
                              else "—" for e in es)] for p in ps]
         lines += ["Mean tracking time (s) [95% CI] (escape rate), pursuer rows × evader columns:", ""]
-        lines += _table(["pursuer \\ evader", *(f"`{e}`" for e in es)], body) + [""]
+        lines += _table(["pursuer \\ evader", *(f"`{short(e)}`" for e in es)], body) + [""]
         if any(s.mean_ratio is not None for s in ms):
-            body = [[f"`{p}`", *(f"{s.mean_ratio:.2f} (min {s.min_ratio:.2f})"
+            body = [[f"`{short(p)}`", *(f"{s.mean_ratio:.2f} (min {s.min_ratio:.2f})"
                                  if (s := by_key.get((m, p, e))) and s.mean_ratio is not None else "—"
                                  for e in es)] for p in ps]
             lines += ["Mean (min) ratio of tracking time to min(T*, horizon), T* from the corner solver:", ""]
-            lines += _table(["pursuer \\ evader", *(f"`{e}`" for e in es)], body) + [""]
-        body = [[str(i), f"`{s.pursuer}`", f"`{s.evader}`", _fmt_t(s), f"{s.escape_rate:.0%}"]
+            lines += _table(["pursuer \\ evader", *(f"`{short(e)}`" for e in es)], body) + [""]
+        body = [[str(i), f"`{short(s.pursuer)}`", f"`{short(s.evader)}`", _fmt_t(s), f"{s.escape_rate:.0%}"]
                 for i, s in enumerate(rank_pursuers(stats, m), 1)]
         lines += ["Pursuers by worst case:", ""]
         lines += _table(["rank", "pursuer", "worst-case evader", "tracking time (s)", "escape rate"], body)
-        body = [[str(i), f"`{s.evader}`", f"`{s.pursuer}`", _fmt_t(s), f"{s.escape_rate:.0%}"]
+        body = [[str(i), f"`{short(s.evader)}`", f"`{short(s.pursuer)}`", _fmt_t(s), f"{s.escape_rate:.0%}"]
                 for i, s in enumerate(rank_evaders(stats, m), 1)]
         lines += ["", "Evaders by best case:", ""]
         lines += _table(["rank", "evader", "best-case pursuer", "tracking time (s)", "escape rate"], body)

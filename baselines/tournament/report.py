@@ -36,12 +36,16 @@ def _slug(name: str) -> str:
     return re.sub(r"[^A-Za-z0-9_.-]+", "-", stem).strip("-") or "x"
 
 
-def _gif_job(job: tuple[dict[str, Any], dict[str, Any], str, str]) -> int:
-    row, env_kwargs, path, caption = job
-    return figures.write_gif(figures.render_episode(row, env_kwargs), path, caption=caption)
+GifJob = tuple[dict[str, Any], dict[str, Any], dict[str, str], str, str]
+"""(row, env kwargs, line-up, path, caption)."""
 
 
-def _run_gif_jobs(jobs: list[tuple[dict[str, Any], dict[str, Any], str, str]], workers: int) -> None:
+def _gif_job(job: GifJob) -> int:
+    row, env_kwargs, lineup, path, caption = job
+    return figures.write_gif(figures.render_episode(row, env_kwargs, lineup=lineup), path, caption=caption)
+
+
+def _run_gif_jobs(jobs: list[GifJob], workers: int) -> None:
     if workers <= 1 or len(jobs) <= 1:
         for job in jobs:
             _gif_job(job)
@@ -76,7 +80,8 @@ def write_report(cfg: TournamentConfig, out: str | os.PathLike[str], *, gifs: in
     k = cfg.gifs if gifs is None else gifs
     for old in [*out.glob("heatmap_*.png"), *out.glob("episode_*.gif")]:
         old.unlink()
-    jobs: list[tuple[dict[str, Any], dict[str, Any], str, str]] = []
+    jobs: list[GifJob] = []
+    sources = cfg.sources()
     extra: dict[str, list[str]] = {m: [] for m in maps}
     for m in cfg.maps:
         if not any(s.map == m.label for s in stats):
@@ -93,11 +98,13 @@ def write_report(cfg: TournamentConfig, out: str | os.PathLike[str], *, gifs: in
             for s in figures.interesting(stats, m.label, k):
                 row = figures.median_row(rows, s)
                 path = out / f"episode_{_slug(m.label)}_{_slug(s.pursuer)}_vs_{_slug(s.evader)}.gif"
-                caption = (f"{m.label}: {s.pursuer} vs {s.evader}, seed {row['seed']}, "
+                caption = (f"{m.label}: {leaderboard.short(s.pursuer)} vs {leaderboard.short(s.evader)}, seed {row['seed']}, "
                            f"{row['tracking_time']:.1f} s ({row['winner']} wins)")
-                jobs.append((dict(row), env_kwargs, str(path), caption))
+                lineup = {"pursuer_0": sources[("pursuer", s.pursuer)], "evader_0": sources[("evader", s.evader)]}
+                jobs.append((dict(row), env_kwargs, lineup, str(path), caption))
                 rep.gifs.append(path)
-                extra[m.label].append(f"[{s.pursuer} vs {s.evader}, seed {row['seed']}, "
+                extra[m.label].append(f"[{leaderboard.short(s.pursuer)} vs {leaderboard.short(s.evader)}, "
+                                      f"seed {row['seed']}, "
                                       f"{row['tracking_time']:.1f} s]({path.name})")
     _run_gif_jobs(jobs, cfg.n_workers() if workers is None else replace(cfg, workers=workers).n_workers())
     seeds = cfg.seeds

@@ -48,6 +48,7 @@ class Task:
     seeds: tuple[int, ...]
     env_kwargs: dict[str, Any]
     starts: Starts
+    lineup: dict[str, str]  # agent id -> registry name or resolved model path
 
 
 def _init_worker() -> None:
@@ -68,7 +69,7 @@ def iter_task(task: Task) -> Iterator[dict[str, Any]]:
     from vistrack.policies.play import play
 
     try:
-        for res in play({PURSUER: task.pursuer, EVADER: task.evader}, task.seeds,
+        for res in play(task.lineup, task.seeds,
                         env_kwargs=task.env_kwargs, starts=task.starts):
             _limit_torch_threads()
             row = res.to_row()
@@ -160,13 +161,15 @@ def plan(cfg: TournamentConfig, runs: dict[str, MapRun], done: Callable[[Key], b
     todo = [(m.label, p, e) for m in cfg.maps for p, e in cfg.matchups(m)]
     missing = {k: [s for s in cfg.seeds if not done((k[1], k[2], k[0], s))] for k in todo}
     total = sum(map(len, missing.values()))
+    sources = cfg.sources()
     chunk = max(1, min(8, math.ceil(total / max(1, 4 * workers))))
     tasks = []
     for (label, p, e), seeds in missing.items():
         run = runs[label]
         for i in range(0, len(seeds), chunk):
             part = tuple(seeds[i:i + chunk])
-            tasks.append(Task(label, p, e, part, run.env_kwargs, {s: run.starts[s] for s in part}))
+            lineup = {PURSUER: sources[("pursuer", p)], EVADER: sources[("evader", e)]}
+            tasks.append(Task(label, p, e, part, run.env_kwargs, {s: run.starts[s] for s in part}, lineup))
     random.Random(0).shuffle(tasks)
     return tasks
 
@@ -231,7 +234,7 @@ def run_tournament(cfg: TournamentConfig, out: str | os.PathLike[str], *, worker
         total = sum(len(cfg.matchups(m)) for m in cfg.maps) * len(cfg.seeds)
         resumed = len(store)
         tasks = plan(cfg, runs, store.__contains__, workers=n_workers)
-        needed = {(t.map_label, a, n) for t in tasks for a, n in ((PURSUER, t.pursuer), (EVADER, t.evader))}
+        needed = {(t.map_label, a, n) for t in tasks for a, n in t.lineup.items()}
         preflight(cfg, runs.values(), needed)
         if backend == "ray":
             from vistrack.baselines.tournament.ray_backend import execute_ray

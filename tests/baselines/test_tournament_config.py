@@ -175,3 +175,19 @@ def test_cli_fresh_discards_results_of_another_config(tmp_path, capsys):
     assert main(["tournament", str(cfg), "--out", out, "--no-progress", "--fresh"]) == 0
     assert json.loads((tmp_path / "out" / "config.json").read_text())["config"]["max_cycles"] == 12
     assert len((tmp_path / "out" / "results.jsonl").read_text().splitlines()) == 1
+
+
+def test_model_paths_resolve_against_the_config_folder(tmp_path, monkeypatch):
+    (tmp_path / "models").mkdir()
+    model = tmp_path / "models" / "m.zip"
+    model.write_bytes(b"weights v1")
+    cfg_file = tmp_path / "c.toml"
+    cfg_file.write_text('[policies]\npursuers = ["greedy"]\nevaders = ["random", "models/m.zip"]\n'
+                        '[[maps]]\nname = "office"\n')
+    monkeypatch.chdir(tmp_path / "models")  # not the config's folder
+    cfg = tconfig.load(cfg_file)
+    spec = cfg.evaders[1]
+    assert spec.name == "models/m.zip" and spec.path == str(model.resolve()) and spec.source == spec.path
+    assert cfg.sources()[("evader", "models/m.zip")] == str(model.resolve())
+    model.write_bytes(b"weights v2")  # retrained: another config
+    assert tconfig.load(cfg_file).hash != cfg.hash
