@@ -3,9 +3,10 @@
 World frame and units as in `vistrack.envs.state` (metres, radians CCW from +x). Obstacle
 polygons may come in either orientation; they are normalised to counter-clockwise here.
 
-* `MapCorners` caches, per `TrackingMap`, every obstacle vertex, which of them are convex
-  (interior angle < pi: the only ones an evader can hide behind), a solver `Corner` for each
-  convex one, and the obstacle edges as arrays.
+* `MapCorners` caches, per `TrackingMap`, the convex obstacle vertices (interior angle < pi:
+  the only ones an evader can hide behind) strictly inside the map's bounds (a vertex on or
+  beyond the walls, like the far ends of the corner map's wedge, cannot be reached), a solver
+  `Corner` for each, and all obstacle edges as arrays.
 * `vertices_visible(points, mc)` says which convex vertices each point sees: the segment from
   the point to the vertex crosses no obstacle edge properly and does not leave the vertex into
   its own polygon's interior. Grazing another vertex counts as visible.
@@ -73,6 +74,7 @@ class MapCorners:
     @classmethod
     def _build(cls, tracking_map: TrackingMap) -> MapCorners:
         polys = tuple(_ccw(np.asarray(p, dtype=np.float64)) for p in tracking_map.obstacles)
+        box = tracking_map.bounds
         corners, verts, prevs, nexts, owner = [], [], [], [], []
         for k, poly in enumerate(polys):
             n = len(poly)
@@ -80,6 +82,8 @@ class MapCorners:
                 v, a, b = poly[i], poly[i - 1], poly[(i + 1) % n]
                 if cross2(v - a, b - v) <= _EPS * max(1.0, float(np.abs(poly).max())) ** 2:
                     continue  # reflex or straight: nothing hides behind it
+                if box is not None and not (box[0] < v[0] < box[2] and box[1] < v[1] < box[3]):
+                    continue  # beyond the walls (e.g. the corner map's cut wedge): unreachable
                 corners.append(Corner.from_polygon(poly, i))
                 verts.append(v)
                 prevs.append(a)
