@@ -59,6 +59,9 @@ def run(args: argparse.Namespace) -> int:
     if summary.resumed:
         print(f"resumed: {summary.resumed} episodes were already done, played {summary.played}",
               file=sys.stderr)
+    if summary.played:
+        print(f"played {summary.played} episodes in {summary.wall_s:.0f} s "
+              f"({summary.cpu_s:.0f} CPU s in the workers)", file=sys.stderr)
     rep = write_report(cfg, args.out)
     print(f"wrote {rep.leaderboard_md}, {rep.leaderboard_csv}, {len(rep.heatmaps)} heatmaps, "
           f"{len(rep.gifs)} GIFs", file=sys.stderr)

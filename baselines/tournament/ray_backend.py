@@ -14,7 +14,7 @@ import os
 from collections.abc import Iterator
 from typing import Any
 
-from vistrack.baselines.tournament.runner import Task, run_task
+from vistrack.baselines.tournament.runner import Done, Task, run_task
 
 
 def _ray() -> Any:
@@ -26,8 +26,8 @@ def _ray() -> Any:
 
 
 def execute_ray(tasks: list[Task], *, address: str | None = None,
-                num_cpus: int | None = None) -> Iterator[list[dict[str, Any]]]:
-    """Rows of each task as it finishes on the Ray cluster (started locally if none is named).
+                num_cpus: int | None = None) -> Iterator[Done]:
+    """Rows (and CPU s) of each task as it finishes on the Ray cluster (started locally if none is named).
 
     Args:
         tasks: tasks from `runner.plan`.

@@ -25,6 +25,7 @@ import multiprocessing as mp
 import os
 import random
 import sys
+import time
 from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
@@ -51,9 +52,12 @@ class Task:
     lineup: dict[str, str]  # agent id -> registry name or resolved model path
 
 
+_THREAD_VARS = ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS")
+
+
 def _init_worker() -> None:
     # One BLAS/torch thread per worker process: the workers already fill the cores.
-    for var in ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS"):
+    for var in _THREAD_VARS:
         os.environ[var] = "1"
     os.environ.setdefault("SDL_VIDEODRIVER", "dummy")
 
@@ -80,9 +84,15 @@ def iter_task(task: Task) -> Iterator[dict[str, Any]]:
                            f"{list(task.seeds)}: {type(exc).__name__}: {exc}") from exc
 
 
-def run_task(task: Task) -> list[dict[str, Any]]:
-    """All rows of a task (what a worker process sends back)."""
-    return list(iter_task(task))
+Done = tuple[list[dict[str, Any]], float]
+"""A finished piece of work: its rows and the CPU seconds its process spent on them."""
+
+
+def run_task(task: Task) -> Done:
+    """All rows of a task and their CPU time (what a worker process sends back)."""
+    t0 = time.process_time()
+    rows = list(iter_task(task))
+    return rows, time.process_time() - t0
 
 
 @dataclass(frozen=True)
@@ -178,6 +188,10 @@ def _context() -> mp.context.BaseContext:
     if "forkserver" not in mp.get_all_start_methods():
         return mp.get_context("spawn")
     ctx = mp.get_context("forkserver")
+    # The fork server inherits this environment when it starts (numpy reads the thread
+    # variables at import, before any worker initializer runs).
+    for var in _THREAD_VARS:
+        os.environ.setdefault(var, "1")
     # The fork server imports the env and play() once; workers fork from it already loaded.
     # (No effect once this process's fork server runs: it is started once and then reused.)
     ctx.set_forkserver_preload(["vistrack.policies.play", "vistrack.policies.builtin", "vistrack.envs.tracking",
@@ -185,12 +199,14 @@ def _context() -> mp.context.BaseContext:
     return ctx
 
 
-def execute_local(tasks: list[Task], workers: int) -> Iterator[list[dict[str, Any]]]:
+def execute_local(tasks: list[Task], workers: int) -> Iterator[Done]:
     """Rows as they finish: in-process for one worker (row by row), else a process pool (per task)."""
     if workers <= 1 or len(tasks) <= 1:
         for t in tasks:
+            t0 = time.process_time()
             for row in iter_task(t):
-                yield [row]
+                yield [row], time.process_time() - t0
+                t0 = time.process_time()
         return
     ctx = _context()
     with ctx.Pool(min(workers, len(tasks)), initializer=_init_worker) as pool:
@@ -205,6 +221,8 @@ class RunSummary:
     total: int
     resumed: int
     played: int
+    wall_s: float = 0.0
+    cpu_s: float = 0.0  # CPU seconds the episodes took in their (worker) processes
 
 
 def run_tournament(cfg: TournamentConfig, out: str | os.PathLike[str], *, workers: int | None = None,
@@ -228,6 +246,7 @@ def run_tournament(cfg: TournamentConfig, out: str | os.PathLike[str], *, worker
     if backend not in ("local", "ray"):
         raise ValueError(f"backend must be 'local' or 'ray', got {backend!r}")
     n_workers = workers if workers is not None and workers > 0 else cfg.n_workers()
+    t0 = time.perf_counter()
     store = ResultsStore(out, cfg.hash, cfg.identity())
     try:
         runs = {m.label: prepare_map(cfg, m) for m in cfg.maps}
@@ -239,13 +258,14 @@ def run_tournament(cfg: TournamentConfig, out: str | os.PathLike[str], *, worker
         if backend == "ray":
             from vistrack.baselines.tournament.ray_backend import execute_ray
 
-            results: Iterator[list[dict[str, Any]]] = execute_ray(tasks)
+            results: Iterator[Done] = execute_ray(tasks)
         else:
             results = execute_local(tasks, n_workers)
-        played = 0
+        played, cpu = 0, 0.0
         with tqdm(total=total, initial=resumed, desc="tournament", unit="ep", file=sys.stderr,
                   disable=not progress, dynamic_ncols=True) as bar:
-            for rows in results:
+            for rows, cpu_s in results:
+                cpu += cpu_s
                 for row in rows:
                     row = add_t_star(row, runs[row["map"]], cfg.horizon)
                     store.append(row)
@@ -255,4 +275,4 @@ def run_tournament(cfg: TournamentConfig, out: str | os.PathLike[str], *, worker
                         on_row(row)
     finally:
         store.close()
-    return RunSummary(Path(out), total, resumed, played)
+    return RunSummary(Path(out), total, resumed, played, time.perf_counter() - t0, cpu)

@@ -53,6 +53,7 @@ def reference(tmp_path_factory):
     out = tmp_path_factory.mktemp("reference")
     summary = run_tournament(cfg, out, progress=False)
     assert (summary.total, summary.resumed, summary.played) == (TOTAL, 0, TOTAL)
+    assert 0 < summary.cpu_s and 0 < summary.wall_s
     rows = read_rows(out / RESULTS)
     assert len(rows) == TOTAL
     return cfg, out, by_key(rows)
