@@ -10,14 +10,18 @@ evader is `vistrack.policies.scripted.RandomPolicy`.
   at it and slips round it into the pursuer's shadow (`around_heading`). With no such vertex
   it runs straight away from the pursuer.
 * `TangentEvader` ("tangent"): the analytic best response in the corner game. Every step it
-  solves the game from the current positions (on the corner map in the exact frame;
-  elsewhere at each convex vertex seen by both, keeping the one with the least finite T*,
-  ties to the nearest) and runs at full speed to the point where its reachable disc of radius
-  v_e T* touches the terminal line: the tangent point from O at polar angle psi_e + alpha
-  (pursuer in U; psi_e - alpha in L) and distance R_e cos(alpha), alpha = asin(v_e T* / R_e),
-  reached exactly at T* along the disc's radius. When no corner has a finite T* (the pursuer
-  wins the race to S* everywhere, or T* = R_e / v_e: the race is the evader's best play), it
-  runs to the nearest such vertex and round it; with no shared vertex it runs away.
+  solves the game from the current positions and runs at full speed to the point where its
+  reachable disc of radius v_e T* touches the terminal line: the tangent point from O at polar
+  angle psi_e + alpha (pursuer in U; psi_e - alpha in L) and distance R_e cos(alpha),
+  alpha = asin(v_e T* / R_e), which it reaches exactly at T* along the disc's radius (against
+  the optimal pursuer LOS breaks there). On the corner map the game is the exact one (the
+  solve is shared with the corner pursuer of the same step; where the tabulated game of
+  `corner_table` says T* = inf with all 8 surrounding nodes inf, the solve is skipped).
+  Elsewhere every convex vertex seen by both is a local corner (`Corner.from_polygon`), solved
+  in the tabulated game; it escapes through the one with the least finite T* below the race
+  time R_e / v_e (ties to the nearest). When no corner offers such an escape (the pursuer wins
+  everywhere, or the race to O is the evader's best play: T* = R_e / v_e) it runs to the
+  nearest shared vertex and round it (`around_heading`); with no shared vertex it runs away.
 * `WaypointEvader` ("waypoints"): the paper's predefined path, unknown to the pursuer; given
   waypoints (world coordinates) or, by default, a seeded random cycle of points in free space
   whose straight legs cross no obstacle. It visits them in order, forever.

@@ -10,7 +10,7 @@ World frame and units as in `vistrack.envs.state`. For a pursuer at p and an eva
   v_i and T_i. By default the game is looked up in the tabulated solver answers of
   `vistrack.policies.corner_table` (one table per wedge angle and speed ratio, built on first
   use in ~0.3 s); ``exact=True`` calls `solve_grid` instead (one vectorised call per wedge
-  angle: right for many points at once, e.g. quiver plots, but 0.1-20 ms per call).
+  angle: right for many points at once, e.g. quiver plots, but 0.1-70 ms per call).
   Corners whose local game says "hidden" (T_i = 0) or "obstacle" are dropped from V*: the
   players do see each other (else the episode would be over), so the infinite wedge that the
   local model extends from the vertex's edges is not the real map there.
@@ -75,7 +75,7 @@ def solve_local(mc: MapCorners, pursuers: np.ndarray, evader: np.ndarray, *, v_p
         pursuers: (N, 2) pursuer positions (world).
         evader: (2,) evader position (world).
         v_p, v_e: speed bounds in m/s.
-        exact: call `solve_grid` (exact; 0.1-20 ms per call and wedge angle) instead of the
+        exact: call `solve_grid` (exact; 0.1-70 ms per call and wedge angle) instead of the
             tabulated game of `vistrack.policies.corner_table` (~0.1 ms; T* within a few per
             cent except within a grid cell of its jumps).
         mask: optional (N, M) extra filter on the (point, corner) pairs.
