@@ -127,6 +127,8 @@ class StressEpisode:
     violation: bool
     early: bool
     unrealisable: int = 0
+    """Draws redrawn as unrealisable before this start; with realisable_only=False, 1 when this
+    start's own plan is unrealisable."""
     solver_errors: int = 0
 
     @property
@@ -156,8 +158,9 @@ def run_stress(cfg: StressConfig) -> Iterator[StressEpisode]:
 
 def draw_start(env: TrackingEnv, seed: int, cfg: StressConfig
                ) -> tuple[dict[str, tuple[float, float]], CornerSolution, int, int]:
-    """Episode `seed`'s start, its corner solution, and how many draws were skipped as
-    unrealisable and because the solver raised.
+    """Episode `seed`'s start, its corner solution, how many draws were skipped as unrealisable
+    (with `realisable_only=False`: 1 if this start itself is unrealisable) and how many because
+    the solver raised.
 
     See `starts` in the module docstring.
     """
@@ -176,11 +179,11 @@ def draw_start(env: TrackingEnv, seed: int, cfg: StressConfig
             continue
         if cfg.starts == "finite" and not math.isfinite(sol.time):
             continue
-        if (cfg.realisable_only and sol.strategy != "star"
-                and not plan_realisable(sol, exact_corner(state.map), state.map, cfg.radius)):
+        ok = sol.strategy == "star" or plan_realisable(sol, exact_corner(state.map), state.map, cfg.radius)
+        if cfg.realisable_only and not ok:
             unrealisable += 1
             continue
-        return start, sol, unrealisable, failed
+        return start, sol, unrealisable if cfg.realisable_only else int(not ok), failed
     raise ValueError(f"no start with finite T* in {MAX_REDRAWS} draws (seed {seed}): the pursuer wins "
                      f"everywhere at wedge {cfg.wedge_deg} deg, speed ratio {cfg.speed_ratio}; use starts='env'")
 

@@ -54,6 +54,17 @@ def test_a_weak_pursuer_shows_violations():
     assert r["violations"] > 0
 
 
+def test_violations_without_screening_come_from_the_walls():
+    """Keeping starts whose optimal plan runs into the arena walls (outside the corner game's
+    unbounded plane) does produce violations; every one of them is such a start."""
+    cfg = StressConfig(evader="tangent", wedge_deg=90.0, speed_ratio=0.8, episodes=80, seed=0, dt=0.25,
+                       horizon_factor=1.2, realisable_only=False)
+    eps = list(run_stress(cfg))
+    bad = [ep for ep in eps if ep.early]
+    assert bad, "expected some early escapes from starts whose plan leaves the arena"
+    assert all(ep.unrealisable == 1 for ep in bad)
+
+
 def test_cli_json(capsys):
     rc = main(["stress", "--map", "corner", "--wedge-deg", "90", "--speed-ratio", "0.8", "--evader", "tangent",
                "--episodes", "5", "--dt", "0.25", "--json", "--no-progress"])
