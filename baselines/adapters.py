@@ -76,6 +76,19 @@ def read_sidecar(model_path: str | Path) -> dict[str, Any]:
     return meta
 
 
+def live_env_kwargs(kwargs: Mapping[str, Any]) -> dict[str, Any]:
+    """JSON-safe env arguments (as in a sidecar) -> `TrackingEnv` arguments.
+
+    A map stored as its JSON object (a model trained on a map file) becomes a `TrackingMap`.
+    """
+    out = dict(kwargs)
+    if isinstance(out.get("map"), Mapping):
+        from vistrack.envs.maps import map_from_dict
+
+        out["map"] = map_from_dict(out["map"], source="model sidecar map")
+    return out
+
+
 def observation_signature(env_kwargs: Mapping[str, Any], agent: str) -> dict[str, Any]:
     """Shape and layout of `agent`'s observation in a `TrackingEnv(**env_kwargs)`.
 
@@ -84,15 +97,26 @@ def observation_signature(env_kwargs: Mapping[str, Any], agent: str) -> dict[str
     """
     from vistrack.envs.tracking import TrackingEnv
 
-    env = TrackingEnv(**dict(env_kwargs))
+    env = TrackingEnv(**live_env_kwargs(env_kwargs))
     try:
         space = env.observation_space(agent)
         layout_fn = getattr(env, "observation_layout", None)
-        layout = _json_layout(layout_fn(agent)) if callable(layout_fn) else None
+        layout = _json_layout(layout_fn(agent)) if callable(layout_fn) else _documented_layout(env)
         name = str(env.metadata.get("name", type(env).__name__))
     finally:
         env.close()
     return {"shape": [int(n) for n in space.shape], "layout": layout, "env": name}
+
+
+def _documented_layout(env: Any) -> list[list[Any]] | None:
+    """The observation table of `vistrack.envs.tracking` (v0) as (field, size) pairs."""
+    cfg = getattr(env, "config", None)
+    if cfg is None:
+        return None
+    layout: list[list[Any]] = [["own_position", 2], ["own_velocity", 2], ["elapsed_fraction", 1]]
+    layout += [[f"other_{k}", 5] for k in range(int(cfg.n_pursuers))]  # A - 1 others, 5 values each
+    layout += [["range_scan", int(cfg.n_rays)], ["corners", 2 * int(cfg.n_corners)]]
+    return layout
 
 
 def _json_layout(layout: Any) -> Any:
@@ -144,11 +168,18 @@ class SB3Policy:
         deterministic: use the mean action (True for evaluation).
         name: how error messages name the model (its path, by default "model").
         meta: the sidecar, if the model came from a file.
+        action_repeat: decide every `action_repeat` calls and repeat the action in between, as
+            the model was trained (`vistrack.baselines.wrappers.ActionRepeat`).
     """
 
     def __init__(self, model: Any, agent: str, *, deterministic: bool = True, name: str = "model",
-                 meta: Mapping[str, Any] | None = None) -> None:
+                 meta: Mapping[str, Any] | None = None, action_repeat: int = 1) -> None:
         role_of(agent)  # validates the agent id
+        if isinstance(action_repeat, bool) or not isinstance(action_repeat, int) or action_repeat < 1:
+            raise ValueError(f"action_repeat must be an int >= 1, got {action_repeat!r}")
+        self.action_repeat = action_repeat
+        self._held: np.ndarray | None = None
+        self._count = 0
         self.model = model
         self.agent = agent
         self.deterministic = deterministic
@@ -160,6 +191,7 @@ class SB3Policy:
     def reset(self, seed: int | None = None) -> None:
         self._state = None
         self._episode_start = np.ones((1,), dtype=bool)
+        self._held, self._count = None, 0
 
     def act(self, obs: np.ndarray, state: WorldState | None = None) -> np.ndarray:
         obs = np.asarray(obs, dtype=np.float32)
@@ -170,10 +202,15 @@ class SB3Policy:
                 f"{self.name} expects observations of shape {expected}{layout}, but {self.agent} "
                 f"gets shape {obs.shape}: it was trained for another observation layout "
                 "(other env arguments or env version)")
+        if self._held is not None and self._count % self.action_repeat != 0:
+            self._count += 1
+            return self._held.copy()
         action, self._state = self.model.predict(obs, state=self._state, episode_start=self._episode_start,
                                                  deterministic=self.deterministic)
         self._episode_start = np.zeros((1,), dtype=bool)
-        return np.clip(np.asarray(action, dtype=np.float32).reshape(2), -1.0, 1.0)
+        self._held = np.clip(np.asarray(action, dtype=np.float32).reshape(2), -1.0, 1.0)
+        self._count = 1
+        return self._held.copy()
 
 
 def algo_class(algo: str) -> Any:
@@ -243,4 +280,5 @@ def load_policy(path: str | Path, agent: str, **kwargs: Any) -> SB3Policy:
     if role_of(agent) != meta["role"]:
         raise ValueError(f"model {str(path)!r} is a policy for the {meta['role']} role and cannot control {agent!r}")
     model, meta = load_model(path)
-    return SB3Policy(model, agent, deterministic=deterministic, name=f"model {str(path)!r}", meta=meta)
+    return SB3Policy(model, agent, deterministic=deterministic, name=f"model {str(path)!r}", meta=meta,
+                     action_repeat=int(meta.get("action_repeat", 1)))

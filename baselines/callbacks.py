@@ -1,0 +1,146 @@
+"""SB3 callbacks of `vistrack train`: progress bar, checkpoints, evaluation through `play()`.
+
+All three count environment steps (`model.num_timesteps`, summed over the vectorised
+envs), so a resumed run keeps saving and evaluating on the same step grid. Importing this
+module imports stable-baselines3; `vistrack.baselines.train` imports it lazily.
+"""
+
+from __future__ import annotations
+
+import json
+import re
+import sys
+import time
+from collections.abc import Callable, Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+from stable_baselines3.common.callbacks import BaseCallback
+from tqdm import tqdm
+
+from vistrack.baselines.adapters import SB3Policy
+from vistrack.baselines.evaluation import evaluate
+
+CHECKPOINT_RE = re.compile(r"^ckpt_(\d+)_steps\.zip$")
+
+
+def checkpoint_path(directory: Path, steps: int) -> Path:
+    return directory / f"ckpt_{steps}_steps.zip"
+
+
+def latest_checkpoint(directory: Path) -> tuple[Path, int] | None:
+    """The checkpoint with the most steps in `directory`, or None."""
+    found = [(p, int(m.group(1))) for p in directory.glob("ckpt_*_steps.zip")
+             if (m := CHECKPOINT_RE.match(p.name))]
+    return max(found, key=lambda pair: pair[1]) if found else None
+
+
+def replay_buffer_path(checkpoint: Path) -> Path:
+    return checkpoint.with_name(checkpoint.stem + "_replay.pkl")
+
+
+def _crossed(model_steps: int, last: int, every: int) -> bool:
+    return every > 0 and model_steps // every > last // every
+
+
+class ProgressBar(BaseCallback):
+    """A tqdm bar over the run's total steps, starting at the resumed step count."""
+
+    def __init__(self, total: int, enabled: bool = True) -> None:
+        super().__init__()
+        self.total, self.enabled = total, enabled
+        self.bar: tqdm | None = None
+
+    def _on_training_start(self) -> None:
+        self.bar = tqdm(total=self.total, initial=self.model.num_timesteps, unit="step", dynamic_ncols=True,
+                        disable=not self.enabled, file=sys.stderr, desc="train")
+
+    def _on_step(self) -> bool:
+        assert self.bar is not None
+        self.bar.update(self.model.num_timesteps - self.bar.n)
+        return True
+
+    def set_postfix(self, **kw: Any) -> None:
+        if self.bar is not None:
+            self.bar.set_postfix(**kw, refresh=False)
+
+    def _on_training_end(self) -> None:
+        if self.bar is not None:
+            self.bar.close()
+
+
+class Checkpoint(BaseCallback):
+    """Saves ``ckpt_<steps>_steps.zip`` every `every` steps (plus the replay buffer for SAC)."""
+
+    def __init__(self, directory: Path, every: int, keep: int = 2) -> None:
+        super().__init__()
+        self.directory, self.every, self.keep = directory, every, keep
+        self._last = 0
+
+    def _on_training_start(self) -> None:
+        self._last = self.model.num_timesteps
+        self.directory.mkdir(parents=True, exist_ok=True)
+
+    def _on_step(self) -> bool:
+        if _crossed(self.model.num_timesteps, self._last, self.every):
+            self.save()
+        self._last = self.model.num_timesteps
+        return True
+
+    def save(self) -> Path:
+        """Save now (also called at the end of a run); prunes all but the newest `keep`."""
+        path = checkpoint_path(self.directory, self.model.num_timesteps)
+        tmp = path.with_name("tmp_" + path.name)
+        self.model.save(str(tmp))  # then rename: an interrupted save never looks like a checkpoint
+        if hasattr(self.model, "replay_buffer") and self.model.replay_buffer is not None:
+            self.model.save_replay_buffer(str(replay_buffer_path(path)))
+        tmp.replace(path)
+        ckpts = sorted((int(m.group(1)), p) for p in self.directory.glob("ckpt_*_steps.zip")
+                       if (m := CHECKPOINT_RE.match(p.name)))
+        for _, old in ckpts[:-self.keep]:
+            old.unlink(missing_ok=True)
+            replay_buffer_path(old).unlink(missing_ok=True)
+        return path
+
+
+class PlayEval(BaseCallback):
+    """Every `every` steps: the current model (deterministic) vs each opponent through `play()`.
+
+    Logs ``eval/win_rate``, ``eval/tracking_time`` and per-opponent win rates to TensorBoard
+    and appends one JSON line per evaluation to `log_path`.
+    """
+
+    def __init__(self, agent: str, opponents: Sequence[str], env_kwargs: Mapping[str, Any],
+                 seeds: Sequence[int], starts: Mapping[int, Any], every: int, log_path: Path, *,
+                 action_repeat: int = 1, on_result: Callable[[dict[str, Any]], None] | None = None) -> None:
+        super().__init__()
+        self.agent, self.opponents, self.env_kwargs = agent, list(opponents), dict(env_kwargs)
+        self.seeds, self.starts, self.every, self.log_path = list(seeds), starts, every, log_path
+        self.action_repeat, self.on_result = action_repeat, on_result
+        self._last = 0
+
+    def _on_training_start(self) -> None:
+        self._last = self.model.num_timesteps
+
+    def _on_step(self) -> bool:
+        if _crossed(self.model.num_timesteps, self._last, self.every):
+            self.run()
+        self._last = self.model.num_timesteps
+        return True
+
+    def run(self) -> dict[str, Any]:
+        """Evaluate now; returns the `evaluate` result with "step" and "seconds" added."""
+        t0 = time.perf_counter()
+        policy = SB3Policy(self.model, self.agent, name="model in training", action_repeat=self.action_repeat)
+        result = evaluate(policy, self.opponents, self.env_kwargs, self.seeds, self.starts)
+        result = {"step": int(self.model.num_timesteps), "seconds": time.perf_counter() - t0, **result}
+        self.logger.record("eval/win_rate", result["win_rate"])
+        self.logger.record("eval/tracking_time", result["tracking_time"])
+        for name, score in result["opponents"].items():
+            self.logger.record(f"eval/win_rate/{name}", score["win_rate"])
+        self.logger.dump(self.model.num_timesteps)
+        with self.log_path.open("a") as fh:
+            fh.write(json.dumps(result) + "\n")
+        if self.on_result is not None:
+            self.on_result(result)
+        return result

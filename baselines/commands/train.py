@@ -1,0 +1,70 @@
+"""`vistrack train`: train an evader or a pursuer with PPO or SAC (see vistrack.baselines.train)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+
+HELP = "train a learned evader or pursuer (stable-baselines3 PPO/SAC) against fixed opponents"
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--role", required=True, choices=("evader", "pursuer"), help="the learner's role")
+    parser.add_argument("--against", required=True, nargs="+", metavar="POLICY",
+                        help="opponent policy names or model paths; several (or comma-separated) form a "
+                             "pool sampled per episode")
+    parser.add_argument("--map", default="corner", help="built-in map name or JSON map file (default corner)")
+    parser.add_argument("--algo", default="ppo", choices=("ppo", "sac"))
+    parser.add_argument("--steps", type=int, default=100_000, help="total environment steps")
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--out", required=True, help="run folder (model, sidecar, checkpoints, TensorBoard)")
+    parser.add_argument("--resume", action="store_true",
+                        help="continue the run in --out from its newest checkpoint (same settings)")
+    parser.add_argument("--name", default=None, help="model name (default <algo>-<role>-<map>)")
+    parser.add_argument("--env", action="append", default=[], metavar="KEY=VALUE",
+                        help="env argument, value parsed as JSON (e.g. v_e=0.8, map_params={\"wedge_angle\":1.2})")
+    parser.add_argument("--hyper", action="append", default=[], metavar="KEY=VALUE",
+                        help="algorithm argument, value parsed as JSON (e.g. learning_rate=1e-3)")
+    parser.add_argument("--action-repeat", type=int, default=1,
+                        help="env steps per learner decision; --steps counts decisions (default 1)")
+    parser.add_argument("--starts", default="env", choices=("env", "finite"),
+                        help="env: the env's random starts; finite: corner-map starts with finite T* (default env)")
+    parser.add_argument("--horizon", type=int, default=0,
+                        help="truncate training episodes after this many env steps (0: full episodes)")
+    parser.add_argument("--shaping", type=float, default=0.0,
+                        help="potential-based occlusion shaping weight per m (0: env reward only)")
+    parser.add_argument("--n-envs", type=int, default=2, help="vectorised envs (default 2)")
+    parser.add_argument("--vec", default="subproc", choices=("subproc", "dummy"),
+                        help="subproc: one process per env (default); dummy: all in one process")
+    parser.add_argument("--eval-every", type=int, default=20_000, help="steps between evaluations (0: off)")
+    parser.add_argument("--eval-episodes", type=int, default=20, help="episodes per opponent per evaluation")
+    parser.add_argument("--final-eval-episodes", type=int, default=100,
+                        help="episodes per opponent of the final evaluation (the sidecar's score)")
+    parser.add_argument("--checkpoint-every", type=int, default=20_000, help="steps between checkpoints")
+    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+    parser.add_argument("--json", action="store_true", help="print the sidecar as JSON")
+
+
+def run(args: argparse.Namespace) -> int:
+    from vistrack.baselines.train import TrainConfig, parse_assignments, train
+
+    against = tuple(name for item in args.against for name in item.split(",") if name)
+    config = TrainConfig(role=args.role, against=against, map=args.map, algo=args.algo, steps=args.steps,
+                         seed=args.seed, env=parse_assignments(args.env, "--env"),
+                         hyper=parse_assignments(args.hyper, "--hyper"), n_envs=args.n_envs, vec=args.vec,
+                         eval_every=args.eval_every, eval_episodes=args.eval_episodes,
+                         final_eval_episodes=args.final_eval_episodes,
+                         checkpoint_every=args.checkpoint_every, name=args.name,
+                         action_repeat=args.action_repeat, starts=args.starts, horizon=args.horizon, shaping=args.shaping)
+    result = train(config, args.out, resume=args.resume, progress=not args.no_progress)
+    if args.json:
+        print(json.dumps(result.sidecar, indent=2))
+    else:
+        ev = result.sidecar["eval"]
+        print(f"saved {result.model_path} ({result.steps} steps in {result.seconds:.0f} s, "
+              f"{result.steps / max(result.seconds, 1e-9):.0f} steps/s)")
+        for name, s in ev["opponents"].items():
+            lo, hi = s["win_rate_ci"]
+            print(f"  vs {name}: {config.role} wins {100 * s['win_rate']:.1f}% [{100 * lo:.1f}, {100 * hi:.1f}] "
+                  f"of {s['episodes']}, mean tracking time {s['tracking_time']:.2f} s")
+    return 0

@@ -1,0 +1,118 @@
+"""Evaluate a policy against opponents with `play()`, with confidence intervals.
+
+Used by training (periodic evaluation, the sidecar's score) and the learned-policy report.
+Every opponent is played from the same seeded starts (`sample_starts`), so scores of
+different opponents and of different training steps are paired comparisons.
+
+Scores are from the learner's side: `win_rate` is the fraction of episodes the learner's
+role wins (an evader wins when line of sight breaks, a pursuer when it holds until the
+step limit), `tracking_time` the mean time LOS held in s. Intervals are 95%: Wilson for
+rates, Student-t for means.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import asdict, dataclass
+from typing import Any
+
+import numpy as np
+
+from vistrack.policies.base import Policy
+from vistrack.policies.play import play, sample_starts
+from vistrack.policies.registry import role_of
+
+Z95 = 1.959963984540054  # two-sided 95% normal quantile
+
+
+def wilson(successes: int, n: int, z: float = Z95) -> tuple[float, float]:
+    """Wilson score interval of a binomial proportion (0, 1) when n == 0."""
+    if n <= 0:
+        return (0.0, 1.0)
+    p = successes / n
+    denom = 1 + z * z / n
+    centre = (p + z * z / (2 * n)) / denom
+    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / denom
+    return (max(0.0, centre - half), min(1.0, centre + half))
+
+
+def mean_ci(values: Sequence[float]) -> tuple[float, float, float]:
+    """(mean, low, high): Student-t 95% interval of the mean (degenerate for n < 2)."""
+    x = np.asarray(values, dtype=float)
+    if x.size == 0:
+        return (math.nan, math.nan, math.nan)
+    m = float(x.mean())
+    if x.size < 2:
+        return (m, m, m)
+    from scipy.stats import t
+
+    half = float(t.ppf(0.975, x.size - 1) * x.std(ddof=1) / math.sqrt(x.size))
+    return (m, m - half, m + half)
+
+
+@dataclass(frozen=True)
+class Score:
+    """One policy against one opponent over a seed list."""
+
+    opponent: str
+    episodes: int
+    wins: int
+    win_rate: float
+    win_rate_ci: tuple[float, float]
+    tracking_time: float
+    tracking_time_ci: tuple[float, float]
+
+    def to_dict(self) -> dict[str, Any]:
+        return asdict(self)
+
+
+def opponent_agent(agent: str) -> str:
+    """The id of the single opponent of `agent` ("evader_0" <-> "pursuer_0")."""
+    return "pursuer_0" if role_of(agent) == "evader" else "evader_0"
+
+
+def eval_seeds(episodes: int, base: int = 1_000_000) -> list[int]:
+    """Evaluation seeds, disjoint from training seeds (which start at the run's seed)."""
+    if episodes < 1:
+        raise ValueError(f"episodes must be >= 1, got {episodes}")
+    return list(range(base, base + episodes))
+
+
+def score_results(opponent: str, winners: Iterable[str], times: Iterable[float], role: str) -> Score:
+    """A `Score` from per-episode winners and tracking times."""
+    winners, times = list(winners), [float(t) for t in times]
+    wins = sum(w == role for w in winners)
+    m, lo, hi = mean_ci(times)
+    return Score(opponent, len(winners), wins, wins / max(1, len(winners)), wilson(wins, len(winners)),
+                 m, (lo, hi))
+
+
+def evaluate(policy: Policy, opponents: Sequence[str], env_kwargs: Mapping[str, Any], seeds: Sequence[int],
+             starts: Mapping[int, Mapping[str, tuple[float, float]]] | None = None) -> dict[str, Any]:
+    """Play `policy` against every opponent from the same starts.
+
+    Args:
+        policy: the learner (its `agent` decides its role).
+        opponents: opponent policy names or model paths.
+        env_kwargs: `TrackingEnv` arguments.
+        seeds: episode seeds.
+        starts: seed -> start positions (default: `sample_starts(env_kwargs, seeds)`).
+
+    Returns:
+        {"win_rate": mean over opponents, "tracking_time": mean over opponents,
+        "episodes": per opponent, "opponents": {name: Score.to_dict()}}.
+    """
+    if not opponents:
+        raise ValueError("evaluate needs at least one opponent")
+    role = role_of(policy.agent)
+    other = opponent_agent(policy.agent)
+    starts = sample_starts(env_kwargs, seeds) if starts is None else starts
+    per: dict[str, Score] = {}
+    for name in opponents:
+        results = list(play({policy.agent: policy, other: name}, seeds, env_kwargs=env_kwargs, starts=starts))
+        per[name] = score_results(name, (r.winner for r in results), (r.tracking_time for r in results), role)
+    return {"win_rate": float(np.mean([s.win_rate for s in per.values()])),
+            "tracking_time": float(np.mean([s.tracking_time for s in per.values()])),
+            "episodes": len(seeds),
+            "opponents": {k: s.to_dict() for k, s in per.items()}}

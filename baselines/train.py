@@ -1,0 +1,385 @@
+"""Train an evader or a pursuer with stable-baselines3 (PPO or SAC) against fixed opponents.
+
+The learner plays one side of the tracking game through the Gymnasium single-agent views
+(`vistrack.baselines.single_agent`: ``EvaderEnv`` learns the evader against pursuer
+policies, ``PursuerEnv`` the pursuer against evader policies); a pool of several opponents
+is sampled per episode by the view. Everything else is the `vistrack train` command:
+
+* vectorised envs: `n_envs` copies in a ``SubprocVecEnv`` (one process each, so both cores
+  step envs) or a ``DummyVecEnv``; torch runs with one thread in the learner and in every
+  worker that loads torch (a learned opponent), since the default thread pool stalls on a
+  2-core machine;
+* seeds: the model seed seeds python, numpy, torch, the action space and env ``i`` with
+  ``seed + i``; the same config and seed give the same model (same machine and versions);
+* TensorBoard logs in ``OUT/tb``; a tqdm progress bar;
+* evaluation every `eval_every` steps through `vistrack.policies.play` (the same episodes
+  the tournament plays) from fixed seeded starts, logged to TensorBoard and ``OUT/eval.jsonl``;
+* checkpoints ``OUT/checkpoints/ckpt_<steps>_steps.zip`` (with the SAC replay buffer); a
+  resumed run continues from the newest one and its step count (episodes that were in
+  flight restart, so a resumed run is not bit-identical to an uninterrupted one);
+* the final model ``OUT/NAME.zip`` with its sidecar ``OUT/NAME.json`` (see
+  `vistrack.baselines.adapters`): map, opponents, speeds, steps, seed, evaluation score,
+  package version and observation signature.
+
+Environment arguments are JSON-safe (`TrainConfig.env`): the map is a built-in name (with
+``map_params``) or, for a map file, the map's JSON object, so a model's sidecar rebuilds its
+env anywhere.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import importlib.metadata
+import json
+import shutil
+import time
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from vistrack.baselines.adapters import (ALGOS, algo_class, live_env_kwargs, observation_signature,
+                                         use_one_torch_thread, write_sidecar)
+from vistrack.baselines.evaluation import eval_seeds, evaluate
+from vistrack.policies.registry import ROLES
+
+RUN_FILE = "run.json"
+STARTS = ("env", "finite")
+
+
+@dataclass(frozen=True)
+class TrainConfig:
+    """One training run (everything but the output folder and the resume flag).
+
+    Attributes:
+        role: the learner's role, "evader" or "pursuer".
+        against: opponent policy names or model paths (a pool when several).
+        map: built-in map name or path to a JSON map file.
+        algo: "ppo" or "sac".
+        steps: total environment steps.
+        seed: the run's seed.
+        env: more `TrackingEnv` arguments (v_p, v_e, dt, max steps, map_params, ...).
+        hyper: algorithm constructor arguments overriding `DEFAULT_HYPER`.
+        n_envs: number of vectorised envs.
+        vec: "subproc" (one process per env) or "dummy" (all in the learner's process).
+        eval_every: steps between evaluations (0: only the final one).
+        eval_episodes: episodes per opponent in a periodic evaluation.
+        final_eval_episodes: episodes per opponent in the final evaluation (the sidecar's score).
+        checkpoint_every: steps between checkpoints (0: only the final one).
+        name: the saved model's name (default "<algo>-<role>-<map>").
+        action_repeat: env steps per learner decision (`ActionRepeat`); `steps` counts decisions.
+        starts: "env" (the env's random starts) or "finite" (corner map only: starts with finite
+            T*, `FiniteStarts`), for training and evaluation alike.
+        horizon: if > 0, training episodes are truncated after this many env steps (a time
+            limit that SB3 bootstraps through, so the objective stays the full game's; the
+            learner just sees more episode starts). Evaluation always plays full episodes.
+        shaping: weight of `OcclusionShaping` in reward units per m (0: the env's reward only;
+            positive for evaders). Logged episode returns stay the env's own.
+    """
+
+    role: str
+    against: tuple[str, ...]
+    map: str = "corner"
+    algo: str = "ppo"
+    steps: int = 100_000
+    seed: int = 0
+    env: dict[str, Any] = field(default_factory=dict)
+    hyper: dict[str, Any] = field(default_factory=dict)
+    n_envs: int = 2
+    vec: str = "subproc"
+    eval_every: int = 20_000
+    eval_episodes: int = 20
+    final_eval_episodes: int = 100
+    checkpoint_every: int = 20_000
+    name: str | None = None
+    action_repeat: int = 1
+    starts: str = "env"
+    horizon: int = 0
+    shaping: float = 0.0
+
+    def __post_init__(self) -> None:
+        if self.role not in ROLES:
+            raise ValueError(f"role must be one of {ROLES}, got {self.role!r}")
+        if isinstance(self.against, str):
+            object.__setattr__(self, "against", (self.against,))
+        object.__setattr__(self, "against", tuple(self.against))
+        if not self.against:
+            raise ValueError("against: name at least one opponent policy")
+        if self.algo not in ALGOS:
+            raise ValueError(f"algo must be one of {ALGOS}, got {self.algo!r}")
+        if self.vec not in ("subproc", "dummy"):
+            raise ValueError(f"vec must be 'subproc' or 'dummy', got {self.vec!r}")
+        for key in ("steps", "n_envs", "eval_episodes", "final_eval_episodes"):
+            if int(getattr(self, key)) < 1:
+                raise ValueError(f"{key} must be >= 1, got {getattr(self, key)!r}")
+        for key in ("eval_every", "checkpoint_every", "horizon"):
+            if int(getattr(self, key)) < 0:
+                raise ValueError(f"{key} must be >= 0, got {getattr(self, key)!r}")
+        if self.starts not in STARTS:
+            raise ValueError(f"starts must be one of {STARTS}, got {self.starts!r}")
+        if self.starts == "finite" and self.map != "corner":
+            raise ValueError(f"starts='finite' needs the corner map, got map {self.map!r}")
+        if isinstance(self.action_repeat, bool) or not isinstance(self.action_repeat, int) or \
+                self.action_repeat < 1:
+            raise ValueError(f"action_repeat must be an int >= 1, got {self.action_repeat!r}")
+        if "map" in self.env:
+            raise ValueError("env: give the map as TrainConfig.map, not env['map']")
+
+    @property
+    def agent(self) -> str:
+        return f"{self.role}_0"
+
+    @property
+    def model_name(self) -> str:
+        return self.name or f"{self.algo}-{self.role}-{Path(self.map).stem}"
+
+    def to_dict(self) -> dict[str, Any]:
+        d = dataclasses.asdict(self)
+        d["against"] = list(self.against)
+        return d
+
+    @classmethod
+    def from_dict(cls, data: Mapping[str, Any]) -> TrainConfig:
+        names = {f.name for f in dataclasses.fields(cls)}
+        unknown = sorted(set(data) - names)
+        if unknown:
+            raise ValueError(f"unknown training config keys {unknown}")
+        return cls(**{**data, "against": tuple(data["against"])})
+
+
+# Small networks (a few hundred KB saved) and settings that learn this game in minutes on 2 cores.
+DEFAULT_HYPER: dict[str, dict[str, Any]] = {
+    "ppo": {"n_steps": 512, "batch_size": 256, "n_epochs": 10, "learning_rate": 3e-4, "gamma": 0.99,
+            "gae_lambda": 0.95, "ent_coef": 0.0, "policy_kwargs": {"net_arch": [64, 64]}},
+    "sac": {"learning_starts": 1_000, "batch_size": 256, "buffer_size": 200_000, "learning_rate": 3e-4,
+            "gamma": 0.99, "train_freq": 1, "gradient_steps": 1, "policy_kwargs": {"net_arch": [64, 64]}},
+}
+
+
+def env_kwargs(config: TrainConfig) -> dict[str, Any]:
+    """JSON-safe `TrackingEnv` arguments of a run: a map file becomes its JSON object."""
+    from vistrack.envs.maps import BUILTIN_MAPS, load_map, map_to_dict
+
+    kwargs = dict(config.env)
+    if config.map in BUILTIN_MAPS:
+        kwargs["map"] = config.map
+    else:
+        kwargs["map"] = map_to_dict(load_map(config.map))
+    return kwargs
+
+
+@dataclass(frozen=True)
+class EnvFactory:
+    """Builds one monitored single-agent env (picklable, runs inside a SubprocVecEnv worker)."""
+
+    role: str
+    against: tuple[str, ...]
+    env: dict[str, Any]
+    action_repeat: int = 1
+    starts: str = "env"
+    horizon: int = 0
+    shaping: float = 0.0
+    gamma: float = 0.99
+
+    def __call__(self) -> Any:
+        import sys
+
+        import gymnasium as gym
+        from stable_baselines3.common.monitor import Monitor
+
+        from vistrack.baselines.single_agent import EvaderEnv, PursuerEnv
+        from vistrack.baselines.wrappers import ActionRepeat, FiniteStarts, OcclusionShaping
+
+        kwargs = live_env_kwargs(self.env)
+        opponents = list(self.against)
+        view: Any = EvaderEnv(pursuer=opponents, **kwargs) if self.role == "evader" else \
+            PursuerEnv(evader=opponents, **kwargs)
+        if self.starts == "finite":
+            cfg = view.env.config
+            view = FiniteStarts(view, cfg.wedge_angle, cfg.v_p, cfg.v_e)
+        if self.horizon > 0:
+            view = gym.wrappers.TimeLimit(view, max_episode_steps=self.horizon)
+        if self.action_repeat > 1:
+            view = ActionRepeat(view, self.action_repeat)
+        if "torch" in sys.modules:  # SB3 (and any learned opponent) loaded torch in this worker
+            use_one_torch_thread()
+        view = Monitor(view)  # inside the shaping: logged returns are the env's own
+        if self.shaping:
+            view = OcclusionShaping(view, self.shaping, self.gamma)
+        return view
+
+
+def make_vec_env(config: TrainConfig) -> Any:
+    """The run's vectorised training envs (not yet seeded: the model seeds them)."""
+    from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
+
+    fns = [EnvFactory(config.role, config.against, env_kwargs(config), config.action_repeat, config.starts,
+                      config.horizon, config.shaping, float(hyperparameters(config)["gamma"]))
+           for _ in range(config.n_envs)]
+    return SubprocVecEnv(fns) if config.vec == "subproc" else DummyVecEnv(fns)
+
+
+@dataclass(frozen=True)
+class TrainResult:
+    """What `train` produced: the model and its sidecar, the step count, the learning time in s
+    and the checkpoint step it resumed from (None for a fresh run)."""
+
+    model_path: Path
+    sidecar: dict[str, Any]
+    steps: int
+    seconds: float
+    resumed_from: int | None = None
+
+
+def _check_run_dir(out: Path, config: TrainConfig, resume: bool) -> None:
+    run_file = out / RUN_FILE
+    if not run_file.is_file():
+        if resume and out.exists() and any(out.iterdir()):
+            raise ValueError(f"--resume: {str(out)!r} holds no {RUN_FILE}; not a training run folder")
+        return
+    if not resume:
+        raise ValueError(f"output folder {str(out)!r} already holds a training run: pass --resume to "
+                         "continue it or choose another --out")
+    old = TrainConfig.from_dict(json.loads(run_file.read_text())["config"])
+    diff = [k for k, v in config.to_dict().items() if k != "steps" and old.to_dict()[k] != v]
+    if diff:
+        raise ValueError(f"--resume: the run in {str(out)!r} was started with other settings "
+                         f"({', '.join(f'{k}={old.to_dict()[k]!r}' for k in diff)}); resume with the "
+                         "same settings (only --steps may change)")
+
+
+def eval_starts(config: TrainConfig, live: Mapping[str, Any], seeds: Sequence[int]) -> dict[int, Any]:
+    """Seeded start positions of the evaluation episodes (finite-T* ones for starts="finite")."""
+    if config.starts == "finite":
+        from vistrack.baselines.wrappers import finite_starts
+
+        return finite_starts(dict(live), list(seeds))
+    from vistrack.policies.play import sample_starts
+
+    return sample_starts(live, seeds)
+
+
+def train(config: TrainConfig, out: str | Path, *, resume: bool = False, progress: bool = True) -> TrainResult:
+    """Run (or resume) training and save the final model with its sidecar.
+
+    Args:
+        config: the run.
+        out: the run folder (created; a folder with another run in it is refused).
+        resume: continue from the newest checkpoint in `out` (starts fresh if there is none).
+        progress: show the progress bar.
+
+    Raises:
+        ValueError: bad config, an occupied output folder, or a resume with other settings.
+    """
+    from vistrack.baselines.adapters import SB3Policy
+    from vistrack.baselines.callbacks import Checkpoint, PlayEval, ProgressBar, latest_checkpoint, \
+        replay_buffer_path
+    from vistrack.policies.registry import make
+
+    out = Path(out)
+    _check_run_dir(out, config, resume)
+    kwargs = env_kwargs(config)
+    live = live_env_kwargs(kwargs)
+    signature = observation_signature(live, config.agent)
+    for name in config.against:  # fail before any worker starts on a bad opponent name
+        make(name, "pursuer_0" if config.role == "evader" else "evader_0")
+    seeds = eval_seeds(config.eval_episodes)
+    starts = eval_starts(config, live, seeds)
+    out.mkdir(parents=True, exist_ok=True)
+    (out / RUN_FILE).write_text(json.dumps({"config": config.to_dict()}, indent=2) + "\n")
+    ckpt_dir = out / "checkpoints"
+
+    use_one_torch_thread()
+    cls = algo_class(config.algo)
+    venv = make_vec_env(config)
+    t0 = time.perf_counter()
+    try:
+        found = latest_checkpoint(ckpt_dir) if resume else None
+        if found is not None:
+            model = cls.load(str(found[0]), env=venv, device="cpu", tensorboard_log=str(out / "tb"))
+            if config.algo == "sac" and replay_buffer_path(found[0]).is_file():
+                model.load_replay_buffer(str(replay_buffer_path(found[0])))
+            model.set_random_seed(config.seed + found[1])  # fresh, reproducible streams after a resume
+        else:
+            model = cls("MlpPolicy", venv, seed=config.seed, device="cpu", verbose=0,
+                        tensorboard_log=str(out / "tb"), **hyperparameters(config))
+        bar = ProgressBar(config.steps, enabled=progress)
+
+        def show(result: dict[str, Any]) -> None:
+            bar.set_postfix(eval_win=f"{result['win_rate']:.2f}")
+
+        checkpoint = Checkpoint(ckpt_dir, config.checkpoint_every)
+        evaluation = PlayEval(config.agent, config.against, live, seeds, starts, config.eval_every,
+                              out / "eval.jsonl", action_repeat=config.action_repeat, on_result=show)
+        remaining = config.steps - model.num_timesteps
+        if remaining > 0:
+            model.learn(total_timesteps=remaining, callback=[bar, checkpoint, evaluation],
+                        reset_num_timesteps=found is None, tb_log_name=config.model_name, progress_bar=False)
+            checkpoint.save()
+    finally:
+        venv.close()
+    seconds = time.perf_counter() - t0
+    final_seeds = eval_seeds(config.final_eval_episodes, base=2_000_000)
+    policy = SB3Policy(model, config.agent, name="trained model", action_repeat=config.action_repeat)
+    score = evaluate(policy, config.against, live, final_seeds, eval_starts(config, live, final_seeds))
+    model_path = out / f"{config.model_name}.zip"
+    model.save(str(model_path))
+    meta = sidecar(config, kwargs, signature, int(model.num_timesteps), score, seconds)
+    write_sidecar(model_path, meta)
+    return TrainResult(model_path, meta, int(model.num_timesteps), seconds,
+                       None if found is None else found[1])
+
+
+def hyperparameters(config: TrainConfig) -> dict[str, Any]:
+    """`DEFAULT_HYPER` of the algorithm updated with the run's `hyper`."""
+    return {**DEFAULT_HYPER[config.algo], **config.hyper}
+
+
+def sidecar(config: TrainConfig, kwargs: Mapping[str, Any], signature: Mapping[str, Any], steps: int,
+            score: Mapping[str, Any], seconds: float) -> dict[str, Any]:
+    """The metadata saved next to a trained model."""
+    import stable_baselines3
+    import torch
+
+    from vistrack.envs.config import EnvConfig
+
+    env_config = EnvConfig(**live_env_kwargs(kwargs))
+    return {
+        "name": config.model_name, "algo": config.algo, "role": config.role, "agent": config.agent,
+        "map": Path(config.map).stem, "opponents": list(config.against), "env_kwargs": dict(kwargs),
+        "speeds": {"v_p": env_config.v_p, "v_e": env_config.v_e}, "dt": env_config.dt,
+        "action_repeat": config.action_repeat, "starts": config.starts, "horizon": config.horizon,
+        "shaping": config.shaping,
+        "steps": steps, "env_steps": steps * config.action_repeat, "seed": config.seed,
+        "train_seconds": round(seconds, 1), "hyper": hyperparameters(config), "n_envs": config.n_envs,
+        "vec": config.vec, "eval": dict(score), "observation": dict(signature),
+        "versions": {"vistrack": importlib.metadata.version("vistrack"),
+                     "stable_baselines3": stable_baselines3.__version__, "torch": torch.__version__},
+        "config": config.to_dict(),
+    }
+
+
+def export_model(result_path: str | Path, dest_dir: str | Path) -> Path:
+    """Copy a trained model and its sidecar into `dest_dir` (e.g. the shipped models folder)."""
+    from vistrack.baselines.adapters import sidecar_path
+
+    src = Path(result_path)
+    dest = Path(dest_dir)
+    dest.mkdir(parents=True, exist_ok=True)
+    shutil.copy2(src, dest / src.name)
+    shutil.copy2(sidecar_path(src), dest / sidecar_path(src).name)
+    return dest / src.name
+
+
+def parse_assignments(items: Sequence[str], what: str) -> dict[str, Any]:
+    """``["key=value", ...]`` -> dict, values parsed as JSON when they parse (else strings)."""
+    out: dict[str, Any] = {}
+    for item in items:
+        key, sep, value = item.partition("=")
+        if not sep or not key:
+            raise ValueError(f"{what} must look like key=value, got {item!r}")
+        try:
+            out[key] = json.loads(value)
+        except json.JSONDecodeError:
+            out[key] = value
+    return out

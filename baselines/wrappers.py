@@ -1,0 +1,150 @@
+"""Gymnasium wrappers that `vistrack train` puts around the single-agent views.
+
+* `ActionRepeat(env, k)`: the learner decides every `k` env steps and its action is held in
+  between (rewards summed, the episode ends at the first sub-step that ends it). The env and
+  its dt are unchanged; the decision horizon is `k` times shorter, which makes exploration
+  coherent and credit assignment easier. `SB3Policy` holds its actions for the same `k`
+  steps when it plays (the sidecar records `action_repeat`), so a model acts as it trained.
+* `FiniteStarts(env, wedge_angle, v_p, v_e)`: on the corner map, redraws the env's seeded
+  random start until the corner game's guaranteed tracking time T*(p0, e0) is finite. From
+  the other starts the analytic pursuer wins whatever the evader does, so training on them
+  teaches an evader nothing; the stress test plays the same kind of starts.
+
+Both are picklable (they run in SubprocVecEnv workers) and keep the wrapped view's
+`world_state()` reachable through ``env.unwrapped``.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+MAX_REDRAWS = 10_000
+
+
+class ActionRepeat(gym.Wrapper):
+    """Hold each action for `repeat` env steps (see the module docstring)."""
+
+    def __init__(self, env: gym.Env, repeat: int) -> None:
+        if isinstance(repeat, bool) or not isinstance(repeat, int) or repeat < 1:
+            raise ValueError(f"action_repeat must be an int >= 1, got {repeat!r}")
+        super().__init__(env)
+        self.repeat = repeat
+
+    def step(self, action: Any) -> tuple[Any, float, bool, bool, dict[str, Any]]:
+        total = 0.0
+        for _ in range(self.repeat):
+            obs, reward, terminated, truncated, info = self.env.step(action)
+            total += float(reward)
+            if terminated or truncated:
+                break
+        return obs, total, terminated, truncated, info
+
+
+class OcclusionShaping(gym.Wrapper):
+    """Potential-based shaping toward occlusion: Phi(s) = -weight * (clearance of the sight line).
+
+    The clearance is the distance from the pursuer-evader segment to the nearest convex obstacle
+    vertex in m (line of sight breaks when the segment sweeps across such a vertex). The shaped
+    reward is r + gamma * Phi(s') - Phi(s), with Phi = 0 after the episode ends, which leaves
+    the optimal policies unchanged (Ng, Harada and Russell 1999) while rewarding an evader for
+    moving the sight line toward a corner (and a pursuer, with a negative weight, for keeping it
+    clear). `gamma` must be the learner's discount.
+    """
+
+    def __init__(self, env: gym.Env, weight: float, gamma: float) -> None:
+        super().__init__(env)
+        self.weight, self.gamma = float(weight), float(gamma)
+        from vistrack.envs.maps import convex_vertex_mask
+
+        tmap = env.unwrapped.world_state().map
+        parts = [p[convex_vertex_mask(p)] for p in tmap.obstacles]
+        self._vertices = np.concatenate(parts) if parts else np.zeros((0, 2))
+        self._phi = 0.0
+
+    def potential(self) -> float:
+        """Phi of the current state."""
+        if not len(self._vertices):
+            return 0.0
+        state = self.env.unwrapped.world_state()
+        p = np.asarray(state.positions["pursuer_0"])
+        d = np.asarray(state.positions["evader_0"]) - p
+        rel = self._vertices - p
+        t = np.clip(rel @ d / max(float(d @ d), 1e-12), 0.0, 1.0)
+        gap = rel - t[:, None] * d
+        return -self.weight * float(np.sqrt(np.min(np.einsum("ij,ij->i", gap, gap))))
+
+    def reset(self, **kwargs: Any) -> tuple[Any, dict[str, Any]]:
+        obs, info = self.env.reset(**kwargs)
+        self._phi = self.potential()
+        return obs, info
+
+    def step(self, action: Any) -> tuple[Any, float, bool, bool, dict[str, Any]]:
+        obs, reward, terminated, truncated, info = self.env.step(action)
+        phi = 0.0 if terminated else self.potential()
+        shaped = float(reward) + self.gamma * phi - self._phi
+        self._phi = phi
+        return obs, shaped, terminated, truncated, info
+
+
+class FiniteStarts(gym.Wrapper):
+    """Redraw corner-map starts until T*(p0, e0) is finite (see the module docstring).
+
+    Args:
+        env: a single-agent view on the "corner" map.
+        wedge_angle: the map's obstacle angle in rad.
+        v_p: pursuer speed in m/s.
+        v_e: evader speed in m/s.
+    """
+
+    def __init__(self, env: gym.Env, wedge_angle: float, v_p: float, v_e: float) -> None:
+        super().__init__(env)
+        self.wedge_angle, self.v_p, self.v_e = float(wedge_angle), float(v_p), float(v_e)
+
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None
+              ) -> tuple[Any, dict[str, Any]]:
+        obs, info = self.env.reset(seed=seed, options=options)
+        if options:
+            return obs, info  # explicit starts are kept as given
+        for _ in range(MAX_REDRAWS):
+            if math.isfinite(self.t_star()):
+                return obs, info
+            obs, info = self.env.reset()  # the view's RNG moves on: redraws are seeded too
+        raise ValueError(f"no corner start with finite T* in {MAX_REDRAWS} draws at wedge angle "
+                         f"{self.wedge_angle} rad, v_e/v_p = {self.v_e / self.v_p}: the pursuer wins everywhere")
+
+    def t_star(self) -> float:
+        """T*(p0, e0) of the current positions."""
+        from vistrack.policies.corner import solve
+
+        state = self.env.unwrapped.world_state()
+        p = np.asarray(state.positions["pursuer_0"])
+        e = np.asarray(state.positions["evader_0"])
+        return float(solve(p, e, wedge_angle=self.wedge_angle, v_p=self.v_p, v_e=self.v_e).time)
+
+
+def finite_starts(env_kwargs: dict[str, Any], seeds: list[int]) -> dict[int, dict[str, tuple[float, float]]]:
+    """Seed -> corner-map start positions with finite T*, as `FiniteStarts` draws them for evaluation."""
+    from vistrack.policies.corner import solve
+    from vistrack.envs.tracking import TrackingEnv
+
+    env = TrackingEnv(**env_kwargs)
+    cfg = env.config
+    out: dict[int, dict[str, tuple[float, float]]] = {}
+    try:
+        for seed in seeds:
+            for k in range(MAX_REDRAWS):
+                env.reset(seed=seed if k == 0 else int(np.random.SeedSequence((seed, k)).generate_state(1)[0]))
+                pos = env.world_state().positions
+                if math.isfinite(solve(pos["pursuer_0"], pos["evader_0"], wedge_angle=cfg.wedge_angle,
+                                       v_p=cfg.v_p, v_e=cfg.v_e).time):
+                    out[int(seed)] = {a: (float(q[0]), float(q[1])) for a, q in pos.items()}
+                    break
+            else:
+                raise ValueError(f"no corner start with finite T* in {MAX_REDRAWS} draws (seed {seed})")
+    finally:
+        env.close()
+    return out

@@ -1,0 +1,54 @@
+"""Retrain every shipped learned model with `vistrack train` and copy it into the package.
+
+    .venv/bin/python scripts/train_shipped.py                  # all of them, into baselines/models/
+    .venv/bin/python scripts/train_shipped.py --only ppo-evader-corner --no-export
+
+Each model is trained by exactly the `vistrack train` command that `ShippedSpec.argv`
+prints (its run folder goes to ``--out/NAME``), so the shipped zips are reproducible from
+their specs in `vistrack.baselines.shipped.SHIPPED` (same seed, same machine type and
+library versions give the same weights; see the sidecars for the versions used).
+"""
+
+from __future__ import annotations
+
+import argparse
+import shlex
+import shutil
+import sys
+from pathlib import Path
+
+from vistrack.baselines.cli import main as vistrack_main
+from vistrack.baselines.shipped import MODELS_DIR, SHIPPED
+from vistrack.baselines.train import export_model
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--out", default="runs/shipped", help="parent folder of the run folders")
+    parser.add_argument("--only", nargs="+", default=None, metavar="NAME", help="train only these models")
+    parser.add_argument("--no-export", action="store_true", help="do not copy the models into the package")
+    parser.add_argument("--fresh", action="store_true", help="delete existing run folders first")
+    args = parser.parse_args(argv)
+    names = [s.name for s in SHIPPED]
+    unknown = sorted(set(args.only or []) - set(names))
+    if unknown:
+        parser.error(f"unknown model(s) {unknown}; shipped models: {names}")
+    for spec in SHIPPED:
+        if args.only and spec.name not in args.only:
+            continue
+        run_dir = Path(args.out) / spec.name
+        if args.fresh and run_dir.exists():
+            shutil.rmtree(run_dir)
+        argv_train = spec.argv(run_dir) + (["--resume"] if run_dir.exists() else [])
+        print("vistrack train " + shlex.join(argv_train), flush=True)
+        rc = vistrack_main(["train", *argv_train])
+        if rc != 0:
+            return rc
+        if not args.no_export:
+            dest = export_model(run_dir / f"{spec.name}.zip", MODELS_DIR)
+            print(f"exported {dest}", flush=True)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
