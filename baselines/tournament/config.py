@@ -6,7 +6,8 @@ maps (built-in name or JSON map file, with map parameters), the episodes and the
 checked before any episode runs; an error names the field and, where there is a list of
 valid choices (policy names, map names), lists them.
 
-Schema (every key optional; `default.toml` beside this module is the default job)::
+Schema (every key but the line-up and maps optional, defaulting to the values shown, which
+are the env's defaults; `default.toml` beside this module is the default job)::
 
     episodes = 8          # episodes per matchup per map
     seed = 0              # episode seeds: seed, seed + 1, ..., seed + episodes - 1
@@ -14,12 +15,12 @@ Schema (every key optional; `default.toml` beside this module is the default job
     v_p = 1.0             # pursuer max speed, m/s
     v_e = 0.8             # evader max speed, m/s
     dt = 0.05             # control period, s
-    max_cycles = 400      # steps per episode (horizon = max_cycles * dt)
+    max_cycles = 600      # steps per episode (horizon = max_cycles * dt)
     workers = 0           # worker processes; 0 = every local core
     gifs = 2              # GIFs of the most interesting matchups per map (0 = none)
 
     [policies]
-    learned = true        # add every registered policy of kind "learned"
+    learned = false       # true: add every registered policy of kind "learned"
     pursuers = ["greedy", {name = "corner", maps = ["corner"]}]
     evaders = ["random", "models/my_evader.zip"]
 
@@ -29,8 +30,8 @@ Schema (every key optional; `default.toml` beside this module is the default job
     # label = "corner-90" # the map's name in results (default: name or file stem)
 
 A policy given as a table may restrict itself to some maps (`maps = [...]`, matched against
-map labels and names); matchups of that policy on other maps are not played (the corner
-pursuer is only defined on the corner map). The config hash covers everything that
+map labels and names); matchups of that policy on other maps are not played (for a
+policy defined only on some maps; the built-in ones all play every map). The config hash covers everything that
 decides an episode's outcome (line-up, maps with their parameters and file contents,
 seeds, speeds, dt, max_cycles, package version, and a digest of the code that plays the
 episodes: the files of vistrack.envs and vistrack.policies and, when learned policies
@@ -94,12 +95,19 @@ class MapSpec:
         name: built-in map name or path to a JSON map file.
         params: map parameters (e.g. {"wedge_deg": 90}), passed to the map builder.
         digest: sha256 of the map file when `name` is a path, else "".
+        path: the map file, resolved against the config's folder ("" for built-in names).
     """
 
     label: str
     name: str
     params: dict[str, Any] = field(default_factory=dict)
     digest: str = ""
+    path: str = ""
+
+    @property
+    def source(self) -> str:
+        """What `vistrack.envs.maps.load_map` builds this map from."""
+        return self.path or self.name
 
 
 @dataclass(frozen=True)
@@ -113,7 +121,7 @@ class TournamentConfig:
     v_p: float = 1.0
     v_e: float = 0.8
     dt: float = 0.05
-    max_cycles: int = 400
+    max_cycles: int = 600
     workers: int = 0
     gifs: int = 2
     source: str = "<default>"
@@ -305,23 +313,25 @@ def _maps(raw: dict[str, Any], base: Path) -> list[MapSpec]:
         name = item["name"]
         params = {k: v for k, v in item.items() if k not in _MAP_RESERVED}
         builtin = map_api.builtin_names()
+        path = None
         if name in builtin:
             label, digest = item.get("label", name), ""
         elif name.endswith(".json"):
             path = Path(name) if Path(name).is_absolute() else base / name
             if not path.is_file():
                 raise ValueError(f"config field {where}.name: map file {name!r} does not exist")
-            name, label, digest = str(path), item.get("label", path.stem), _sha256(path)
+            label, digest = item.get("label", path.stem), _sha256(path)
         else:
             raise ValueError(f"config field {where}.name: unknown map {name!r}; built-in maps: "
                              f"{', '.join(builtin)} (or a path to a JSON map file)")
         if not isinstance(label, str) or not label:
             raise ValueError(f"config field {where}.label must be a non-empty string, got {label!r}")
+        spec = MapSpec(label, name, params, digest, "" if path is None else str(path.resolve()))
         try:
-            map_api.build(name, params)
+            map_api.build(spec.source, params)
         except (ValueError, TypeError) as exc:
             raise ValueError(f"config field {where} ({name!r}): {exc}") from None
-        specs.append(MapSpec(label, name, params, digest))
+        specs.append(spec)
     labels = [m.label for m in specs]
     dupes = sorted({lab for lab in labels if labels.count(lab) > 1})
     if dupes:
@@ -374,7 +384,7 @@ def from_dict(raw: dict[str, Any], *, base: Path | None = None, source: str = "<
     cfg = TournamentConfig(
         pursuers=tuple(lineup["pursuer"]), evaders=tuple(lineup["evader"]), maps=tuple(maps),
         seeds=_seeds(raw), v_p=_number(raw, "v_p", 1.0), v_e=_number(raw, "v_e", 0.8),
-        dt=_number(raw, "dt", 0.05), max_cycles=_integer(raw, "max_cycles", 400, minimum=1),
+        dt=_number(raw, "dt", 0.05), max_cycles=_integer(raw, "max_cycles", 600, minimum=1),
         workers=_integer(raw, "workers", 0, minimum=0), gifs=_integer(raw, "gifs", 2, minimum=0),
         source=source, code=code_digest(learned_used))
     if not any(cfg.matchups(m) for m in cfg.maps):

@@ -7,7 +7,7 @@ matchup on one map; each task builds its own env and fresh policies inside the w
 (`play()` does), so a result depends only on (matchup, map, seed), never on which
 worker ran it or in which order: a resumed run reproduces an uninterrupted one row for
 row. Workers are processes of the "forkserver" start method where the platform has it,
-else "spawn" (never "fork": torch and pygame do not survive it); one worker runs
+else "spawn" (never "fork", unsafe in a process that may hold threads, e.g. torch's); one worker runs
 in-process. Each finished task's rows are written and flushed at once by the main
 process, which alone owns the results file.
 
@@ -107,7 +107,7 @@ class MapRun:
 
 def map_env_kwargs(cfg: TournamentConfig, spec: MapSpec) -> dict[str, Any]:
     """TrackingEnv kwargs of one map of the tournament (the built map object included)."""
-    return {**cfg.env_kwargs(), "map": map_api.build(spec.name, spec.params)}
+    return {**cfg.env_kwargs(), "map": map_api.build(spec.source, spec.params)}
 
 
 def prepare_map(cfg: TournamentConfig, spec: MapSpec) -> MapRun:

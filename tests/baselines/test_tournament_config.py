@@ -191,3 +191,23 @@ def test_model_paths_resolve_against_the_config_folder(tmp_path, monkeypatch):
     assert cfg.sources()[("evader", "models/m.zip")] == str(model.resolve())
     model.write_bytes(b"weights v2")  # retrained: another config
     assert tconfig.load(cfg_file).hash != cfg.hash
+
+
+def test_json_map_files(tmp_path, monkeypatch):
+    from vistrack.envs.maps import load_map, save_map
+
+    (tmp_path / "maps").mkdir()
+    save_map(load_map("office"), tmp_path / "maps" / "floor.json")
+    cfg_file = tmp_path / "c.toml"
+    cfg_file.write_text('episodes = 1\nmax_cycles = 10\nworkers = 1\ngifs = 0\n[policies]\n'
+                        'pursuers = [{name = "greedy", maps = ["floor"]}]\nevaders = ["random"]\n'
+                        '[[maps]]\nname = "maps/floor.json"\n')
+    monkeypatch.chdir(tmp_path / "maps")
+    cfg = tconfig.load(cfg_file)
+    (m,) = cfg.maps
+    assert (m.label, m.name, m.path) == ("floor", "maps/floor.json", str((tmp_path / "maps" / "floor.json").resolve()))
+    run_tournament(cfg, tmp_path / "out", progress=False)
+    assert json.loads((tmp_path / "out" / "results.jsonl").read_text())["map"] == "floor"
+    tmap = load_map("office")
+    save_map(type(tmap)(tmap.name, tmap.obstacles[:-1], tmap.bounds), tmp_path / "maps" / "floor.json")
+    assert tconfig.load(cfg_file).hash != cfg.hash  # another map: another config
