@@ -56,6 +56,10 @@ def best_cpu_per_call(fn, items: list, repeats: int) -> float:
     return best
 
 
+def _decide(pol):
+    return lambda s: pol.act(None, s)
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--map", default="pillars")
@@ -79,15 +83,13 @@ def main() -> None:
         pol.reset(seed=0)
         for s in sts:  # warm-up, untimed
             pol.act(None, s)
-        rows.append((f"{entry.role} {entry.name}", entry.kind, best_cpu_per_call(lambda s: pol.act(None, s),
-                                                                                 sts, args.repeats)))
+        rows.append((f"{entry.role} {entry.name}", entry.kind, best_cpu_per_call(_decide(pol), sts, args.repeats)))
     # for reference, not the goal's setting: the exact local games, and the corner pursuer on
     # the corner map, where it calls the exact scalar solver every step (its guarantee needs it)
     for weighting in ("distance", "time"):
         pol = make(f"field-{weighting}", "pursuer_0", exact=True)
         few = sts[: max(10, len(sts) // 10)]
-        rows.append((f"pursuer field-{weighting} exact=True", "analytic",
-                     best_cpu_per_call(lambda s: pol.act(None, s), few, 1)))
+        rows.append((f"pursuer field-{weighting} exact=True", "analytic", best_cpu_per_call(_decide(pol), few, 1)))
     corner_states = states("corner", max(10, len(sts) // 10), args.seed)
     pol = make("corner", "pursuer_0")
     rows.append(("pursuer corner, corner map", "analytic",
