@@ -57,12 +57,11 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
+
 from vistrack.policies import corner_geometry as geo
 from vistrack.policies.corner_class2 import SLACK_TOL, Class2Path, Game, best_exit, junction_roots, ride
-
-STRATEGIES = ("star", "to_star", "class1", "class2", "hidden", "obstacle")
-"""The six categories of the paper's strategy partition, in the paper's order."""
-
+from vistrack.policies.corner_geometry import STRATEGIES, validate_parameters
+from vistrack.policies.corner_grid import GridSolution, solve_grid
 
 
 @dataclass(frozen=True)
@@ -205,19 +204,6 @@ def _finite_vector(value: object, name: str) -> np.ndarray:
     return arr
 
 
-def validate_parameters(wedge_angle: float, v_p: float, v_e: float) -> None:
-    """Raise ValueError naming the first bad parameter."""
-    for name, value in (("wedge_angle", wedge_angle), ("v_p", v_p), ("v_e", v_e)):
-        if not isinstance(value, (int, float, np.floating, np.integer)) or not math.isfinite(value):
-            raise ValueError(f"{name} must be a finite number, got {value!r}")
-    if not 0.0 < wedge_angle < math.pi:
-        raise ValueError(f"wedge_angle must be in (0, pi) radians, got {wedge_angle!r}")
-    if v_p <= 0:
-        raise ValueError(f"v_p must be > 0, got {v_p!r}")
-    if v_e <= 0:
-        raise ValueError(f"v_e must be > 0, got {v_e!r}")
-
-
 def solve(pursuer: Sequence[float] | np.ndarray, evader: Sequence[float] | np.ndarray, *,
           wedge_angle: float, v_p: float = 1.0, v_e: float) -> CornerSolution:
     """Optimal tracking around the corner for one start configuration (see module doc).
@@ -275,7 +261,9 @@ def _solve_canonical(p0: np.ndarray, e0: np.ndarray, wedge_angle: float, v_p: fl
         target = r_p * math.cos(a1 - alpha_p) * geo.unit(np.float64(psi_p + a1 - alpha_p))
         window = bound
     elif float(d_star) <= v_p * t_c:
-        bound, strategy, target, window = math.inf, "to_star", q_star, float(d_star) / v_p
+        # Checked up to the arrival, but short of T_e: in a tie (arrival at T_e) the run ends in S*.
+        bound, strategy, target = math.inf, "to_star", q_star
+        window = min(float(d_star) / v_p, t_e * (1 - 1e-12))
     else:
         bound, strategy, target, window = t_e, "to_star", q_star, t_e * (1 - 1e-12)
     if game.min_slack(p0, target, 0.0, window) >= -SLACK_TOL:
@@ -308,9 +296,5 @@ def _solve_canonical(p0: np.ndarray, e0: np.ndarray, wedge_angle: float, v_p: fl
     total, a_pt, t1, path = best
     return total, "class2", np.asarray(a_pt), t1, path
 
-
-# Re-exported so that `from vistrack.policies.corner import solve_grid` works (defined after the
-# names corner_grid needs from this module).
-from vistrack.policies.corner_grid import GridSolution, solve_grid  # noqa: E402
 
 __all__ = ["STRATEGIES", "Corner", "CornerSolution", "GridSolution", "solve", "solve_grid"]

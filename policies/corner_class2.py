@@ -71,7 +71,7 @@ class Game:
         def slack(t: float) -> float:
             return float(geo.segment_slack(x, far, a[0], np.array([t]), a[1], a[2], a[3], self.wedge, t_x)[0])
 
-        t_last = self.t_c if self.t_c < self.t_e else self.t_e
+        t_last = min(self.t_e, self.t_c)
         ts = np.linspace(t_x, t_last, 513)
         values = geo.segment_slack(x, far, a[0], ts, a[1], a[2], a[3], self.wedge, t_x)
         bad = np.nonzero(values < -SLACK_TOL)[0]
@@ -173,7 +173,7 @@ def best_exit(game: Game, t1: float, t_end: float,
               position: Callable[[float], np.ndarray]) -> tuple[float, float, np.ndarray | None]:
     """Best exit from the ride on [t1, t_end]: (tracking time, exit time, exit target or None)."""
 
-    velocity = getattr(position, "velocity")
+    velocity = position.velocity
 
     def value(t_x: float) -> tuple[float, np.ndarray | None]:
         """Tracking time of the straight tangent run leaving the ride at t_x, and where it stops."""

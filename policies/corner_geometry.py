@@ -24,7 +24,12 @@ The pursuer keeps the disc visible iff psi_p(t) >= c(t) := min(psi_e + alpha, 2 
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
+
+STRATEGIES = ("star", "to_star", "class1", "class2", "hidden", "obstacle")
+"""The six categories of the paper's strategy partition, in the paper's order."""
 
 TWO_PI = 2.0 * np.pi
 HALF_PI = 0.5 * np.pi
@@ -153,3 +158,16 @@ def segment_slack(p0: np.ndarray, target: np.ndarray, v_p: np.ndarray, t: np.nda
                         0.0)
     pos = p0[..., None, :] + frac[..., None] * d[..., None, :]
     return canonical_angle(pos) - sweep_at(t, psi_e[..., None], r_e[..., None], v_e[..., None], wedge_angle)
+
+
+def validate_parameters(wedge_angle: float, v_p: float, v_e: float) -> None:
+    """Raise ValueError naming the first bad parameter."""
+    for name, value in (("wedge_angle", wedge_angle), ("v_p", v_p), ("v_e", v_e)):
+        if not isinstance(value, (int, float, np.floating, np.integer)) or not math.isfinite(value):
+            raise ValueError(f"{name} must be a finite number, got {value!r}")
+    if not 0.0 < wedge_angle < math.pi:
+        raise ValueError(f"wedge_angle must be in (0, pi) radians, got {wedge_angle!r}")
+    if v_p <= 0:
+        raise ValueError(f"v_p must be > 0, got {v_p!r}")
+    if v_e <= 0:
+        raise ValueError(f"v_e must be > 0, got {v_e!r}")

@@ -1,0 +1,107 @@
+"""`solve` against an independent numerical solver of the same game (corner_reference.py).
+
+The reference never uses the paper's formulas: it propagates inner and outer polygons of the set
+of pursuer positions that can still see the evader's whole reachable disc, which bracket T*
+(lower: achieved by some path; upper: no path does better). The analytic solver must land in
+that bracket (1% slack) and agree on finite versus infinite, on random configurations drawn per
+strategy so that every class is exercised: wedge angles 30-150 deg, speed ratios 0.3-1.5,
+pursuers in U and in L.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from corner_reference import reference_bounds
+
+from vistrack.policies import corner_class2
+from vistrack.policies import corner_geometry as geo
+from vistrack.policies.corner import solve, solve_grid
+
+TOL = 0.01
+CHUNKS = 12
+PER_CHUNK = 10  # 120 configurations in all
+
+
+def draw_configs(seed: int, n: int) -> list[tuple[np.ndarray, np.ndarray, float, float, str]]:
+    """n random configurations, cycling through the target categories."""
+    rng = np.random.default_rng(seed)
+    wanted = ["class2-finite", "class1", "to_star-finite", "class2-finite", "inf", "class2-finite"]
+    out = []
+    while len(out) < n:
+        want = wanted[len(out) % len(wanted)]
+        theta = rng.uniform(math.radians(30), math.radians(150))
+        a = rng.uniform(0.3, 1.5)
+        m = 400
+        r = rng.uniform(0.5, 5.0, (m, 2))
+        psi = rng.uniform(0.0, 2 * math.pi - theta, (m, 2))
+        pts = np.stack([r * np.cos(psi), r * np.sin(psi)], axis=-1)
+        g = solve_grid(pts[:, 0], pts[:, 1], wedge_angle=theta, v_e=a)
+        finite = np.isfinite(g.time) & (g.time > 0)
+        masks = {
+            "class2-finite": (g.strategy == "class2") & finite,
+            "class1": (g.strategy == "class1") & finite,
+            "to_star-finite": (g.strategy == "to_star") & finite,
+            "inf": np.isinf(g.time) & (g.strategy != "star"),
+        }
+        idx = np.nonzero(masks[want])[0]
+        if len(idx):
+            i = int(idx[0])
+            out.append((pts[i, 0], pts[i, 1], theta, a, want))
+    return out
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("chunk", range(CHUNKS), ids=[f"chunk{c}" for c in range(CHUNKS)])
+def test_solve_matches_independent_reference(chunk):
+    tight = 0
+    finite = 0
+    for p, e, theta, a, want in draw_configs(1000 + chunk, PER_CHUNK):
+        s = solve(p, e, wedge_angle=theta, v_e=a)
+        ref = reference_bounds(p, e, wedge_angle=theta, v_e=a, resolution=768)
+        where = f"{want}: p={p.tolist()} e={e.tolist()} theta={theta} a={a} solve={s.time} ref={ref}"
+        if not ref.ambiguous:
+            assert math.isinf(s.time) == math.isinf(ref.time), where
+        if math.isfinite(s.time) and math.isfinite(ref.lower):
+            finite += 1
+            assert ref.lower * (1 - TOL) <= s.time <= ref.upper * (1 + TOL), where
+            if math.isfinite(ref.upper) and ref.upper - ref.lower <= 0.02 * ref.upper:
+                tight += 1
+                assert s.time == pytest.approx(ref.time, rel=TOL), where
+    # The bracket is informative: most finite cases are pinned to 2% or better.
+    assert tight >= 0.8 * finite
+
+
+def test_configurations_cover_both_sides_and_all_classes():
+    configs = [c for chunk in range(CHUNKS) for c in draw_configs(1000 + chunk, PER_CHUNK)]
+    assert len(configs) >= 100
+    sides = {"U" if geo.polar(p, th)[1] < math.pi else "L" for p, _, th, _, _ in configs}
+    assert sides == {"U", "L"}
+    assert {c[4] for c in configs} == {"class2-finite", "class1", "to_star-finite", "inf"}
+
+
+def _paper_ride_time(p, e, theta, a):
+    """The paper's class 2: ride l_t until the angular speeds part (no exit)."""
+    s = solve(p, e, wedge_angle=theta, v_e=a)
+    m = geo.mirror_matrix(theta)
+    ec = e if geo.polar(p, theta)[1] < math.pi else m @ e
+    r_e, psi_e = (float(x) for x in geo.polar(ec, theta))
+    game = corner_class2.Game(psi_e, r_e, 1.0, a, theta)
+    junction = s.position(s.switch_time)
+    junction = junction if geo.polar(p, theta)[1] < math.pi else m @ junction
+    t_end, wins, _ = corner_class2.ride(game, s.switch_time, float(np.hypot(*junction)))
+    return math.inf if wins else t_end
+
+
+def test_paper_ride_is_beaten_by_a_feasible_path():
+    """Where the paper's stage 2 (ride until failure) is not optimal: the reference's *lower* bound,
+    achieved by an actual path, exceeds the paper's time; the solver's exit matches the reference."""
+    p, e, theta, a = np.array([3.10183267, 2.49136924]), np.array([-3.15334325, -2.08542111]), 0.83927370, 0.91347361
+    s = solve(p, e, wedge_angle=theta, v_e=a)
+    ref = reference_bounds(p, e, wedge_angle=theta, v_e=a, resolution=768)
+    paper = _paper_ride_time(p, e, theta, a)
+    assert s.strategy == "class2" and math.isfinite(s.exit_time)
+    assert paper < ref.lower * (1 - 0.01)  # at least 1% worse than a path the reference found
+    assert ref.lower * (1 - TOL) <= s.time <= ref.upper * (1 + TOL)
