@@ -28,6 +28,7 @@ are the env's defaults; `default.toml` beside this module is the default job)::
     name = "corner"       # built-in map name or path to a JSON map file
     wedge_deg = 90        # any further keys are map parameters
     # label = "corner-90" # the map's name in results (default: name or file stem)
+    # starts = "finite"   # corner maps: only starts where the evader can win (finite T*)
 
 A policy given as a table may restrict itself to some maps (`maps = [...]`, matched against
 map labels and names); matchups of that policy on other maps are not played (for a
@@ -58,7 +59,8 @@ DEFAULT_CONFIG = Path(__file__).with_name("default.toml")
 _TOP_KEYS = {"episodes", "seed", "seeds", "v_p", "v_e", "dt", "max_cycles", "workers", "gifs",
              "policies", "maps"}
 _POLICY_KEYS = {"learned", "pursuers", "evaders"}
-_MAP_RESERVED = {"name", "label"}
+_MAP_RESERVED = {"name", "label", "starts"}
+STARTS = ("env", "finite")
 
 
 @dataclass(frozen=True)
@@ -96,6 +98,8 @@ class MapSpec:
         params: map parameters (e.g. {"wedge_deg": 90}), passed to the map builder.
         digest: sha256 of the map file when `name` is a path, else "".
         path: the map file, resolved against the config's folder ("" for built-in names).
+        starts: "env" (the env's seeded random starts) or "finite" (corner maps only: the
+            first of the seed's draws whose T* is finite, see `vistrack.baselines.tournament.runner`).
     """
 
     label: str
@@ -103,6 +107,7 @@ class MapSpec:
     params: dict[str, Any] = field(default_factory=dict)
     digest: str = ""
     path: str = ""
+    starts: str = "env"
 
     @property
     def source(self) -> str:
@@ -144,7 +149,8 @@ class TournamentConfig:
         return {
             "pursuers": [pol(p) for p in self.pursuers],
             "evaders": [pol(p) for p in self.evaders],
-            "maps": [{"label": m.label, "name": m.name, "params": m.params, "digest": m.digest}
+            "maps": [{"label": m.label, "name": m.name, "params": m.params, "digest": m.digest,
+                      "starts": m.starts}
                      for m in self.maps],
             "seeds": list(self.seeds),
             "v_p": self.v_p, "v_e": self.v_e, "dt": self.dt, "max_cycles": self.max_cycles,
@@ -326,11 +332,17 @@ def _maps(raw: dict[str, Any], base: Path) -> list[MapSpec]:
                              f"{', '.join(builtin)} (or a path to a JSON map file)")
         if not isinstance(label, str) or not label:
             raise ValueError(f"config field {where}.label must be a non-empty string, got {label!r}")
-        spec = MapSpec(label, name, params, digest, "" if path is None else str(path.resolve()))
+        starts = item.get("starts", "env")
+        if starts not in STARTS:
+            raise ValueError(f"config field {where}.starts must be one of {list(STARTS)}, got {starts!r}")
+        spec = MapSpec(label, name, params, digest, "" if path is None else str(path.resolve()), starts)
         try:
-            map_api.build(spec.source, params)
+            tmap = map_api.build(spec.source, params)
         except (ValueError, TypeError) as exc:
             raise ValueError(f"config field {where} ({name!r}): {exc}") from None
+        if starts == "finite" and map_api.corner_wedge(tmap) is None:
+            raise ValueError(f"config field {where}.starts: 'finite' (starts with finite T*) needs a corner "
+                             f"map, and {name!r} is not one")
         specs.append(spec)
     labels = [m.label for m in specs]
     dupes = sorted({lab for lab in labels if labels.count(lab) > 1})

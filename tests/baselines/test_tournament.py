@@ -22,7 +22,7 @@ from vistrack.baselines.tournament.store import RESULTS, read_rows
 TINY = {
     "episodes": 3, "dt": 0.1, "max_cycles": 50, "workers": 1, "gifs": 1,
     "policies": {"pursuers": ["corner", "greedy"], "evaders": ["random", "tangent"]},
-    "maps": [{"name": "corner", "wedge_deg": 90}, {"name": "office"}],
+    "maps": [{"name": "corner", "wedge_deg": 90, "starts": "finite"}, {"name": "office"}],
 }
 TINY_TOML = """
 episodes = 3
@@ -36,6 +36,7 @@ evaders = ["random", "tangent"]
 [[maps]]
 name = "corner"
 wedge_deg = 90
+starts = "finite"
 [[maps]]
 name = "office"
 """
@@ -71,7 +72,8 @@ def test_rows_share_starts_and_carry_t_star(reference):
         if m == "office":
             assert r["t_star"] is None and r["ratio"] is None
             continue
-        t_star = math.inf if r["t_star"] == "inf" else r["t_star"]
+        t_star = r["t_star"]  # finite: starts = "finite"
+        assert 0 < t_star < math.inf
         cap = min(t_star, cfg.horizon)
         assert r["ratio"] == pytest.approx(r["tracking_time"] / cap)
         if p == "corner":  # the optimal pursuer's guarantee, up to two control periods

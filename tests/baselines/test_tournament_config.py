@@ -77,6 +77,8 @@ def test_hash_covers_outcomes_not_workers():
     (with_("maps", [{"name": "office", "wedge_deg": 90}]), r"maps\[0\] \('office'\): .*takes params"),
     (with_("maps", [{"name": "random", "map_seed": -1}]), r"maps\[0\] \('random'\): map_seed"),
     (with_("maps", ["corner", "corner"]), r"duplicate map labels \['corner'\]"),
+    (with_("maps", [{"name": "corner", "starts": "hard"}]), r"maps\[0\]\.starts must be one of \['env', 'finite'\]"),
+    (with_("maps", [{"name": "office", "starts": "finite"}]), r"maps\[0\]\.starts: 'finite' .* needs a corner map"),
     (with_("maps", []), r"'maps' must be a non-empty list"),
     (with_("episodes", "3"), r"'episodes' must be an integer, got '3'"),
     (with_("episodes", 0), r"'episodes' must be >= 1"),
