@@ -259,7 +259,7 @@ def _solve_canonical(p0: np.ndarray, e0: np.ndarray, wedge_angle: float, v_p: fl
     if math.isfinite(a1) and a1 < alpha_end:
         bound, strategy = t_e * math.sin(a1), "class1"
         target = r_p * math.cos(a1 - alpha_p) * geo.unit(np.float64(psi_p + a1 - alpha_p))
-        window = bound
+        window = min(bound, t_e * (1 - 1e-12))  # a catch at T_e is the limit before the disc hits O
     elif float(d_star) <= v_p * t_c:
         # Checked up to the arrival, but short of T_e: in a tie (arrival at T_e) the run ends in S*.
         bound, strategy, target = math.inf, "to_star", q_star

@@ -182,7 +182,7 @@ def _solve_canonical(p0, e0, wedge_angle, v_p, v_e):
     bound = np.where(caught, t_e * np.sin(a1s), np.where(won, np.inf, t_e))
     cand = np.where(caught, CLASS1, TO_STAR)
     tgt = np.where(caught[:, None], foot, q_star[act])
-    window = np.where(caught, bound, np.minimum(np.where(won, d_star[act] / v_p, t_e), t_e * (1 - 1e-12)))
+    window = np.minimum(np.where(caught, bound, np.where(won, d_star[act] / v_p, t_e)), t_e * (1 - 1e-12))
     p_act = p0[act]
     ok = _min_slack(p_act, tgt, window, pe, re, v_p, v_e, wedge_angle) >= -SLACK_TOL
 

@@ -206,3 +206,25 @@ def test_class2_example_from_paper_like_setup():
             if found == 3:
                 break
     assert found == 3
+
+
+def test_race_tie_is_a_pursuer_win():
+    # The pursuer reaches O exactly when the evader's disc does (|p| = v_p R_e / v_e = 1, and the
+    # disc never binds on the way): the run ends in S*. It used to raise "no feasible strategy".
+    p, e = (0.8660254032608398, 0.5000000009068998), (-0.4713967369414409, 0.8819212642866493)
+    s = solve(p, e, wedge_angle=math.pi / 3, v_e=1.0)
+    assert s.time == math.inf and s.strategy == "to_star"
+    assert solve_grid(np.array(p), np.array(e), wedge_angle=math.pi / 3, v_e=1.0).time[0] == math.inf
+
+
+@pytest.mark.parametrize("wedge_deg", [30, 60, 90, 135])
+def test_dense_grid_never_fails(wedge_deg):
+    """Every cell of a dense grid (exact ratios, collinear and tie cases included) has an answer."""
+    theta = math.radians(wedge_deg)
+    xs = np.linspace(-4, 4, 161)
+    pts = np.array([(x, y) for x in xs for y in xs])
+    for evader in ([1.5, 1.5], [-1.0, 2.0], [0.5, 0.0], [-2.0, -0.5]):
+        g = solve_grid(pts, np.array(evader), wedge_angle=theta, v_e=1.0)
+        assert set(g.strategy) <= set(STRATEGIES)
+        free = g.strategy != "obstacle"
+        assert not np.isnan(g.time[free]).any()
