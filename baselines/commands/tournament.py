@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+from pathlib import Path
 
 HELP = ("play a tournament (default: the main job: built-in maps, analytic, field, scripted and "
         "learned policies) and write its leaderboard, heatmaps and GIFs")
@@ -55,7 +56,16 @@ def run(args: argparse.Namespace) -> int:
         from vistrack.baselines.tournament.store import discard
 
         discard(args.out)
-    summary = run_tournament(cfg, args.out, backend=args.backend, progress=not args.no_progress)
+    try:
+        summary = run_tournament(cfg, args.out, backend=args.backend, progress=not args.no_progress)
+    except KeyboardInterrupt:
+        from vistrack.baselines.tournament.store import RESULTS, read_rows
+
+        path = Path(args.out) / RESULTS
+        done = len(read_rows(path)) if path.exists() else 0
+        print(f"\ninterrupted: {done} episodes are saved in {path}; run the same command to resume",
+              file=sys.stderr)
+        return 130
     if summary.resumed:
         print(f"resumed: {summary.resumed} episodes were already done, played {summary.played}",
               file=sys.stderr)

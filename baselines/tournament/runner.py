@@ -25,6 +25,7 @@ import math
 import multiprocessing as mp
 import os
 import random
+import signal
 import sys
 import time
 from collections.abc import Callable, Iterable, Iterator
@@ -61,6 +62,9 @@ def _init_worker() -> None:
     for var in _THREAD_VARS:
         os.environ[var] = "1"
     os.environ.setdefault("SDL_VIDEODRIVER", "dummy")
+    # Ctrl-C reaches the whole process group: the main process alone handles it (it stops
+    # the pool; finished rows are already written).
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
 def _limit_torch_threads() -> None:
