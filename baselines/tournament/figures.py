@@ -21,6 +21,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+
 from vistrack.baselines.tournament.leaderboard import MatchupStats, rank_evaders, rank_pursuers, short
 
 
