@@ -45,6 +45,7 @@ from vistrack.policies.registry import ROLES
 
 RUN_FILE = "run.json"
 STARTS = ("env", "finite")
+VECS = ("auto", "sharded", "subproc", "dummy")
 
 
 @dataclass(frozen=True)
@@ -61,7 +62,9 @@ class TrainConfig:
         env: more `TrackingEnv` arguments (v_p, v_e, dt, max steps, map_params, ...).
         hyper: algorithm constructor arguments overriding `DEFAULT_HYPER`.
         n_envs: number of vectorised envs.
-        vec: "subproc" (one process per env) or "dummy" (all in the learner's process).
+        vec: "sharded" (the envs split over two worker processes, `ShardedVecEnv`), "subproc"
+            (SB3's SubprocVecEnv, one process per env), "dummy" (all in the learner's process) or
+            "auto" (default: `resolve_vec`). All give bit-identical runs; only the speed differs.
         eval_every: steps between evaluations (0: only the final one).
         eval_episodes: episodes per opponent in a periodic evaluation.
         final_eval_episodes: episodes per opponent in the final evaluation (the sidecar's score).
@@ -73,8 +76,10 @@ class TrainConfig:
         horizon: if > 0, training episodes are truncated after this many env steps (a time
             limit that SB3 bootstraps through, so the objective stays the full game's; the
             learner just sees more episode starts). Evaluation always plays full episodes.
-        shaping: weight of `OcclusionShaping` in reward units per m (0: the env's reward only;
-            positive for evaders). Logged episode returns stay the env's own.
+        shaping: weight of `OcclusionShaping` in reward units per m: positive rewards an evader
+            for bringing the sight line to an obstacle corner, negative a pursuer for keeping it
+            clear, 0 trains on the env's reward only; None (default) is +1 for evaders and -1
+            for pursuers. Logged episode returns stay the env's own.
     """
 
     role: str
@@ -85,17 +90,17 @@ class TrainConfig:
     seed: int = 0
     env: dict[str, Any] = field(default_factory=dict)
     hyper: dict[str, Any] = field(default_factory=dict)
-    n_envs: int = 2
-    vec: str = "subproc"
+    n_envs: int = 8
+    vec: str = "auto"
     eval_every: int = 20_000
     eval_episodes: int = 20
     final_eval_episodes: int = 100
     checkpoint_every: int = 20_000
     name: str | None = None
-    action_repeat: int = 1
+    action_repeat: int = 4
     starts: str = "env"
     horizon: int = 0
-    shaping: float = 0.0
+    shaping: float | None = None
 
     def __post_init__(self) -> None:
         if self.role not in ROLES:
@@ -107,8 +112,8 @@ class TrainConfig:
             raise ValueError("against: name at least one opponent policy")
         if self.algo not in ALGOS:
             raise ValueError(f"algo must be one of {ALGOS}, got {self.algo!r}")
-        if self.vec not in ("subproc", "dummy"):
-            raise ValueError(f"vec must be 'subproc' or 'dummy', got {self.vec!r}")
+        if self.vec not in VECS:
+            raise ValueError(f"vec must be one of {VECS}, got {self.vec!r}")
         for key in ("steps", "n_envs", "eval_episodes", "final_eval_episodes"):
             if int(getattr(self, key)) < 1:
                 raise ValueError(f"{key} must be >= 1, got {getattr(self, key)!r}")
@@ -122,6 +127,8 @@ class TrainConfig:
         if isinstance(self.action_repeat, bool) or not isinstance(self.action_repeat, int) or \
                 self.action_repeat < 1:
             raise ValueError(f"action_repeat must be an int >= 1, got {self.action_repeat!r}")
+        if self.shaping is None:
+            object.__setattr__(self, "shaping", 1.0 if self.role == "evader" else -1.0)
         if "map" in self.env:
             raise ValueError("env: give the map as TrainConfig.map, not env['map']")
 
@@ -149,7 +156,7 @@ class TrainConfig:
 
 # Small networks (a few hundred KB saved) and settings that learn this game in minutes on 2 cores.
 DEFAULT_HYPER: dict[str, dict[str, Any]] = {
-    "ppo": {"n_steps": 512, "batch_size": 256, "n_epochs": 10, "learning_rate": 3e-4, "gamma": 0.99,
+    "ppo": {"n_steps": 128, "batch_size": 256, "n_epochs": 10, "learning_rate": 3e-4, "gamma": 0.99,
             "gae_lambda": 0.95, "ent_coef": 0.0, "policy_kwargs": {"net_arch": [64, 64]}},
     "sac": {"learning_starts": 1_000, "batch_size": 256, "buffer_size": 200_000, "learning_rate": 3e-4,
             "gamma": 0.99, "train_freq": 1, "gradient_steps": 1, "policy_kwargs": {"net_arch": [64, 64]}},
@@ -209,14 +216,38 @@ class EnvFactory:
         return view
 
 
+def resolve_vec(vec: str, n_envs: int) -> str:
+    """"auto" -> "sharded" when two cores are idle (1-minute load average), else "dummy".
+
+    Two worker processes only pay off when two cores are free: on a busy machine every pipe
+    round trip waits for the scheduler and one process stepping all envs is faster
+    (`scripts/bench_train.py` measures both).
+    """
+    if vec != "auto":
+        return vec
+    import os
+
+    cores = os.cpu_count() or 1
+    try:
+        idle = cores - os.getloadavg()[0]
+    except OSError:  # no load average on this platform
+        idle = 0.0
+    return "sharded" if n_envs >= 2 and cores >= 2 and idle >= 2.0 else "dummy"
+
+
 def make_vec_env(config: TrainConfig) -> Any:
     """The run's vectorised training envs (not yet seeded: the model seeds them)."""
     from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
 
+    from vistrack.baselines.vec import ShardedVecEnv
+
     fns = [EnvFactory(config.role, config.against, env_kwargs(config), config.action_repeat, config.starts,
                       config.horizon, config.shaping, float(hyperparameters(config)["gamma"]))
            for _ in range(config.n_envs)]
-    return SubprocVecEnv(fns) if config.vec == "subproc" else DummyVecEnv(fns)
+    vec = resolve_vec(config.vec, config.n_envs)
+    if vec == "sharded":
+        return ShardedVecEnv(fns, workers=min(2, config.n_envs))
+    return SubprocVecEnv(fns) if vec == "subproc" else DummyVecEnv(fns)
 
 
 @dataclass(frozen=True)
@@ -292,6 +323,7 @@ def train(config: TrainConfig, out: str | Path, *, resume: bool = False, progres
     use_one_torch_thread()
     cls = algo_class(config.algo)
     venv = make_vec_env(config)
+    vec_env = type(venv).__name__
     t0 = time.perf_counter()
     try:
         found = latest_checkpoint(ckpt_dir) if resume else None
@@ -324,7 +356,7 @@ def train(config: TrainConfig, out: str | Path, *, resume: bool = False, progres
     score = evaluate(policy, config.against, live, final_seeds, eval_starts(config, live, final_seeds))
     model_path = out / f"{config.model_name}.zip"
     model.save(str(model_path))
-    meta = sidecar(config, kwargs, signature, int(model.num_timesteps), score, seconds)
+    meta = sidecar(config, kwargs, signature, int(model.num_timesteps), score, seconds, vec_env)
     write_sidecar(model_path, meta)
     return TrainResult(model_path, meta, int(model.num_timesteps), seconds,
                        None if found is None else found[1])
@@ -336,8 +368,8 @@ def hyperparameters(config: TrainConfig) -> dict[str, Any]:
 
 
 def sidecar(config: TrainConfig, kwargs: Mapping[str, Any], signature: Mapping[str, Any], steps: int,
-            score: Mapping[str, Any], seconds: float) -> dict[str, Any]:
-    """The metadata saved next to a trained model."""
+            score: Mapping[str, Any], seconds: float, vec_env: str = "") -> dict[str, Any]:
+    """The metadata saved next to a trained model (`vec_env`: the VecEnv class that ran it)."""
     import stable_baselines3
     import torch
 
@@ -352,7 +384,7 @@ def sidecar(config: TrainConfig, kwargs: Mapping[str, Any], signature: Mapping[s
         "shaping": config.shaping,
         "steps": steps, "env_steps": steps * config.action_repeat, "seed": config.seed,
         "train_seconds": round(seconds, 1), "hyper": hyperparameters(config), "n_envs": config.n_envs,
-        "vec": config.vec, "eval": dict(score), "observation": dict(signature),
+        "vec": vec_env, "eval": dict(score), "observation": dict(signature),
         "versions": {"vistrack": importlib.metadata.version("vistrack"),
                      "stable_baselines3": stable_baselines3.__version__, "torch": torch.__version__},
         "config": config.to_dict(),

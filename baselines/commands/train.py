@@ -25,17 +25,20 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="env argument, value parsed as JSON (e.g. v_e=0.8, map_params={\"wedge_angle\":1.2})")
     parser.add_argument("--hyper", action="append", default=[], metavar="KEY=VALUE",
                         help="algorithm argument, value parsed as JSON (e.g. learning_rate=1e-3)")
-    parser.add_argument("--action-repeat", type=int, default=1,
-                        help="env steps per learner decision; --steps counts decisions (default 1)")
+    parser.add_argument("--action-repeat", type=int, default=4,
+                        help="env steps per learner decision; --steps counts decisions (default 4)")
     parser.add_argument("--starts", default="env", choices=("env", "finite"),
                         help="env: the env's random starts; finite: corner-map starts with finite T* (default env)")
     parser.add_argument("--horizon", type=int, default=0,
                         help="truncate training episodes after this many env steps (0: full episodes)")
-    parser.add_argument("--shaping", type=float, default=0.0,
-                        help="potential-based occlusion shaping weight per m (0: env reward only)")
-    parser.add_argument("--n-envs", type=int, default=2, help="vectorised envs (default 2)")
-    parser.add_argument("--vec", default="subproc", choices=("subproc", "dummy"),
-                        help="subproc: one process per env (default); dummy: all in one process")
+    parser.add_argument("--shaping", type=float, default=None,
+                        help="potential-based occlusion shaping weight per m (default +1 for evaders, "
+                             "-1 for pursuers; 0: the env's reward only)")
+    parser.add_argument("--n-envs", type=int, default=8, help="vectorised envs (default 8)")
+    parser.add_argument("--vec", default="auto", choices=("auto", "sharded", "subproc", "dummy"),
+                        help="sharded: the envs split over 2 worker processes; subproc: one process per env "
+                             "(SB3 SubprocVecEnv); dummy: all in the learner's process; auto (default): "
+                             "sharded when 2 cores are idle, else dummy. Results are identical.")
     parser.add_argument("--eval-every", type=int, default=20_000, help="steps between evaluations (0: off)")
     parser.add_argument("--eval-episodes", type=int, default=20, help="episodes per opponent per evaluation")
     parser.add_argument("--final-eval-episodes", type=int, default=100,

@@ -158,16 +158,20 @@ def test_resume_continues_the_step_count(tmp_path):
         train(tiny_config(tmp_path, steps=1024, seed=4), out, resume=True, progress=False)
 
 
-def test_same_seed_same_model_in_subprocess_and_dummy_vec_envs(tmp_path):
+def test_same_seed_same_model_with_every_vec_env(tmp_path):
     import torch
 
-    kw = dict(steps=256, n_envs=2, final_eval_episodes=1, checkpoint_every=0,
+    kw = dict(steps=256, n_envs=4, final_eval_episodes=1, checkpoint_every=0,
               hyper={"n_steps": 64, "batch_size": 64, "n_epochs": 2})
-    a = train(tiny_config(tmp_path, vec="subproc", **kw), tmp_path / "a", progress=False)
-    b = train(tiny_config(tmp_path, vec="dummy", **kw), tmp_path / "b", progress=False)
-    pa = load_model(a.model_path)[0].policy.state_dict()
-    pb = load_model(b.model_path)[0].policy.state_dict()
-    assert all(torch.equal(pa[k], pb[k]) for k in pa)
+    params = {}
+    for vec in ("dummy", "sharded", "subproc"):
+        result = train(tiny_config(tmp_path, vec=vec, **kw), tmp_path / vec, progress=False)
+        assert result.sidecar["vec"] == {"dummy": "DummyVecEnv", "sharded": "ShardedVecEnv",
+                                         "subproc": "SubprocVecEnv"}[vec]
+        params[vec] = load_model(result.model_path)[0].policy.state_dict()
+    pa = params["dummy"]
+    for vec in ("sharded", "subproc"):
+        assert all(torch.equal(pa[k], params[vec][k]) for k in pa), vec
     c = train(tiny_config(tmp_path, vec="dummy", **{**kw, "seed": 4}), tmp_path / "c", progress=False)
     pc = load_model(c.model_path)[0].policy.state_dict()
     assert not all(torch.equal(pa[k], pc[k]) for k in pa)
