@@ -182,8 +182,12 @@ def add_t_star(row: dict[str, Any], run: MapRun, horizon: float) -> dict[str, An
     return {**row, "t_star": "inf" if math.isinf(t) else t, "ratio": ratio}
 
 
-def preflight(cfg: TournamentConfig, runs: Iterable[MapRun], needed: set[tuple[str, str, str]]) -> None:
+def preflight(cfg: TournamentConfig, runs: Iterable[MapRun], needed: set[tuple[str, str, str]]) -> list[str]:
     """Build every needed (policy, map) pair and let it act once, before any episode runs.
+
+    Returns:
+        Warnings: learned policies (those with a sidecar `meta`) trained at another dt or
+        other speeds than the tournament plays (they still play).
 
     Raises:
         ValueError: naming the policy and map when a policy cannot play a map.
@@ -191,6 +195,7 @@ def preflight(cfg: TournamentConfig, runs: Iterable[MapRun], needed: set[tuple[s
     from vistrack.envs.tracking import TrackingEnv
     from vistrack.policies import registry
 
+    warnings: dict[str, str] = {}
     for run in runs:
         wanted = sorted({(agent, name) for (label, agent, name) in needed if label == run.spec.label})
         if not wanted:
@@ -208,7 +213,15 @@ def preflight(cfg: TournamentConfig, runs: Iterable[MapRun], needed: set[tuple[s
                 raise ValueError(
                     f"{agent.split('_')[0]} policy {name!r} cannot play map {run.spec.label!r}: {exc} "
                     f"(restrict it to some maps in the config: {{name = {name!r}, maps = [...]}})") from None
+            meta = getattr(policy, "meta", None) or {}
+            trained = {k: meta.get(k, meta.get("env_kwargs", {}).get(k)) for k in ("dt", "v_p", "v_e")}
+            played = {"dt": cfg.dt, "v_p": cfg.v_p, "v_e": cfg.v_e}
+            diff = [f"{k} {trained[k]:g} (here {played[k]:g})" for k in played
+                    if isinstance(trained[k], int | float) and not math.isclose(trained[k], played[k])]
+            if diff:
+                warnings[name] = f"learned policy {name!r} was trained at {', '.join(diff)}"
         env.close()
+    return sorted(warnings.values())
 
 
 def plan(cfg: TournamentConfig, runs: dict[str, MapRun], done: Callable[[Key], bool], *,
@@ -300,7 +313,8 @@ def run_tournament(cfg: TournamentConfig, out: str | os.PathLike[str], *, worker
         resumed = len(store)
         tasks = plan(cfg, runs, store.__contains__, workers=n_workers)
         needed = {(t.map_label, a, n) for t in tasks for a, n in t.lineup.items()}
-        preflight(cfg, runs.values(), needed)
+        for warning in preflight(cfg, runs.values(), needed):
+            print(f"warning: {warning}", file=sys.stderr)
         if backend == "ray":
             from vistrack.baselines.tournament.ray_backend import execute_ray
 

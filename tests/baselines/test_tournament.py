@@ -14,6 +14,7 @@ from collections import defaultdict
 
 import pytest
 from scipy import stats as sstats
+
 from vistrack.baselines.tournament import config as tconfig
 from vistrack.baselines.tournament.report import write_report
 from vistrack.baselines.tournament.runner import run_tournament

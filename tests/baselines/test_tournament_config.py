@@ -6,6 +6,7 @@ import copy
 import json
 
 import pytest
+
 from vistrack.baselines.cli import main
 from vistrack.baselines.tournament import config as tconfig
 from vistrack.baselines.tournament.runner import run_tournament
@@ -213,3 +214,21 @@ def test_json_map_files(tmp_path, monkeypatch):
     tmap = load_map("office")
     save_map(type(tmap)(tmap.name, tmap.obstacles[:-1], tmap.bounds), tmp_path / "maps" / "floor.json")
     assert tconfig.load(cfg_file).hash != cfg.hash  # another map: another config
+
+
+def test_learned_policy_trained_at_another_dt_is_warned_about(tmp_path, capsys):
+    from vistrack.policies.scripted import RandomPolicy
+
+    class Trained(RandomPolicy):
+        @property
+        def meta(self):
+            return {"dt": 0.05, "env_kwargs": {"v_e": 0.8}}
+
+    registry.register("test-trained", "evader", Trained, "test only", kind="learned")
+    try:
+        run_tournament(tconfig.from_dict(with_("policies.evaders", ["test-trained"])), tmp_path, progress=False)
+    finally:
+        registry._REGISTRY.pop(("evader", "test-trained"))
+    err = capsys.readouterr().err
+    assert "warning: learned policy 'test-trained' was trained at dt 0.05 (here 0.1)" in err
+    assert "v_e" not in err  # same speed: no warning about it

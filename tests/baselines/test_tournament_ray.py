@@ -7,6 +7,7 @@ starts a local two-CPU Ray instance (about 10 s on 2 cores) and runs a tiny tour
 from __future__ import annotations
 
 import pytest
+
 from vistrack.baselines.tournament import config as tconfig
 from vistrack.baselines.tournament.runner import run_tournament
 from vistrack.baselines.tournament.store import RESULTS, read_rows

@@ -8,6 +8,7 @@ import statistics
 
 import pytest
 from scipy import stats as sstats
+
 from vistrack.baselines.tournament import leaderboard
 from vistrack.baselines.tournament.store import RESULTS, ResultsStore, read_rows
 
