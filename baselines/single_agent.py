@@ -21,6 +21,7 @@ from typing import Any
 
 import gymnasium as gym
 import numpy as np
+
 from vistrack.envs.tracking import TrackingEnv
 from vistrack.policies import registry
 from vistrack.policies.base import Policy

@@ -43,6 +43,7 @@ from typing import Any
 import numpy as np
 import shapely
 from shapely.geometry import LinearRing, Polygon, box
+
 from vistrack.envs.state import TrackingMap
 
 MapSpec = str | os.PathLike | TrackingMap

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 from gymnasium import spaces
+
 from vistrack.envs.maps import convex_vertex_mask
 from vistrack.envs.state import TrackingMap
 from vistrack.envs.visibility import RayCaster, ray_directions

@@ -12,6 +12,7 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
+
 from vistrack.envs.state import TrackingMap
 
 WIDTH = 640  # px along the longer side of the view box

@@ -98,6 +98,7 @@ import numpy as np
 from gymnasium import logger, spaces
 from gymnasium.utils import seeding
 from pettingzoo import ParallelEnv
+
 from vistrack.envs.config import ConfigError, EnvConfig
 from vistrack.envs.maps import load_map
 from vistrack.envs.observation import Observer

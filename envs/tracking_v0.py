@@ -11,6 +11,7 @@ from typing import Any
 
 from pettingzoo.utils import parallel_to_aec
 from pettingzoo.utils.env import AECEnv
+
 from vistrack.envs.tracking import TrackingEnv
 
 raw_env = TrackingEnv

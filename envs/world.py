@@ -25,6 +25,7 @@ from typing import Any
 
 import numpy as np
 import pymunk
+
 from vistrack.envs.maps import view_box
 from vistrack.envs.state import TrackingMap
 

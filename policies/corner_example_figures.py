@@ -19,6 +19,7 @@ from collections.abc import Sequence
 import numpy as np
 from matplotlib.figure import Figure
 from matplotlib.patches import Circle
+
 from vistrack.policies import corner_geometry as geo
 from vistrack.policies.corner import STRATEGIES, CornerSolution, GridSolution, solve
 from vistrack.policies.corner_figures import (

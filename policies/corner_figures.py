@@ -36,6 +36,7 @@ from matplotlib import colors
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.patches import Patch, Polygon
+
 from vistrack.policies import corner_geometry as geo
 from vistrack.policies.corner import (
     STRATEGIES,

@@ -40,7 +40,6 @@ from vistrack.policies.corner import Corner, CornerSolution, solve
 from vistrack.policies.fields import FieldPursuer
 from vistrack.policies.geometry import MapCorners, edge_clearance, inside_obstacle
 
-
 _EXACT: dict[float, Corner] = {}
 
 

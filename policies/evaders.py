@@ -41,8 +41,14 @@ from vistrack.policies.corner import Corner
 from vistrack.policies.corner_pursuer import exact_corner, solve_memo
 from vistrack.policies.corner_table import table
 from vistrack.policies.fields import solve_local
-from vistrack.policies.geometry import (MapCorners, edge_clearance, inside_obstacle, polar, segments_clear,
-                                        vertices_visible)
+from vistrack.policies.geometry import (
+    MapCorners,
+    edge_clearance,
+    inside_obstacle,
+    polar,
+    segments_clear,
+    vertices_visible,
+)
 
 TWO_PI = 2 * math.pi
 

@@ -26,8 +26,14 @@ import numpy as np
 
 from vistrack.envs.state import WorldState
 from vistrack.policies.base import heading_to_action
-from vistrack.policies.geometry import (MapCorners, cross2, edge_clearance, inside_obstacle, segments_clear,
-                                        vertices_visible)
+from vistrack.policies.geometry import (
+    MapCorners,
+    cross2,
+    edge_clearance,
+    inside_obstacle,
+    segments_clear,
+    vertices_visible,
+)
 
 
 def _nearest_evader(state: WorldState, me: np.ndarray) -> np.ndarray:

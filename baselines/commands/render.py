@@ -30,6 +30,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     import imageio.v2 as imageio
+
     from vistrack.envs.tracking import TrackingEnv
     from vistrack.policies import registry
 

@@ -7,8 +7,9 @@ import warnings
 import gymnasium
 import numpy as np
 import pytest
-import vistrack.envs  # noqa: F401  (registers the ids)
 from gymnasium.utils.env_checker import check_env, data_equivalence
+
+import vistrack.envs  # noqa: F401  (registers the ids)
 from vistrack.baselines.single_agent import EvaderEnv, PursuerEnv
 
 

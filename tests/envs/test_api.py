@@ -10,6 +10,7 @@ import numpy as np
 import pettingzoo
 import pytest
 from pettingzoo.test import api_test, parallel_api_test, parallel_seed_test, render_test
+
 from vistrack.envs import tracking_v0
 from vistrack.envs.tracking import TrackingEnv
 

@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 import pytest
+
 from vistrack.envs.config import ConfigError, EnvConfig
 from vistrack.envs.tracking import TrackingEnv
 

@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 import shapely
 from shapely.geometry import Polygon
+
 from vistrack.envs import maps
 from vistrack.envs.maps import load_map
 

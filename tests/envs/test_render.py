@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+
 from vistrack.envs import render as rnd
 from vistrack.envs.tracking import TrackingEnv
 
@@ -51,6 +52,7 @@ def test_human_mode_returns_none_and_no_mode_warns():
 
 def test_render_command_writes_a_gif(tmp_path, capsys):
     import imageio.v2 as imageio
+
     from vistrack.baselines.cli import main
 
     out = tmp_path / "ep.gif"

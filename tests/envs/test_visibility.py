@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 import shapely
 from shapely.geometry import LineString, Point, Polygon, box
+
 from vistrack.envs import visibility as vis
 from vistrack.envs.maps import load_map, random_map, validate_map
 

@@ -11,6 +11,7 @@ import shapely
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from shapely.geometry import Polygon
+
 from vistrack.envs.maps import corner_map, load_map, random_map, validate_map
 from vistrack.envs.world import World
 

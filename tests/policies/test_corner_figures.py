@@ -16,6 +16,7 @@ import pytest
 from matplotlib import colors
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from PIL import Image
+
 from vistrack.baselines.cli import main as cli_main
 from vistrack.policies import corner_figures as cf
 from vistrack.policies.corner_example_figures import (

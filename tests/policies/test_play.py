@@ -72,8 +72,8 @@ def test_evader_escapes_from_frozen_pursuer():
                   starts={5: start}, record=True))
     assert r.winner == "evader" and r.broke_at is not None
     assert r.start == start
-    from vistrack.envs.visibility import line_of_sight
     from vistrack.envs.maps import load_map
+    from vistrack.envs.visibility import line_of_sight
 
     assert not line_of_sight(r.start["pursuer_0"], r.broke_at, load_map("corner"))
     for a, traj in r.trajectory.items():

@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 import pytest
+from policy_helpers import free_visible_pairs, state  # tests/policies helper module
 
 from vistrack.envs.maps import load_map
 from vistrack.policies.base import Policy
@@ -14,8 +15,6 @@ from vistrack.policies.geometry import MapCorners, edge_clearance, inside_obstac
 from vistrack.policies.play import play
 from vistrack.policies.pursuers import MaxMinEscapePursuer, shadow_escape_times
 from vistrack.policies.registry import entries, make
-
-from policy_helpers import free_visible_pairs, state  # tests/policies helper module
 
 MAPS = ("corner", "pillars", "office", "random")
 MAP_PARAMS = {"random": {"n_obstacles": 3}}  # fewer distinct corners: fewer game tables to build
