@@ -90,10 +90,12 @@ def live_env_kwargs(kwargs: Mapping[str, Any]) -> dict[str, Any]:
 
 
 def observation_signature(env_kwargs: Mapping[str, Any], agent: str) -> dict[str, Any]:
-    """Shape and layout of `agent`'s observation in a `TrackingEnv(**env_kwargs)`.
+    """Shape, layout and env version of `agent`'s observation in a `TrackingEnv(**env_kwargs)`.
 
-    The layout is the env's own description of the observation vector (field names and
-    sizes) when it offers one, so that two layouts of equal size still differ.
+    The layout names the observation's fields and sizes, so that two layouts of equal size
+    still differ: the env's own ``observation_layout(agent)`` when it has one, else the table
+    of `vistrack.envs.tracking`'s doc page filled in from the env's config. The env's
+    metadata name (``tracking_v0``) carries the version, bumped when observations change.
     """
     from vistrack.envs.tracking import TrackingEnv
 
@@ -170,14 +172,17 @@ class SB3Policy:
         meta: the sidecar, if the model came from a file.
         action_repeat: decide every `action_repeat` calls and repeat the action in between, as
             the model was trained (`vistrack.baselines.wrappers.ActionRepeat`).
+        action_gain: multiply the model's action by it, back into the unit disc
+            (`vistrack.baselines.wrappers.ActionGain`).
     """
 
     def __init__(self, model: Any, agent: str, *, deterministic: bool = True, name: str = "model",
-                 meta: Mapping[str, Any] | None = None, action_repeat: int = 1) -> None:
+                 meta: Mapping[str, Any] | None = None, action_repeat: int = 1, action_gain: float = 1.0) -> None:
         role_of(agent)  # validates the agent id
         if isinstance(action_repeat, bool) or not isinstance(action_repeat, int) or action_repeat < 1:
             raise ValueError(f"action_repeat must be an int >= 1, got {action_repeat!r}")
         self.action_repeat = action_repeat
+        self.action_gain = float(action_gain)
         self._held: np.ndarray | None = None
         self._count = 0
         self.model = model
@@ -208,7 +213,10 @@ class SB3Policy:
         action, self._state = self.model.predict(obs, state=self._state, episode_start=self._episode_start,
                                                  deterministic=self.deterministic)
         self._episode_start = np.zeros((1,), dtype=bool)
-        self._held = np.clip(np.asarray(action, dtype=np.float32).reshape(2), -1.0, 1.0)
+        from vistrack.baselines.wrappers import gain_action
+
+        self._held = gain_action(np.clip(np.asarray(action, dtype=np.float32).reshape(2), -1.0, 1.0),
+                                 self.action_gain)
         self._count = 1
         return self._held.copy()
 
@@ -281,4 +289,5 @@ def load_policy(path: str | Path, agent: str, **kwargs: Any) -> SB3Policy:
         raise ValueError(f"model {str(path)!r} is a policy for the {meta['role']} role and cannot control {agent!r}")
     model, meta = load_model(path)
     return SB3Policy(model, agent, deterministic=deterministic, name=f"model {str(path)!r}", meta=meta,
-                     action_repeat=int(meta.get("action_repeat", 1)))
+                     action_repeat=int(meta.get("action_repeat", 1)),
+                     action_gain=float(meta.get("action_gain", 1.0)))

@@ -18,7 +18,6 @@ from typing import Any
 from stable_baselines3.common.callbacks import BaseCallback
 from tqdm import tqdm
 
-from vistrack.baselines.adapters import SB3Policy
 from vistrack.baselines.evaluation import evaluate
 
 CHECKPOINT_RE = re.compile(r"^ckpt_(\d+)_steps\.zip$")
@@ -104,19 +103,19 @@ class Checkpoint(BaseCallback):
 
 
 class PlayEval(BaseCallback):
-    """Every `every` steps: the current model (deterministic) vs each opponent through `play()`.
+    """Every `every` steps: the current model (as `policy_fn(model)`) vs each opponent through `play()`.
 
     Logs ``eval/win_rate``, ``eval/tracking_time`` and per-opponent win rates to TensorBoard
     and appends one JSON line per evaluation to `log_path`.
     """
 
-    def __init__(self, agent: str, opponents: Sequence[str], env_kwargs: Mapping[str, Any],
+    def __init__(self, policy_fn: Callable[[Any], Any], opponents: Sequence[str], env_kwargs: Mapping[str, Any],
                  seeds: Sequence[int], starts: Mapping[int, Any], every: int, log_path: Path, *,
-                 action_repeat: int = 1, on_result: Callable[[dict[str, Any]], None] | None = None) -> None:
+                 on_result: Callable[[dict[str, Any]], None] | None = None) -> None:
         super().__init__()
-        self.agent, self.opponents, self.env_kwargs = agent, list(opponents), dict(env_kwargs)
+        self.policy_fn, self.opponents, self.env_kwargs = policy_fn, list(opponents), dict(env_kwargs)
         self.seeds, self.starts, self.every, self.log_path = list(seeds), starts, every, log_path
-        self.action_repeat, self.on_result = action_repeat, on_result
+        self.on_result = on_result
         self._last = 0
 
     def _on_training_start(self) -> None:
@@ -131,7 +130,7 @@ class PlayEval(BaseCallback):
     def run(self) -> dict[str, Any]:
         """Evaluate now; returns the `evaluate` result with "step" and "seconds" added."""
         t0 = time.perf_counter()
-        policy = SB3Policy(self.model, self.agent, name="model in training", action_repeat=self.action_repeat)
+        policy = self.policy_fn(self.model)
         result = evaluate(policy, self.opponents, self.env_kwargs, self.seeds, self.starts)
         result = {"step": int(self.model.num_timesteps), "seconds": time.perf_counter() - t0, **result}
         self.logger.record("eval/win_rate", result["win_rate"])

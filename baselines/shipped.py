@@ -11,7 +11,7 @@ when a policy is built. `scripts/train_shipped.py` retrains every shipped model 
 from __future__ import annotations
 
 import json
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from functools import partial
 from pathlib import Path
 from typing import Any
@@ -24,31 +24,44 @@ MODELS_DIR = Path(__file__).with_name("models")
 
 @dataclass(frozen=True)
 class ShippedSpec:
-    """How one shipped model is trained: the arguments of `vistrack train`."""
+    """How one shipped model is trained: the arguments of `vistrack train`.
+
+    Attributes:
+        name: the policy name (and model file stem).
+        role: "evader" or "pursuer".
+        against: opponent policy names (several: a pool).
+        map: built-in map name.
+        steps: learner steps.
+        seed: the run's seed.
+        extra: more `vistrack train` arguments, e.g. ("--starts", "finite").
+    """
 
     name: str
     role: str
     against: tuple[str, ...]
     map: str
-    algo: str = "ppo"
-    steps: int = 100_000
+    steps: int
     seed: int = 0
-    env: dict[str, Any] = field(default_factory=dict)
-    hyper: dict[str, Any] = field(default_factory=dict)
+    extra: tuple[str, ...] = ()
 
     def argv(self, out: str | Path) -> list[str]:
         """Command-line arguments of `vistrack train` for this spec, writing into `out`."""
-        args = ["--role", self.role, "--against", *self.against, "--map", self.map, "--algo", self.algo,
-                "--steps", str(self.steps), "--seed", str(self.seed), "--out", str(out),
-                "--name", self.name]
-        for key, value in self.env.items():
-            args += ["--env", f"{key}={json.dumps(value)}"]
-        for key, value in self.hyper.items():
-            args += ["--hyper", f"{key}={json.dumps(value)}"]
-        return args
+        return ["--role", self.role, "--against", *self.against, "--map", self.map, "--steps", str(self.steps),
+                "--seed", str(self.seed), "--out", str(out), "--name", self.name, "--no-progress",
+                "--final-eval-episodes", "200", *self.extra]
 
 
-SHIPPED: tuple[ShippedSpec, ...] = ()
+# Each trains in about 5 minutes on a 2-core machine (`vistrack train` defaults: PPO, 8 envs,
+# action repeat 4, occlusion shaping; the sidecars hold the measured times and scores).
+SCRIPTED_EVADERS = ("random", "to-corner", "waypoints")
+SHIPPED: tuple[ShippedSpec, ...] = (
+    ShippedSpec("ppo-evader-corner", "evader", ("corner",), "corner", 200_000, extra=("--starts", "finite")),
+    ShippedSpec("ppo-evader-greedy", "evader", ("greedy",), "pillars", 200_000),
+    ShippedSpec("ppo-evader-field-distance", "evader", ("field-distance",), "pillars", 80_000),
+    ShippedSpec("ppo-evader-field-time", "evader", ("field-time",), "pillars", 80_000),
+    ShippedSpec("ppo-pursuer-scripted", "pursuer", SCRIPTED_EVADERS, "pillars", 100_000),
+)
+"""The shipped models and how `scripts/train_shipped.py` retrains them."""
 
 
 def shipped_models() -> list[tuple[Path, dict[str, Any]]]:
@@ -82,3 +95,17 @@ def register_shipped() -> None:
     """The ``vistrack.policies`` entry point: register every shipped model by name."""
     for path, meta in shipped_models():
         register(path.stem, meta["role"], partial(_build, path), describe(meta), kind="learned")
+
+
+def export_model(result_path: str | Path, dest_dir: str | Path) -> Path:
+    """Copy a trained model and its sidecar into `dest_dir` (e.g. the shipped models folder)."""
+    import shutil
+
+    from vistrack.baselines.adapters import sidecar_path
+
+    src = Path(result_path)
+    dest = Path(dest_dir)
+    dest.mkdir(parents=True, exist_ok=True)
+    shutil.copy2(src, dest / src.name)
+    shutil.copy2(sidecar_path(src), dest / sidecar_path(src).name)
+    return dest / src.name

@@ -5,15 +5,21 @@ The learner plays one side of the tracking game through the Gymnasium single-age
 policies, ``PursuerEnv`` the pursuer against evader policies); a pool of several opponents
 is sampled per episode by the view. Everything else is the `vistrack train` command:
 
-* vectorised envs: `n_envs` copies in a ``SubprocVecEnv`` (one process each, so both cores
-  step envs) or a ``DummyVecEnv``; torch runs with one thread in the learner and in every
-  worker that loads torch (a learned opponent), since the default thread pool stalls on a
-  2-core machine;
+* vectorised envs (`vec`): `n_envs` envs split over two worker processes (`ShardedVecEnv`,
+  one pipe round trip per worker and step), SB3's ``SubprocVecEnv`` (one process per env) or
+  a ``DummyVecEnv``; "auto" picks sharded when two cores are idle. torch runs with one thread
+  in the learner and in every worker (its default thread pool stalls a 2-core machine);
 * seeds: the model seed seeds python, numpy, torch, the action space and env ``i`` with
-  ``seed + i``; the same config and seed give the same model (same machine and versions);
+  ``seed + i``; the same config and seed give the same model with any `vec` (same machine
+  type and library versions);
+* the learner's wrappers (`vistrack.baselines.wrappers`): `action_repeat` env steps per
+  decision, `shaping` (potential-based, toward or away from occlusion: the optimal policies
+  are the env reward's), `starts="finite"` (corner map: starts with finite T*), `horizon`
+  (shorter training episodes);
 * TensorBoard logs in ``OUT/tb``; a tqdm progress bar;
 * evaluation every `eval_every` steps through `vistrack.policies.play` (the same episodes
-  the tournament plays) from fixed seeded starts, logged to TensorBoard and ``OUT/eval.jsonl``;
+  the tournament plays, the env's own reward and rules) from fixed seeded starts, logged to
+  TensorBoard and ``OUT/eval.jsonl``;
 * checkpoints ``OUT/checkpoints/ckpt_<steps>_steps.zip`` (with the SAC replay buffer); a
   resumed run continues from the newest one and its step count (episodes that were in
   flight restart, so a resumed run is not bit-identical to an uninterrupted one);
@@ -21,9 +27,9 @@ is sampled per episode by the view. Everything else is the `vistrack train` comm
   `vistrack.baselines.adapters`): map, opponents, speeds, steps, seed, evaluation score,
   package version and observation signature.
 
-Environment arguments are JSON-safe (`TrainConfig.env`): the map is a built-in name (with
-``map_params``) or, for a map file, the map's JSON object, so a model's sidecar rebuilds its
-env anywhere.
+Steps count learner decisions (SB3's timesteps): ``env_steps = steps * action_repeat``.
+Environment arguments are JSON-safe (`TrainConfig.env`): the map is a built-in name or, for
+a map file, the map's JSON object, so a model's sidecar rebuilds its env anywhere.
 """
 
 from __future__ import annotations
@@ -31,7 +37,7 @@ from __future__ import annotations
 import dataclasses
 import importlib.metadata
 import json
-import shutil
+import math
 import time
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
@@ -59,7 +65,7 @@ class TrainConfig:
         algo: "ppo" or "sac".
         steps: total environment steps.
         seed: the run's seed.
-        env: more `TrackingEnv` arguments (v_p, v_e, dt, max steps, map_params, ...).
+        env: more `TrackingEnv` arguments (v_p, v_e, dt, max_cycles, wedge_angle, n_rays, ...).
         hyper: algorithm constructor arguments overriding `DEFAULT_HYPER`.
         n_envs: number of vectorised envs.
         vec: "sharded" (the envs split over two worker processes, `ShardedVecEnv`), "subproc"
@@ -71,6 +77,8 @@ class TrainConfig:
         checkpoint_every: steps between checkpoints (0: only the final one).
         name: the saved model's name (default "<algo>-<role>-<map>").
         action_repeat: env steps per learner decision (`ActionRepeat`); `steps` counts decisions.
+        action_gain: the learner's actions times this (`ActionGain`; pair it with the policy's
+            ``log_std_init = -ln(gain)``).
         starts: "env" (the env's random starts) or "finite" (corner map only: starts with finite
             T*, `FiniteStarts`), for training and evaluation alike.
         horizon: if > 0, training episodes are truncated after this many env steps (a time
@@ -80,6 +88,10 @@ class TrainConfig:
             for bringing the sight line to an obstacle corner, negative a pursuer for keeping it
             clear, 0 trains on the env's reward only; None (default) is +1 for evaders and -1
             for pursuers. Logged episode returns stay the env's own.
+        shaping_distance: `OcclusionShaping`'s distance weight per m (rewards closing in when
+            > 0); None (default) is 0 for evaders and 1 for pursuers.
+        obs_scale: put `vistrack.baselines.features.ScaledObs` in front of the MLP (relative
+            positions in units of L / 5 instead of L).
     """
 
     role: str
@@ -101,6 +113,9 @@ class TrainConfig:
     starts: str = "env"
     horizon: int = 0
     shaping: float | None = None
+    action_gain: float = 1.0
+    shaping_distance: float | None = None
+    obs_scale: bool = True
 
     def __post_init__(self) -> None:
         if self.role not in ROLES:
@@ -127,8 +142,13 @@ class TrainConfig:
         if isinstance(self.action_repeat, bool) or not isinstance(self.action_repeat, int) or \
                 self.action_repeat < 1:
             raise ValueError(f"action_repeat must be an int >= 1, got {self.action_repeat!r}")
+        if not (isinstance(self.action_gain, int | float) and math.isfinite(self.action_gain) and
+                self.action_gain > 0):
+            raise ValueError(f"action_gain must be a finite number > 0, got {self.action_gain!r}")
         if self.shaping is None:
             object.__setattr__(self, "shaping", 1.0 if self.role == "evader" else -1.0)
+        if self.shaping_distance is None:
+            object.__setattr__(self, "shaping_distance", 0.0 if self.role == "evader" else 1.0)
         if "map" in self.env:
             raise ValueError("env: give the map as TrainConfig.map, not env['map']")
 
@@ -187,6 +207,8 @@ class EnvFactory:
     horizon: int = 0
     shaping: float = 0.0
     gamma: float = 0.99
+    action_gain: float = 1.0
+    shaping_distance: float = 0.0
 
     def __call__(self) -> Any:
         import sys
@@ -195,7 +217,7 @@ class EnvFactory:
         from stable_baselines3.common.monitor import Monitor
 
         from vistrack.baselines.single_agent import EvaderEnv, PursuerEnv
-        from vistrack.baselines.wrappers import ActionRepeat, FiniteStarts, OcclusionShaping
+        from vistrack.baselines.wrappers import ActionGain, ActionRepeat, FiniteStarts, OcclusionShaping
 
         kwargs = live_env_kwargs(self.env)
         opponents = list(self.against)
@@ -208,11 +230,13 @@ class EnvFactory:
             view = gym.wrappers.TimeLimit(view, max_episode_steps=self.horizon)
         if self.action_repeat > 1:
             view = ActionRepeat(view, self.action_repeat)
+        if self.action_gain != 1.0:
+            view = ActionGain(view, self.action_gain)
         if "torch" in sys.modules:  # SB3 (and any learned opponent) loaded torch in this worker
             use_one_torch_thread()
         view = Monitor(view)  # inside the shaping: logged returns are the env's own
-        if self.shaping:
-            view = OcclusionShaping(view, self.shaping, self.gamma)
+        if self.shaping or self.shaping_distance:
+            view = OcclusionShaping(view, self.shaping, self.gamma, self.shaping_distance)
         return view
 
 
@@ -242,7 +266,8 @@ def make_vec_env(config: TrainConfig) -> Any:
     from vistrack.baselines.vec import ShardedVecEnv
 
     fns = [EnvFactory(config.role, config.against, env_kwargs(config), config.action_repeat, config.starts,
-                      config.horizon, config.shaping, float(hyperparameters(config)["gamma"]))
+                      config.horizon, config.shaping, float(hyperparameters(config)["gamma"]), config.action_gain,
+                      config.shaping_distance)
            for _ in range(config.n_envs)]
     vec = resolve_vec(config.vec, config.n_envs)
     if vec == "sharded":
@@ -302,7 +327,6 @@ def train(config: TrainConfig, out: str | Path, *, resume: bool = False, progres
     Raises:
         ValueError: bad config, an occupied output folder, or a resume with other settings.
     """
-    from vistrack.baselines.adapters import SB3Policy
     from vistrack.baselines.callbacks import Checkpoint, PlayEval, ProgressBar, latest_checkpoint, \
         replay_buffer_path
     from vistrack.policies.registry import make
@@ -334,15 +358,15 @@ def train(config: TrainConfig, out: str | Path, *, resume: bool = False, progres
             model.set_random_seed(config.seed + found[1])  # fresh, reproducible streams after a resume
         else:
             model = cls("MlpPolicy", venv, seed=config.seed, device="cpu", verbose=0,
-                        tensorboard_log=str(out / "tb"), **hyperparameters(config))
+                        tensorboard_log=str(out / "tb"), **model_kwargs(config, signature))
         bar = ProgressBar(config.steps, enabled=progress)
 
         def show(result: dict[str, Any]) -> None:
             bar.set_postfix(eval_win=f"{result['win_rate']:.2f}")
 
         checkpoint = Checkpoint(ckpt_dir, config.checkpoint_every)
-        evaluation = PlayEval(config.agent, config.against, live, seeds, starts, config.eval_every,
-                              out / "eval.jsonl", action_repeat=config.action_repeat, on_result=show)
+        evaluation = PlayEval(lambda m: learner_policy(m, config, "model in training"), config.against, live,
+                              seeds, starts, config.eval_every, out / "eval.jsonl", on_result=show)
         remaining = config.steps - model.num_timesteps
         if remaining > 0:
             model.learn(total_timesteps=remaining, callback=[bar, checkpoint, evaluation],
@@ -352,7 +376,7 @@ def train(config: TrainConfig, out: str | Path, *, resume: bool = False, progres
         venv.close()
     seconds = time.perf_counter() - t0
     final_seeds = eval_seeds(config.final_eval_episodes, base=2_000_000)
-    policy = SB3Policy(model, config.agent, name="trained model", action_repeat=config.action_repeat)
+    policy = learner_policy(model, config, "trained model")
     score = evaluate(policy, config.against, live, final_seeds, eval_starts(config, live, final_seeds))
     model_path = out / f"{config.model_name}.zip"
     model.save(str(model_path))
@@ -360,6 +384,25 @@ def train(config: TrainConfig, out: str | Path, *, resume: bool = False, progres
     write_sidecar(model_path, meta)
     return TrainResult(model_path, meta, int(model.num_timesteps), seconds,
                        None if found is None else found[1])
+
+
+def learner_policy(model: Any, config: TrainConfig, name: str) -> Any:
+    """The model as a `Policy` that acts as it trains (action repeat and gain)."""
+    from vistrack.baselines.adapters import SB3Policy
+
+    return SB3Policy(model, config.agent, name=name, action_repeat=config.action_repeat,
+                     action_gain=config.action_gain)
+
+
+def model_kwargs(config: TrainConfig, signature: Mapping[str, Any]) -> dict[str, Any]:
+    """The algorithm's constructor arguments: `hyperparameters` plus the observation scaling."""
+    kwargs = hyperparameters(config)
+    if config.obs_scale and signature.get("layout"):
+        from vistrack.baselines.features import ScaledObs, observation_scale
+
+        kwargs["policy_kwargs"] = {**kwargs.get("policy_kwargs", {}), "features_extractor_class": ScaledObs,
+                                   "features_extractor_kwargs": {"scale": observation_scale(signature["layout"])}}
+    return kwargs
 
 
 def hyperparameters(config: TrainConfig) -> dict[str, Any]:
@@ -380,8 +423,9 @@ def sidecar(config: TrainConfig, kwargs: Mapping[str, Any], signature: Mapping[s
         "name": config.model_name, "algo": config.algo, "role": config.role, "agent": config.agent,
         "map": Path(config.map).stem, "opponents": list(config.against), "env_kwargs": dict(kwargs),
         "speeds": {"v_p": env_config.v_p, "v_e": env_config.v_e}, "dt": env_config.dt,
-        "action_repeat": config.action_repeat, "starts": config.starts, "horizon": config.horizon,
-        "shaping": config.shaping,
+        "action_repeat": config.action_repeat, "action_gain": config.action_gain, "starts": config.starts, "horizon": config.horizon,
+        "shaping": config.shaping, "shaping_distance": config.shaping_distance,
+        "obs_scale": config.obs_scale,
         "steps": steps, "env_steps": steps * config.action_repeat, "seed": config.seed,
         "train_seconds": round(seconds, 1), "hyper": hyperparameters(config), "n_envs": config.n_envs,
         "vec": vec_env, "eval": dict(score), "observation": dict(signature),
@@ -389,29 +433,3 @@ def sidecar(config: TrainConfig, kwargs: Mapping[str, Any], signature: Mapping[s
                      "stable_baselines3": stable_baselines3.__version__, "torch": torch.__version__},
         "config": config.to_dict(),
     }
-
-
-def export_model(result_path: str | Path, dest_dir: str | Path) -> Path:
-    """Copy a trained model and its sidecar into `dest_dir` (e.g. the shipped models folder)."""
-    from vistrack.baselines.adapters import sidecar_path
-
-    src = Path(result_path)
-    dest = Path(dest_dir)
-    dest.mkdir(parents=True, exist_ok=True)
-    shutil.copy2(src, dest / src.name)
-    shutil.copy2(sidecar_path(src), dest / sidecar_path(src).name)
-    return dest / src.name
-
-
-def parse_assignments(items: Sequence[str], what: str) -> dict[str, Any]:
-    """``["key=value", ...]`` -> dict, values parsed as JSON when they parse (else strings)."""
-    out: dict[str, Any] = {}
-    for item in items:
-        key, sep, value = item.partition("=")
-        if not sep or not key:
-            raise ValueError(f"{what} must look like key=value, got {item!r}")
-        try:
-            out[key] = json.loads(value)
-        except json.JSONDecodeError:
-            out[key] = value
-    return out

@@ -5,6 +5,10 @@
   its dt are unchanged; the decision horizon is `k` times shorter, which makes exploration
   coherent and credit assignment easier. `SB3Policy` holds its actions for the same `k`
   steps when it plays (the sidecar records `action_repeat`), so a model acts as it trained.
+* `ActionGain(env, gain)`: the learner's action times `gain`, back into the unit disc (so that
+  the deterministic policy, the Gaussian's mean, reaches full speed; `SB3Policy` applies it too).
+* `OcclusionShaping(env, weight, gamma)`: potential-based reward shaping toward (or, with a
+  negative weight, away from) occlusion.
 * `FiniteStarts(env, wedge_angle, v_p, v_e)`: on the corner map, redraws the env's seeded
   random start until the corner game's guaranteed tracking time T*(p0, e0) is finite. From
   the other starts the analytic pursuer wins whatever the evader does, so training on them
@@ -45,19 +49,20 @@ class ActionRepeat(gym.Wrapper):
 
 
 class OcclusionShaping(gym.Wrapper):
-    """Potential-based shaping toward occlusion: Phi(s) = -weight * (clearance of the sight line).
+    """Potential-based shaping: Phi(s) = -weight * clearance - distance_weight * |p - e|.
 
     The clearance is the distance from the pursuer-evader segment to the nearest convex obstacle
-    vertex in m (line of sight breaks when the segment sweeps across such a vertex). The shaped
-    reward is r + gamma * Phi(s') - Phi(s), with Phi = 0 after the episode ends, which leaves
-    the optimal policies unchanged (Ng, Harada and Russell 1999) while rewarding an evader for
-    moving the sight line toward a corner (and a pursuer, with a negative weight, for keeping it
-    clear). `gamma` must be the learner's discount.
+    vertex in m (line of sight breaks when the segment sweeps across such a vertex), |p - e|
+    the players' distance in m. The shaped reward is r + gamma * Phi(s') - Phi(s), with Phi = 0
+    after the episode ends, which leaves the optimal policies unchanged (Ng, Harada and Russell
+    1999) while rewarding an evader (weight > 0) for moving the sight line toward a corner, and
+    a pursuer (weight < 0, distance_weight > 0) for keeping it clear and closing in. `gamma`
+    must be the learner's discount.
     """
 
-    def __init__(self, env: gym.Env, weight: float, gamma: float) -> None:
+    def __init__(self, env: gym.Env, weight: float, gamma: float, distance_weight: float = 0.0) -> None:
         super().__init__(env)
-        self.weight, self.gamma = float(weight), float(gamma)
+        self.weight, self.gamma, self.distance_weight = float(weight), float(gamma), float(distance_weight)
         from vistrack.envs.maps import convex_vertex_mask
 
         tmap = env.unwrapped.world_state().map
@@ -67,15 +72,16 @@ class OcclusionShaping(gym.Wrapper):
 
     def potential(self) -> float:
         """Phi of the current state."""
-        if not len(self._vertices):
-            return 0.0
         state = self.env.unwrapped.world_state()
         p = np.asarray(state.positions["pursuer_0"])
         d = np.asarray(state.positions["evader_0"]) - p
-        rel = self._vertices - p
-        t = np.clip(rel @ d / max(float(d @ d), 1e-12), 0.0, 1.0)
-        gap = rel - t[:, None] * d
-        return -self.weight * float(np.sqrt(np.min(np.einsum("ij,ij->i", gap, gap))))
+        phi = -self.distance_weight * float(np.hypot(d[0], d[1]))
+        if len(self._vertices):
+            rel = self._vertices - p
+            t = np.clip(rel @ d / max(float(d @ d), 1e-12), 0.0, 1.0)
+            gap = rel - t[:, None] * d
+            phi -= self.weight * float(np.sqrt(np.min(np.einsum("ij,ij->i", gap, gap))))
+        return phi
 
     def reset(self, **kwargs: Any) -> tuple[Any, dict[str, Any]]:
         obs, info = self.env.reset(**kwargs)
@@ -88,6 +94,33 @@ class OcclusionShaping(gym.Wrapper):
         shaped = float(reward) + self.gamma * phi - self._phi
         self._phi = phi
         return obs, shaped, terminated, truncated, info
+
+
+def gain_action(action: Any, gain: float) -> np.ndarray:
+    """`gain` * action, scaled back into the unit disc if longer (direction kept), float32."""
+    v = float(gain) * np.asarray(action, dtype=np.float64).reshape(2)
+    n = float(np.hypot(v[0], v[1]))
+    return (v / n if n > 1.0 else v).astype(np.float32)
+
+
+class ActionGain(gym.Wrapper):
+    """Multiply the learner's action by `gain` (then back into the unit disc, direction kept).
+
+    A Gaussian policy's mean only reaches full speed at |mean| = 1; the deterministic policy a
+    model plays with is that mean, and exploration noise lets a policy do well in training
+    with a small mean (slow when played). A gain > 1 lets the mean saturate early; pair it with
+    ``log_std_init = -ln(gain)`` to keep the same exploration. `SB3Policy` applies the same
+    gain when it plays (the sidecar records `action_gain`).
+    """
+
+    def __init__(self, env: gym.Env, gain: float) -> None:
+        if not (isinstance(gain, int | float) and math.isfinite(gain) and gain > 0):
+            raise ValueError(f"action_gain must be a finite number > 0, got {gain!r}")
+        super().__init__(env)
+        self.gain = float(gain)
+
+    def step(self, action: Any) -> tuple[Any, float, bool, bool, dict[str, Any]]:
+        return self.env.step(gain_action(action, self.gain))
 
 
 class FiniteStarts(gym.Wrapper):

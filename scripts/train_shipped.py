@@ -18,8 +18,7 @@ import sys
 from pathlib import Path
 
 from vistrack.baselines.cli import main as vistrack_main
-from vistrack.baselines.shipped import MODELS_DIR, SHIPPED
-from vistrack.baselines.train import export_model
+from vistrack.baselines.shipped import MODELS_DIR, SHIPPED, export_model
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import argparse
 import json
+from collections.abc import Sequence
+from typing import Any
 
 HELP = "train a learned evader or pursuer (stable-baselines3 PPO/SAC) against fixed opponents"
 
@@ -27,6 +29,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="algorithm argument, value parsed as JSON (e.g. learning_rate=1e-3)")
     parser.add_argument("--action-repeat", type=int, default=4,
                         help="env steps per learner decision; --steps counts decisions (default 4)")
+    parser.add_argument("--action-gain", type=float, default=1.0,
+                        help="multiply the learner's actions by this (pair with log_std_init=-ln(gain))")
     parser.add_argument("--starts", default="env", choices=("env", "finite"),
                         help="env: the env's random starts; finite: corner-map starts with finite T* (default env)")
     parser.add_argument("--horizon", type=int, default=0,
@@ -34,6 +38,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--shaping", type=float, default=None,
                         help="potential-based occlusion shaping weight per m (default +1 for evaders, "
                              "-1 for pursuers; 0: the env's reward only)")
+    parser.add_argument("--shaping-distance", type=float, default=None,
+                        help="shaping weight per m of pursuer-evader distance (default 0 for evaders, "
+                             "1 for pursuers: closing in is rewarded)")
     parser.add_argument("--n-envs", type=int, default=8, help="vectorised envs (default 8)")
     parser.add_argument("--vec", default="auto", choices=("auto", "sharded", "subproc", "dummy"),
                         help="sharded: the envs split over 2 worker processes; subproc: one process per env "
@@ -49,7 +56,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from vistrack.baselines.train import TrainConfig, parse_assignments, train
+    from vistrack.baselines.train import TrainConfig, train
 
     against = tuple(name for item in args.against for name in item.split(",") if name)
     config = TrainConfig(role=args.role, against=against, map=args.map, algo=args.algo, steps=args.steps,
@@ -58,7 +65,8 @@ def run(args: argparse.Namespace) -> int:
                          eval_every=args.eval_every, eval_episodes=args.eval_episodes,
                          final_eval_episodes=args.final_eval_episodes,
                          checkpoint_every=args.checkpoint_every, name=args.name,
-                         action_repeat=args.action_repeat, starts=args.starts, horizon=args.horizon, shaping=args.shaping)
+                         action_repeat=args.action_repeat, starts=args.starts, horizon=args.horizon, shaping=args.shaping, action_gain=args.action_gain,
+                         shaping_distance=args.shaping_distance)
     result = train(config, args.out, resume=args.resume, progress=not args.no_progress)
     if args.json:
         print(json.dumps(result.sidecar, indent=2))
@@ -71,3 +79,17 @@ def run(args: argparse.Namespace) -> int:
             print(f"  vs {name}: {config.role} wins {100 * s['win_rate']:.1f}% [{100 * lo:.1f}, {100 * hi:.1f}] "
                   f"of {s['episodes']}, mean tracking time {s['tracking_time']:.2f} s")
     return 0
+
+
+def parse_assignments(items: Sequence[str], what: str) -> dict[str, Any]:
+    """``["key=value", ...]`` -> dict, values parsed as JSON when they parse (else strings)."""
+    out: dict[str, Any] = {}
+    for item in items:
+        key, sep, value = item.partition("=")
+        if not sep or not key:
+            raise ValueError(f"{what} must look like key=value, got {item!r}")
+        try:
+            out[key] = json.loads(value)
+        except json.JSONDecodeError:
+            out[key] = value
+    return out
