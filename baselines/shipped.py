@@ -51,15 +51,20 @@ class ShippedSpec:
                 "--final-eval-episodes", "200", *self.extra]
 
 
-# Each trains in about 5 minutes on a 2-core machine (`vistrack train` defaults: PPO, 8 envs,
-# action repeat 4, occlusion shaping; the sidecars hold the measured times and scores).
+# Each trains in at most about 5 minutes on a 2-core machine (`vistrack train` defaults: PPO, 8
+# envs, action repeat 4, observation scaling, shaping; the sidecars hold the measured times and
+# scores). The pursuer updates every 16 decisions per env: a chase needs many small PPO steps.
 SCRIPTED_EVADERS = ("random", "to-corner", "waypoints")
+_EVAL = ("--eval-every", "50000", "--eval-episodes", "20")
 SHIPPED: tuple[ShippedSpec, ...] = (
-    ShippedSpec("ppo-evader-corner", "evader", ("corner",), "corner", 200_000, extra=("--starts", "finite")),
-    ShippedSpec("ppo-evader-greedy", "evader", ("greedy",), "pillars", 200_000),
-    ShippedSpec("ppo-evader-field-distance", "evader", ("field-distance",), "pillars", 80_000),
-    ShippedSpec("ppo-evader-field-time", "evader", ("field-time",), "pillars", 80_000),
-    ShippedSpec("ppo-pursuer-scripted", "pursuer", SCRIPTED_EVADERS, "pillars", 100_000),
+    ShippedSpec("ppo-evader-corner", "evader", ("corner",), "corner", 150_000, extra=("--starts", "finite", *_EVAL)),
+    ShippedSpec("ppo-evader-greedy", "evader", ("greedy",), "pillars", 200_000, extra=_EVAL),
+    ShippedSpec("ppo-evader-field-distance", "evader", ("field-distance",), "pillars", 110_000,
+                extra=("--eval-every", "55000", "--eval-episodes", "10")),
+    ShippedSpec("ppo-evader-field-time", "evader", ("field-time",), "pillars", 110_000,
+                extra=("--eval-every", "55000", "--eval-episodes", "10")),
+    ShippedSpec("ppo-pursuer-scripted", "pursuer", SCRIPTED_EVADERS, "pillars", 150_000,
+                extra=("--hyper", "n_steps=16", "--hyper", "batch_size=64", *_EVAL)),
 )
 """The shipped models and how `scripts/train_shipped.py` retrains them."""
 

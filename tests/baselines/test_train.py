@@ -199,3 +199,26 @@ def test_bad_configs_name_the_culprit(tmp_path):
         TrainConfig(role="evader", against=("corner",), map="pillars", starts="finite")
     with pytest.raises(ValueError, match="unknown pursuer policy 'nobody'"):
         train(tiny_config(tmp_path, against=("nobody",)), tmp_path / "x", progress=False)
+
+
+def test_vistrack_train_command(tmp_path, capsys):
+    from vistrack.baselines.cli import main
+
+    path = tmp_path / "tiny.json"
+    path.write_text(json.dumps(TINY_MAP))
+    base = ["train", "--role", "pursuer", "--against", "random,waypoints", "--map", str(path), "--steps", "128",
+            "--n-envs", "2", "--vec", "dummy", "--hyper", "n_steps=32", "--hyper", "batch_size=32",
+            "--env", "max_cycles=60", "--env", "n_rays=8", "--env", "n_corners=2", "--eval-every", "64",
+            "--eval-episodes", "2", "--final-eval-episodes", "2", "--no-progress"]
+    assert main([*base, "--out", str(tmp_path / "run")]) == 0
+    out = capsys.readouterr().out
+    assert "ppo-pursuer-tiny.zip" in out and "vs random" in out and "vs waypoints" in out
+    meta = read_sidecar(tmp_path / "run" / "ppo-pursuer-tiny.zip")
+    assert meta["opponents"] == ["random", "waypoints"] and meta["env_kwargs"]["max_cycles"] == 60
+    assert len((tmp_path / "run" / "eval.jsonl").read_text().splitlines()) == 2  # at steps 64 and 128
+    assert list((tmp_path / "run" / "tb").iterdir())  # TensorBoard event files
+    # bad input: one line naming the culprit, exit code 2
+    assert main([*base, "--out", str(tmp_path / "run2"), "--env", "n_rayz=4"]) == 2
+    assert "n_rayz" in capsys.readouterr().err
+    assert main([*base, "--out", str(tmp_path / "run")]) == 2
+    assert "--resume" in capsys.readouterr().err

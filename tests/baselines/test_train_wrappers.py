@@ -10,8 +10,14 @@ import pytest
 pytest.importorskip("stable_baselines3")
 
 from vistrack.baselines.single_agent import EvaderEnv, PursuerEnv  # noqa: E402
-from vistrack.baselines.wrappers import (ActionGain, ActionRepeat, FiniteStarts, OcclusionShaping,  # noqa: E402
-                                         finite_starts, gain_action)
+from vistrack.baselines.wrappers import (  # noqa: E402
+    ActionGain,
+    ActionRepeat,
+    FiniteStarts,
+    OcclusionShaping,
+    finite_starts,
+    gain_action,
+)
 from vistrack.policies.corner import solve  # noqa: E402
 
 

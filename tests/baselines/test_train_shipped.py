@@ -1,0 +1,63 @@
+"""The shipped learned models: registered by name, loadable, matching today's env, reproducible specs."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+pytest.importorskip("stable_baselines3")
+
+from vistrack.baselines.adapters import live_env_kwargs, observation_signature, read_sidecar  # noqa: E402
+from vistrack.baselines.cli import build_parser, main  # noqa: E402
+from vistrack.baselines.shipped import MODELS_DIR, SHIPPED, shipped_models  # noqa: E402
+from vistrack.policies.play import play  # noqa: E402
+from vistrack.policies.registry import entries, make  # noqa: E402
+
+NAMES = [s.name for s in SHIPPED]
+
+
+def test_every_spec_has_a_shipped_model_and_nothing_else_is_shipped():
+    assert sorted(p.stem for p, _ in shipped_models()) == sorted(NAMES)
+    for path, _ in shipped_models():
+        assert path.stat().st_size < 600_000, f"{path.name} is too large to ship"
+
+
+@pytest.mark.parametrize("spec", SHIPPED, ids=NAMES)
+def test_sidecar_matches_its_spec_and_the_installed_env(spec):
+    meta = read_sidecar(MODELS_DIR / f"{spec.name}.zip")
+    assert (meta["role"], meta["map"], tuple(meta["opponents"]), meta["seed"]) == \
+        (spec.role, spec.map, spec.against, spec.seed)
+    rollout = meta["n_envs"] * meta["hyper"]["n_steps"]  # PPO learns in whole rollouts
+    assert spec.steps <= meta["steps"] < spec.steps + rollout
+    # the env the model was trained on still gives the same observation layout
+    assert meta["observation"] == observation_signature(live_env_kwargs(meta["env_kwargs"]), meta["agent"])
+    # the spec is a valid `vistrack train` command line
+    args = build_parser().parse_args(["train", *spec.argv("runs/x")])
+    assert args.role == spec.role and args.steps == spec.steps
+
+
+def test_shipped_models_are_listed_as_learned():
+    learned = {(e.name, e.role) for e in entries() if e.kind == "learned"}
+    assert {(s.name, s.role) for s in SHIPPED} <= learned
+
+
+def test_vistrack_policies_lists_them(capsys):
+    assert main(["policies", "--json"]) == 0
+    rows = {r["name"]: r for r in json.loads(capsys.readouterr().out)}
+    for spec in SHIPPED:
+        assert rows[spec.name]["kind"] == "learned" and rows[spec.name]["role"] == spec.role
+
+
+@pytest.mark.parametrize("spec", SHIPPED, ids=NAMES)
+def test_shipped_model_plays_an_episode_by_name(spec):
+    meta = read_sidecar(MODELS_DIR / f"{spec.name}.zip")
+    other = "pursuer_0" if spec.role == "evader" else "evader_0"
+    lineup = {meta["agent"]: spec.name, other: "random"}
+    env = {**live_env_kwargs(meta["env_kwargs"]), "max_cycles": 60}
+    result = next(play(lineup, [0], env_kwargs=env))
+    assert result.winner in ("evader", "pursuer") and result.steps <= 60
+    policy = make(spec.name, meta["agent"])
+    action = policy.act(np.zeros(meta["observation"]["shape"], dtype=np.float32), None)
+    assert action.shape == (2,) and action.dtype == np.float32 and np.all(np.abs(action) <= 1.0)
