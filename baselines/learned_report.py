@@ -37,10 +37,10 @@ class ReportConfig:
     speed_ratio: float = 0.8
     map: str = "pillars"
     pursuers: tuple[str, ...] = ("greedy", "field-distance", "field-time", "max-min-escape", "keep-distance",
-                                 "ppo-pursuer-pillars")
+                                 "ppo-pursuer-scripted")
     evaders: tuple[str, ...] = ("ppo-evader-greedy", "ppo-evader-field-distance", "ppo-evader-field-time",
                                 "tangent", "to-corner", "waypoints", "random")
-    episodes: int = 100
+    episodes: int = 60
     seed: int = 0
     workers: int = 2
     other_corners: tuple[tuple[float, float], ...] = ((60.0, 0.8), (120.0, 0.8), (90.0, 0.6), (90.0, 1.0))

@@ -44,8 +44,14 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from vistrack.baselines.adapters import (ALGOS, algo_class, live_env_kwargs, observation_signature,
-                                         use_one_torch_thread, write_sidecar)
+from vistrack.baselines.adapters import (
+    ALGOS,
+    algo_class,
+    live_env_kwargs,
+    observation_signature,
+    use_one_torch_thread,
+    write_sidecar,
+)
 from vistrack.baselines.evaluation import eval_seeds, evaluate
 from vistrack.policies.registry import ROLES
 
@@ -327,8 +333,13 @@ def train(config: TrainConfig, out: str | Path, *, resume: bool = False, progres
     Raises:
         ValueError: bad config, an occupied output folder, or a resume with other settings.
     """
-    from vistrack.baselines.callbacks import Checkpoint, PlayEval, ProgressBar, latest_checkpoint, \
-        replay_buffer_path
+    from vistrack.baselines.callbacks import (
+        Checkpoint,
+        PlayEval,
+        ProgressBar,
+        latest_checkpoint,
+        replay_buffer_path,
+    )
     from vistrack.policies.registry import make
 
     out = Path(out)

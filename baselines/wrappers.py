@@ -161,8 +161,8 @@ class FiniteStarts(gym.Wrapper):
 
 def finite_starts(env_kwargs: dict[str, Any], seeds: list[int]) -> dict[int, dict[str, tuple[float, float]]]:
     """Seed -> corner-map start positions with finite T*, as `FiniteStarts` draws them for evaluation."""
-    from vistrack.policies.corner import solve
     from vistrack.envs.tracking import TrackingEnv
+    from vistrack.policies.corner import solve
 
     env = TrackingEnv(**env_kwargs)
     cfg = env.config

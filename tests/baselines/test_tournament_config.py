@@ -159,7 +159,9 @@ def test_hash_covers_the_code_and_learned_models():
         cfg = tconfig.from_dict(with_("policies.evaders", ["random", "test-learned"]))
         assert set(cfg.identity()["code"]) == {"envs", "policies", "baselines"}
         learned = tconfig.from_dict({**BASE, "policies": {**BASE["policies"], "learned": True}})
-        assert [e.name for e in learned.evaders] == ["random", "test-learned"]
+        shipped = [e.name for e in registry.entries("evader") if e.kind == "learned"]
+        assert "test-learned" in shipped
+        assert [e.name for e in learned.evaders] == ["random", *shipped]
     finally:
         registry._REGISTRY.pop(("evader", "test-learned"))
 

@@ -132,9 +132,16 @@ def test_bad_lineups(lineup, match):
 
 
 def test_every_pair_plays():
-    from vistrack.policies.registry import names
+    from vistrack.policies.registry import entries
 
-    for pursuer, evader in itertools.product(names("pursuer"), names("evader")):
-        (r,) = play({"pursuer_0": pursuer, "evader_0": evader}, [1],
-                    env_kwargs={**KW, "map": "pillars", "max_cycles": 8})
+    def kwargs(*kinds):
+        # Learned policies need the observation layout they were trained on (the default
+        # number of rays); the others also play with a coarse scan.
+        base = {**KW, "map": "pillars", "max_cycles": 8}
+        if "learned" in kinds:
+            base.pop("n_rays")
+        return base
+
+    for p, e in itertools.product(entries("pursuer"), entries("evader")):
+        (r,) = play({"pursuer_0": p.name, "evader_0": e.name}, [1], env_kwargs=kwargs(p.kind, e.kind))
         assert r.winner in ("evader", "pursuer") and 0 <= r.steps <= 8
