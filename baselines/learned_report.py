@@ -155,15 +155,15 @@ def matrix_figure(matrix: Sequence[Mapping[str, Any]], cfg: ReportConfig, path: 
 
     rate = {(c["pursuer"], c["evader"]): c["escape_rate"] for c in matrix}
     grid = np.array([[rate[(p, e)] for e in cfg.evaders] for p in cfg.pursuers])
-    fig, ax = plt.subplots(figsize=(1.0 + 0.95 * len(cfg.evaders), 1.2 + 0.55 * len(cfg.pursuers)), dpi=110)
+    fig, ax = plt.subplots(figsize=(1.6 + 0.95 * len(cfg.evaders), 1.6 + 0.55 * len(cfg.pursuers)), dpi=110,
+                           layout="constrained")
     im = ax.imshow(grid, cmap="RdYlGn_r", vmin=0, vmax=1)
     for (i, j), v in np.ndenumerate(grid):
         ax.text(j, i, f"{100 * v:.0f}", ha="center", va="center", fontsize=8)
     ax.set_xticks(range(len(cfg.evaders)), cfg.evaders, rotation=35, ha="right", fontsize=8)
     ax.set_yticks(range(len(cfg.pursuers)), cfg.pursuers, fontsize=8)
     ax.set_title(f"evader escape rate (%) on {cfg.map}, {cfg.episodes} paired starts", fontsize=9)
-    fig.colorbar(im, ax=ax, fraction=0.03)
-    fig.tight_layout()
+    fig.colorbar(im, ax=ax, shrink=0.8, pad=0.02)
     fig.savefig(path)
     plt.close(fig)
 

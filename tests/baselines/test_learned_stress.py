@@ -1,0 +1,68 @@
+"""The shipped learned policies under test: the corner pursuer's guarantee holds against them,
+and they beat the opponents they were trained against (measured through `play()`)."""
+
+from __future__ import annotations
+
+import pytest
+
+pytest.importorskip("stable_baselines3")
+
+from vistrack.baselines.stress import StressConfig, StressSummary, run_stress  # noqa: E402
+from vistrack.policies.play import play  # noqa: E402
+from vistrack.policies.registry import entries  # noqa: E402
+
+LEARNED_EVADERS = [e.name for e in entries("evader") if e.kind == "learned" and e.name.startswith("ppo-")]
+
+
+def stress(**kw) -> dict:
+    # the models' own control period (dt 0.05, the env default): a learned policy is only
+    # meaningful at the dt it was trained at
+    cfg = StressConfig(**{"horizon_factor": 1.2, **kw})
+    s = StressSummary(cfg)
+    for ep in run_stress(cfg):
+        s.add(ep)
+    return s.to_dict()
+
+
+def test_every_shipped_evader_is_stressed():
+    assert {"ppo-evader-corner", "ppo-evader-greedy", "ppo-evader-field-distance",
+            "ppo-evader-field-time"} <= set(LEARNED_EVADERS)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("evader", LEARNED_EVADERS)
+def test_no_violation_against_learned_evaders(evader):
+    # the corner-trained evader gets its training game and two others; the rest one game each
+    games = [(90.0, 0.8, 120), (60.0, 0.6, 60), (120.0, 1.0, 60)] if evader == "ppo-evader-corner" \
+        else [(90.0, 0.8, 40)]
+    for wedge, ratio, n in games:
+        r = stress(evader=evader, wedge_deg=wedge, speed_ratio=ratio, episodes=n, seed=2000)
+        assert r["episodes"] == n and r["solver_errors"] == 0, r
+        assert r["violations"] == 0, r
+        assert r["early"] == 0, r  # no escape before T*, not even within the 2 dt slack
+
+
+def test_corner_evader_comes_close_to_t_star():
+    """The learned evader escapes from finite-T* starts, some of them within 10% of T*."""
+    r = stress(evader="ppo-evader-corner", episodes=30, seed=2000, horizon_factor=2.0)
+    assert r["evader_wins"] >= 5, r
+    assert r["min_ratio"] is not None and 1.0 <= r["min_ratio"] <= 1.1, r
+
+
+def _escape_rate(pursuer: str, evader: str, n: int) -> float:
+    results = list(play({"pursuer_0": pursuer, "evader_0": evader}, range(5000, 5000 + n),
+                        env_kwargs={"map": "pillars"}))
+    return sum(r.winner == "evader" for r in results) / n
+
+
+@pytest.mark.slow
+def test_greedy_trained_evader_beats_greedy_and_random_evader_does_not():
+    # the issue's goal is 90% of episodes; 40 fresh seeds (not the training evaluation's)
+    learned = _escape_rate("greedy", "ppo-evader-greedy", 40)
+    assert learned >= 0.85
+    assert learned > _escape_rate("greedy", "random", 40) + 0.3
+
+
+@pytest.mark.slow
+def test_learned_pursuer_tracks_the_random_evader_better_than_random():
+    assert _escape_rate("ppo-pursuer-scripted", "random", 40) + 0.3 < _escape_rate("random", "random", 40)
