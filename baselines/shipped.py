@@ -53,7 +53,11 @@ class ShippedSpec:
 
 # Each trains in at most about 5 minutes on a 2-core machine (`vistrack train` defaults: PPO, 8
 # envs, action repeat 4, observation scaling, shaping; the sidecars hold the measured times and
-# scores). The pursuer updates every 16 decisions per env: a chase needs many small PPO steps.
+# scores). The pursuer (pursuer defaults: the unit vector toward the evader among the features,
+# the shaping potential kept after LOS breaks) is paid 3 per m of closing in and nothing for
+# clearance, explores with a smaller initial noise (std 0.5) and trains longer (~6 minutes).
+# With the evaders' recipe (clearance shaping, Phi = 0 after LOS breaks, no direction features)
+# it learned to hang back and tracked no better than the random pursuer.
 SCRIPTED_EVADERS = ("random", "to-corner", "waypoints")
 _EVAL = ("--eval-every", "50000", "--eval-episodes", "20")
 SHIPPED: tuple[ShippedSpec, ...] = (
@@ -63,8 +67,10 @@ SHIPPED: tuple[ShippedSpec, ...] = (
                 extra=("--eval-every", "55000", "--eval-episodes", "10")),
     ShippedSpec("ppo-evader-field-time", "evader", ("field-time",), "pillars", 110_000,
                 extra=("--eval-every", "55000", "--eval-episodes", "10")),
-    ShippedSpec("ppo-pursuer-scripted", "pursuer", SCRIPTED_EVADERS, "pillars", 150_000,
-                extra=("--hyper", "n_steps=16", "--hyper", "batch_size=64", *_EVAL)),
+    ShippedSpec("ppo-pursuer-scripted", "pursuer", SCRIPTED_EVADERS, "pillars", 600_000,
+                extra=("--shaping", "0", "--shaping-distance", "3", "--hyper", "n_steps=64",
+                       "--hyper", 'policy_kwargs={"net_arch": [64, 64], "log_std_init": -0.7}',
+                       "--eval-every", "150000", "--eval-episodes", "10")),
 )
 """The shipped models and how `scripts/train_shipped.py` retrains them."""
 

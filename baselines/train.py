@@ -57,6 +57,7 @@ from vistrack.policies.registry import ROLES
 
 RUN_FILE = "run.json"
 STARTS = ("env", "finite")
+SHAPING_TERMINAL = ("zero", "keep")
 VECS = ("auto", "sharded", "subproc", "dummy")
 
 
@@ -98,6 +99,13 @@ class TrainConfig:
             > 0); None (default) is 0 for evaders and 1 for pursuers.
         obs_scale: put `vistrack.baselines.features.ScaledObs` in front of the MLP (relative
             positions in units of L / 5 instead of L).
+        obs_directions: with `obs_scale`, also feed the MLP the unit vector toward each
+            opponent; None (default) is True for pursuers, False for evaders.
+        shaping_terminal: the shaping potential after a terminating step: "zero" (Ng et al.'s
+            convention, the shaping sums to -Phi(s0) and leaves the optimal policies unchanged)
+            or "keep" (Phi of the final state: a pursuer's -distance_weight * |p - e| at the
+            moment LOS breaks is then charged, instead of the "zero" convention's refund of the
+            distance it lost LOS at). None (default) is "zero" for evaders, "keep" for pursuers.
     """
 
     role: str
@@ -122,6 +130,8 @@ class TrainConfig:
     action_gain: float = 1.0
     shaping_distance: float | None = None
     obs_scale: bool = True
+    obs_directions: bool | None = None
+    shaping_terminal: str | None = None
 
     def __post_init__(self) -> None:
         if self.role not in ROLES:
@@ -155,6 +165,12 @@ class TrainConfig:
             object.__setattr__(self, "shaping", 1.0 if self.role == "evader" else -1.0)
         if self.shaping_distance is None:
             object.__setattr__(self, "shaping_distance", 0.0 if self.role == "evader" else 1.0)
+        if self.obs_directions is None:
+            object.__setattr__(self, "obs_directions", self.role == "pursuer")
+        if self.shaping_terminal is None:
+            object.__setattr__(self, "shaping_terminal", "keep" if self.role == "pursuer" else "zero")
+        if self.shaping_terminal not in SHAPING_TERMINAL:
+            raise ValueError(f"shaping_terminal must be one of {SHAPING_TERMINAL}, got {self.shaping_terminal!r}")
         if "map" in self.env:
             raise ValueError("env: give the map as TrainConfig.map, not env['map']")
 
@@ -215,6 +231,7 @@ class EnvFactory:
     gamma: float = 0.99
     action_gain: float = 1.0
     shaping_distance: float = 0.0
+    shaping_terminal: str = "zero"
 
     def __call__(self) -> Any:
         import sys
@@ -242,7 +259,8 @@ class EnvFactory:
             use_one_torch_thread()
         view = Monitor(view)  # inside the shaping: logged returns are the env's own
         if self.shaping or self.shaping_distance:
-            view = OcclusionShaping(view, self.shaping, self.gamma, self.shaping_distance)
+            view = OcclusionShaping(view, self.shaping, self.gamma, self.shaping_distance,
+                                    terminal=self.shaping_terminal)
         return view
 
 
@@ -273,7 +291,7 @@ def make_vec_env(config: TrainConfig) -> Any:
 
     fns = [EnvFactory(config.role, config.against, env_kwargs(config), config.action_repeat, config.starts,
                       config.horizon, config.shaping, float(hyperparameters(config)["gamma"]), config.action_gain,
-                      config.shaping_distance)
+                      config.shaping_distance, config.shaping_terminal)
            for _ in range(config.n_envs)]
     vec = resolve_vec(config.vec, config.n_envs)
     if vec == "sharded":
@@ -409,10 +427,13 @@ def model_kwargs(config: TrainConfig, signature: Mapping[str, Any]) -> dict[str,
     """The algorithm's constructor arguments: `hyperparameters` plus the observation scaling."""
     kwargs = hyperparameters(config)
     if config.obs_scale and signature.get("layout"):
-        from vistrack.baselines.features import ScaledObs, observation_scale
+        from vistrack.baselines.features import ScaledObs, direction_indices, observation_scale
 
+        extractor = {"scale": observation_scale(signature["layout"])}
+        if config.obs_directions:
+            extractor["directions"] = direction_indices(signature["layout"])
         kwargs["policy_kwargs"] = {**kwargs.get("policy_kwargs", {}), "features_extractor_class": ScaledObs,
-                                   "features_extractor_kwargs": {"scale": observation_scale(signature["layout"])}}
+                                   "features_extractor_kwargs": extractor}
     return kwargs
 
 
@@ -436,7 +457,8 @@ def sidecar(config: TrainConfig, kwargs: Mapping[str, Any], signature: Mapping[s
         "speeds": {"v_p": env_config.v_p, "v_e": env_config.v_e}, "dt": env_config.dt,
         "action_repeat": config.action_repeat, "action_gain": config.action_gain, "starts": config.starts, "horizon": config.horizon,
         "shaping": config.shaping, "shaping_distance": config.shaping_distance,
-        "obs_scale": config.obs_scale,
+        "obs_scale": config.obs_scale, "obs_directions": config.obs_directions,
+        "shaping_terminal": config.shaping_terminal,
         "steps": steps, "env_steps": steps * config.action_repeat, "seed": config.seed,
         "train_seconds": round(seconds, 1), "hyper": hyperparameters(config), "n_envs": config.n_envs,
         "vec": vec_env, "eval": dict(score), "observation": dict(signature),

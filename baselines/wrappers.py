@@ -58,11 +58,21 @@ class OcclusionShaping(gym.Wrapper):
     1999) while rewarding an evader (weight > 0) for moving the sight line toward a corner, and
     a pursuer (weight < 0, distance_weight > 0) for keeping it clear and closing in. `gamma`
     must be the learner's discount.
+
+    ``terminal="keep"`` uses Phi of the final state instead of 0 after a terminating step. The
+    shaping then sums to gamma^T Phi(s_T) - Phi(s0): for a pursuer with distance_weight w it
+    charges w * |p - e| at the moment LOS breaks, where the "zero" convention refunds it (with
+    Phi = -w |p - e| < 0, losing LOS far away would pay +w |p - e|, which taught pursuers to
+    hang back). This is no longer policy-invariant; it favours losing LOS, if at all, close by.
     """
 
-    def __init__(self, env: gym.Env, weight: float, gamma: float, distance_weight: float = 0.0) -> None:
+    def __init__(self, env: gym.Env, weight: float, gamma: float, distance_weight: float = 0.0,
+                 terminal: str = "zero") -> None:
         super().__init__(env)
+        if terminal not in ("zero", "keep"):
+            raise ValueError(f"terminal must be 'zero' or 'keep', got {terminal!r}")
         self.weight, self.gamma, self.distance_weight = float(weight), float(gamma), float(distance_weight)
+        self.terminal = terminal
         from vistrack.envs.maps import convex_vertex_mask
 
         tmap = env.unwrapped.world_state().map
@@ -90,7 +100,7 @@ class OcclusionShaping(gym.Wrapper):
 
     def step(self, action: Any) -> tuple[Any, float, bool, bool, dict[str, Any]]:
         obs, reward, terminated, truncated, info = self.env.step(action)
-        phi = 0.0 if terminated else self.potential()
+        phi = 0.0 if terminated and self.terminal == "zero" else self.potential()
         shaped = float(reward) + self.gamma * phi - self._phi
         self._phi = phi
         return obs, shaped, terminated, truncated, info

@@ -6,7 +6,9 @@
 For every (map, algo, vec) it times `train()` with evaluation and checkpoints off (only the
 learning loop: env steps plus gradient updates), against one pursuer (greedy by default), and prints one
 Markdown table row, together with the raw steps/s of one single-agent view stepped with
-pre-sampled random actions (the env and the opponent alone, no learner).
+pre-sampled random actions (the env and the opponent alone, no learner). The peer, measured
+in the same run: the same SB3 algorithm with the same number of envs on Gymnasium's
+``Pendulum-v1`` (a trivial env: SB3's own overhead on this machine) in a DummyVecEnv.
 """
 
 from __future__ import annotations
@@ -42,7 +44,7 @@ def main() -> None:
     parser.add_argument("--steps", type=int, default=10_000, help="training steps per measurement")
     parser.add_argument("--maps", nargs="+", default=["corner", "pillars"])
     parser.add_argument("--algos", nargs="+", default=["ppo", "sac"])
-    parser.add_argument("--vecs", nargs="+", default=["subproc", "dummy"])
+    parser.add_argument("--vecs", nargs="+", default=["sharded", "subproc", "dummy"])
     parser.add_argument("--n-envs", type=int, nargs="+", default=[2, 8])
     parser.add_argument("--action-repeat", type=int, default=4)
     parser.add_argument("--against", default="greedy", help="the fixed pursuer the evader trains against")
@@ -66,6 +68,28 @@ def main() -> None:
             rate = result.steps / result.seconds
             print(f"| {map_name} | {algo} | {vec} | {n_envs} | {rate:.0f} | {rate * args.action_repeat:.0f} "
                   f"| {raw:.0f} |  <!-- wall {wall:.1f} s -->", flush=True)
+    print("\npeer: SB3 on Gymnasium Pendulum-v1, DummyVecEnv, same steps and hyperparameters\n")
+    print("| algo | envs | learner steps/s |")
+    print("|---|---:|---:|")
+    for algo, n_envs in itertools.product(args.algos, args.n_envs):
+        print(f"| {algo} | {n_envs} | {pendulum_steps_per_second(algo, n_envs, args.steps):.0f} |", flush=True)
+
+
+def pendulum_steps_per_second(algo: str, n_envs: int, steps: int) -> float:
+    """SB3's learning-loop speed on a trivial env with `vistrack train`'s default hyperparameters."""
+    from stable_baselines3.common.env_util import make_vec_env
+
+    from vistrack.baselines.adapters import algo_class, use_one_torch_thread
+    from vistrack.baselines.train import DEFAULT_HYPER
+
+    use_one_torch_thread()
+    venv = make_vec_env("Pendulum-v1", n_envs=n_envs, seed=0)
+    model = algo_class(algo)("MlpPolicy", venv, seed=0, **DEFAULT_HYPER[algo])
+    t0 = time.perf_counter()
+    model.learn(total_timesteps=steps)
+    rate = steps / (time.perf_counter() - t0)
+    venv.close()
+    return rate
 
 
 if __name__ == "__main__":

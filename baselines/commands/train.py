@@ -41,6 +41,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--shaping-distance", type=float, default=None,
                         help="shaping weight per m of pursuer-evader distance (default 0 for evaders, "
                              "1 for pursuers: closing in is rewarded)")
+    parser.add_argument("--shaping-terminal", default=None, choices=("zero", "keep"),
+                        help="shaping potential after LOS breaks: zero (policy-invariant) or keep (charges a "
+                             "pursuer the distance it lost LOS at); default zero for evaders, keep for pursuers")
+    parser.add_argument("--obs-directions", default=None, action=argparse.BooleanOptionalAction,
+                        help="feed the MLP the unit vector toward the opponent (default: on for pursuers)")
     parser.add_argument("--n-envs", type=int, default=8, help="vectorised envs (default 8)")
     parser.add_argument("--vec", default="auto", choices=("auto", "sharded", "subproc", "dummy"),
                         help="sharded: the envs split over 2 worker processes; subproc: one process per env "
@@ -66,7 +71,8 @@ def run(args: argparse.Namespace) -> int:
                          final_eval_episodes=args.final_eval_episodes,
                          checkpoint_every=args.checkpoint_every, name=args.name,
                          action_repeat=args.action_repeat, starts=args.starts, horizon=args.horizon, shaping=args.shaping, action_gain=args.action_gain,
-                         shaping_distance=args.shaping_distance)
+                         shaping_distance=args.shaping_distance, shaping_terminal=args.shaping_terminal,
+                         obs_directions=args.obs_directions)
     result = train(config, args.out, resume=args.resume, progress=not args.no_progress)
     if args.json:
         print(json.dumps(result.sidecar, indent=2))

@@ -197,6 +197,11 @@ def test_bad_configs_name_the_culprit(tmp_path):
         TrainConfig(role="evader", against=("random",), algo="dqn")
     with pytest.raises(ValueError, match="finite"):
         TrainConfig(role="evader", against=("corner",), map="pillars", starts="finite")
+    with pytest.raises(ValueError, match="shaping_terminal"):
+        TrainConfig(role="pursuer", against=("random",), shaping_terminal="refund")
+    pursuer, evader = TrainConfig(role="pursuer", against=("random",)), TrainConfig(role="evader", against=("random",))
+    assert (pursuer.obs_directions, pursuer.shaping_terminal) == (True, "keep")
+    assert (evader.obs_directions, evader.shaping_terminal) == (False, "zero")
     with pytest.raises(ValueError, match="unknown pursuer policy 'nobody'"):
         train(tiny_config(tmp_path, against=("nobody",)), tmp_path / "x", progress=False)
 

@@ -46,10 +46,11 @@ def test_action_repeat_sums_rewards_and_stops_at_the_end():
         ActionRepeat(env, 0)
 
 
-@pytest.mark.parametrize("role", ["evader", "pursuer"])
-def test_occlusion_shaping_is_potential_based(role):
-    """The discounted shaping terms telescope to gamma^K Phi(s_K) - Phi(s0) (Phi = 0 after a
-    termination): a potential-based shaping, so the optimal policies are unchanged."""
+@pytest.mark.parametrize("role, terminal", [("evader", "zero"), ("pursuer", "zero"), ("pursuer", "keep")])
+def test_occlusion_shaping_is_potential_based(role, terminal):
+    """The discounted shaping terms telescope to gamma^K Phi(s_K) - Phi(s0), with Phi = 0 after a
+    termination ("zero": potential-based, the optimal policies are unchanged) or Phi of the
+    final state ("keep"); checked on random walks that end both ways."""
     gamma = 0.97
     kw = {"map": "pillars", "n_rays": 4, "max_cycles": 150}
 
@@ -58,23 +59,30 @@ def test_occlusion_shaping_is_potential_based(role):
 
     plain = view()
     shaped = OcclusionShaping(view(), weight=1.0 if role == "evader" else -1.0, gamma=gamma,
-                              distance_weight=0.0 if role == "evader" else 0.5)
-    shaped.reset(seed=5)
-    plain.reset(seed=5)
-    phi0 = shaped.potential()
-    assert phi0 != 0.0
+                              distance_weight=0.0 if role == "evader" else 0.5, terminal=terminal)
     rng = np.random.default_rng(0)
-    total = 0.0
-    for k in range(200):
-        a = rng.uniform(-1, 1, size=2).astype(np.float32)
-        _, r_s, term, trunc, _ = shaped.step(a)
-        _, r_p, term_p, trunc_p, _ = plain.step(a)
-        assert (term, trunc) == (term_p, trunc_p)
-        total += gamma ** k * (r_s - r_p)
-        if term or trunc:
-            break
-    phi_end = 0.0 if term else shaped.potential()
-    assert total == pytest.approx(gamma ** (k + 1) * phi_end - phi0, abs=1e-9)
+    endings = set()
+    for seed in range(5, 11):
+        shaped.reset(seed=seed)
+        plain.reset(seed=seed)
+        phi0 = shaped.potential()
+        assert phi0 != 0.0
+        total = 0.0
+        for k in range(200):
+            a = rng.uniform(-1, 1, size=2).astype(np.float32)
+            _, r_s, term, trunc, _ = shaped.step(a)
+            _, r_p, term_p, trunc_p, _ = plain.step(a)
+            assert (term, trunc) == (term_p, trunc_p)
+            total += gamma ** k * (r_s - r_p)
+            if term or trunc:
+                break
+        endings.add("terminated" if term else "truncated")
+        phi_end = 0.0 if term and terminal == "zero" else shaped.potential()
+        assert total == pytest.approx(gamma ** (k + 1) * phi_end - phi0, abs=1e-9)
+    if role == "pursuer":
+        assert "terminated" in endings, "the random walk should lose LOS to to-corner from some start"
+    with pytest.raises(ValueError, match="terminal"):
+        OcclusionShaping(view(), weight=1.0, gamma=gamma, terminal="refund")
 
 
 def test_finite_starts_have_finite_t_star():
@@ -121,3 +129,27 @@ def test_observation_scale_follows_the_layout():
     np.testing.assert_array_equal(scale[5:7], RELATIVE_SCALE)      # pursuer's relative position
     np.testing.assert_array_equal(scale[7:10], 1.0)                # its velocity and LOS flag
     np.testing.assert_array_equal(scale[10:], RELATIVE_SCALE)      # range scan and corners
+
+
+def test_direction_features_are_unit_vectors_toward_the_opponent():
+    import torch
+
+    from vistrack.baselines.adapters import observation_signature
+    from vistrack.baselines.features import ScaledObs, direction_indices, observation_scale
+
+    kw = {"map": "pillars", "n_rays": 4, "n_corners": 2}
+    sig = observation_signature(kw, "pursuer_0")
+    (i,) = direction_indices(sig["layout"])
+    view = PursuerEnv(evader="random", **kw)
+    obs, _ = view.reset(seed=3)
+    state = view.env.world_state()
+    rel = np.asarray(state.positions["evader_0"]) - np.asarray(state.positions["pursuer_0"])
+    extractor = ScaledObs(view.observation_space, observation_scale(sig["layout"]), directions=[i])
+    feats = extractor(torch.as_tensor(obs[None])).numpy()[0]
+    assert feats.shape == (sig["shape"][0] + 2,) == (extractor.features_dim,)
+    np.testing.assert_allclose(feats[-2:], rel / np.linalg.norm(rel), atol=1e-5)
+    np.testing.assert_allclose(feats[:-2], obs * np.array(observation_scale(sig["layout"])), rtol=1e-6)
+    zero = extractor(torch.zeros(1, sig["shape"][0])).numpy()[0]
+    assert np.all(np.isfinite(zero)) and np.all(zero[-2:] == 0)
+    with pytest.raises(ValueError, match="directions"):
+        ScaledObs(view.observation_space, observation_scale(sig["layout"]), directions=[sig["shape"][0] - 1])
