@@ -196,10 +196,11 @@ def markdown(report: Mapping[str, Any], figures: Mapping[str, str], models: Sequ
                      f"{_pct(ev.get('win_rate'))}% of {ev.get('episodes')} |")
     lines += ["", "Recipe (`vistrack train` defaults, see `vistrack.baselines.train`): PPO with a 64x64 MLP "
               "behind a fixed observation rescaling (relative positions in units of L/5), 8 envs, a decision "
-              "every 4 env steps (0.2 s) held in between, and potential-based shaping (an evader is paid for "
-              "bringing the sight line to an obstacle corner, a pursuer for keeping it clear and closing in); "
-              "potential-based shaping leaves the optimal policies of the env's zero-sum reward unchanged, and "
-              "every number below is measured with the env's own rules through `play()`.", "",
+              "every 4 env steps (0.2 s) held in between. Evaders get potential-based shaping for bringing the "
+              "sight line to an obstacle corner (it leaves the optimal policies of the env's zero-sum reward "
+              "unchanged); the pursuer is paid for closing in (3 per m, the potential kept after LOS breaks) "
+              "and also sees the unit vector toward the evader (see `vistrack.baselines.shipped`). Every number "
+              "below is measured with the env's own rules through `play()`.", "",
               "## 1. Stress test: the analytic corner pursuer against learned and scripted evaders", "",
               f"Corner map, wedge {cfg.wedge_deg:g} deg, v_e/v_p = {cfg.speed_ratio:g}, {cfg.stress_episodes} "
               "seeded starts with finite T* (the same starts for every evader; `vistrack stress` "
