@@ -8,7 +8,9 @@ pursuer (the cheapest useful policy) and the raw exact line-of-sight query betwe
 players (`vistrack.envs.visibility.line_of_sight`), which every env step performs. Three
 reference rows follow (not the goal's setting): the fields with exact local games
 (``exact=True``) and the corner pursuer on the corner map, where every decision is an exact
-scalar solve (its guarantee needs the exact trajectory).
+scalar solve (its guarantee needs the exact trajectory). Learned policies (with the ``rl``
+extra) decide from the env's observation of each state (the env reset to those positions);
+they are reset before every call so that each call is a model inference, not a held action.
 
     python scripts/bench_policies.py --states 200 --repeats 5
 """
@@ -34,7 +36,7 @@ def states(map_name: str, n: int, seed: int) -> list[WorldState]:
     x0, y0, x1, y1 = tmap.bounds
     out: list[WorldState] = []
     while len(out) < n:
-        p, e = rng.uniform((x0, y0), (x1, y1), size=(2, 2))
+        p, e = rng.uniform((x0 + 0.1, y0 + 0.1), (x1 - 0.1, y1 - 0.1), size=(2, 2))  # agent discs inside the walls
         pts = np.array([p, e])
         if inside_obstacle(pts, mc).any() or (edge_clearance(pts, mc) < 0.1).any() or not line_of_sight(p, e, tmap):
             continue
@@ -60,6 +62,23 @@ def _decide(pol):
     return lambda s: pol.act(None, s)
 
 
+def _infer(pol):
+    return lambda item: (pol.reset(), pol.act(*item))
+
+
+def observe(map_name: str, sts: list[WorldState], agent: str) -> list[np.ndarray]:
+    """The env's observation for `agent` in each state (the env reset to its positions)."""
+    from vistrack.envs.tracking import TrackingEnv
+
+    env = TrackingEnv(map=map_name)
+    out = []
+    for s in sts:
+        obs, _ = env.reset(seed=0, options={"pursuer": tuple(s.positions["pursuer_0"]),
+                                            "evader": tuple(s.positions["evader_0"])})
+        out.append(obs[agent])
+    return out
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--map", default="pillars")
@@ -75,15 +94,23 @@ def main() -> None:
     los = best_cpu_per_call(lambda s: line_of_sight(s.positions["pursuer_0"], s.positions["evader_0"], occ),
                             sts, args.repeats)
     rows = [("peer: line_of_sight query", "-", los)]
+    observations: dict[str, list] = {}
     for entry in entries():
-        if entry.kind == "learned":
-            continue
         agent = f"{entry.role}_0"
         pol = make(entry.name, agent)
         pol.reset(seed=0)
-        for s in sts:  # warm-up, untimed
-            pol.act(None, s)
-        rows.append((f"{entry.role} {entry.name}", entry.kind, best_cpu_per_call(_decide(pol), sts, args.repeats)))
+        if entry.kind == "learned":
+            from vistrack.baselines.adapters import use_one_torch_thread
+
+            use_one_torch_thread()
+            if agent not in observations:
+                observations[agent] = list(zip(observe(args.map, sts, agent), sts, strict=True))
+            items, decide = observations[agent], _infer(pol)
+        else:
+            items, decide = sts, _decide(pol)
+        for it in items:  # warm-up, untimed
+            decide(it)
+        rows.append((f"{entry.role} {entry.name}", entry.kind, best_cpu_per_call(decide, items, args.repeats)))
     # for reference, not the goal's setting: the exact local games, and the corner pursuer on
     # the corner map, where it calls the exact scalar solver every step (its guarantee needs it)
     for weighting in ("distance", "time"):
