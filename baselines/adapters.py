@@ -33,6 +33,7 @@ from typing import Any
 
 import numpy as np
 
+from vistrack.baselines.wrappers import gain_action
 from vistrack.envs.state import WorldState
 from vistrack.policies.registry import role_of
 
@@ -93,8 +94,8 @@ def observation_signature(env_kwargs: Mapping[str, Any], agent: str) -> dict[str
     """Shape, layout and env version of `agent`'s observation in a `TrackingEnv(**env_kwargs)`.
 
     The layout names the observation's fields and sizes, so that two layouts of equal size
-    still differ: the env's own ``observation_layout(agent)`` when it has one, else the table
-    of `vistrack.envs.tracking`'s doc page filled in from the env's config. The env's
+    still differ: the env's own ``observation_layout(agent)`` (built by its `Observer` from the
+    offsets it fills the observation with). The env's
     metadata name (``tracking_v0``) carries the version, bumped when observations change.
     """
     from vistrack.envs.tracking import TrackingEnv
@@ -102,37 +103,11 @@ def observation_signature(env_kwargs: Mapping[str, Any], agent: str) -> dict[str
     env = TrackingEnv(**live_env_kwargs(env_kwargs))
     try:
         space = env.observation_space(agent)
-        layout_fn = getattr(env, "observation_layout", None)
-        layout = _json_layout(layout_fn(agent)) if callable(layout_fn) else _documented_layout(env)
+        layout = [[name, int(size)] for name, size in env.observation_layout(agent)]
         name = str(env.metadata.get("name", type(env).__name__))
     finally:
         env.close()
     return {"shape": [int(n) for n in space.shape], "layout": layout, "env": name}
-
-
-def _documented_layout(env: Any) -> list[list[Any]] | None:
-    """The observation table of `vistrack.envs.tracking` (v0) as (field, size) pairs."""
-    cfg = getattr(env, "config", None)
-    if cfg is None:
-        return None
-    layout: list[list[Any]] = [["own_position", 2], ["own_velocity", 2], ["elapsed_fraction", 1]]
-    layout += [[f"other_{k}", 5] for k in range(int(cfg.n_pursuers))]  # A - 1 others, 5 values each
-    layout += [["range_scan", int(cfg.n_rays)], ["corners", 2 * int(cfg.n_corners)]]
-    return layout
-
-
-def _json_layout(layout: Any) -> Any:
-    """A layout (mapping field -> slice/size, or a sequence of pairs) as plain JSON."""
-    def size(v: Any) -> Any:
-        if isinstance(v, slice):
-            return [v.start, v.stop]
-        if isinstance(v, tuple | list):
-            return [size(x) for x in v]
-        return v if isinstance(v, str | type(None)) else int(v)
-
-    if isinstance(layout, Mapping):
-        return [[str(k), size(v)] for k, v in layout.items()]
-    return [[str(k), size(v)] for k, v in layout]
 
 
 def check_signature(model_path: str | Path, trained: Mapping[str, Any], current: Mapping[str, Any]) -> None:
@@ -213,8 +188,6 @@ class SB3Policy:
         action, self._state = self.model.predict(obs, state=self._state, episode_start=self._episode_start,
                                                  deterministic=self.deterministic)
         self._episode_start = np.zeros((1,), dtype=bool)
-        from vistrack.baselines.wrappers import gain_action
-
         self._held = gain_action(np.clip(np.asarray(action, dtype=np.float32).reshape(2), -1.0, 1.0),
                                  self.action_gain)
         self._count = 1

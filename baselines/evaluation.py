@@ -38,17 +38,17 @@ def wilson(successes: int, n: int, z: float = Z95) -> tuple[float, float]:
 
 
 def mean_ci(values: Sequence[float]) -> tuple[float, float, float]:
-    """(mean, low, high): Student-t 95% interval of the mean (degenerate for n < 2)."""
-    x = np.asarray(values, dtype=float)
-    if x.size == 0:
-        return (math.nan, math.nan, math.nan)
-    m = float(x.mean())
-    if x.size < 2:
-        return (m, m, m)
-    from scipy.stats import t
+    """(mean, low, high): the tournament's Student-t 95% interval of the mean
+    (`vistrack.baselines.tournament.leaderboard.t_interval`); nan for no values, degenerate
+    (low = high = mean) for one."""
+    from vistrack.baselines.tournament.leaderboard import t_interval
 
-    half = float(t.ppf(0.975, x.size - 1) * x.std(ddof=1) / math.sqrt(x.size))
-    return (m, m - half, m + half)
+    x = [float(v) for v in values]
+    if not x:
+        return (math.nan, math.nan, math.nan)
+    if len(x) < 2:
+        return (x[0], x[0], x[0])
+    return t_interval(x)
 
 
 @dataclass(frozen=True)

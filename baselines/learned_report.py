@@ -24,7 +24,7 @@ from typing import Any
 
 import numpy as np
 
-from vistrack.baselines.evaluation import mean_ci, wilson
+from vistrack.baselines.evaluation import eval_seeds, wilson
 
 
 @dataclass(frozen=True)
@@ -48,6 +48,13 @@ class ReportConfig:
     other_episodes: int = 200
 
 
+def is_learned(name: str, role: str) -> bool:
+    """A model path, or a registered policy of kind "learned"."""
+    from vistrack.policies.registry import entries
+
+    return name.endswith(".zip") or any(e.name == name and e.kind == "learned" for e in entries(role))
+
+
 # ------------------------------------------------------------------ part 1: stress
 
 
@@ -57,19 +64,13 @@ def stress_one(evader: str, cfg: ReportConfig, wedge_deg: float | None = None, s
 
     The corner and the episode count default to the report's main setting.
     """
-    from vistrack.baselines.adapters import use_one_torch_thread
-    from vistrack.baselines.stress import StressConfig, StressSummary, run_stress
+    from vistrack.baselines.stress import StressConfig, summarise
 
-    if evader.startswith("ppo-") or evader.endswith(".zip"):
-        use_one_torch_thread()
     sc = StressConfig(wedge_deg=cfg.wedge_deg if wedge_deg is None else wedge_deg,
                       speed_ratio=cfg.speed_ratio if speed_ratio is None else speed_ratio, evader=evader,
                       episodes=cfg.stress_episodes if episodes is None else episodes, seed=cfg.seed)
-    summary = StressSummary(sc)
-    ratios = []
-    for ep in run_stress(sc):
-        summary.add(ep)
-        ratios.append(ep.ratio)
+    summary = summarise(sc)
+    ratios = summary.ratios
     return {"evader": evader, "wedge_deg": sc.wedge_deg, "speed_ratio": sc.speed_ratio,
             "summary": summary.to_dict(), "ratios": ratios}
 
@@ -90,17 +91,14 @@ def ratio_stats(ratios: Sequence[float]) -> dict[str, Any]:
 def cell(pursuer: str, evader: str, env_kwargs: Mapping[str, Any], seeds: Sequence[int],
          starts: Mapping[int, Any]) -> dict[str, Any]:
     """One pursuer x evader line-up over the shared starts."""
-    from vistrack.baselines.adapters import use_one_torch_thread
+    from vistrack.baselines.evaluation import score_results
     from vistrack.policies.play import play
 
-    if any(n.startswith("ppo-") or n.endswith(".zip") for n in (pursuer, evader)):
-        use_one_torch_thread()
     results = list(play({"pursuer_0": pursuer, "evader_0": evader}, seeds, env_kwargs=env_kwargs, starts=starts))
-    escapes = sum(r.winner == "evader" for r in results)
-    m, lo, hi = mean_ci([r.tracking_time for r in results])
-    return {"pursuer": pursuer, "evader": evader, "episodes": len(results), "escapes": escapes,
-            "escape_rate": escapes / len(results), "escape_ci": wilson(escapes, len(results)),
-            "tracking_time": m, "tracking_time_ci": (lo, hi)}
+    s = score_results(pursuer, (r.winner for r in results), (r.tracking_time for r in results), role="evader")
+    return {"pursuer": pursuer, "evader": evader, "episodes": s.episodes, "escapes": s.wins,
+            "escape_rate": s.win_rate, "escape_ci": s.win_rate_ci, "tracking_time": s.tracking_time,
+            "tracking_time_ci": s.tracking_time_ci}
 
 
 def run_report(cfg: ReportConfig) -> dict[str, Any]:
@@ -108,7 +106,7 @@ def run_report(cfg: ReportConfig) -> dict[str, Any]:
     from vistrack.policies.play import sample_starts
 
     env_kwargs = {"map": cfg.map}
-    seeds = list(range(cfg.seed + 3_000_000, cfg.seed + 3_000_000 + cfg.episodes))
+    seeds = eval_seeds(cfg.episodes, base=cfg.seed + 3_000_000)
     starts = sample_starts(env_kwargs, seeds)
     with ProcessPoolExecutor(cfg.workers) as pool:
         stress_jobs = [pool.submit(stress_one, e, cfg) for e in cfg.stress_evaders]
@@ -220,7 +218,7 @@ def markdown(report: Mapping[str, Any], figures: Mapping[str, str], models: Sequ
                  else ": each is a bug in the solver, the pursuer or the env (see the violation seeds in the "
                       "stress output)."), "", f"![escape time / T*]({figures['ratio']})", ""]
     by = {r["evader"]: ratio_stats(r["ratios"]) for r in report["stress"]}
-    learned = [e for e in by if e.startswith("ppo-")]
+    learned = [e for e in by if is_learned(e, "evader")]
     if "tangent" in by:
         t = by["tangent"]
         for e in learned:
@@ -263,8 +261,8 @@ def markdown(report: Mapping[str, Any], figures: Mapping[str, str], models: Sequ
 def cross_play_sentences(cells: Mapping[tuple[str, str], Mapping[str, Any]], cfg: ReportConfig) -> list[str]:
     """Findings read off the matrix: each learned evader's best and worst pursuer, the best scripted."""
     out = []
-    scripted = [e for e in cfg.evaders if not e.startswith("ppo-")]
-    for e in (e for e in cfg.evaders if e.startswith("ppo-")):
+    scripted = [e for e in cfg.evaders if not is_learned(e, "evader")]
+    for e in (e for e in cfg.evaders if is_learned(e, "evader")):
         rates = {p: cells[(p, e)]["escape_rate"] for p in cfg.pursuers}
         hi, lo = max(rates, key=rates.get), min(rates, key=rates.get)
         best_s = max(scripted, key=lambda s: cells[(hi, s)]["escape_rate"]) if scripted else None
@@ -273,7 +271,7 @@ def cross_play_sentences(cells: Mapping[tuple[str, str], Mapping[str, Any]], cfg
         if best_s is not None:
             text += f"; the best scripted evader against `{hi}` is `{best_s}` ({_pct(cells[(hi, best_s)]['escape_rate'])}%)"
         out.append(text + ".")
-    for p in (p for p in cfg.pursuers if p.startswith("ppo-")):
+    for p in (p for p in cfg.pursuers if is_learned(p, "pursuer")):
         worst = max(cfg.evaders, key=lambda e: cells[(p, e)]["escape_rate"])
         out.append(f"- `{p}`'s worst case is `{worst}` ({_pct(cells[(p, worst)]['escape_rate'])}% escapes).")
     worst_case = {p: max(cells[(p, e)]["escape_rate"] for e in cfg.evaders) for p in cfg.pursuers}

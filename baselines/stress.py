@@ -50,7 +50,7 @@ import numpy as np
 from vistrack.envs.tracking import TrackingEnv
 from vistrack.policies.corner import CornerSolution, solve
 from vistrack.policies.corner_pursuer import exact_corner, plan_realisable
-from vistrack.policies.play import play
+from vistrack.policies.play import play, redraw_seed
 from vistrack.policies.registry import make
 
 STARTS = ("finite", "env")
@@ -167,8 +167,7 @@ def draw_start(env: TrackingEnv, seed: int, cfg: StressConfig
     theta = math.radians(cfg.wedge_deg)
     unrealisable = failed = 0
     for k in range(MAX_REDRAWS):
-        sub = seed if k == 0 else int(np.random.SeedSequence((seed, k)).generate_state(1)[0])
-        env.reset(seed=sub)
+        env.reset(seed=redraw_seed(seed, k))
         state = env.world_state()
         start = {a: (float(q[0]), float(q[1])) for a, q in state.positions.items()}
         try:
@@ -186,6 +185,14 @@ def draw_start(env: TrackingEnv, seed: int, cfg: StressConfig
         return start, sol, unrealisable if cfg.realisable_only else int(not ok), failed
     raise ValueError(f"no start with finite T* in {MAX_REDRAWS} draws (seed {seed}): the pursuer wins "
                      f"everywhere at wedge {cfg.wedge_deg} deg, speed ratio {cfg.speed_ratio}; use starts='env'")
+
+
+def summarise(cfg: StressConfig) -> StressSummary:
+    """Play the whole stress run of `cfg` (no progress display) and return its totals."""
+    summary = StressSummary(cfg)
+    for ep in run_stress(cfg):
+        summary.add(ep)
+    return summary
 
 
 @dataclass
@@ -216,6 +223,11 @@ class StressSummary:
             self._ratios.append(ep.ratio)
             self._ratio_seeds.append(ep.seed)
 
+    @property
+    def ratios(self) -> list[float]:
+        """Escape time / T* of every finite-T* start, in play order (inf: no escape)."""
+        return list(self._ratios)
+
     def to_dict(self) -> dict[str, Any]:
         r = np.array(self._ratios)
         worst = int(np.argmin(r)) if len(r) else None
@@ -236,5 +248,5 @@ class StressSummary:
             "finite_t_star": len(r),
             "violation_seeds": self.violation_seeds[:50],
             "worst_seed": None if worst is None else self._ratio_seeds[worst],
-            **{k: v for k, v in asdict(self.cfg).items()},
+            **asdict(self.cfg),
         }

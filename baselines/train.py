@@ -53,11 +53,11 @@ from vistrack.baselines.adapters import (
     write_sidecar,
 )
 from vistrack.baselines.evaluation import eval_seeds, evaluate
+from vistrack.baselines.wrappers import SHAPING_TERMINALS
 from vistrack.policies.registry import ROLES
 
 RUN_FILE = "run.json"
 STARTS = ("env", "finite")
-SHAPING_TERMINAL = ("zero", "keep")
 VECS = ("auto", "sharded", "subproc", "dummy")
 
 
@@ -169,8 +169,8 @@ class TrainConfig:
             object.__setattr__(self, "obs_directions", self.role == "pursuer")
         if self.shaping_terminal is None:
             object.__setattr__(self, "shaping_terminal", "keep" if self.role == "pursuer" else "zero")
-        if self.shaping_terminal not in SHAPING_TERMINAL:
-            raise ValueError(f"shaping_terminal must be one of {SHAPING_TERMINAL}, got {self.shaping_terminal!r}")
+        if self.shaping_terminal not in SHAPING_TERMINALS:
+            raise ValueError(f"shaping_terminal must be one of {SHAPING_TERMINALS}, got {self.shaping_terminal!r}")
         if "map" in self.env:
             raise ValueError("env: give the map as TrainConfig.map, not env['map']")
 
@@ -289,10 +289,10 @@ def make_vec_env(config: TrainConfig) -> Any:
 
     from vistrack.baselines.vec import ShardedVecEnv
 
-    fns = [EnvFactory(config.role, config.against, env_kwargs(config), config.action_repeat, config.starts,
-                      config.horizon, config.shaping, float(hyperparameters(config)["gamma"]), config.action_gain,
-                      config.shaping_distance, config.shaping_terminal)
-           for _ in range(config.n_envs)]
+    factory = EnvFactory(config.role, config.against, env_kwargs(config), config.action_repeat, config.starts,
+                         config.horizon, config.shaping, float(hyperparameters(config)["gamma"]),
+                         config.action_gain, config.shaping_distance, config.shaping_terminal)
+    fns = [factory] * config.n_envs  # frozen and stateless: one factory builds every env
     vec = resolve_vec(config.vec, config.n_envs)
     if vec == "sharded":
         return ShardedVecEnv(fns, workers=min(2, config.n_envs))
@@ -368,7 +368,7 @@ def train(config: TrainConfig, out: str | Path, *, resume: bool = False, progres
     for name in config.against:  # fail before any worker starts on a bad opponent name
         make(name, "pursuer_0" if config.role == "evader" else "evader_0")
     seeds = eval_seeds(config.eval_episodes)
-    starts = eval_starts(config, live, seeds)
+    starts = eval_starts(config, live, seeds) if config.eval_every else {}  # periodic evaluation only
     out.mkdir(parents=True, exist_ok=True)
     (out / RUN_FILE).write_text(json.dumps({"config": config.to_dict()}, indent=2) + "\n")
     ckpt_dir = out / "checkpoints"

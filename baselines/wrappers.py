@@ -27,6 +27,8 @@ import gymnasium as gym
 import numpy as np
 
 MAX_REDRAWS = 10_000
+SHAPING_TERMINALS = ("zero", "keep")
+"""`OcclusionShaping`'s choices for the potential after a terminating step."""
 
 
 class ActionRepeat(gym.Wrapper):
@@ -69,8 +71,8 @@ class OcclusionShaping(gym.Wrapper):
     def __init__(self, env: gym.Env, weight: float, gamma: float, distance_weight: float = 0.0,
                  terminal: str = "zero") -> None:
         super().__init__(env)
-        if terminal not in ("zero", "keep"):
-            raise ValueError(f"terminal must be 'zero' or 'keep', got {terminal!r}")
+        if terminal not in SHAPING_TERMINALS:
+            raise ValueError(f"terminal must be one of {SHAPING_TERMINALS}, got {terminal!r}")
         self.weight, self.gamma, self.distance_weight = float(weight), float(gamma), float(distance_weight)
         self.terminal = terminal
         from vistrack.envs.maps import convex_vertex_mask
@@ -170,24 +172,14 @@ class FiniteStarts(gym.Wrapper):
 
 
 def finite_starts(env_kwargs: dict[str, Any], seeds: list[int]) -> dict[int, dict[str, tuple[float, float]]]:
-    """Seed -> corner-map start positions with finite T*, as `FiniteStarts` draws them for evaluation."""
-    from vistrack.envs.tracking import TrackingEnv
+    """Seed -> corner-map start positions with finite T* (`vistrack.policies.play.finite_starts`)."""
+    from vistrack.envs.config import EnvConfig
     from vistrack.policies.corner import solve
+    from vistrack.policies.play import finite_starts as draw
 
-    env = TrackingEnv(**env_kwargs)
-    cfg = env.config
-    out: dict[int, dict[str, tuple[float, float]]] = {}
-    try:
-        for seed in seeds:
-            for k in range(MAX_REDRAWS):
-                env.reset(seed=seed if k == 0 else int(np.random.SeedSequence((seed, k)).generate_state(1)[0]))
-                pos = env.world_state().positions
-                if math.isfinite(solve(pos["pursuer_0"], pos["evader_0"], wedge_angle=cfg.wedge_angle,
-                                       v_p=cfg.v_p, v_e=cfg.v_e).time):
-                    out[int(seed)] = {a: (float(q[0]), float(q[1])) for a, q in pos.items()}
-                    break
-            else:
-                raise ValueError(f"no corner start with finite T* in {MAX_REDRAWS} draws (seed {seed})")
-    finally:
-        env.close()
-    return out
+    cfg = EnvConfig(**env_kwargs)
+
+    def t_star(pos: dict[str, tuple[float, float]]) -> float:
+        return solve(pos["pursuer_0"], pos["evader_0"], wedge_angle=cfg.wedge_angle, v_p=cfg.v_p, v_e=cfg.v_e).time
+
+    return draw(env_kwargs, seeds, t_star, max_draws=MAX_REDRAWS)[0]

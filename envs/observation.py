@@ -70,6 +70,12 @@ class Observer:
     def observation_space(self) -> spaces.Box:
         return spaces.Box(self.low, self.high, dtype=np.float32)
 
+    def layout(self) -> list[tuple[str, int]]:
+        """The observation's fields in order, as (name, size) pairs (the same for every agent)."""
+        return ([("own_position", 2), ("own_velocity", 2), ("elapsed_fraction", 1)]
+                + [(f"other_{k}", 5) for k in range(self.a_count - 1)]
+                + [("range_scan", self.o_corners - self.o_rays), ("corners", len(self.low) - self.o_corners)])
+
     def state_space(self) -> spaces.Box:
         return spaces.Box(self.state_low, self.state_high, dtype=np.float32)
 

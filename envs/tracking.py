@@ -154,6 +154,12 @@ class TrackingEnv(ParallelEnv):
     def action_space(self, agent: str) -> spaces.Box:
         return self.action_spaces[agent]
 
+    def observation_layout(self, agent: str) -> list[tuple[str, int]]:
+        """`agent`'s observation fields in order, as (name, size) pairs (the table above)."""
+        if agent not in self.observation_spaces:
+            raise ValueError(f"unknown agent {agent!r}; agents: {self.possible_agents}")
+        return self._observer.layout()
+
     @property
     def max_cycles(self) -> int:
         return self.config.max_cycles
@@ -166,7 +172,7 @@ class TrackingEnv(ParallelEnv):
               ) -> tuple[dict[str, np.ndarray], dict[str, dict[str, Any]]]:
         if seed is not None:
             self.np_random, self._np_random_seed = seeding.np_random(seed)
-        self._world.clear()  # the pymunk space holds only static shapes: reused, see World
+        # the pymunk space holds only static shapes: reused, see World; _place sets positions and velocities
         self._place(self._parse_options(options))
         self.agents = list(self.possible_agents)
         self._step = 0

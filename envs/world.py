@@ -88,11 +88,6 @@ class World:
         self.__dict__.update(state)
         self._build()
 
-    def clear(self) -> None:
-        """Forget the agents' state (positions and velocities to zero) for a new episode."""
-        self.positions[:] = 0.0
-        self.velocities[:] = 0.0
-
     # ------------------------------------------------------------ queries
 
     def clearance(self, point: np.ndarray) -> float:

@@ -125,16 +125,18 @@ class TableStack:
         self.ratio = float(ratio)
         self.values = np.zeros((len(wedges) * N_E * N_P * N_R, 3))  # pages untouched until built
         self._built = np.zeros(len(wedges), dtype=bool)
+        self._complete = False
 
     def query(self, group: np.ndarray, pursuers: np.ndarray, evaders: np.ndarray, *,
               v_e: float) -> tuple[np.ndarray, np.ndarray]:
         """Like `CornerTable.query`, row k in the frame of table `group[k]`."""
         g = np.asarray(group, dtype=np.int64)
-        missing = np.unique(g[~self._built[g]])
         nodes = N_E * N_P * N_R
-        for k in missing:
-            self.values[k * nodes:(k + 1) * nodes] = table(float(self.wedges[k]), self.ratio).values
-            self._built[k] = True
+        if not self._complete:  # build the pages this query needs (once every page is, skip the check)
+            for k in np.unique(g[~self._built[g]]):
+                self.values[k * nodes:(k + 1) * nodes] = table(float(self.wedges[k]), self.ratio).values
+                self._built[k] = True
+            self._complete = bool(self._built.all())
         return _query(self.values, g * nodes, self.wedges[g],
                       np.asarray(pursuers, dtype=np.float64).reshape(-1, 2),
                       np.asarray(evaders, dtype=np.float64).reshape(-1, 2), v_e)

@@ -47,6 +47,7 @@ class MapCorners:
         polygon: (M,) index of the obstacle each corner belongs to.
         edges: (K, 2, 2) every obstacle edge (start, end).
         polygons: the obstacles, counter-clockwise.
+        edge_starts: (P,) index in `edges` of each polygon's first edge.
     """
 
     corners: tuple[Corner, ...]
@@ -60,6 +61,7 @@ class MapCorners:
     polygon: np.ndarray
     edges: np.ndarray
     polygons: tuple[np.ndarray, ...]
+    edge_starts: np.ndarray
 
     @classmethod
     def of(cls, tracking_map: TrackingMap) -> MapCorners:
@@ -108,6 +110,7 @@ class MapCorners:
             polygon=np.array(owner, dtype=np.int64),
             edges=np.concatenate(edges) if edges else np.zeros((0, 2, 2)),
             polygons=polys,
+            edge_starts=np.cumsum([0] + [len(p) for p in polys[:-1]]).astype(np.int64),
         )
 
     def to_local(self, points: np.ndarray, index: np.ndarray) -> np.ndarray:
@@ -200,5 +203,4 @@ def inside_obstacle(points: np.ndarray, mc: MapCorners) -> np.ndarray:
     with np.errstate(divide="ignore", invalid="ignore"):
         xs = a[:, 0] + (y - a[:, 1]) * (b[:, 0] - a[:, 0]) / (b[:, 1] - a[:, 1])
     hits = (straddle & (x < xs)).astype(np.int64)  # (N, K), edges grouped by polygon
-    starts = np.cumsum([0] + [len(p) for p in mc.polygons[:-1]])
-    return (np.add.reduceat(hits, starts, axis=1) % 2 == 1).any(axis=1)
+    return (np.add.reduceat(hits, mc.edge_starts, axis=1) % 2 == 1).any(axis=1)

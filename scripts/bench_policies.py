@@ -1,6 +1,6 @@
 """Decision time of every registered policy on the 19-vertex `pillars` map (goal: <= 1 ms).
 
-States are random mutually visible pursuer/evader pairs in free space, drawn before timing.
+States are the env's own seeded random starts (mutually visible, in free space), drawn before timing.
 Each policy decides on every state once untimed (warm-up: the pursuit fields' game tables
 are built on first use), then `--repeats` passes are timed with CPU time (this machine is
 shared); the best pass counts. Printed beside two peers measured in the same run: the greedy
@@ -9,8 +9,7 @@ players (`vistrack.envs.visibility.line_of_sight`), which every env step perform
 reference rows follow (not the goal's setting): the fields with exact local games
 (``exact=True``) and the corner pursuer on the corner map, where every decision is an exact
 scalar solve (its guarantee needs the exact trajectory). Learned policies (with the ``rl``
-extra) decide from the env's observation of each state (the env reset to those positions);
-they are reset before every call so that each call is a model inference, not a held action.
+extra) decide from the env's observation of each state; they are reset before every call so that each call is a model inference, not a held action.
 
     python scripts/bench_policies.py --states 200 --repeats 5
 """
@@ -22,28 +21,22 @@ import time
 
 import numpy as np
 
-from vistrack.envs.maps import load_map
 from vistrack.envs.state import WorldState
 from vistrack.envs.visibility import line_of_sight
-from vistrack.policies.geometry import MapCorners, edge_clearance, inside_obstacle
+from vistrack.policies.geometry import MapCorners
 from vistrack.policies.registry import entries, make
 
 
-def states(map_name: str, n: int, seed: int) -> list[WorldState]:
-    tmap = load_map(map_name)
-    mc = MapCorners.of(tmap)
-    rng = np.random.default_rng(seed)
-    x0, y0, x1, y1 = tmap.bounds
-    out: list[WorldState] = []
-    while len(out) < n:
-        p, e = rng.uniform((x0 + 0.1, y0 + 0.1), (x1 - 0.1, y1 - 0.1), size=(2, 2))  # agent discs inside the walls
-        pts = np.array([p, e])
-        if inside_obstacle(pts, mc).any() or (edge_clearance(pts, mc) < 0.1).any() or not line_of_sight(p, e, tmap):
-            continue
-        out.append(WorldState(map=tmap, time=0.0, dt=0.05, positions={"pursuer_0": p, "evader_0": e},
-                              velocities={"pursuer_0": np.zeros(2), "evader_0": np.zeros(2)},
-                              max_speeds={"pursuer_0": 1.0, "evader_0": 0.8}, radius=0.1,
-                              visible={"pursuer_0": True}))
+def states(map_name: str, n: int, seed: int) -> list[tuple[WorldState, dict[str, np.ndarray]]]:
+    """The env's own random valid starts (seeds seed, seed + 1, ...): (world state, observations)."""
+    from vistrack.envs.tracking import TrackingEnv
+
+    env = TrackingEnv(map=map_name)
+    out = []
+    for k in range(n):
+        obs, _ = env.reset(seed=seed + k)
+        out.append((env.world_state(), obs))
+    env.close()
     return out
 
 
@@ -66,19 +59,6 @@ def _infer(pol):
     return lambda item: (pol.reset(), pol.act(*item))
 
 
-def observe(map_name: str, sts: list[WorldState], agent: str) -> list[np.ndarray]:
-    """The env's observation for `agent` in each state (the env reset to its positions)."""
-    from vistrack.envs.tracking import TrackingEnv
-
-    env = TrackingEnv(map=map_name)
-    out = []
-    for s in sts:
-        obs, _ = env.reset(seed=0, options={"pursuer": tuple(s.positions["pursuer_0"]),
-                                            "evader": tuple(s.positions["evader_0"])})
-        out.append(obs[agent])
-    return out
-
-
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--map", default="pillars")
@@ -86,7 +66,8 @@ def main() -> None:
     ap.add_argument("--repeats", type=int, default=5)
     ap.add_argument("--seed", type=int, default=0)
     args = ap.parse_args()
-    sts = states(args.map, args.states, args.seed)
+    pairs = states(args.map, args.states, args.seed)
+    sts = [st for st, _ in pairs]
     n_vertices = sum(len(p) for p in sts[0].map.obstacles)
     print(f"map {args.map!r}: {n_vertices} vertices, {len(MapCorners.of(sts[0].map).vertices)} convex; "
           f"{len(sts)} states, best of {args.repeats} passes, CPU time per decision")
@@ -94,18 +75,12 @@ def main() -> None:
     los = best_cpu_per_call(lambda s: line_of_sight(s.positions["pursuer_0"], s.positions["evader_0"], occ),
                             sts, args.repeats)
     rows = [("peer: line_of_sight query", "-", los)]
-    observations: dict[str, list] = {}
     for entry in entries():
         agent = f"{entry.role}_0"
         pol = make(entry.name, agent)
         pol.reset(seed=0)
         if entry.kind == "learned":
-            from vistrack.baselines.adapters import use_one_torch_thread
-
-            use_one_torch_thread()
-            if agent not in observations:
-                observations[agent] = list(zip(observe(args.map, sts, agent), sts, strict=True))
-            items, decide = observations[agent], _infer(pol)
+            items, decide = [(obs[agent], st) for st, obs in pairs], _infer(pol)
         else:
             items, decide = sts, _decide(pol)
         for it in items:  # warm-up, untimed
@@ -117,7 +92,7 @@ def main() -> None:
         pol = make(f"field-{weighting}", "pursuer_0", exact=True)
         few = sts[: max(10, len(sts) // 10)]
         rows.append((f"pursuer field-{weighting} exact=True", "analytic", best_cpu_per_call(_decide(pol), few, 1)))
-    corner_states = states("corner", max(10, len(sts) // 10), args.seed)
+    corner_states = [st for st, _ in states("corner", max(10, len(sts) // 10), args.seed)]
     pol = make("corner", "pursuer_0")
     rows.append(("pursuer corner, corner map", "analytic",
                  best_cpu_per_call(lambda s: (pol.reset(), pol.act(None, s)), corner_states, 1)))

@@ -17,7 +17,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "pool sampled per episode")
     parser.add_argument("--map", default="corner", help="built-in map name or JSON map file (default corner)")
     parser.add_argument("--algo", default="ppo", choices=("ppo", "sac"))
-    parser.add_argument("--steps", type=int, default=100_000, help="total environment steps")
+    parser.add_argument("--steps", type=int, default=100_000, help="learner steps (decisions; env steps = steps x --action-repeat)")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--out", required=True, help="run folder (model, sidecar, checkpoints, TensorBoard)")
     parser.add_argument("--resume", action="store_true",

@@ -351,6 +351,10 @@ def _maps(raw: dict[str, Any], base: Path) -> list[MapSpec]:
     return specs
 
 
+_DEFAULTS = {f.name: f.default for f in dataclasses.fields(TournamentConfig)}
+"""The game fields' defaults, where `from_dict` reads them (one source: the dataclass)."""
+
+
 def from_dict(raw: dict[str, Any], *, base: Path | None = None, source: str = "<dict>") -> TournamentConfig:
     """Validate a parsed config (relative paths resolve against `base`, default the cwd).
 
@@ -395,9 +399,11 @@ def from_dict(raw: dict[str, Any], *, base: Path | None = None, source: str = "<
                        for role in ("pursuer", "evader") for s in lineup[role])
     cfg = TournamentConfig(
         pursuers=tuple(lineup["pursuer"]), evaders=tuple(lineup["evader"]), maps=tuple(maps),
-        seeds=_seeds(raw), v_p=_number(raw, "v_p", 1.0), v_e=_number(raw, "v_e", 0.8),
-        dt=_number(raw, "dt", 0.05), max_cycles=_integer(raw, "max_cycles", 600, minimum=1),
-        workers=_integer(raw, "workers", 0, minimum=0), gifs=_integer(raw, "gifs", 2, minimum=0),
+        seeds=_seeds(raw), v_p=_number(raw, "v_p", _DEFAULTS["v_p"]), v_e=_number(raw, "v_e", _DEFAULTS["v_e"]),
+        dt=_number(raw, "dt", _DEFAULTS["dt"]),
+        max_cycles=_integer(raw, "max_cycles", _DEFAULTS["max_cycles"], minimum=1),
+        workers=_integer(raw, "workers", _DEFAULTS["workers"], minimum=0),
+        gifs=_integer(raw, "gifs", _DEFAULTS["gifs"], minimum=0),
         source=source, code=code_digest(learned_used))
     if not any(cfg.matchups(m) for m in cfg.maps):
         raise ValueError("config: no matchup is played on any map (check the policies' 'maps' restrictions)")

@@ -115,47 +115,9 @@ def map_env_kwargs(cfg: TournamentConfig, spec: MapSpec) -> dict[str, Any]:
     return {**cfg.env_kwargs(), "map": map_api.build(spec.source, spec.params)}
 
 
-MAX_REDRAWS = 1000
-"""Draws per seed for starts="finite" before giving up (about 1 in 20 is finite at v_e/v_p = 0.8)."""
-
-
-def redraw_seed(seed: int, k: int) -> int:
-    """The k-th redraw of a seed (k = 0: the seed itself), a deterministic, well-mixed integer."""
-    import numpy as np
-
-    return seed if k == 0 else int(np.random.SeedSequence((seed, k)).generate_state(1)[0])
-
-
-def finite_starts(env_kwargs: dict[str, Any], seeds: Iterable[int], t_star: Callable[[Any], float]
-                  ) -> Starts:
-    """Per seed, the first env start (over `redraw_seed(seed, 0, 1, ...)`) with a finite T*.
-
-    Raises:
-        ValueError: when none of `MAX_REDRAWS` draws of a seed has a finite T*.
-    """
-    from vistrack.envs.tracking import TrackingEnv
-
-    env = TrackingEnv(**env_kwargs)
-    out: Starts = {}
-    try:
-        for seed in seeds:
-            for k in range(MAX_REDRAWS):
-                env.reset(seed=redraw_seed(seed, k))
-                pos = {a: (float(p[0]), float(p[1])) for a, p in env.world_state().positions.items()}
-                if math.isfinite(t_star(pos)):
-                    out[int(seed)] = pos
-                    break
-            else:
-                raise ValueError(f"no start with finite T* in {MAX_REDRAWS} draws of seed {seed} "
-                                 "(the pursuer wins from almost everywhere at these speeds)")
-    finally:
-        env.close()
-    return out
-
-
 def prepare_map(cfg: TournamentConfig, spec: MapSpec) -> MapRun:
     """Build a map, draw the shared start positions of every seed and solve T* on corner maps."""
-    from vistrack.policies.play import sample_starts
+    from vistrack.policies.play import finite_starts, sample_starts
 
     env_kwargs = map_env_kwargs(cfg, spec)
     wedge = map_api.corner_wedge(env_kwargs["map"])
@@ -167,10 +129,11 @@ def prepare_map(cfg: TournamentConfig, spec: MapSpec) -> MapRun:
         return float(solve(st[PURSUER], st[EVADER], wedge_angle=wedge, v_p=cfg.v_p, v_e=cfg.v_e).time)
 
     if spec.starts == "finite":
-        starts = finite_starts(env_kwargs, cfg.seeds, t_star)
+        starts, times = finite_starts(env_kwargs, cfg.seeds, t_star)
     else:
         starts = sample_starts(env_kwargs, cfg.seeds)
-    return MapRun(spec, env_kwargs, starts, {s: t_star(st) for s, st in starts.items()})
+        times = {s: t_star(st) for s, st in starts.items()}
+    return MapRun(spec, env_kwargs, starts, times)
 
 
 def add_t_star(row: dict[str, Any], run: MapRun, horizon: float) -> dict[str, Any]:

@@ -7,7 +7,7 @@ import pytest
 
 pytest.importorskip("stable_baselines3")
 
-from vistrack.baselines.stress import StressConfig, StressSummary, run_stress  # noqa: E402
+from vistrack.baselines.stress import StressConfig, summarise  # noqa: E402
 from vistrack.policies.play import play  # noqa: E402
 from vistrack.policies.registry import entries  # noqa: E402
 
@@ -17,11 +17,7 @@ LEARNED_EVADERS = [e.name for e in entries("evader") if e.kind == "learned" and 
 def stress(**kw) -> dict:
     # the models' own control period (dt 0.05, the env default): a learned policy is only
     # meaningful at the dt it was trained at
-    cfg = StressConfig(**{"horizon_factor": 1.2, **kw})
-    s = StressSummary(cfg)
-    for ep in run_stress(cfg):
-        s.add(ep)
-    return s.to_dict()
+    return summarise(StressConfig(**{"horizon_factor": 1.2, **kw})).to_dict()
 
 
 def test_every_shipped_evader_is_stressed():

@@ -11,7 +11,7 @@ import json
 import pytest
 
 from vistrack.baselines.cli import main
-from vistrack.baselines.stress import StressConfig, StressSummary, run_stress
+from vistrack.baselines.stress import StressConfig, run_stress, summarise
 from vistrack.policies.registry import entries
 
 EVADERS = [e.name for e in entries("evader") if e.kind != "learned"]
@@ -21,11 +21,7 @@ SWEEP = [(90.0, 0.8, "finite", 150), (45.0, 0.5, "finite", 125), (135.0, 1.2, "f
 
 
 def summary(**kw) -> dict:
-    cfg = StressConfig(**{"dt": 0.25, "horizon_factor": 1.2, **kw})
-    s = StressSummary(cfg)
-    for ep in run_stress(cfg):
-        s.add(ep)
-    return s.to_dict()
+    return summarise(StressConfig(**{"dt": 0.25, "horizon_factor": 1.2, **kw})).to_dict()
 
 
 @pytest.mark.slow

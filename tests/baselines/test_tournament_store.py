@@ -138,7 +138,7 @@ def test_csv_round_trip(tmp_path):
 
 def test_ranking_ties_fall_back_to_the_mean_over_opponents():
     rows = []
-    for seed in range(2):  # both pursuers hold the horizon against e1; "a" is better against e2
+    for seed in range(2):  # every matchup starts at the horizon (30 s): all tied
         rows += [fake_row("b", "e1", "m", seed, 30.0, "pursuer"), fake_row("a", "e1", "m", seed, 30.0, "pursuer"),
                  fake_row("b", "e2", "m", seed, 30.0, "pursuer"), fake_row("a", "e2", "m", seed, 30.0, "pursuer"),
                  fake_row("b", "e3", "m", seed, 30.0, "pursuer"), fake_row("a", "e3", "m", seed, 30.0, "pursuer")]
@@ -146,7 +146,6 @@ def test_ranking_ties_fall_back_to_the_mean_over_opponents():
     st = leaderboard.matchup_stats(rows)
     assert [s.pursuer for s in leaderboard.rank_pursuers(st, "m")] == ["b", "a"]
     rows[-1]["tracking_time"] = 30.0
-    rows[0]["tracking_time"] = rows[1]["tracking_time"] = 30.0
     st = leaderboard.matchup_stats(rows)
     assert [s.pursuer for s in leaderboard.rank_pursuers(st, "m")] == ["a", "b"]  # all tied: by name
     assert [s.evader for s in leaderboard.rank_evaders(st, "m")] == ["e1", "e2", "e3"]

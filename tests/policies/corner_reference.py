@@ -70,7 +70,6 @@ __all__ = [
     "reference_bounds",
     "reference_path",
     "reference_time",
-    "reference_upper_bound",
     "region",
 ]
 
@@ -401,31 +400,7 @@ def reference_path(
     return t, world
 
 
-def reference_time(
-    p0: np.ndarray,
-    e0: np.ndarray,
-    *,
-    wedge_angle: float,
-    v_p: float = 1.0,
-    v_e: float,
-    resolution: int = 1024,
-) -> float:
-    """The reference estimate of T* (``inf`` for a pursuer win); see :func:`reference_bounds`."""
-    return reference_bounds(
-        p0, e0, wedge_angle=wedge_angle, v_p=v_p, v_e=v_e, resolution=resolution, margin=0.0
-    ).time
-
-
-def reference_upper_bound(
-    p0: np.ndarray,
-    e0: np.ndarray,
-    *,
-    wedge_angle: float,
-    v_p: float = 1.0,
-    v_e: float,
-    resolution: int = 1024,
-) -> float:
-    """A value no pursuer path exceeds (``inf`` if the outer set reaches S*); see :func:`reference_bounds`."""
-    return reference_bounds(
-        p0, e0, wedge_angle=wedge_angle, v_p=v_p, v_e=v_e, resolution=resolution, margin=0.0
-    ).upper
+def reference_time(p0: np.ndarray, e0: np.ndarray, **kwargs) -> float:
+    """The reference estimate of T* (``inf`` for a pursuer win); keyword arguments as
+    :func:`reference_bounds` (``margin`` is fixed at 0: no ambiguity check)."""
+    return reference_bounds(p0, e0, margin=0.0, **kwargs).time

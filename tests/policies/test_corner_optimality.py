@@ -10,6 +10,7 @@ pursuers in U and in L.
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -25,6 +26,7 @@ CHUNKS = 12
 PER_CHUNK = 10  # 120 configurations in all
 
 
+@functools.cache  # the slow chunks and the coverage test draw the same lists (never mutated)
 def draw_configs(seed: int, n: int) -> list[tuple[np.ndarray, np.ndarray, float, float, str]]:
     """n random configurations, cycling through the target categories."""
     rng = np.random.default_rng(seed)

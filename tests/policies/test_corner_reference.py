@@ -21,7 +21,6 @@ from corner_reference import (
     reference_bounds,
     reference_path,
     reference_time,
-    reference_upper_bound,
 )
 from corner_reference_geometry import free_polar_angle, in_obstacle, sees_reachable_set, segment_blocked
 
@@ -184,10 +183,6 @@ def test_bounds_bracket_across_resolutions(case):
     assert 0.0 < fine.lower < np.hypot(*e) / a and not fine.ambiguous
     assert fine.upper - fine.lower <= coarse.upper - coarse.lower + 1e-9
     assert fine.time == pytest.approx(coarse.time, rel=5e-3)
-    assert (
-        reference_upper_bound(np.array(p), np.array(e), wedge_angle=theta, v_e=a, resolution=800)
-        == fine.upper
-    )
 
 
 @pytest.mark.parametrize(

@@ -101,11 +101,11 @@ def test_evader_term_and_unit_norm():
 def test_fallback_when_no_corner_is_shared():
     box = validate_map("box", [[(4.0, 4.0), (6.0, 4.0), (6.0, 6.0), (4.0, 6.0)]], (0.0, 0.0, 10.0, 10.0))
     mc = MapCorners.of(box)
-    p, e = np.array([1.0, 1.0]), np.array([9.0, 1.0])  # both below the square: they share no corner
+    p, e = np.array([1.0, 5.0]), np.array([9.0, 5.0])  # either side of the square: no shared corner
     h, fb = field_headings(mc, p[None], e, weighting="time", **V)
     shared = vertices_visible(p[None], mc)[0] & vertices_visible(e[None], mc)[0]
-    if not shared.any():
-        assert fb[0] and h[0] == pytest.approx([1.0, 0.0])
+    assert not shared.any()
+    assert fb[0] and h[0] == pytest.approx([1.0, 0.0])
     empty = validate_map("empty", [], (0.0, 0.0, 10.0, 10.0))
     h, fb = field_headings(MapCorners.of(empty), p[None], e, weighting="distance", **V)
     assert fb[0] and h[0] == pytest.approx([1.0, 0.0])

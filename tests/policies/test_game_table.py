@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from vistrack.policies.corner import STRATEGIES, solve_grid
+from vistrack.policies.corner_geometry import mirror_matrix
 from vistrack.policies.corner_table import table
 
 CASES = [(math.pi / 2, 0.8), (0.7, 1.2), (2.3, 0.5)]
@@ -56,8 +57,7 @@ def test_scale_invariance_and_speed():
 
 def test_lower_region_by_mirror_symmetry():
     theta, ratio = 1.1, 0.9
-    c, s = math.cos(theta), math.sin(theta)
-    m = np.array([[c, -s], [-s, -c]])  # reflection across the wedge bisector
+    m = mirror_matrix(theta)  # reflection across the wedge bisector
     p, e = configs(theta, 300, seed=5)
     t1, h1 = table(theta, ratio).query(p, e, v_e=ratio)
     t2, h2 = table(theta, ratio).query(p @ m.T, e @ m.T, v_e=ratio)

@@ -67,10 +67,11 @@ def test_plans_through_walls_are_not_realisable():
     wall = solve((8.408551638316164, 9.452016386597696), (-5.573511934763572, -5.127143146205324),
                  wedge_angle=THETA, v_p=1.0, v_e=0.8)
     assert wall.strategy == "class1" and not plan_realisable(wall, corner, tmap, 0.1)
-    # a race straight at the vertex O ends inside the agent's radius of the obstacle
-    to_o = solve((4.0, 0.5), (-0.3, 9.0), wedge_angle=THETA, v_p=1.0, v_e=0.8)
-    if np.allclose(to_o.position(to_o.end_time()), 0.0):
-        assert not plan_realisable(to_o, corner, tmap, 0.1)
+    # a race straight at the vertex O (a 60 deg wedge) ends inside the agent's radius of the obstacle
+    thin = load_map("corner", wedge_angle=math.radians(60))
+    to_o = solve((4.0, 0.5), (-0.3, 9.0), wedge_angle=math.radians(60), v_p=1.0, v_e=0.8)
+    assert to_o.strategy == "to_star" and np.allclose(to_o.position(to_o.end_time()), 0.0)
+    assert not plan_realisable(to_o, exact_corner(thin), thin, 0.1)
 
 
 def test_elsewhere_it_is_the_distance_field_without_evader_term():
