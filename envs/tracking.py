@@ -19,8 +19,8 @@ Frame and units: world coordinates in m, time in s, angles in rad counter-clockw
 
 ## Actions
 A velocity command: the action is clipped to the unit disc and scaled by the agent's max speed
-(`v_p` or `v_e`), so (1, 0) moves at full speed along +x. NaN/inf or a wrong shape raises a
-ValueError naming the agent. Agents pass through each other and slide along obstacles and the
+(`v_p` or `v_e`), so (1, 0) moves at full speed along +x; a huge finite action is clipped like
+any other. NaN/inf or a wrong shape raises a ValueError naming the agent. Agents pass through each other and slide along obstacles and the
 bounds; they never overlap an obstacle (see `vistrack.envs.world`).
 
 ## Observations (per agent; on open maps, without bounds, clipped to the Box)
@@ -107,6 +107,20 @@ from vistrack.envs.visibility import line_of_sight
 from vistrack.envs.world import World
 
 TRAIL = 120  # steps of trail kept for rendering
+
+
+def clip_command(ax: float, ay: float, speed: float) -> tuple[float, float]:
+    """A finite action clipped to the unit disc and scaled by `speed` (m/s). The norm is
+    sqrt(ax^2 + ay^2) in plain float64 (as the batched env computes it, bit for bit); a huge
+    finite action is scaled down first so that its norm cannot overflow."""
+    s = ax * ax + ay * ay
+    if s == math.inf:
+        m = max(abs(ax), abs(ay))
+        ax, ay = ax / m, ay / m
+        s = ax * ax + ay * ay
+    norm = math.sqrt(s)
+    k = speed / (norm if norm > 1.0 else 1.0)
+    return ax * k, ay * k
 
 
 class TrackingEnv(ParallelEnv):
@@ -329,11 +343,9 @@ class TrackingEnv(ParallelEnv):
                 if x.shape != (2,):
                     raise ValueError(f"action for {a} must have shape (2,), got shape {x.shape}")
             ax, ay = float(x[0]), float(x[1])
-            norm = math.hypot(ax, ay)
-            if not math.isfinite(norm):
+            if not (math.isfinite(ax) and math.isfinite(ay)):
                 raise ValueError(f"action for {a} is not finite: {actions[a]!r}")
-            k = self._speed_list[i] / (norm if norm > 1.0 else 1.0)  # clip to the unit disc
-            cmd.append((ax * k, ay * k))
+            cmd.append(clip_command(ax, ay, self._speed_list[i]))
         return cmd
 
     def _los_matrix(self) -> np.ndarray:

@@ -1,37 +1,46 @@
-"""The physical world: a pymunk space of static obstacles and walls, and holonomic disc agents.
+"""The physical world: static obstacles and walls, and holonomic disc agents.
 
 Frame and units as in `vistrack.envs.state`. Agents are discs of radius `radius` whose centres
 move with the commanded velocity for one control period `dt`; they pass through each other
 (the paper's players are points) but never overlap an obstacle or leave the bounds.
 
-Why not `space.step`: a dynamic body driven through `body.velocity` sinks into walls by
-pymunk's collision slop, and kinematic bodies ignore static shapes. The move is instead a
-swept-circle "collide and slide" on pymunk queries: sweep the disc along the displacement
-(`segment_query_first` with the agent radius, plus a small skin), stop just before the first
-contact, drop the displacement's component into the contact normal and sweep the rest, at most
-`MAX_SLIDES` times. Every accepted position is checked with a point query (clearance >= radius)
-and the bounds; a position that fails is never taken, so the invariant holds whatever the speed,
-wall thickness or corner sharpness.
+Motion is a swept-circle "collide and slide": sweep the disc along the displacement (radius
+plus a small skin), stop just before the first contact, drop the displacement's component into
+the contact normal and sweep the rest, at most `MAX_SLIDES` times. Every accepted position is
+checked (clearance >= radius, inside the bounds); a position that fails is never taken, so the
+invariant holds whatever the speed, wall thickness or corner sharpness. (A dynamic pymunk body
+driven through its velocity would sink into walls by the collision slop.)
+
+Contact is exact and independent of the pymunk release: pymunk is only the broad phase
+(`Space.bb_query` for the shapes near a sweep), and every contact (time of impact, normal,
+clearance) is decided by `vistrack.envs.contact`, which evaluates Chipmunk's own per-shape
+definitions in plain float64. pymunk 7.3's `segment_query_first` missed shapes whose bounding
+box the sweep's centre line does not enter; 7.4 fixed it; both now give the same moves, and on
+7.4 they are the moves of the earlier versions of this module (see `vistrack.envs.contact` for
+the one difference: ties between shapes go to the lowest index).
 
 Reproducibility: the pymunk space holds only static shapes and is only queried, never stepped,
-so no episode state lives in it (pymunk copies of a stepped space do not replay exactly; nothing
-here depends on that). Agent state is plain float64 arrays. The space is built from the map once
-per env and rebuilt after unpickling.
+so no episode state lives in it. Agent state is plain float64 arrays. The space is built from
+the map once per env and rebuilt after unpickling.
 """
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import numpy as np
 import pymunk
 
+from vistrack.envs import contact
+from vistrack.envs.contact import ContactGeometry
 from vistrack.envs.maps import view_box
 from vistrack.envs.state import TrackingMap
 
 OBSTACLE = 0b01  # pymunk collision categories
 WALL = 0b10
 MAX_SLIDES = 4  # sweeps per move: enough to settle into a corner between two faces
+BROAD_PAD = 1e-6  # m per m of map size: broad-phase boxes grow by this beyond the query radius
 _FILTER = pymunk.ShapeFilter(mask=OBSTACLE | WALL)
 
 
@@ -57,31 +66,40 @@ class World:
         self.box = (xmin, ymin, xmax, ymax)
         self.scale = max(xmax - xmin, ymax - ymin)
         self.skin = 1e-7 * max(1.0, self.scale)  # m: gap kept at contact, far above float error
+        # a shape farther than a query's radius plus this from its box cannot be hit (the
+        # narrow phase errs by ~1e-15 m): culling it changes nothing
+        self.pad = BROAD_PAD * max(1.0, self.scale)
         r = self.radius
         self._free = (xmin + r, ymin + r, xmax - r, ymax - r) if tmap.bounds is not None else None
+        self.geometry = ContactGeometry(tmap)
+        self._arrays = self.geometry.arrays()
         self._space: pymunk.Space | None = None
+        self._index: dict[pymunk.Shape, int] = {}
         self._build()
 
     def _build(self) -> None:
+        """The broad phase: one pymunk shape per contact shape, mapped to its canonical index."""
         space = pymunk.Space()
         static = space.static_body
-        for pieces in self.map.pieces:
-            for piece in pieces:
-                shape = pymunk.Poly(static, [tuple(v) for v in piece])
+        geo = self.geometry
+        self._index = {}
+        for k in range(geo.n_shapes):
+            if k < geo.n_polys:
+                verts = geo.verts[geo.start[k]:geo.start[k + 1]]
+                shape: pymunk.Shape = pymunk.Poly(static, [tuple(v) for v in verts])
                 shape.filter = pymunk.ShapeFilter(categories=OBSTACLE)
-                space.add(shape)
-        if self.map.bounds is not None:
-            x0, y0, x1, y1 = self.map.bounds
-            for a, b in (((x0, y0), (x1, y0)), ((x1, y0), (x1, y1)), ((x1, y1), (x0, y1)),
-                         ((x0, y1), (x0, y0))):
-                seg = pymunk.Segment(static, a, b, 0.0)
-                seg.filter = pymunk.ShapeFilter(categories=WALL)
-                space.add(seg)
+            else:
+                w = geo.walls[k - geo.n_polys]
+                shape = pymunk.Segment(static, (w[0], w[1]), (w[2], w[3]), 0.0)
+                shape.filter = pymunk.ShapeFilter(categories=WALL)
+            space.add(shape)
+            self._index[shape] = k
         self._space = space
 
     def __getstate__(self) -> dict[str, Any]:
         state = self.__dict__.copy()
         state["_space"] = None
+        state["_index"] = {}
         return state
 
     def __setstate__(self, state: dict[str, Any]) -> None:
@@ -90,25 +108,38 @@ class World:
 
     # ------------------------------------------------------------ queries
 
+    def near_shapes(self, x0: float, y0: float, x1: float, y1: float, reach: float) -> list[int]:
+        """Canonical indices, ascending, of the shapes whose box meets the box of the segment
+        (x0, y0)-(x1, y1) grown by `reach` plus the broad-phase pad."""
+        assert self._space is not None
+        g = reach + self.pad
+        bb = pymunk.BB(min(x0, x1) - g, min(y0, y1) - g, max(x0, x1) + g, max(y0, y1) + g)
+        found = self._space.bb_query(bb, _FILTER)
+        if not found:
+            return []
+        index = self._index
+        return sorted(index[s] for s in found)
+
     def clearance(self, point: np.ndarray) -> float:
         """Distance from `point` to the nearest obstacle or wall (negative inside an obstacle)."""
-        assert self._space is not None
-        hit = self._space.point_query_nearest((float(point[0]), float(point[1])), np.inf, _FILTER)
-        d = np.inf if hit is None else float(hit.distance)
+        x, y = float(point[0]), float(point[1])
+        d = math.inf
+        for k in range(self.geometry.n_shapes):
+            d = min(d, contact.point_query(*self._arrays, k, x, y)[0])
         if self.map.bounds is not None:
             x0, y0, x1, y1 = self.map.bounds
-            x, y = float(point[0]), float(point[1])
             d = min(d, x - x0, x1 - x, y - y0, y1 - y)
         return d
 
-    def is_free(self, x: float, y: float) -> bool:
-        """Whether a disc of the agent radius at (x, y) overlaps nothing (touching allowed)."""
+    def is_free(self, x: float, y: float, near: list[int] | None = None) -> bool:
+        """Whether a disc of the agent radius at (x, y) overlaps nothing (touching allowed).
+        `near`: candidate shapes covering the disc (default: asked of the broad phase)."""
         free = self._free
         if free is not None and not (free[0] <= x <= free[2] and free[1] <= y <= free[3]):
             return False
-        assert self._space is not None
-        for info in self._space.point_query((x, y), self.radius, _FILTER):
-            if info.distance < self.radius:
+        r = self.radius
+        for k in (self.near_shapes(x, y, x, y, r) if near is None else near):
+            if contact.point_query(*self._arrays, k, x, y)[0] < r:
                 return False
         return True
 
@@ -124,29 +155,41 @@ class World:
             pos[i] = (x, y)
             vel[i] = ((x - x0) / dt, (y - y0) / dt)
 
+    def first_hit(self, x: float, y: float, dx: float, dy: float, r: float,
+                  near: list[int] | None = None) -> tuple[float, float, float] | None:
+        """(alpha, nx, ny) of the first contact of a disc of radius r swept by (dx, dy), or None.
+        `near`: candidate shapes covering the sweep (default: asked of the broad phase)."""
+        best: tuple[float, float, float] | None = None
+        alpha = 1.0  # as Chipmunk: a contact counts only before the end of the sweep
+        bx, by = x + dx, y + dy
+        for k in (self.near_shapes(x, y, bx, by, r) if near is None else near):
+            hit = contact.shape_segment_query(*self._arrays, k, x, y, bx, by, r)
+            if hit[0] < alpha:
+                alpha, best = hit[0], hit
+        return best
+
     def _slide(self, x: float, y: float, dx: float, dy: float) -> tuple[float, float]:
-        space = self._space
-        assert space is not None
         sweep = self.radius + self.skin
         for _ in range(MAX_SLIDES):
-            length = (dx * dx + dy * dy) ** 0.5
+            length = math.sqrt(dx * dx + dy * dy)
             if length <= 1e-12:
                 break
-            hit = space.segment_query_first((x, y), (x + dx, y + dy), sweep, _FILTER)
+            # one broad-phase query covers every query of this sweep (extra candidates change
+            # nothing): the sweep, both free checks and the nearest surface within sweep + skin
+            near = self.near_shapes(x, y, x + dx, y + dy, sweep + self.skin)
+            hit = self.first_hit(x, y, dx, dy, sweep, near)
             if hit is None:
-                if self.is_free(x + dx, y + dy):
+                if self.is_free(x + dx, y + dy, near):
                     return x + dx, y + dy
                 # the sweep started inside the skin of a face (roundoff) and missed it: slide
                 # along the nearest surface instead of stepping into it
-                near = space.point_query_nearest((x, y), sweep + self.skin, _FILTER)
-                nx, ny = self._away(x, y, near)
+                nx, ny = self._away(x, y, sweep + self.skin, near)
             else:
-                alpha = float(hit.alpha)
+                alpha, nx, ny = hit
                 travel = max(alpha * length - self.skin, 0.0) / length
                 cx, cy = x + dx * travel, y + dy * travel
-                if self.is_free(cx, cy):
+                if self.is_free(cx, cy, near):
                     x, y = cx, cy
-                nx, ny = float(hit.normal.x), float(hit.normal.y)
                 dx, dy = dx * (1.0 - alpha), dy * (1.0 - alpha)
             into = dx * nx + dy * ny
             if into < 0.0:  # remove the part of the displacement that points into the surface
@@ -155,12 +198,17 @@ class World:
                 break
         return x, y
 
-    def _away(self, x: float, y: float, near: pymunk.PointQueryInfo | None) -> tuple[float, float]:
-        """Unit normal pointing from the nearest surface (obstacle, or a bound) to (x, y)."""
-        best, normal = np.inf, (0.0, 0.0)
-        if near is not None and near.shape is not None:
-            gx, gy = float(near.gradient.x), float(near.gradient.y)
-            best, normal = float(near.distance), (gx, gy)
+    def _away(self, x: float, y: float, reach: float, near: list[int]) -> tuple[float, float]:
+        """Unit normal pointing from the nearest surface within `reach` (a shape of `near`, else
+        a bound) to (x, y); (0, 0) if there is none."""
+        best, normal = reach, (0.0, 0.0)
+        found = False
+        for k in near:
+            dist, _, _, gx, gy = contact.point_query(*self._arrays, k, x, y)
+            if dist < best:  # as Chipmunk's nearest query: strictly closer, first in order
+                best, normal, found = dist, (gx, gy), True
+        if not found:
+            best = math.inf
         if self.map.bounds is not None:
             x0, y0, x1, y1 = self.map.bounds
             for dist, n in ((x - x0, (1.0, 0.0)), (x1 - x, (-1.0, 0.0)), (y - y0, (0.0, 1.0)),

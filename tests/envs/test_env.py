@@ -246,3 +246,13 @@ def test_open_map_observations_are_clipped():
         obs, *_ = env.step({"pursuer_0": np.array([1.0, 0.0]), "evader_0": np.array([1.0, 0.01])})
     assert obs["pursuer_0"][0] == 1.0  # far beyond the view box: clipped
     assert env.observation_space("pursuer_0").contains(obs["pursuer_0"])
+
+
+def test_huge_finite_actions_are_clipped_not_refused():
+    env = TrackingEnv(map="pillars")
+    env.reset(options={"pursuer": (1.0, 1.0), "evader": (2.0, 1.5)})
+    huge = np.array([1.5e308, 1.5e308])
+    env.step({"pursuer_0": huge, "evader_0": np.array([-1e300, 0.0])})
+    v = env.world_state().velocities
+    np.testing.assert_allclose(v["pursuer_0"], [math.sqrt(0.5), math.sqrt(0.5)], rtol=1e-12)
+    np.testing.assert_allclose(v["evader_0"], [-0.8, 0.0], rtol=1e-12)
