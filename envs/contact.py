@@ -17,7 +17,8 @@ same floating-point operations in the same order. On pymunk 7.4 the moves are th
 ones; where several shapes tie for the first contact, the lowest canonical index wins (pymunk
 took the first one its tree visited).
 
-Every function below is plain float arithmetic on flat float64 arrays, so `vistrack.envs.batch`
+Every function below is plain float arithmetic on flat float64 arrays (indexed ``a[i][j]``, so
+nested lists work too), so `vistrack.envs.batch`
 compiles the very same source with numba for its batched kernels: the scalar world and the batch
 share these primitives, while their loops and broad phases are written separately (and compared
 by the differential tests). Keep them numba-compatible: no Python objects, no exceptions, no
@@ -84,8 +85,13 @@ class ContactGeometry:
         self.bounds = tmap.bounds
 
     def arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """(verts, normals, start, walls): the flat arrays every query takes."""
+        """(verts, normals, start, walls): the flat arrays every query takes (numba's form)."""
         return self.verts, self.normals, self.start, self.walls
+
+    def lists(self) -> tuple[list, list, list, list]:
+        """The same as nested Python lists of floats: the fast form for interpreted queries
+        (indexing a list gives a Python float; indexing an array, a slower numpy scalar)."""
+        return self.verts.tolist(), self.normals.tolist(), self.start.tolist(), self.walls.tolist()
 
 
 # ---------------------------------------------------------------- Chipmunk's vector helpers
@@ -132,14 +138,14 @@ def poly_point_query(verts: np.ndarray, normals: np.ndarray, s0: int, s1: int, p
                      py: float) -> tuple[float, float, float, float, float]:
     """PolyPointQuery of polygon verts[s0:s1]: (signed distance, closest point, gradient)."""
     count = s1 - s0
-    v0x, v0y = verts[s1 - 1, 0], verts[s1 - 1, 1]
+    v0x, v0y = verts[s1 - 1][0], verts[s1 - 1][1]
     min_d = math.inf
     min_d2 = math.inf
     cx = cy = gx = gy = nx = ny = 0.0
     outside = False
     for i in range(count):
-        v1x, v1y = verts[s0 + i, 0], verts[s0 + i, 1]
-        if normals[s0 + i, 0] * (px - v1x) + normals[s0 + i, 1] * (py - v1y) > 0.0:
+        v1x, v1y = verts[s0 + i][0], verts[s0 + i][1]
+        if normals[s0 + i][0] * (px - v1x) + normals[s0 + i][1] * (py - v1y) > 0.0:
             outside = True
         qx, qy = closest_on_segment(px, py, v0x, v0y, v1x, v1y)
         ex, ey = px - qx, py - qy
@@ -149,7 +155,7 @@ def poly_point_query(verts: np.ndarray, normals: np.ndarray, s0: int, s1: int, p
             d = math.sqrt(d2)
             if d < min_d:
                 min_d, cx, cy = d, qx, qy
-                nx, ny = normals[s0 + i, 0], normals[s0 + i, 1]
+                nx, ny = normals[s0 + i][0], normals[s0 + i][1]
         v0x, v0y = v1x, v1y
     dist = min_d if outside else -min_d
     if min_d > MAGIC_EPSILON:
@@ -163,13 +169,13 @@ def poly_point_query(verts: np.ndarray, normals: np.ndarray, s0: int, s1: int, p
 def wall_point_query(walls: np.ndarray, w: int, px: float,
                      py: float) -> tuple[float, float, float, float, float]:
     """cpSegmentShapePointQuery of wall w (radius 0): (distance, closest point, gradient)."""
-    cx, cy = closest_on_segment(px, py, walls[w, 0], walls[w, 1], walls[w, 2], walls[w, 3])
+    cx, cy = closest_on_segment(px, py, walls[w][0], walls[w][1], walls[w][2], walls[w][3])
     ex, ey = px - cx, py - cy
     d = math.sqrt(ex * ex + ey * ey)
     if d > MAGIC_EPSILON:
         k = 1.0 / d
         return d, cx, cy, ex * k, ey * k
-    return d, cx, cy, walls[w, 4], walls[w, 5]
+    return d, cx, cy, walls[w][4], walls[w][5]
 
 
 def point_query(verts: np.ndarray, normals: np.ndarray, start: np.ndarray, walls: np.ndarray,
@@ -189,8 +195,8 @@ def poly_segment_query(verts: np.ndarray, normals: np.ndarray, s0: int, s1: int,
     count = s1 - s0
     alpha, hx, hy = 1.0, 0.0, 0.0
     for i in range(count):
-        nx, ny = normals[s0 + i, 0], normals[s0 + i, 1]
-        v0x, v0y = verts[s0 + i, 0], verts[s0 + i, 1]
+        nx, ny = normals[s0 + i][0], normals[s0 + i][1]
+        v0x, v0y = verts[s0 + i][0], verts[s0 + i][1]
         an = ax * nx + ay * ny
         d = an - (v0x * nx + v0y * ny) - r
         if d < 0.0:
@@ -204,13 +210,13 @@ def poly_segment_query(verts: np.ndarray, normals: np.ndarray, s0: int, s1: int,
         mx, my = ax * (1.0 - t) + bx * t, ay * (1.0 - t) + by * t
         dt = nx * my - ny * mx
         j = s0 + (i - 1 + count) % count
-        dt_min = nx * verts[j, 1] - ny * verts[j, 0]
+        dt_min = nx * verts[j][1] - ny * verts[j][0]
         dt_max = nx * v0y - ny * v0x
         if dt_min <= dt <= dt_max:
             alpha, hx, hy = t, nx, ny  # Chipmunk keeps the last such face
     if r > 0.0:
         for i in range(count):
-            t, cnx, cny = circle_query(verts[s0 + i, 0], verts[s0 + i, 1], ax, ay, bx, by, r)
+            t, cnx, cny = circle_query(verts[s0 + i][0], verts[s0 + i][1], ax, ay, bx, by, r)
             if t < alpha:
                 alpha, hx, hy = t, cnx, cny
     return alpha, hx, hy
@@ -219,8 +225,8 @@ def poly_segment_query(verts: np.ndarray, normals: np.ndarray, s0: int, s1: int,
 def wall_segment_query(walls: np.ndarray, w: int, ax: float, ay: float, bx: float, by: float,
                        r: float) -> tuple[float, float, float]:
     """cpSegmentShapeSegmentQuery of wall w (radius 0), query radius r: (alpha, normal)."""
-    tax, tay, tbx, tby, nx, ny = (walls[w, 0], walls[w, 1], walls[w, 2], walls[w, 3], walls[w, 4],
-                                  walls[w, 5])
+    tax, tay, tbx, tby, nx, ny = (walls[w][0], walls[w][1], walls[w][2], walls[w][3], walls[w][4],
+                                  walls[w][5])
     d = (tax - ax) * nx + (tay - ay) * ny
     fx, fy = (-nx, -ny) if d > 0.0 else (nx, ny)
     ox, oy = fx * r - ax, fy * r - ay

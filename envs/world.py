@@ -72,7 +72,7 @@ class World:
         r = self.radius
         self._free = (xmin + r, ymin + r, xmax - r, ymax - r) if tmap.bounds is not None else None
         self.geometry = ContactGeometry(tmap)
-        self._arrays = self.geometry.arrays()
+        self._arrays = self.geometry.lists()  # Python floats: faster interpreted queries
         self._space: pymunk.Space | None = None
         self._index: dict[pymunk.Shape, int] = {}
         self._build()

@@ -1,0 +1,367 @@
+"""`BatchTrackingEnv`: B worlds of the tracking game on one map, stepped as arrays.
+
+Same game, arguments, observations, rewards and termination as the scalar PettingZoo env
+(`vistrack.envs.tracking`, its doc page); the scalar env is the reference, and the differential
+tests (`tests/envs/test_batch_differential.py`) check that world i of a batch is, to the last
+bit for positions and exactly for sight, rewards and episode ends, the scalar env run from the
+same start with the same actions.
+
+    from vistrack.envs import BatchTrackingEnv
+    env = BatchTrackingEnv(1024, map="pillars")            # any TrackingEnv keyword argument
+    obs, infos = env.reset(seed=0)                         # obs[agent]: float32 (B, obs_dim)
+    obs, rew, term, trunc, infos = env.step({a: actions[a] for a in env.agents})  # (B, 2) each
+    state = env.world_state()                              # BatchWorldState; state.world(i)
+
+## Arrays
+Actions `actions[agent]`: (B, 2) (or a (2,) action for every world), clipped to the unit disc and
+scaled by the agent's speed exactly as in the scalar env; NaN/inf or a wrong shape raises a
+ValueError naming the agent and the world; huge finite actions are clipped like any other.
+Returns `obs[agent]` float32 (B, D) in the scalar layout, `rewards[agent]` float64 (B,),
+`terminations[agent]` / `truncations[agent]` bool (B,) (the same for every agent of a world).
+
+## Auto-reset (default, Gymnasium's "same-step" mode)
+A world whose episode ends in a step is reset in that same step: the returned observation row is
+the new episode's first, the reward and termination/truncation flags are the finished step's,
+and the infos carry what was lost: `infos[agent]["final_obs"]` (B, D) and
+`infos[agent]["final_positions"]` (B, A, 2), valid in the rows where `infos[agent]["_final"]`
+is True. With `autoreset=False` a finished world freezes instead: its actions are ignored (and
+not checked), it reports reward 0 and its final flags again every step, until
+`reset(options={"reset_mask": mask})` (or a plain `reset()`) starts it anew.
+
+## Infos (per agent, arrays over worlds)
+"visible" (B,) bool (a pursuer: it sees the evader; the evader: some pursuer sees it), "time"
+(B,) s, "winner" (B,) int8 (0 running, `WINNER_PURSUER` = 1 truncated, `WINNER_EVADER` = 2
+terminated), "broke_at" (B, 2) the evader's position where sight broke this step (NaN elsewhere);
+after a step also "final_obs", "final_positions" and "_final" (above).
+
+## Seeding (per-world streams)
+`reset(seed=s)` gives world i the stream of `np.random.PCG64(s + i)` (Gymnasium's vector-env
+convention; a sequence of B seeds sets them one by one): world i draws exactly the starts that
+`TrackingEnv(...).reset(seed=s + i)` draws, and on each auto-reset exactly those of the scalar
+env's next `reset()`, whatever the number of worlds and whenever the others reset
+(`vistrack.envs.batch.rng`). `seed=None` keeps the streams (fresh OS entropy on the first reset).
+`options={"pursuer_0": (B, 2), "evader_0": (B, 2)}` places agents in every world ("pursuer" and
+"evader" work as in the scalar env; a (2,) pair places it everywhere); the other agents are drawn,
+seeing the evader. A position that overlaps an obstacle or leaves the bounds, or placed positions
+that do not see each other, raise a ValueError naming the world.
+
+## Speed
+No Python loop runs over worlds in `step`: motion, sight and the range scan are compiled numba
+kernels over all worlds' agents (`vistrack.envs.batch.motion`, `.sight`, `.observe`), the rest
+is numpy on (B, A, ...) arrays. The exceptions are a callable `reward` (called once per world
+with its `WorldState`, unless it has ``batched = True``: then once with the `BatchWorldState`
+and the (B,) flags) and the exact fallback of sight for rows whose float signs are uncertain.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+import numpy as np
+from gymnasium import spaces
+
+from vistrack.envs.batch.motion import MotionKernel
+from vistrack.envs.batch.observe import BatchObserver
+from vistrack.envs.batch.placement import Placer
+from vistrack.envs.batch.rng import PCG64Streams
+from vistrack.envs.batch.sight import SightKernel
+from vistrack.envs.batch.state import BatchWorldState
+from vistrack.envs.config import ConfigError, EnvConfig
+from vistrack.envs.tracking import TrackingEnv
+
+WINNER_NONE, WINNER_PURSUER, WINNER_EVADER = 0, 1, 2
+
+
+class BatchTrackingEnv:
+    """B worlds of the tracking game (the module docstring is its doc page).
+
+    Args:
+        num_envs: number of worlds B.
+        config: an `EnvConfig` (default: the defaults).
+        autoreset: reset finished worlds in the step they end (True) or freeze them (False).
+        **overrides: `EnvConfig` fields, as for `TrackingEnv` (a mistyped name raises).
+    """
+
+    metadata = {"name": "tracking_batch_v0", "autoreset_mode": "same-step"}
+
+    def __init__(self, num_envs: int, config: EnvConfig | None = None, *, autoreset: bool = True,
+                 **overrides: Any) -> None:
+        if isinstance(num_envs, bool) or not isinstance(num_envs, int | np.integer) or num_envs < 1:
+            raise ConfigError(f"num_envs must be an int >= 1, got {num_envs!r}")
+        self._scalar = TrackingEnv(config, **overrides)   # the reference: config, map, spaces
+        self.config = self._scalar.config
+        self.map = self._scalar.map
+        self.num_envs = b = int(num_envs)
+        self.autoreset = bool(autoreset)
+        self.possible_agents = list(self._scalar.possible_agents)
+        self.agents = list(self.possible_agents)
+        n = self.config.n_pursuers
+        self._n = n
+        a_count = len(self.possible_agents)
+        self.pursuer_mask = np.arange(a_count) < n
+        self.evader_mask = ~self.pursuer_mask
+        world = self._scalar._world
+        self._max_speeds = world.max_speeds.copy()
+        self._motion = MotionKernel(world)
+        self._sight = SightKernel(self.map.occluders)
+        self._observer = BatchObserver(self._scalar._observer, self.map, world.box, self.config.n_rays)
+        self._placer = Placer(world, self.map, n, self._motion, self._sight)
+        self._pairs = [(i, j) for i in range(a_count) for j in range(i + 1, a_count)]
+        self.pos = np.zeros((b, a_count, 2))
+        self.vel = np.zeros((b, a_count, 2))
+        self.los = np.ones((b, a_count, a_count), dtype=bool)
+        self.steps = np.zeros(b, dtype=np.int64)
+        self.episode = np.zeros(b, dtype=np.int64)
+        self.done = np.zeros(b, dtype=bool)
+        self._last_term = np.zeros(b, dtype=bool)
+        self._last_trunc = np.zeros(b, dtype=bool)
+        self._streams: PCG64Streams | None = None
+
+    # ------------------------------------------------------------ spaces
+
+    def observation_space(self, agent: str) -> spaces.Box:
+        """One world's observation space of `agent` (rows of `obs[agent]` lie in it)."""
+        return self._scalar.observation_space(agent)
+
+    def action_space(self, agent: str) -> spaces.Box:
+        """One world's action space of `agent`."""
+        return self._scalar.action_space(agent)
+
+    def observation_layout(self, agent: str) -> list[tuple[str, int]]:
+        return self._scalar.observation_layout(agent)
+
+    @property
+    def max_cycles(self) -> int:
+        return self.config.max_cycles
+
+    # ------------------------------------------------------------ reset
+
+    def reset(self, seed: int | Sequence[int] | None = None, options: Mapping[str, Any] | None = None
+              ) -> tuple[dict[str, np.ndarray], dict[str, dict[str, np.ndarray]]]:
+        b = self.num_envs
+        if seed is not None or self._streams is None:
+            self._streams = PCG64Streams(self._seeds(seed))
+            self.episode[:] = 0
+        placed, mask = self._parse_options(options)
+        rows = np.flatnonzero(mask)
+        self._start(rows, placed)
+        obs = self._observer.observe(self.pos, self.vel, self.los, self.steps / self.config.max_cycles)
+        infos = self._infos(np.zeros(b, dtype=bool), np.zeros(b, dtype=np.int8), np.full((b, 2), np.nan))
+        return self._split(obs), infos
+
+    def _seeds(self, seed: int | Sequence[int] | None) -> list[int | None]:
+        b = self.num_envs
+        if seed is None:
+            return [None] * b
+        if isinstance(seed, int | np.integer) and not isinstance(seed, bool):
+            if seed < 0:
+                raise ValueError(f"seed must be >= 0, got {seed}")
+            return [int(seed) + i for i in range(b)]
+        seeds = list(seed)
+        if len(seeds) != b or not all(isinstance(s, int | np.integer) and not isinstance(s, bool)
+                                      and s >= 0 for s in seeds):
+            raise ValueError(f"seed must be an int >= 0 or {b} of them, got {seed!r}")
+        return [int(s) for s in seeds]
+
+    def _parse_options(self, options: Mapping[str, Any] | None) -> tuple[dict[int, np.ndarray], np.ndarray]:
+        b = self.num_envs
+        mask = np.ones(b, dtype=bool)
+        placed: dict[int, np.ndarray] = {}
+        if not options:
+            return placed, mask
+        if not isinstance(options, Mapping):
+            raise ValueError(f"options must be a dict, got {type(options).__name__}")
+        if "reset_mask" in options:
+            m = np.asarray(options["reset_mask"])
+            if m.shape != (b,) or m.dtype != bool:
+                raise ValueError(f"options['reset_mask'] must be a ({b},) bool array, got {m.dtype} {m.shape}")
+            mask = m.copy()
+        names = {"pursuer": 0, "evader": self._n, **{a: i for i, a in enumerate(self.possible_agents)}}
+        for key, value in options.items():
+            if key not in names:
+                continue  # unrelated options, as in the scalar env
+            try:
+                p = np.asarray(value, dtype=np.float64)
+            except (TypeError, ValueError):
+                raise ValueError(f"options[{key!r}] must be ({b}, 2) positions, got {value!r}") from None
+            if p.shape == (2,):
+                p = np.broadcast_to(p, (b, 2))
+            if p.shape != (b, 2):
+                raise ValueError(f"options[{key!r}] must have shape ({b}, 2) or (2,), got {p.shape}")
+            bad = np.flatnonzero(~np.isfinite(p).all(axis=1) & mask)
+            if len(bad):
+                raise ValueError(f"options[{key!r}] in world {bad[0]} is not a finite (x, y) pair: {p[bad[0]].tolist()}")
+            if names[key] in placed:
+                raise ValueError(f"options place {self.possible_agents[names[key]]} twice")
+            rows = np.flatnonzero(mask)
+            bad = rows[~self._motion.free_mask(p[rows])]
+            if len(bad):
+                raise ValueError(f"options[{key!r}] in world {bad[0]} = {tuple(p[bad[0]].tolist())} overlaps "
+                                 f"an obstacle or a wall (the agent disc of radius {self.config.radius} m must be free)")
+            placed[names[key]] = np.array(p)
+        return placed, mask
+
+    def _start(self, rows: np.ndarray, placed: dict[int, np.ndarray]) -> None:
+        """New episodes in worlds `rows`: starts drawn from their streams (or placed)."""
+        if not len(rows):
+            return
+        assert self._streams is not None
+        self.pos[rows] = self._placer.place(rows, self._streams, placed, self.possible_agents)
+        self.vel[rows] = 0.0
+        self.steps[rows] = 0
+        self.episode[rows] += 1
+        self.done[rows] = False
+        self._last_term[rows] = False
+        self._last_trunc[rows] = False
+        self.los[rows] = self._los(self.pos[rows])
+
+    # ------------------------------------------------------------ step
+
+    def step(self, actions: Mapping[str, Any]) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray],
+                                                       dict[str, np.ndarray], dict[str, np.ndarray],
+                                                       dict[str, dict[str, np.ndarray]]]:
+        if self._streams is None:
+            raise RuntimeError("step() before reset(): call reset() first")
+        cfg = self.config
+        b, a_count = self.num_envs, len(self.possible_agents)
+        active = ~self.done
+        cmd = self._commands(actions, active)
+        rows = (np.flatnonzero(active)[:, None] * a_count + np.arange(a_count)).ravel()
+        pos, vel = self.pos.reshape(-1, 2), self.vel.reshape(-1, 2)
+        self._motion.move(pos, cmd.reshape(-1, 2), rows, vel)
+        self.steps[active] += 1
+        live = np.flatnonzero(active)
+        self.los[live] = self._los(self.pos[live])
+        seen = self.los[:, self._n, :self._n]                       # (B, P): pursuer sees the evader
+        terminated = active & ~seen.any(axis=1)
+        truncated = active & ~terminated & (self.steps >= cfg.max_cycles)
+        rewards = self._rewards(terminated, truncated, active)
+        winner = np.where(terminated, WINNER_EVADER, np.where(truncated, WINNER_PURSUER, WINNER_NONE)).astype(np.int8)
+        broke_at = np.full((b, 2), np.nan)
+        broke_at[terminated] = self.pos[terminated, self._n]
+        obs = self._observer.observe(self.pos, self.vel, self.los, self.steps / cfg.max_cycles)
+        ended = terminated | truncated
+        infos = self._infos(terminated, winner, broke_at)
+        if self.autoreset:
+            final = np.flatnonzero(ended)
+            final_obs = np.zeros_like(obs)
+            final_obs[final] = obs[final]
+            final_pos = np.zeros_like(self.pos)
+            final_pos[final] = self.pos[final]
+            self._start(final, {})
+            if len(final):
+                obs[final] = self._observer.observe(self.pos[final], self.vel[final], self.los[final],
+                                                    self.steps[final] / cfg.max_cycles)
+            for k, a in enumerate(self.possible_agents):
+                infos[a].update(final_obs=final_obs[:, k], final_positions=final_pos, _final=ended)
+        else:
+            self._last_term |= terminated
+            self._last_trunc |= truncated
+            terminated, truncated = self._last_term.copy(), self._last_trunc.copy()
+            self.done |= ended
+            for a in self.possible_agents:
+                infos[a].update(_final=ended)
+        terms = {a: terminated for a in self.possible_agents}
+        truncs = {a: truncated for a in self.possible_agents}
+        return self._split(obs), rewards, terms, truncs, infos
+
+    def _commands(self, actions: Mapping[str, Any], active: np.ndarray) -> np.ndarray:
+        """(B, A, 2) velocity commands in m/s: `TrackingEnv`'s clipping, row by row, bit for bit."""
+        b = self.num_envs
+        if not isinstance(actions, Mapping):
+            raise ValueError(f"actions must be a dict agent -> (B, 2) array, got {type(actions).__name__}")
+        extra = sorted(set(actions) - set(self.possible_agents))
+        if extra:
+            raise ValueError(f"actions for unknown agents {extra}; agents: {self.possible_agents}")
+        cmd = np.empty((b, len(self.possible_agents), 2))
+        for k, a in enumerate(self.possible_agents):
+            if a not in actions:
+                raise ValueError(f"no action for {a}; step() needs one for each of {self.possible_agents}")
+            try:
+                x = np.asarray(actions[a], dtype=np.float64)
+            except (TypeError, ValueError):
+                raise ValueError(f"actions[{a!r}] must be a ({b}, 2) array of numbers") from None
+            if x.shape == (2,):
+                x = np.broadcast_to(x, (b, 2))
+            if x.shape != (b, 2):
+                raise ValueError(f"actions[{a!r}] must have shape ({b}, 2), got {x.shape}")
+            bad = np.flatnonzero(~np.isfinite(x).all(axis=1) & active)
+            if len(bad):
+                raise ValueError(f"action for {a} in world {bad[0]} is not finite: {x[bad[0]].tolist()}")
+            ax, ay = np.where(active, x[:, 0], 0.0), np.where(active, x[:, 1], 0.0)
+            s = ax * ax + ay * ay
+            huge = np.isinf(s)
+            if huge.any():  # finite but huge: scaled down first, as the scalar env does
+                m = np.maximum(np.abs(ax[huge]), np.abs(ay[huge]))
+                ax[huge], ay[huge] = ax[huge] / m, ay[huge] / m
+                s[huge] = ax[huge] * ax[huge] + ay[huge] * ay[huge]
+            norm = np.sqrt(s)
+            scale = self._max_speeds[k] / np.where(norm > 1.0, norm, 1.0)
+            cmd[:, k, 0], cmd[:, k, 1] = ax * scale, ay * scale
+        return cmd
+
+    def _los(self, pos: np.ndarray) -> np.ndarray:
+        """(R, A, A) LOS matrices of positions (R, A, 2)."""
+        r, a_count = pos.shape[:2]
+        out = np.ones((r, a_count, a_count), dtype=bool)
+        if r == 0 or not self._pairs:
+            return out
+        i, j = np.array(self._pairs).T
+        sees = self._sight.sees(pos[:, i].reshape(-1, 2), pos[:, j].reshape(-1, 2)).reshape(r, -1)
+        out[:, i, j] = sees
+        out[:, j, i] = sees
+        return out
+
+    def _rewards(self, terminated: np.ndarray, truncated: np.ndarray,
+                 active: np.ndarray) -> dict[str, np.ndarray]:
+        reward = self.config.reward
+        ids = self.possible_agents
+        if reward == "zero_sum" or reward == "sparse":
+            if reward == "zero_sum":
+                r = np.where(terminated | ~active, 0.0, self.config.dt)
+            else:
+                r = np.where(terminated, -1.0, np.where(truncated, 1.0, 0.0))
+            return {a: (r if k < self._n else -r) for k, a in enumerate(ids)}
+        out = {a: np.zeros(self.num_envs) for a in ids}
+        state = self.world_state()
+        if getattr(reward, "batched", False):
+            got = reward(state, terminated, truncated)  # type: ignore[operator]
+            for a in ids:
+                out[a][:] = np.where(active, np.asarray(got.get(a, 0.0), dtype=np.float64), 0.0)
+            return out
+        for i in np.flatnonzero(active):  # a scalar callable: once per world (the slow path)
+            got = reward(state.world(int(i)), bool(terminated[i]), bool(truncated[i]))  # type: ignore[operator]
+            for a in ids:
+                out[a][i] = float(got.get(a, 0.0))
+        return out
+
+    def _infos(self, terminated: np.ndarray, winner: np.ndarray,
+               broke_at: np.ndarray) -> dict[str, dict[str, np.ndarray]]:
+        seen = self.los[:, self._n, :self._n]
+        t = self.steps * self.config.dt
+        out = {}
+        for k, a in enumerate(self.possible_agents):
+            visible = seen[:, k] if k < self._n else ~terminated & seen.any(axis=1)
+            out[a] = {"visible": visible.copy(), "time": t, "winner": winner, "broke_at": broke_at}
+        return out
+
+    def _split(self, obs: np.ndarray) -> dict[str, np.ndarray]:
+        return {a: obs[:, k] for k, a in enumerate(self.possible_agents)}
+
+    # ------------------------------------------------------------ state
+
+    def world_state(self) -> BatchWorldState:
+        """The exact state of every world now (a snapshot with copied arrays)."""
+        if self._streams is None:
+            raise RuntimeError("world_state() before reset(): call reset() first")
+        return BatchWorldState(
+            map=self.map, dt=self.config.dt, radius=self.config.radius,
+            agents=tuple(self.possible_agents), pursuer_mask=self.pursuer_mask.copy(),
+            evader_mask=self.evader_mask.copy(), max_speeds=self._max_speeds.copy(),
+            positions=self.pos.copy(), velocities=self.vel.copy(), los=self.los.copy(),
+            step=self.steps.copy(), time=self.steps * self.config.dt, episode=self.episode.copy(),
+            done=self.done.copy())
+
+    def close(self) -> None:
+        """Nothing to release (kept for the vector-env interface)."""
