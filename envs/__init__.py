@@ -11,8 +11,6 @@ from here (lazily: numba loads only when it is used).
 
 from typing import Any
 
-
-
 from vistrack.envs.registration import register_gymnasium_envs, register_pettingzoo_envs
 
 register_pettingzoo_envs()

@@ -290,7 +290,8 @@ class BatchTrackingEnv:
             if len(bad):
                 raise ValueError(f"action for {a} in world {bad[0]} is not finite: {x[bad[0]].tolist()}")
             ax, ay = np.where(active, x[:, 0], 0.0), np.where(active, x[:, 1], 0.0)
-            s = ax * ax + ay * ay
+            with np.errstate(over="ignore"):
+                s = ax * ax + ay * ay
             huge = np.isinf(s)
             if huge.any():  # finite but huge: scaled down first, as the scalar env does
                 m = np.maximum(np.abs(ax[huge]), np.abs(ay[huge]))
