@@ -34,12 +34,15 @@ lint: $(STAMP)
 
 bench: $(STAMP)
 	$(BIN)/python scripts/bench_corner.py
-	# env steps/s beside mpe2 simple_tag: mpe2 pulls pygame-ce, which clashes with pygame, so own venv
+	# env steps/s beside mpe2 simple_tag and VMAS: mpe2 pulls pygame-ce, which clashes with pygame,
+	# so own venv; CPU torch first, so that vmas never pulls a CUDA build
 	test -f .venv-bench/.installed || ($(PY) -m venv .venv-bench \
+		&& .venv-bench/bin/pip install --quiet "torch==2.13.0" \
 		&& .venv-bench/bin/pip install --quiet -e ".[bench]" \
 		&& .venv-bench/bin/pip install --quiet --force-reinstall --no-deps pygame-ce \
 		&& touch .venv-bench/.installed)
 	.venv-bench/bin/python scripts/bench_env.py
+	.venv-bench/bin/python scripts/bench_batch.py
 
 clean:
 	rm -rf $(VENV) runs

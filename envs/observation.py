@@ -98,7 +98,8 @@ class Observer:
         if len(self._corner_cols):
             if len(self._corners_n):
                 rel = self._corners_n[None, :, :] - pn[:, None, :]          # (A, C, 2)
-                order = np.argsort(np.einsum("acx,acx->ac", rel, rel), axis=1)[:, self._corner_cols]
+                # stable: equidistant corners in index order (the batched env selects them the same way)
+                order = np.argsort(np.einsum("acx,acx->ac", rel, rel), axis=1, kind="stable")[:, self._corner_cols]
                 obs[:, self.o_corners:] = rel[self._rows, order].reshape(a_count, -1)
             else:
                 obs[:, self.o_corners:] = 0.0
