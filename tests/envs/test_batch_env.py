@@ -200,3 +200,25 @@ def test_bad_construction():
     with pytest.raises(RuntimeError, match="reset"):
         env.world_state()
     assert env.observation_space("evader_0") == TrackingEnv().observation_space("evader_0")
+
+
+@pytest.mark.parametrize("map_name", ["pillars", "office", "corner"])
+def test_numpy_observation_form_equals_the_kernel(map_name):
+    """The array-shaped numpy form (what a torch/JAX port follows) gives the kernel's bits."""
+    env = BatchTrackingEnv(32, map=map_name, n_pursuers=2, n_corners=6)
+    env.reset(seed=0)
+    rng = np.random.default_rng(1)
+    for _ in range(20):
+        env.step({a: rng.uniform(-1, 1, (32, 2)) for a in env.possible_agents})
+        s = env.world_state()
+        args = (s.positions, s.velocities, s.los, s.step / env.max_cycles)
+        np.testing.assert_array_equal(env._observer.observe(*args), env._observer.observe_numpy(*args))
+
+
+def test_importing_the_envs_does_not_load_numba():
+    import subprocess
+    import sys
+
+    code = ("import sys, vistrack.envs as e; assert 'numba' not in sys.modules; "
+            "e.BatchTrackingEnv; assert 'numba' in sys.modules")
+    subprocess.run([sys.executable, "-c", code], check=True)
