@@ -83,8 +83,17 @@ map ("corner"), v_p (1.0 m/s), v_e (0.8 m/s), dt (0.05 s), max_cycles (600 steps
 (0.1 m), n_rays (16), n_corners (4), n_pursuers (1), reward ("zero_sum"), wedge_angle
 (pi/2 rad, "corner" only), map_seed (0, "random" only). render_mode: "human" or "rgb_array".
 
+## Batched
+`vistrack.envs.BatchTrackingEnv(num_envs, **same arguments)` steps B worlds of this env at once
+with the same semantics (world i seeded s + i is this env seeded s + i; `vistrack.envs.batch`).
+
 ## Version History
-* v0: initial release.
+* v0: initial release. Later, without a version bump (no episode changed): contact decided by
+  `vistrack.envs.contact` on every pymunk release (moves bit-identical to pymunk 7.4's), the
+  action norm as sqrt(x^2 + y^2) instead of `math.hypot` (a clipped command may differ in its
+  last bit; 211 of 216 policy episodes bit-identical, the rest within 4e-15 m, none with another
+  outcome or length: `scripts/compare_scalar_change.py`), huge finite actions clipped, and
+  equidistant corners listed in index order (a stable sort).
 """
 
 from __future__ import annotations
