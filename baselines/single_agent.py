@@ -47,6 +47,7 @@ class _SingleAgentView(gym.Env):
         if learner not in self.env.possible_agents:
             raise ValueError(f"learner {learner!r} is not an agent of {self.env.possible_agents}")
         self.learner = learner
+        self.map = self.env.map  # the TrackingMap (static, so readable before reset())
         self.render_mode = render_mode
         self._pools = {a: opponents[a] for a in self.env.possible_agents if a != learner}
         self._cache: dict[tuple[str, str], Policy] = {}

@@ -62,10 +62,23 @@ pursuer sees the evader, every agent is terminated (evader wins); otherwise, at 
 * a callable `fn(state: WorldState, terminated, truncated) -> {agent: reward}` (missing agents
   get 0; keep it picklable, e.g. a module-level function, if the env must pickle).
 
-## Infos (per agent, every step)
-"visible" (a pursuer: it sees the evader; the evader: some pursuer sees it), "time" (elapsed s);
-at the end "winner" ("evader" or "pursuer"), and on termination "broke_at": the evader's (2,)
-position when LOS broke.
+## Infos (per agent, from reset() on, every step: the same keys and types)
+One fixed, numeric schema, so that libraries that build an info spec from the reset infos
+(TorchRL, BenchMARL) or stack infos into arrays can use them as they are:
+
+| Key        | Type                  | Meaning                                                      |
+|------------|-----------------------|--------------------------------------------------------------|
+| "visible"  | bool                  | a pursuer: it sees the evader; the evader: some pursuer does |
+| "time"     | float                 | elapsed time in s, step * dt (0.0 at reset)                  |
+| "winner"   | int                   | `WINNER_NONE` (0) while the episode runs, `WINNER_PURSUER`   |
+|            |                       | (1) on truncation, `WINNER_EVADER` (2) on termination        |
+| "broke_at" | (2,) float64 ndarray  | the evader's position at the step LOS broke (world frame, m);|
+|            |                       | (0, 0) until then: read it only when winner == WINNER_EVADER |
+
+`WINNER_NAMES[code]` gives "none", "pursuer" or "evader". Every agent's dict holds fresh
+objects (mutating one changes no other agent's info and nothing in the env). "broke_at" is
+(0, 0), not NaN, before LOS breaks because NaN != NaN: with NaN in the infos every equality-based
+determinism check (PettingZoo's `parallel_seed_test`, Gymnasium's `data_equivalence`) fails.
 
 ## reset
 `reset(seed=None, options=None)`: clears the world (positions, velocities, time; the pymunk
@@ -93,7 +106,10 @@ with the same semantics (world i seeded s + i is this env seeded s + i; `vistrac
   action norm as sqrt(x^2 + y^2) instead of `math.hypot` (a clipped command may differ in its
   last bit; 211 of 216 policy episodes bit-identical, the rest within 4e-15 m, none with another
   outcome or length: `scripts/compare_scalar_change.py`), huge finite actions clipped, and
-  equidistant corners listed in index order (a stable sort).
+  equidistant corners listed in index order (a stable sort). Also without a bump (observations,
+  dynamics and rewards unchanged): the fixed info schema above (before: a string "winner" and
+  "broke_at" only at the end); `state()`, `world_state()`, `render()` raise before `reset()`;
+  `render(mode)` accepted; PettingZoo ids registered only where PettingZoo has a registry.
 """
 
 from __future__ import annotations
@@ -116,6 +132,11 @@ from vistrack.envs.visibility import line_of_sight
 from vistrack.envs.world import World
 
 TRAIL = 120  # steps of trail kept for rendering
+
+WINNER_NONE, WINNER_PURSUER, WINNER_EVADER = 0, 1, 2
+"""`info["winner"]` codes: the episode runs / the pursuers kept sight to the end / LOS broke."""
+WINNER_NAMES = ("none", "pursuer", "evader")
+"""`WINNER_NAMES[info["winner"]]`: the readable name of a winner code."""
 
 
 def clip_command(ax: float, ay: float, speed: float) -> tuple[float, float]:
@@ -168,6 +189,7 @@ class TrackingEnv(ParallelEnv):
         self._trail: deque[np.ndarray] = deque(maxlen=TRAIL)
         self._broke_at: np.ndarray | None = None
         self._renderer: Any = None
+        self._started = False  # reset() has run: state(), world_state() and render() need it
 
     # ------------------------------------------------------------ PettingZoo API
 
@@ -200,13 +222,12 @@ class TrackingEnv(ParallelEnv):
         self.agents = list(self.possible_agents)
         self._step = 0
         self._broke_at = None
+        self._started = True
         self._vis = self._los_matrix()
         self._trail.clear()
         if self.render_mode is not None:
             self._trail.append(self._world.positions.copy())
-        seen = self._vis[:self._n, self._n]
-        infos = {a: {"visible": bool(seen[i]) if i < self._n else True, "time": 0.0}
-                 for i, a in enumerate(self.agents)}
+        infos = self._infos(True, WINNER_NONE)
         obs = self._observe()
         if self.render_mode == "human":
             self.render()
@@ -220,24 +241,15 @@ class TrackingEnv(ParallelEnv):
         cfg = self.config
         self._world.move(self._commands(actions))
         self._step += 1
-        t = self._step * cfg.dt
         self._vis = self._los_matrix()
-        seen = self._vis[:self._n, self._n]
-        terminated = not bool(seen.any())
+        terminated = not bool(self._vis[:self._n, self._n].any())
         truncated = not terminated and self._step >= cfg.max_cycles
         agents = self.agents
         rewards = self._rewards(terminated, truncated)
-        infos: dict[str, dict[str, Any]] = {
-            a: {"visible": bool(seen[i]) if i < self._n else not terminated, "time": t}
-            for i, a in enumerate(agents)}
-        if terminated or truncated:
-            winner = "evader" if terminated else "pursuer"
-            if terminated:
-                self._broke_at = self._world.positions[self._n].copy()
-            for info in infos.values():
-                info["winner"] = winner
-                if terminated:
-                    info["broke_at"] = self._broke_at.copy()
+        if terminated:
+            self._broke_at = self._world.positions[self._n].copy()
+        winner = WINNER_EVADER if terminated else WINNER_PURSUER if truncated else WINNER_NONE
+        infos = self._infos(not terminated, winner)
         obs = self._observe()
         terms = dict.fromkeys(agents, terminated)
         truncs = dict.fromkeys(agents, truncated)
@@ -250,10 +262,17 @@ class TrackingEnv(ParallelEnv):
         return obs, rewards, terms, truncs, infos
 
     def state(self) -> np.ndarray:
+        """The global state (see the module docstring); RuntimeError before the first reset()."""
+        self._require_reset("state")
         return self._observer.state(self._world, self._vis, self._step / self.config.max_cycles)
 
     def world_state(self) -> WorldState:
-        """The exact world now (a snapshot with copied arrays): the privileged policies' accessor."""
+        """The exact world now (a snapshot with copied arrays): the privileged policies' accessor.
+
+        Raises:
+            RuntimeError: before the first `reset()` (there is no world yet).
+        """
+        self._require_reset("world_state")
         w = self._world
         ids = self.possible_agents
         return WorldState(
@@ -264,10 +283,20 @@ class TrackingEnv(ParallelEnv):
             radius=self.config.radius,
             visible={a: bool(self._vis[i, self._n]) for i, a in enumerate(ids[:self._n])})
 
-    def render(self) -> np.ndarray | None:
+    def render(self, mode: str | None = None) -> np.ndarray | None:
+        """Draw the current frame: an RGB array ("rgb_array") or a window ("human").
+
+        Args:
+            mode: accepted and ignored (RLlib's wrapper calls ``env.render(mode)``); the mode is
+                the constructor's `render_mode`.
+
+        Raises:
+            RuntimeError: before the first `reset()` (with a render_mode).
+        """
         if self.render_mode is None:
             logger.warn("render() called without a render_mode: pass render_mode='rgb_array' or 'human'")
             return None
+        self._require_reset("render")
         if self._renderer is None:
             from vistrack.envs.render import Renderer
 
@@ -287,6 +316,19 @@ class TrackingEnv(ParallelEnv):
         return state
 
     # ------------------------------------------------------------ internals
+
+    def _require_reset(self, what: str) -> None:
+        if not self._started:
+            raise RuntimeError(f"{what}() before reset(): call reset() first (there is no world yet)")
+
+    def _infos(self, evader_visible: bool, winner: int) -> dict[str, dict[str, Any]]:
+        """Every agent's info dict in the fixed schema of the module docstring (fresh objects)."""
+        seen = self._vis[:self._n, self._n]
+        t = self._step * self.config.dt
+        broke = np.zeros(2) if self._broke_at is None else self._broke_at
+        return {a: {"visible": bool(seen[i]) if i < self._n else evader_visible, "time": t,
+                    "winner": winner, "broke_at": broke.copy()}
+                for i, a in enumerate(self.agents)}
 
     def _parse_options(self, options: Mapping[str, Any] | None) -> dict[int, np.ndarray]:
         placed: dict[int, np.ndarray] = {}
@@ -347,6 +389,8 @@ class TrackingEnv(ParallelEnv):
             if not (type(x) is np.ndarray and x.shape == (2,) and x.dtype.kind == "f"):
                 try:
                     x = np.asarray(x, dtype=np.float64)
+                except OverflowError:  # a Python int beyond float64
+                    raise ValueError(f"action for {a} is too large for a float64: {actions[a]!r}") from None
                 except (TypeError, ValueError):
                     raise ValueError(f"action for {a} must be 2 numbers, got {actions[a]!r}") from None
                 if x.shape != (2,):

@@ -10,8 +10,10 @@ Episode protocol (one per seed):
 2. ``env.reset(seed=seed, options=starts[seed])`` (options only when `starts` has the seed);
 3. each step every policy gets ``policy.act(obs[agent], env.world_state())`` (the same
    snapshot for all agents of that step) and the env steps all actions at once;
-4. the episode ends at the first termination (LOS broke: the evader wins) or truncation
-   (the step limit: the pursuer wins); a termination wins over a truncation of the same step.
+4. the episode ends when the env's ``info["winner"]`` code is set: `WINNER_EVADER` (LOS broke,
+   a termination; ``info["broke_at"]`` is where) or `WINNER_PURSUER` (the step limit, a
+   truncation); a termination wins over a truncation of the same step (see
+   `vistrack.envs.tracking`, "Infos").
 
 Time bookkeeping: `tracking_time = steps * dt`, where `steps` counts the steps after which
 LOS still held; the step at which LOS broke is not counted. So an evader first hidden at
@@ -143,6 +145,8 @@ def play(lineup: Mapping[str, str | Policy], seeds: Iterable[int], *,
 
 def _episode(env: Any, policies: Mapping[str, Policy], seed: int, start: Start | None,
              record: bool) -> EpisodeResult:
+    from vistrack.envs.tracking import WINNER_EVADER, WINNER_NAMES, WINNER_NONE
+
     for policy in policies.values():
         policy.reset(seed=seed)
     options = None if start is None else {k: tuple(map(float, v)) for k, v in start.items()}
@@ -155,19 +159,19 @@ def _episode(env: Any, policies: Mapping[str, Policy], seed: int, start: Start |
     steps = 0
     while True:
         actions = {a: policies[a].act(obs[a], state) for a in env.agents}
-        obs, _, terminations, truncations, _ = env.step(actions)
+        obs, _, _, _, infos = env.step(actions)
         state = env.world_state()
-        if any(terminations.values()):
-            evader = next(a for a in state.positions if a.startswith("evader"))
-            e = state.positions[evader]
-            return EpisodeResult(seed, steps, steps * dt, "evader", (float(e[0]), float(e[1])), first,
-                                 _stack(track))
+        winner = next(iter(infos.values()))["winner"]  # the same for every agent
+        if winner == WINNER_EVADER:
+            e = next(iter(infos.values()))["broke_at"]
+            return EpisodeResult(seed, steps, steps * dt, WINNER_NAMES[winner], (float(e[0]), float(e[1])),
+                                 first, _stack(track))
         steps += 1
         if track is not None:
             for a, p in state.positions.items():
                 track[a].append(np.array(p, dtype=float))
-        if any(truncations.values()) or not env.agents:
-            return EpisodeResult(seed, steps, steps * dt, "pursuer", None, first, _stack(track))
+        if winner != WINNER_NONE:
+            return EpisodeResult(seed, steps, steps * dt, WINNER_NAMES[winner], None, first, _stack(track))
 
 
 def _stack(track: dict[str, list[np.ndarray]] | None) -> dict[str, np.ndarray] | None:

@@ -31,7 +31,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     import imageio.v2 as imageio
 
-    from vistrack.envs.tracking import TrackingEnv
+    from vistrack.envs.tracking import WINNER_NAMES, TrackingEnv
     from vistrack.policies import registry
 
     out = Path(args.out)
@@ -69,5 +69,5 @@ def run(args: argparse.Namespace) -> int:
         imageio.mimsave(out, frames, fps=args.fps)
     info = next(iter(infos.values()), {})
     print(f"{out}: {len(frames)} frames, {step} steps, {info.get('time', 0.0):.2f} s, "
-          f"winner {info.get('winner', '?')}")
+          f"winner {WINNER_NAMES[info['winner']] if 'winner' in info else '?'}")
     return 0

@@ -11,6 +11,7 @@ from gymnasium.utils.env_checker import check_env, data_equivalence
 
 import vistrack.envs  # noqa: F401  (registers the ids)
 from vistrack.baselines.single_agent import EvaderEnv, PursuerEnv
+from vistrack.envs.tracking import WINNER_PURSUER
 
 
 @pytest.mark.parametrize("make", [lambda: EvaderEnv(pursuer="greedy", map="pillars", n_rays=8),
@@ -52,7 +53,7 @@ def test_episode_rewards_and_end():
         total += r
         done = term or trunc
         steps += 1
-    assert steps == 5 and trunc and total == pytest.approx(-0.25) and info["winner"] == "pursuer"
+    assert steps == 5 and trunc and total == pytest.approx(-0.25) and info["winner"] == WINNER_PURSUER
     with pytest.raises(RuntimeError, match="reset"):
         env.step(np.zeros(2, dtype=np.float32))
 

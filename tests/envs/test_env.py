@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from vistrack.envs.config import ConfigError, EnvConfig
-from vistrack.envs.tracking import TrackingEnv
+from vistrack.envs.tracking import WINNER_EVADER, WINNER_NONE, WINNER_PURSUER, TrackingEnv
 
 STILL = np.zeros(2, dtype=np.float32)
 DOWN = np.array([0.0, -1.0], dtype=np.float32)
@@ -27,14 +27,16 @@ def test_termination_when_los_breaks_at_the_corner():
     """Evader walks down x = 1 past the line from the pursuer through the corner (y = 1.5 x)."""
     env = TrackingEnv(map="corner", v_e=0.8, dt=0.05)
     obs, infos = env.reset(seed=0, options=CORNER_START)
-    assert infos["pursuer_0"] == {"visible": True, "time": 0.0}
+    assert infos["pursuer_0"].keys() == {"visible", "time", "winner", "broke_at"}
+    assert infos["pursuer_0"]["visible"] is True and infos["pursuer_0"]["time"] == 0.0
+    assert infos["pursuer_0"]["winner"] == WINNER_NONE and tuple(infos["pursuer_0"]["broke_at"]) == (0, 0)
     out = run(env, {"pursuer_0": STILL, "evader_0": DOWN})
     k = math.ceil((3.0 - 1.5) / (0.8 * 0.05))  # first step with y < 1.5
     assert len(out) == k
     _, rew, term, trunc, info = out[-1]
     assert term == {"pursuer_0": True, "evader_0": True} and not any(trunc.values())
     assert info["pursuer_0"]["visible"] is False and info["evader_0"]["visible"] is False
-    assert info["pursuer_0"]["winner"] == "evader" and info["pursuer_0"]["time"] == pytest.approx(k * 0.05)
+    assert info["pursuer_0"]["winner"] == WINNER_EVADER and info["pursuer_0"]["time"] == pytest.approx(k * 0.05)
     np.testing.assert_allclose(info["evader_0"]["broke_at"], [1.0, 3.0 - k * 0.04], atol=1e-9)
     assert all(o[2]["pursuer_0"] is False for o in out[:-1])
     returns = {a: sum(o[1][a] for o in out) for a in env.possible_agents}
@@ -52,7 +54,7 @@ def test_truncation_is_the_pursuers_win():
     assert len(out) == 10
     _, rew, term, trunc, info = out[-1]
     assert not any(term.values()) and all(trunc.values())
-    assert info["evader_0"]["winner"] == "pursuer" and "broke_at" not in info["evader_0"]
+    assert info["evader_0"]["winner"] == WINNER_PURSUER and tuple(info["evader_0"]["broke_at"]) == (0, 0)
     assert sum(o[1]["pursuer_0"] for o in out) == pytest.approx(0.5)
     assert rew["pursuer_0"] == pytest.approx(0.05)
 

@@ -59,7 +59,8 @@ def test_render_command_writes_a_gif(tmp_path, capsys):
     assert main(["render", "--map", "office", "--seed", "1", "--max-steps", "30", "--out", str(out)]) == 0
     frames = imageio.mimread(out)
     assert len(frames) >= 2 and frames[0].shape[:2] == (448, 640)
-    assert str(out) in capsys.readouterr().out
+    text = capsys.readouterr().out.strip()
+    assert str(out) in text and text.endswith(("winner pursuer", "winner evader"))  # the name, not the code
     assert main(["render", "--out", str(tmp_path / "ep.avi")]) == 2
     assert main(["render", "--pursuer", "nobody", "--out", str(out)]) == 2
 
@@ -71,3 +72,19 @@ def test_render_command_writes_an_mp4(tmp_path):
     out = tmp_path / "ep.mp4"
     assert main(["render", "--map", "corner", "--max-steps", "20", "--stride", "1", "--out", str(out)]) == 0
     assert out.stat().st_size > 1000 and out.read_bytes()[4:8] == b"ftyp"  # an MP4 container
+
+
+def test_render_accepts_and_ignores_a_mode_argument():
+    """RLlib's ParallelPettingZooEnv calls env.render(mode); the constructor's mode decides."""
+    env = TrackingEnv(map="corner", render_mode="rgb_array")
+    env.reset(seed=0)
+    plain = env.render()
+    for frame in (env.render("rgb_array"), env.render("human"), env.render(mode="rgb_array")):
+        assert np.array_equal(frame, plain)
+    env.close()
+
+
+def test_render_before_reset_raises():
+    env = TrackingEnv(map="corner", render_mode="rgb_array")
+    with pytest.raises(RuntimeError, match=r"render\(\) before reset\(\)"):
+        env.render()
