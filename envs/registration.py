@@ -2,7 +2,10 @@
 
 * PettingZoo (>= 1.27): ``pettingzoo.make("parallel", "vistrack/tracking-v0", map="corner")``
   and ``pettingzoo.make("aec", ...)`` once ``vistrack.envs`` is imported (PettingZoo has no
-  plug-in discovery).
+  plug-in discovery). PettingZoo 1.26 (what AgileRL 2.58 installs) has no registry (no
+  ``pettingzoo.register`` or ``make``): there nothing is registered and the env is built from
+  its class or ``tracking_v0.parallel_env(...)`` / ``tracking_v0.env(...)``, as with any
+  PettingZoo env of that release.
 * Gymnasium: "vistrack/Evader-v0" (the learner is the evader; ``pursuer=`` names the fixed
   opponent policy) and "vistrack/Pursuer-v0" (``evader=``), with entry points as strings into
   `vistrack.baselines.single_agent`, so registering imports nothing heavy. Gymnasium 1.x has no
@@ -20,14 +23,21 @@ GYM_IDS = {"vistrack/Evader-v0": "vistrack.baselines.single_agent:EvaderEnv",
            "vistrack/Pursuer-v0": "vistrack.baselines.single_agent:PursuerEnv"}
 
 
-def register_pettingzoo_envs() -> None:
-    """Register the parallel and AEC versions of the tracking env with PettingZoo."""
+def register_pettingzoo_envs() -> bool:
+    """Register the parallel and AEC versions of the tracking env with PettingZoo.
+
+    Returns:
+        Whether this PettingZoo has a registry (False on 1.26 and older: nothing to do).
+    """
     import pettingzoo
 
+    if getattr(pettingzoo, "register", None) is None:
+        return False
     if PETTINGZOO_ID not in pettingzoo.parallel_registry:
         pettingzoo.register("parallel", PETTINGZOO_ID, entry_point="vistrack.envs.tracking_v0:parallel_env")
     if PETTINGZOO_ID not in pettingzoo.aec_registry:
         pettingzoo.register("aec", PETTINGZOO_ID, entry_point="vistrack.envs.tracking_v0:env")
+    return True
 
 
 def register_gymnasium_envs() -> None:

@@ -60,6 +60,10 @@ def test_metadata_and_spaces():
     assert env.state_space.contains(env.state()) and env.state().shape == (4 * 3 + 1 + 2,)
 
 
+HAS_REGISTRY = hasattr(pettingzoo, "register")  # PettingZoo >= 1.27; 1.26 has none
+
+
+@pytest.mark.skipif(not HAS_REGISTRY, reason="this PettingZoo has no registry (1.26)")
 def test_pettingzoo_registry():
     par = pettingzoo.make("parallel", "vistrack/tracking-v0", map="corner", v_e=0.5)
     assert isinstance(par, TrackingEnv) and par.config.v_e == 0.5
@@ -80,6 +84,28 @@ def test_gymnasium_ids_without_importing_vistrack_first():
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert out.returncode == 0, out.stderr
     assert out.stdout.strip().endswith("ok")
+
+
+def test_import_works_on_a_pettingzoo_without_registry():
+    """PettingZoo 1.26 (AgileRL's) has no register/make: importing vistrack.envs must still work.
+
+    Simulated here by removing them before the import; scripts/check_clients.py runs the env
+    tests on a real pettingzoo 1.26.1 too.
+    """
+    code = ("import pettingzoo\n"
+            "for name in ('register', 'make', 'parallel_registry', 'aec_registry'):\n"
+            "    if hasattr(pettingzoo, name): delattr(pettingzoo, name)\n"
+            "import vistrack.envs\n"
+            "from vistrack.envs import registration, tracking_v0\n"
+            "assert registration.register_pettingzoo_envs() is False\n"
+            "env = tracking_v0.parallel_env(map='office')\n"
+            "env.reset(seed=0)\n"
+            "import gymnasium\n"
+            "assert 'vistrack/Evader-v0' in gymnasium.registry\n"
+            "print('ok')\n")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.strip() == "ok"
 
 
 def test_importing_envs_registers_but_imports_no_baselines():
