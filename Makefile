@@ -14,7 +14,7 @@ $(STAMP): pyproject.toml
 	$(BIN)/pip install --quiet --upgrade pip
 	# CPU torch first, so the [rl] extra finds it satisfied and never downloads a CUDA build.
 	$(BIN)/pip install --quiet "torch==2.13.0"
-	$(BIN)/pip install --quiet -e ".[rl,test]"
+	$(BIN)/pip install --quiet -e ".[rl,test,clients]"
 	touch $(STAMP)
 
 install: $(STAMP)
