@@ -75,10 +75,9 @@ One fixed, numeric schema, so that libraries that build an info spec from the re
 | "broke_at" | (2,) float64 ndarray  | the evader's position at the step LOS broke (world frame, m);|
 |            |                       | (0, 0) until then: read it only when winner == WINNER_EVADER |
 
-`WINNER_NAMES[code]` gives "none", "pursuer" or "evader". Every agent's dict holds fresh
-objects (mutating one changes no other agent's info and nothing in the env). "broke_at" is
-(0, 0), not NaN, before LOS breaks because NaN != NaN: with NaN in the infos every equality-based
-determinism check (PettingZoo's `parallel_seed_test`, Gymnasium's `data_equivalence`) fails.
+`WINNER_NAMES[code]` gives "none", "pursuer" or "evader" (`vistrack.envs.infos`; every dict
+is a fresh object). "broke_at" is (0, 0), not NaN, before LOS breaks: NaN != NaN would fail
+every equality-based determinism check (PettingZoo's `parallel_seed_test`, `data_equivalence`).
 
 ## reset
 `reset(seed=None, options=None)`: clears the world (positions, velocities, time; the pymunk
@@ -125,6 +124,7 @@ from gymnasium.utils import seeding
 from pettingzoo import ParallelEnv
 
 from vistrack.envs.config import ConfigError, EnvConfig
+from vistrack.envs.infos import WINNER_EVADER, WINNER_NONE, WINNER_PURSUER, info_dicts
 from vistrack.envs.maps import load_map
 from vistrack.envs.observation import Observer
 from vistrack.envs.state import WorldState
@@ -132,11 +132,6 @@ from vistrack.envs.visibility import line_of_sight
 from vistrack.envs.world import World
 
 TRAIL = 120  # steps of trail kept for rendering
-
-WINNER_NONE, WINNER_PURSUER, WINNER_EVADER = 0, 1, 2
-"""`info["winner"]` codes: the episode runs / the pursuers kept sight to the end / LOS broke."""
-WINNER_NAMES = ("none", "pursuer", "evader")
-"""`WINNER_NAMES[info["winner"]]`: the readable name of a winner code."""
 
 
 def clip_command(ax: float, ay: float, speed: float) -> tuple[float, float]:
@@ -322,13 +317,8 @@ class TrackingEnv(ParallelEnv):
             raise RuntimeError(f"{what}() before reset(): call reset() first (there is no world yet)")
 
     def _infos(self, evader_visible: bool, winner: int) -> dict[str, dict[str, Any]]:
-        """Every agent's info dict in the fixed schema of the module docstring (fresh objects)."""
-        seen = self._vis[:self._n, self._n]
-        t = self._step * self.config.dt
-        broke = np.zeros(2) if self._broke_at is None else self._broke_at
-        return {a: {"visible": bool(seen[i]) if i < self._n else evader_visible, "time": t,
-                    "winner": winner, "broke_at": broke.copy()}
-                for i, a in enumerate(self.agents)}
+        return info_dicts(self.agents, self._vis[:self._n, self._n], evader_visible,
+                          self._step * self.config.dt, winner, self._broke_at)
 
     def _parse_options(self, options: Mapping[str, Any] | None) -> dict[int, np.ndarray]:
         placed: dict[int, np.ndarray] = {}

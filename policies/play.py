@@ -145,7 +145,7 @@ def play(lineup: Mapping[str, str | Policy], seeds: Iterable[int], *,
 
 def _episode(env: Any, policies: Mapping[str, Policy], seed: int, start: Start | None,
              record: bool) -> EpisodeResult:
-    from vistrack.envs.tracking import WINNER_EVADER, WINNER_NAMES, WINNER_NONE
+    from vistrack.envs.infos import WINNER_EVADER, WINNER_NAMES, WINNER_NONE
 
     for policy in policies.values():
         policy.reset(seed=seed)

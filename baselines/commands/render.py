@@ -31,7 +31,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     import imageio.v2 as imageio
 
-    from vistrack.envs.tracking import WINNER_NAMES, TrackingEnv
+    from vistrack.envs.infos import WINNER_NAMES
+    from vistrack.envs.tracking import TrackingEnv
     from vistrack.policies import registry
 
     out = Path(args.out)

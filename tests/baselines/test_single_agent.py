@@ -11,7 +11,7 @@ from gymnasium.utils.env_checker import check_env, data_equivalence
 
 import vistrack.envs  # noqa: F401  (registers the ids)
 from vistrack.baselines.single_agent import EvaderEnv, PursuerEnv
-from vistrack.envs.tracking import WINNER_PURSUER
+from vistrack.envs.infos import WINNER_PURSUER
 
 
 @pytest.mark.parametrize("make", [lambda: EvaderEnv(pursuer="greedy", map="pillars", n_rays=8),

@@ -8,7 +8,8 @@ import pytest
 
 from tests.clients.needs import client
 from vistrack.envs import tracking_v0
-from vistrack.envs.tracking import WINNER_EVADER, WINNER_NONE, WINNER_PURSUER, TrackingEnv
+from vistrack.envs.infos import WINNER_EVADER, WINNER_NONE, WINNER_PURSUER
+from vistrack.envs.tracking import TrackingEnv
 
 client("torchrl")
 import torch  # noqa: E402

@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 
 from vistrack.envs.config import ConfigError, EnvConfig
-from vistrack.envs.tracking import WINNER_EVADER, WINNER_NONE, WINNER_PURSUER, TrackingEnv
+from vistrack.envs.infos import WINNER_EVADER, WINNER_NONE, WINNER_PURSUER
+from vistrack.envs.tracking import TrackingEnv
 
 STILL = np.zeros(2, dtype=np.float32)
 DOWN = np.array([0.0, -1.0], dtype=np.float32)

@@ -11,8 +11,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from vistrack.envs import tracking_v0
+from vistrack.envs.infos import WINNER_EVADER, WINNER_NAMES, WINNER_NONE, WINNER_PURSUER
 from vistrack.envs.maps import validate_map
-from vistrack.envs.tracking import WINNER_EVADER, WINNER_NAMES, WINNER_NONE, WINNER_PURSUER, TrackingEnv
+from vistrack.envs.tracking import TrackingEnv
 from vistrack.envs.visibility import line_of_sight
 
 SCHEMA = {"visible": bool, "time": float, "winner": int, "broke_at": np.ndarray}
