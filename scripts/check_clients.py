@@ -37,13 +37,15 @@ class Client:
     dist: str                                 # the distribution whose version the table shows
     command: tuple[str, ...]                  # run from the repo root with the venv's python
     extras: str = ""                          # vistrack extras for this venv
+    also: tuple[str, ...] = ()                # further distributions shown beside `dist`
 
 
 CLIENTS = {
     "torchrl": Client("TorchRL (PettingZooWrapper)", (("torchrl>=0.15,<0.16",), ("torchrl>=0.14,<0.15",)),
                       "torchrl", ("scripts/clients/torchrl_collect.py", "--frames", "2000")),
     "sb3": Client("SuperSuit + SB3 (PPO)", (("supersuit>=3.9", "stable-baselines3>=2.3"),),
-                  "supersuit", ("scripts/clients/sb3_supersuit.py", "--steps", "4096", "--games", "3")),
+                  "supersuit", ("scripts/clients/sb3_supersuit.py", "--steps", "4096", "--games", "3"),
+                  also=("stable-baselines3",)),
     "tianshou": Client("Tianshou 2.x (AEC env)", (("tianshou>=2.0,<3",),), "tianshou",
                        ("scripts/clients/tianshou_aec.py", "--epochs", "1", "--steps-per-epoch", "1600")),
     "rllib": Client("RLlib (ParallelPettingZooEnv, PPO)", (("ray[rllib]>=2.40",), ("ray[rllib]>=2.40,<2.61",)),
@@ -52,7 +54,7 @@ CLIENTS = {
     "agilerl": Client("AgileRL (MATD3 tutorial loop)", (("agilerl>=2.58", "peft==0.21.0"), ("agilerl<2.58",)),
                       "agilerl", ("scripts/clients/agilerl_matd3.py", "--steps", "1000")),
     "benchmarl": Client("BenchMARL (MAPPO, custom task)", (("benchmarl>=1.5",), ("benchmarl>=1.4,<1.5",)),
-                        "benchmarl", ("scripts/clients/benchmarl_mappo.py", "--frames", "3000")),
+                        "benchmarl", ("scripts/clients/benchmarl_mappo.py", "--frames", "3000"), also=("torchrl",)),
     "pettingzoo126": Client("vistrack env tests on pettingzoo 1.26", (("pettingzoo==1.26.1",),), "pettingzoo",
                             ("-m", "pytest", "tests/envs", "-q", "-p", "no:cacheprovider", "-n", "2"),
                             extras="[test]"),
@@ -125,8 +127,11 @@ def run(name: str, client: Client, venv: Path, timeout: float) -> tuple[str, flo
     lines = [line.strip() for line in proc.stdout.splitlines() if line.strip()]
     if proc.returncode == 0 and lines and (lines[-1].startswith("OK") or " passed" in lines[-1]):
         return lines[-1], seconds
-    tail = [line for line in (proc.stderr or proc.stdout).splitlines() if line.strip()]
-    return f"FAILED (exit {proc.returncode}): {tail[-1] if tail else 'no output'}", seconds
+    failed = sorted({line.split("::")[-1].split(" ")[0] for line in proc.stdout.splitlines()
+                     if line.startswith("FAILED tests/")})  # pytest rows: name the failing tests
+    tail = [line for line in (proc.stdout if failed else proc.stderr or proc.stdout).splitlines() if line.strip()]
+    named = f" ({', '.join(failed)})" if failed else ""
+    return f"FAILED (exit {proc.returncode}): {tail[-1] if tail else 'no output'}{named}", seconds
 
 
 def check(name: str, client: Client, fresh: bool, timeout: float) -> dict[str, str]:
@@ -135,7 +140,7 @@ def check(name: str, client: Client, fresh: bool, timeout: float) -> dict[str, s
     if reqs is None:
         return {"library": client.label, "version": "not installed", "pettingzoo": "", "torch": "",
                 "pymunk": "", "result": f"FAILED to install: {errors}", "seconds": ""}
-    found = versions(venv, [client.dist, "pettingzoo", "torch", "pymunk"])
+    found = versions(venv, [client.dist, *client.also, "pettingzoo", "torch", "pymunk"])
     if found["torch"] != "2.13.0+cpu":
         result, seconds = f"FAILED: pip replaced the CPU torch with {found['torch']}", 0.0
     else:
@@ -144,7 +149,8 @@ def check(name: str, client: Client, fresh: bool, timeout: float) -> dict[str, s
     if errors:
         result += f" (newer release not installable: {errors})"
     print(f"{name}: {result}", file=sys.stderr, flush=True)
-    return {"library": client.label, "version": f"{client.dist} {found[client.dist]}",
+    shown = ", ".join(f"{d} {found[d]}" for d in (client.dist, *client.also))
+    return {"library": client.label, "version": shown,
             "pettingzoo": str(found["pettingzoo"]), "torch": str(found["torch"]), "pymunk": str(found["pymunk"]),
             "result": result.replace("|", "/"), "seconds": f"{seconds:.0f}"}
 

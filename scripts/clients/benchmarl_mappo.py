@@ -12,6 +12,7 @@ own policies; the critic sees the global `state()`.
 from __future__ import annotations
 
 import argparse
+import sys
 import tempfile
 
 from benchmarl.environments.common import Task
@@ -86,7 +87,8 @@ def main(frames: int) -> None:
                             seed=0, config=config)
     experiment.run()
     print(f"OK benchmarl: MAPPO on {VistrackTask.TRACKING.name}, {experiment.total_frames} frames, "
-          f"groups {list(experiment.group_map)}, outputs in {experiment.folder_name}")
+          f"groups {list(experiment.group_map)}")
+    print(f"outputs (CSV logs, JSON results) in {experiment.folder_name}", file=sys.stderr)
 
 
 if __name__ == "__main__":
