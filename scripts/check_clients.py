@@ -17,6 +17,7 @@ while its requirement set is unchanged (``--fresh`` rebuilds it); full logs are 
 from __future__ import annotations
 
 import argparse
+import hashlib
 import json
 import os
 import subprocess
@@ -81,14 +82,29 @@ def pip(venv: Path, args: list[str], log: Path) -> tuple[int, str]:
     return proc.returncode, (errors[-1] if errors else "")
 
 
+def project_hash() -> str:
+    return hashlib.sha256((ROOT / "pyproject.toml").read_bytes()).hexdigest()[:16]
+
+
 def install(name: str, client: Client, fresh: bool) -> tuple[Path, tuple[str, ...] | None, str]:
-    """The client's venv with the first requirement set that installs; (venv, set or None, error)."""
+    """The client's venv with the first requirement set that installs; (venv, set or None, error).
+
+    A venv installed with one of the client's sets is reused; when vistrack's pyproject.toml has
+    changed since, the same pip call runs again in it (new dependencies), and only if that fails
+    is the venv rebuilt.
+    """
     venv, log = VENVS / name, VENVS / f"{name}.install.log"
     stamp = venv / ".installed"
     if not fresh and stamp.exists():
-        done = tuple(json.loads(stamp.read_text()))
-        if done in client.candidates:
-            return venv, done, ""
+        done = json.loads(stamp.read_text())
+        reqs = tuple(done.get("requirements", ())) if isinstance(done, dict) else ()
+        if reqs in client.candidates:
+            if done.get("pyproject") == project_hash():
+                return venv, reqs, ""
+            rc, _ = pip(venv, ["install", "-e", f"{ROOT}{client.extras}", *reqs, TORCH], log)
+            if rc == 0:
+                stamp.write_text(json.dumps({"requirements": list(reqs), "pyproject": project_hash()}))
+                return venv, reqs, ""
     errors = []
     for reqs in client.candidates:
         if venv.exists():
@@ -100,7 +116,7 @@ def install(name: str, client: Client, fresh: bool) -> tuple[Path, tuple[str, ..
         if rc == 0:
             rc, err = pip(venv, ["install", "-e", f"{ROOT}{client.extras}", *reqs, TORCH], log)
         if rc == 0:
-            stamp.write_text(json.dumps(list(reqs)))
+            stamp.write_text(json.dumps({"requirements": list(reqs), "pyproject": project_hash()}))
             return venv, reqs, "; ".join(errors)
         errors.append(f"{' '.join(reqs)}: {err or f'pip exit {rc}'}")
         print(f"  {name}: could not install {' '.join(reqs)}: {err}", file=sys.stderr)

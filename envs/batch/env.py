@@ -68,9 +68,8 @@ from vistrack.envs.batch.rng import PCG64Streams
 from vistrack.envs.batch.sight import SightKernel
 from vistrack.envs.batch.state import BatchWorldState
 from vistrack.envs.config import ConfigError, EnvConfig
+from vistrack.envs.infos import WINNER_EVADER, WINNER_NONE, WINNER_PURSUER
 from vistrack.envs.tracking import TrackingEnv
-
-WINNER_NONE, WINNER_PURSUER, WINNER_EVADER = 0, 1, 2
 
 
 class BatchTrackingEnv:
