@@ -264,8 +264,7 @@ class TrackingEnv(ParallelEnv):
     def world_state(self) -> WorldState:
         """The exact world now (a snapshot with copied arrays): the privileged policies' accessor.
 
-        Raises:
-            RuntimeError: before the first `reset()` (there is no world yet).
+        RuntimeError before the first `reset()` (there is no world yet).
         """
         self._require_reset("world_state")
         w = self._world
@@ -279,14 +278,9 @@ class TrackingEnv(ParallelEnv):
             visible={a: bool(self._vis[i, self._n]) for i, a in enumerate(ids[:self._n])})
 
     def render(self, mode: str | None = None) -> np.ndarray | None:
-        """Draw the current frame: an RGB array ("rgb_array") or a window ("human").
+        """The frame as an RGB array ("rgb_array") or in a window ("human"); RuntimeError before reset().
 
-        Args:
-            mode: accepted and ignored (RLlib's wrapper calls ``env.render(mode)``); the mode is
-                the constructor's `render_mode`.
-
-        Raises:
-            RuntimeError: before the first `reset()` (with a render_mode).
+        `mode` is accepted and ignored (RLlib calls ``env.render(mode)``): `render_mode` decides.
         """
         if self.render_mode is None:
             logger.warn("render() called without a render_mode: pass render_mode='rgb_array' or 'human'")
