@@ -1,1 +1,12 @@
-"""vistrack.baselines: SB3 training, single-agent views, adapters, tournament, stress test and the CLI."""
+"""vistrack.baselines: SB3 training, evaluation and the stress test, tournaments, figures, the CLI.
+
+Sub-packages: `sb3` (single-agent views, wrappers, adapters, training, shipped models),
+`evaluation` (statistics, scoring, stress test, learned-policy report), `tournament`,
+`figures` (all matplotlib code), `cli` (the `vistrack` command). Importing it registers what
+it provides with the layers below (`registration`: Gymnasium ids, learned policies); torch and
+SB3 are imported only where a learned policy is built, loaded or trained.
+"""
+
+from vistrack.baselines.registration import register as _register
+
+_register()

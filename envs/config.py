@@ -1,20 +1,31 @@
 """`EnvConfig`: every argument of the tracking env, with units, defaults and validation.
 
-Units as in `vistrack.envs.state` (m, s, rad). A config is frozen; derive variants with
-`dataclasses.replace` or `EnvConfig.with_overrides` (which rejects mistyped names).
+Units as in `vistrack.envs.state` (m, s, rad). A config is frozen (pydantic); derive variants
+with `EnvConfig.with_overrides` (which rejects mistyped names with a hint).
+
+Structure: the map (`map`, and its parameters `map_params`, which travel with the map: e.g.
+``{"wedge_angle": 1.2}`` for "corner", ``{"map_seed": 3, "n_obstacles": 8}`` for "random"),
+the game (`game`, a `vistrack.envs.params.GameParams`: v_p, v_e, dt, radius, max_cycles) and
+the env's own fields (observation size, number of pursuers, reward).
+
+Flat keyword arguments stay accepted, so ``EnvConfig(map="corner", v_p=1.2, wedge_angle=1.0)``
+and ``TrackingEnv(v_e=0.5)`` work as before: game fields go into `game`, and the map
+parameters ``wedge_angle`` (corner), ``map_seed`` and ``n_obstacles`` (random) into
+`map_params` (for a map that does not take them it is an error naming the map). Reading
+``config.v_p`` etc. reads ``config.game.v_p``.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import difflib
-import math
-import numbers
 import os
 from collections.abc import Callable
-from dataclasses import dataclass
 from typing import Any
 
+from pydantic import BaseModel, ConfigDict, ValidationError, field_validator, model_validator
+
+from vistrack.envs.params import GAME_FIELDS, Count, GameParams, PositiveCount, one_line
 from vistrack.envs.state import TrackingMap, WorldState
 
 RewardFn = Callable[[WorldState, bool, bool], dict[str, float]]
@@ -22,88 +33,131 @@ RewardFn = Callable[[WorldState, bool, bool], dict[str, float]]
 
 REWARDS = ("zero_sum", "sparse")
 
+MAP_PARAM_FIELDS = {"wedge_angle": "corner", "map_seed": "random", "n_obstacles": "random"}
+"""Map parameters still accepted as flat keyword arguments, and the built-in map taking each."""
+
 
 class ConfigError(TypeError, ValueError):
     """A bad env argument: a ValueError (the project's convention) and a TypeError (Python's, for
     an unexpected keyword)."""
 
 
-@dataclass(frozen=True)
-class EnvConfig:
+class EnvConfig(BaseModel):
     """Arguments of `vistrack.envs.tracking.TrackingEnv` (see its docstring for the semantics).
 
     Attributes:
         map: built-in map name ("corner", "pillars", "office", "random"), path to a JSON map
             file, or a `TrackingMap`.
-        v_p: pursuers' max speed in m/s.
-        v_e: evader's max speed in m/s.
-        dt: control period in s (one env step).
-        max_cycles: steps before truncation (the pursuer's win).
-        radius: agents' disc radius in m (collisions with obstacles; sight runs between centres).
+        map_params: parameters of a built-in map (see `vistrack.envs.maps.builtins`); empty for
+            files and ready maps.
+        game: speeds, control period, radius and episode length (`GameParams`).
         n_rays: range-scan rays per observation (0 disables the scan).
         n_corners: nearest convex obstacle corners per observation.
         n_pursuers: number of pursuers (the evader escapes when no pursuer sees it).
         reward: "zero_sum" (pursuers +dt per tracked step, evader -dt), "sparse" (+-1 at the
             end only) or a `RewardFn`.
-        wedge_angle: obstacle angle of the "corner" map in rad, in (0, pi).
-        map_seed: seed of the "random" map generator.
     """
 
-    map: str | os.PathLike | TrackingMap = "corner"
-    v_p: float = 1.0
-    v_e: float = 0.8
-    dt: float = 0.05
-    max_cycles: int = 600
-    radius: float = 0.1
-    n_rays: int = 16
-    n_corners: int = 4
-    n_pursuers: int = 1
-    reward: str | RewardFn = "zero_sum"
-    wedge_angle: float = math.pi / 2
-    map_seed: int = 0
+    model_config = ConfigDict(frozen=True, extra="forbid", strict=True, arbitrary_types_allowed=True)
 
-    def __post_init__(self) -> None:
-        for name in ("v_p", "v_e", "dt", "radius"):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, numbers.Real) or not (
-                    math.isfinite(value) and value > 0):
-                raise ConfigError(f"{name} must be a finite number > 0, got {value!r}")
-        for name, low in (("max_cycles", 1), ("n_rays", 0), ("n_corners", 0), ("n_pursuers", 1),
-                          ("map_seed", 0)):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, numbers.Integral) or value < low:
-                raise ConfigError(f"{name} must be an int >= {low}, got {value!r}")
-        w = self.wedge_angle
-        if isinstance(w, bool) or not isinstance(w, numbers.Real) or not (0.0 < w < math.pi):
-            raise ConfigError(f"wedge_angle must be in (0, pi) rad, got {w!r}")
-        if not callable(self.reward) and self.reward not in REWARDS:
-            raise ConfigError(f"reward must be one of {REWARDS} or a callable, got {self.reward!r}")
-        if not isinstance(self.map, str | os.PathLike | TrackingMap):
-            raise ConfigError(f"map must be a built-in name, a .json path or a TrackingMap, "
-                              f"got {type(self.map).__name__}")
+    map: Any = "corner"
+    map_params: dict[str, Any] = {}
+    game: GameParams = GameParams()
+    n_rays: Count = 16
+    n_corners: Count = 4
+    n_pursuers: PositiveCount = 1
+    reward: Any = "zero_sum"
 
+    def __init__(self, **data: Any) -> None:
+        try:
+            super().__init__(**data)
+        except ValidationError as exc:
+            raise ConfigError(one_line(exc, quote=False)) from None
+
+    @model_validator(mode="before")
     @classmethod
-    def field_names(cls) -> list[str]:
-        return [f.name for f in dataclasses.fields(cls)]
-
-    def with_overrides(self, **overrides: Any) -> EnvConfig:
-        """A copy with some fields replaced; an unknown name raises `ConfigError` with a hint."""
-        names = self.field_names()
-        for key in overrides:
+    def _fold_flat_arguments(cls, data: Any) -> Any:
+        """Flat game fields into `game`, flat map parameters into `map_params`; typos named."""
+        if not isinstance(data, dict):
+            return data
+        data = dict(data)
+        names = cls.field_names()
+        for key in data:
             if key not in names:
                 close = difflib.get_close_matches(key, names, n=1)
                 hint = f" (did you mean {close[0]!r}?)" if close else ""
                 raise ConfigError(f"unknown env argument {key!r}{hint}; valid: {', '.join(names)}")
-        return dataclasses.replace(self, **overrides) if overrides else self
+        game = {k: data.pop(k) for k in GAME_FIELDS if k in data}
+        if game:
+            base = data.get("game", GameParams())
+            base = base if isinstance(base, GameParams) else GameParams(**base)
+            try:
+                data["game"] = dataclasses.replace(base, **game)
+            except ValidationError as exc:
+                raise ConfigError(one_line(exc, quote=False)) from None
+        flat = {k: data.pop(k) for k in MAP_PARAM_FIELDS if k in data}
+        if flat:
+            map_name = data.get("map", "corner")
+            for key in flat:
+                if map_name != MAP_PARAM_FIELDS[key]:
+                    raise ConfigError(f"{key} is a parameter of the {MAP_PARAM_FIELDS[key]!r} map, not of "
+                                      f"map {map_name!r} (pass map parameters as map_params={{...}})")
+            data["map_params"] = {**data.get("map_params", {}), **flat}
+        return data
+
+    @field_validator("map", mode="before")
+    @classmethod
+    def _check_map(cls, value: Any) -> Any:
+        if not isinstance(value, str | os.PathLike | TrackingMap):
+            raise ValueError(f"map must be a built-in name, a .json path or a TrackingMap, "
+                             f"got {type(value).__name__}")
+        return value
+
+    @field_validator("reward", mode="before")
+    @classmethod
+    def _check_reward(cls, value: Any) -> Any:
+        if not callable(value) and value not in REWARDS:
+            raise ValueError(f"reward must be one of {REWARDS} or a callable, got {value!r}")
+        return value
+
+    # ------------------------------------------------------------ the game, read through
+
+    @property
+    def v_p(self) -> float:
+        return self.game.v_p
+
+    @property
+    def v_e(self) -> float:
+        return self.game.v_e
+
+    @property
+    def dt(self) -> float:
+        return self.game.dt
+
+    @property
+    def radius(self) -> float:
+        return self.game.radius
+
+    @property
+    def max_cycles(self) -> int:
+        return self.game.max_cycles
+
+    # ------------------------------------------------------------ helpers
+
+    @classmethod
+    def field_names(cls) -> list[str]:
+        """Every keyword argument accepted: the fields, the game fields and the flat map parameters."""
+        return [*cls.model_fields, *GAME_FIELDS, *MAP_PARAM_FIELDS]
+
+    def with_overrides(self, **overrides: Any) -> EnvConfig:
+        """A copy with some fields replaced; an unknown name raises `ConfigError` with a hint."""
+        if not overrides:
+            return self
+        current = {name: getattr(self, name) for name in type(self).model_fields}
+        if "map" in overrides and "map_params" not in overrides and overrides["map"] != self.map:
+            current["map_params"] = {}  # another map: the old map's parameters do not apply
+        return EnvConfig(**{**current, **overrides})
 
     def agent_ids(self) -> list[str]:
         """["pursuer_0", ..., "pursuer_{n-1}", "evader_0"]."""
         return [f"pursuer_{i}" for i in range(self.n_pursuers)] + ["evader_0"]
-
-    def map_params(self) -> dict[str, Any]:
-        """The params that `load_map` takes for this config's map (only built-ins take any)."""
-        if self.map == "corner":
-            return {"wedge_angle": float(self.wedge_angle)}
-        if self.map == "random":
-            return {"map_seed": int(self.map_seed)}
-        return {}

@@ -164,7 +164,7 @@ class TrackingEnv(ParallelEnv):
                               f"got {render_mode!r}")
         self.render_mode = render_mode
         cfg = self.config
-        self.map = load_map(cfg.map, **cfg.map_params()) if isinstance(cfg.map, str) else load_map(cfg.map)
+        self.map = load_map(cfg.map, **cfg.map_params)
         self.possible_agents = cfg.agent_ids()
         self.agents: list[str] = []
         n = cfg.n_pursuers

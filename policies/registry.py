@@ -1,12 +1,19 @@
 """Policies by name.
 
 Every built-in policy registers a factory `factory(agent: str, **kwargs) -> Policy`
-under a name and a role ("pursuer" or "evader"). Learned policies come from plug-ins:
-any package may expose an entry point in the group ``vistrack.policies`` whose object
-is a callable that registers more names (vistrack.baselines registers its shipped
-SB3 models this way), and a name that is a path to a saved model (``*.zip``) resolves
-through the ``vistrack.policy_loaders`` entry points. `make` raises a ValueError that
-lists the valid names for an unknown one.
+under a name and a role ("pursuer" or "evader"). This module knows nothing of learned
+policies; layers above it extend the registry through two hooks:
+
+* `add_provider(fn)`: ``fn()`` registers more names, called once at the first lookup (lazy,
+  so that importing the provider stays cheap). ``import vistrack.baselines`` adds its shipped
+  SB3 models this way.
+* `register_loader(suffix, loader)`: a policy name that is a path ending in `suffix` (e.g.
+  ``".zip"``) is built by ``loader(path, agent, **kwargs)``. ``import vistrack.baselines``
+  registers the SB3 loader for ``*.zip``.
+
+Other distributions may register through an entry point in the group ``vistrack.policies``
+(a callable, called at the first lookup, that uses the two hooks). `make` raises a
+ValueError that lists the valid names for an unknown one.
 """
 
 from __future__ import annotations
@@ -32,6 +39,8 @@ class PolicyEntry:
 
 
 _REGISTRY: dict[tuple[str, str], PolicyEntry] = {}
+_PROVIDERS: list[Callable[[], None]] = []
+_LOADERS: dict[str, Callable[..., Policy]] = {}
 _PLUGINS_LOADED = False
 
 
@@ -43,6 +52,22 @@ def register(name: str, role: str, factory: Callable[..., Policy], description: 
     _REGISTRY[(role, name)] = PolicyEntry(name, role, factory, description, kind)
 
 
+def add_provider(provider: Callable[[], None]) -> None:
+    """Have ``provider()`` register more policies at the first lookup (at once if that happened)."""
+    if provider in _PROVIDERS:
+        return
+    _PROVIDERS.append(provider)
+    if _PLUGINS_LOADED:
+        provider()
+
+
+def register_loader(suffix: str, loader: Callable[..., Policy]) -> None:
+    """Build policy names that are paths ending in `suffix` with ``loader(path, agent, **kwargs)``."""
+    if not suffix.startswith(".") or len(suffix) < 2:
+        raise ValueError(f"suffix must look like '.zip', got {suffix!r}")
+    _LOADERS[suffix] = loader
+
+
 def _load_plugins() -> None:
     global _PLUGINS_LOADED
     if _PLUGINS_LOADED:
@@ -52,6 +77,8 @@ def _load_plugins() -> None:
 
     for ep in importlib.metadata.entry_points(group="vistrack.policies"):
         ep.load()()
+    for provider in _PROVIDERS:
+        provider()
 
 
 def entries(role: str | None = None) -> list[PolicyEntry]:
@@ -84,14 +111,14 @@ def make(name: str, agent: str, **kwargs: Any) -> Policy:
     entry = _REGISTRY.get((role, name))
     if entry is not None:
         return entry.factory(agent, **kwargs)
-    if name.endswith(".zip") or Path(name).suffix == ".zip":
-        loaders = list(importlib.metadata.entry_points(group="vistrack.policy_loaders"))
-        if not loaders:
-            raise ValueError(f"policy {name!r} looks like a model file but no loader is installed "
-                             "(install the 'rl' extra)")
+    suffix = Path(name).suffix
+    if suffix in _LOADERS:
         if not Path(name).is_file():
             raise ValueError(f"policy model file {name!r} does not exist")
-        return loaders[0].load()(name, agent, **kwargs)
+        return _LOADERS[suffix](name, agent, **kwargs)
+    if suffix == ".zip":
+        raise ValueError(f"policy {name!r} looks like a model file but no loader for '.zip' is "
+                         "registered (import vistrack.baselines; it needs the 'rl' extra)")
     valid = ", ".join(names(role))
     raise ValueError(f"unknown {role} policy {name!r}; valid {role} policies: {valid} "
-                     "(or a path to a saved model .zip)")
+                     "(or a path to a saved model .zip; learned policies: import vistrack.baselines)")

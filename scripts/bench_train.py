@@ -21,12 +21,12 @@ import time
 
 import numpy as np
 
-from vistrack.baselines.train import TrainConfig, train
+from vistrack.baselines.sb3.train import TrainConfig, train
 
 
 def view_steps_per_second(map_name: str, against: str, steps: int) -> float:
     """Raw steps/s of EvaderEnv(pursuer=against) with pre-sampled actions, resets included."""
-    from vistrack.baselines.single_agent import EvaderEnv
+    from vistrack.baselines.sb3.single_agent import EvaderEnv
 
     env = EvaderEnv(pursuer=against, map=map_name)
     actions = np.random.default_rng(0).uniform(-1, 1, size=(steps, 2)).astype(np.float32)
@@ -79,8 +79,8 @@ def pendulum_steps_per_second(algo: str, n_envs: int, steps: int) -> float:
     """SB3's learning-loop speed on a trivial env with `vistrack train`'s default hyperparameters."""
     from stable_baselines3.common.env_util import make_vec_env
 
-    from vistrack.baselines.adapters import algo_class, use_one_torch_thread
-    from vistrack.baselines.train import DEFAULT_HYPER
+    from vistrack.baselines.sb3.adapters import algo_class, use_one_torch_thread
+    from vistrack.baselines.sb3.train import DEFAULT_HYPER
 
     use_one_torch_thread()
     venv = make_vec_env("Pendulum-v1", n_envs=n_envs, seed=0)

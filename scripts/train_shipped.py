@@ -5,7 +5,7 @@
 
 Each model is trained by exactly the `vistrack train` command that `ShippedSpec.argv`
 prints (its run folder goes to ``--out/NAME``), so the shipped zips are reproducible from
-their specs in `vistrack.baselines.shipped.SHIPPED` (same seed, same machine type and
+their specs in `vistrack.baselines.sb3.shipped.SHIPPED` (same seed, same machine type and
 library versions give the same weights; see the sidecars for the versions used).
 """
 
@@ -18,7 +18,7 @@ import sys
 from pathlib import Path
 
 from vistrack.baselines.cli import main as vistrack_main
-from vistrack.baselines.shipped import MODELS_DIR, SHIPPED, export_model
+from vistrack.baselines.sb3.shipped import MODELS_DIR, SHIPPED, export_model
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -1,1 +1,1 @@
-"""Subcommands of `vistrack` (one module each; see vistrack.baselines.cli)."""
+"""Subcommands of `vistrack` (one module each; see vistrack.baselines.cli.main)."""

@@ -7,7 +7,7 @@ heatmap PNG per map and GIFs of the most interesting matchups.
 
 Modules: `config` (TOML -> validated, hashed config), `store` (the results file),
 `runner` (planning, local workers, T* on corner maps), `ray_backend` (optional Ray),
-`leaderboard` (statistics, Markdown/CSV), `figures` (heatmaps, GIFs), `report` (writes
+`leaderboard` (rankings, Markdown/CSV), `report` (writes
 all outputs), `maps` (the map names and builder of vistrack.envs). Submodules are
 imported on use (nothing heavy at package import).
 """

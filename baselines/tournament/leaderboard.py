@@ -31,7 +31,7 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
 
-from scipy import stats as sstats
+from vistrack.baselines.evaluation.stats import t_interval
 
 
 @dataclass(frozen=True)
@@ -53,19 +53,6 @@ class MatchupStats:
     def half_width(self) -> float:
         """Half the interval's width (nan for n = 1; of the clipped interval when clipped)."""
         return (self.ci_high - self.ci_low) / 2
-
-
-def t_interval(values: Sequence[float], level: float = 0.95) -> tuple[float, float, float]:
-    """(mean, low, high) of a Student-t confidence interval; low = high = nan when n < 2."""
-    n = len(values)
-    if n == 0:
-        raise ValueError("t_interval needs at least one value")
-    mean = math.fsum(values) / n
-    if n < 2:
-        return mean, math.nan, math.nan
-    var = math.fsum((v - mean) ** 2 for v in values) / (n - 1)
-    half = float(sstats.t.ppf(0.5 + level / 2, n - 1)) * math.sqrt(var / n)
-    return mean, mean - half, mean + half
 
 
 def matchup_stats(rows: Iterable[dict[str, Any]], horizon: float | None = None) -> list[MatchupStats]:

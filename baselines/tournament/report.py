@@ -3,7 +3,7 @@
 Files written into the output folder:
 ``leaderboard.md``, ``leaderboard.csv``, ``heatmap_<map>.png`` per map and
 ``episode_<map>_<pursuer>_vs_<evader>.gif`` for the most interesting matchups of each
-map (see `vistrack.baselines.tournament.figures`). Only rows of the config's own hash
+map (see `vistrack.baselines.figures.tournament_plots`). Only rows of the config's own hash
 are ever read (the store refuses others), and the leaderboard is computed from the rows
 alone, so it can be rebuilt from results.jsonl at any time.
 """
@@ -16,7 +16,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from vistrack.baselines.tournament import figures, leaderboard
+from vistrack.baselines.figures import tournament_plots as figures
+from vistrack.baselines.tournament import leaderboard
 from vistrack.baselines.tournament.config import TournamentConfig, replace
 from vistrack.baselines.tournament.store import RESULTS, read_rows
 

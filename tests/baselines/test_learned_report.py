@@ -9,7 +9,7 @@ import pytest
 
 pytest.importorskip("stable_baselines3")
 
-from vistrack.baselines.learned_report import ReportConfig, ratio_stats, run_report, write  # noqa: E402
+from vistrack.baselines.evaluation.learned_report import ReportConfig, ratio_stats, run_report, write  # noqa: E402
 from vistrack.policies.play import play, sample_starts  # noqa: E402
 
 

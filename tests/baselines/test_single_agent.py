@@ -10,7 +10,7 @@ import pytest
 from gymnasium.utils.env_checker import check_env, data_equivalence
 
 import vistrack.envs  # noqa: F401  (registers the ids)
-from vistrack.baselines.single_agent import EvaderEnv, PursuerEnv
+from vistrack.baselines.sb3.single_agent import EvaderEnv, PursuerEnv
 from vistrack.envs.infos import WINNER_PURSUER
 
 

@@ -9,6 +9,7 @@ import statistics
 import pytest
 from scipy import stats as sstats
 
+from vistrack.baselines.evaluation import stats
 from vistrack.baselines.tournament import leaderboard
 from vistrack.baselines.tournament.store import RESULTS, ResultsStore, read_rows
 
@@ -91,12 +92,12 @@ def test_rows_are_strict_json(tmp_path):
 
 def test_t_interval_matches_scipy():
     xs = [1.0, 2.5, 2.0, 4.0, 3.5]
-    mean, lo, hi = leaderboard.t_interval(xs)
+    mean, lo, hi = stats.t_interval(xs)
     ref = sstats.t.interval(0.95, len(xs) - 1, loc=statistics.mean(xs), scale=sstats.sem(xs))
     assert mean == pytest.approx(statistics.mean(xs))
     assert (lo, hi) == pytest.approx(ref)
-    assert math.isnan(leaderboard.t_interval([3.0])[1])
-    assert leaderboard.t_interval([2.0, 2.0])[1:] == (2.0, 2.0)
+    assert math.isnan(stats.t_interval([3.0])[1])
+    assert stats.t_interval([2.0, 2.0])[1:] == (2.0, 2.0)
 
 
 def test_rankings_worst_and_best_case():

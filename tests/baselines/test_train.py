@@ -15,9 +15,9 @@ import pytest
 
 pytest.importorskip("stable_baselines3")
 
-from vistrack.baselines.adapters import SB3Policy, load_model, read_sidecar  # noqa: E402
-from vistrack.baselines.evaluation import evaluate  # noqa: E402
-from vistrack.baselines.train import TrainConfig, eval_starts, live_env_kwargs, train  # noqa: E402
+from vistrack.baselines.evaluation.scoring import evaluate  # noqa: E402
+from vistrack.baselines.sb3.adapters import SB3Policy, load_model, read_sidecar  # noqa: E402
+from vistrack.baselines.sb3.train import TrainConfig, eval_starts, live_env_kwargs, train  # noqa: E402
 from vistrack.policies.play import play  # noqa: E402
 from vistrack.policies.registry import make  # noqa: E402
 
@@ -54,8 +54,8 @@ def test_training_beats_the_untrained_model_and_a_random_evader(trained, tmp_pat
     starts = eval_starts(config, live, seeds)
     after = read_sidecar(path)["eval"]["opponents"]["random"]
     # the same run with zero steps of learning: the model as initialised by the seed
-    from vistrack.baselines.adapters import algo_class
-    from vistrack.baselines.train import hyperparameters, make_vec_env
+    from vistrack.baselines.sb3.adapters import algo_class
+    from vistrack.baselines.sb3.train import hyperparameters, make_vec_env
 
     venv = make_vec_env(config)
     try:

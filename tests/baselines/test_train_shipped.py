@@ -9,9 +9,9 @@ import pytest
 
 pytest.importorskip("stable_baselines3")
 
-from vistrack.baselines.adapters import live_env_kwargs, observation_signature, read_sidecar  # noqa: E402
-from vistrack.baselines.cli import build_parser, main  # noqa: E402
-from vistrack.baselines.shipped import MODELS_DIR, SHIPPED, shipped_models  # noqa: E402
+from vistrack.baselines.cli.main import build_parser, main  # noqa: E402
+from vistrack.baselines.sb3.adapters import live_env_kwargs, observation_signature, read_sidecar  # noqa: E402
+from vistrack.baselines.sb3.shipped import MODELS_DIR, SHIPPED, shipped_models  # noqa: E402
 from vistrack.policies.play import play  # noqa: E402
 from vistrack.policies.registry import entries, make  # noqa: E402
 

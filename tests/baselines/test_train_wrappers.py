@@ -9,8 +9,8 @@ import pytest
 
 pytest.importorskip("stable_baselines3")
 
-from vistrack.baselines.single_agent import EvaderEnv, PursuerEnv  # noqa: E402
-from vistrack.baselines.wrappers import (  # noqa: E402
+from vistrack.baselines.sb3.single_agent import EvaderEnv, PursuerEnv  # noqa: E402
+from vistrack.baselines.sb3.wrappers import (  # noqa: E402
     ActionGain,
     ActionRepeat,
     FiniteStarts,
@@ -97,7 +97,7 @@ def test_finite_starts_have_finite_t_star():
 
 
 def test_sharded_vec_env_proxies_attributes_and_methods():
-    from vistrack.baselines.vec import ShardedVecEnv
+    from vistrack.baselines.sb3.vec import ShardedVecEnv
 
     def make_env() -> EvaderEnv:
         return EvaderEnv(pursuer="random", map="pillars", n_rays=4)
@@ -119,8 +119,8 @@ def test_sharded_vec_env_proxies_attributes_and_methods():
 
 
 def test_observation_scale_follows_the_layout():
-    from vistrack.baselines.adapters import observation_signature
-    from vistrack.baselines.features import RELATIVE_SCALE, observation_scale
+    from vistrack.baselines.sb3.adapters import observation_signature
+    from vistrack.baselines.sb3.features import RELATIVE_SCALE, observation_scale
 
     sig = observation_signature({"map": "pillars", "n_rays": 4, "n_corners": 2}, "evader_0")
     scale = np.array(observation_scale(sig["layout"]))
@@ -134,8 +134,8 @@ def test_observation_scale_follows_the_layout():
 def test_direction_features_are_unit_vectors_toward_the_opponent():
     import torch
 
-    from vistrack.baselines.adapters import observation_signature
-    from vistrack.baselines.features import ScaledObs, direction_indices, observation_scale
+    from vistrack.baselines.sb3.adapters import observation_signature
+    from vistrack.baselines.sb3.features import ScaledObs, direction_indices, observation_scale
 
     kw = {"map": "pillars", "n_rays": 4, "n_corners": 2}
     sig = observation_signature(kw, "pursuer_0")

@@ -74,18 +74,6 @@ def test_pettingzoo_registry():
     assert capped.max_cycles == 7
 
 
-def test_gymnasium_ids_without_importing_vistrack_first():
-    code = ("import sys, gymnasium\n"
-            "env = gymnasium.make('vistrack.envs:vistrack/Evader-v0', pursuer='greedy', map='pillars')\n"
-            "obs, _ = env.reset(seed=0)\n"
-            "assert env.observation_space.contains(obs)\n"
-            "assert gymnasium.spec('vistrack/Pursuer-v0').entry_point.startswith('vistrack.baselines')\n"
-            "print('ok')\n")
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
-    assert out.returncode == 0, out.stderr
-    assert out.stdout.strip().endswith("ok")
-
-
 def test_import_works_on_a_pettingzoo_without_registry():
     """PettingZoo 1.26 (AgileRL's) has no register/make: importing vistrack.envs must still work.
 
@@ -100,8 +88,6 @@ def test_import_works_on_a_pettingzoo_without_registry():
             "assert registration.register_pettingzoo_envs() is False\n"
             "env = tracking_v0.parallel_env(map='office')\n"
             "env.reset(seed=0)\n"
-            "import gymnasium\n"
-            "assert 'vistrack/Evader-v0' in gymnasium.registry\n"
             "print('ok')\n")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert out.returncode == 0, out.stderr
@@ -109,8 +95,9 @@ def test_import_works_on_a_pettingzoo_without_registry():
 
 
 def test_importing_envs_registers_but_imports_no_baselines():
-    code = ("import sys, gymnasium, vistrack.envs\n"
-            "assert 'vistrack/Evader-v0' in gymnasium.registry\n"
+    code = ("import sys, gymnasium, pettingzoo, vistrack.envs\n"
+            "assert 'vistrack/tracking-v0' in pettingzoo.parallel_registry\n"
+            "assert 'vistrack/Evader-v0' not in gymnasium.registry  # baselines registers it\n"
             "assert not any(m.startswith('vistrack.baselines') or m.startswith('vistrack.policies') "
             "or m == 'pygame' for m in sys.modules), sorted(m for m in sys.modules if 'vistrack' in m)\n")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import itertools
 import json
 import math
 from dataclasses import dataclass
@@ -129,19 +128,3 @@ def test_non_finite_row_values_become_null():
 def test_bad_lineups(lineup, match):
     with pytest.raises(ValueError, match=match):
         build_lineup(lineup, ["pursuer_0", "evader_0"])
-
-
-def test_every_pair_plays():
-    from vistrack.policies.registry import entries
-
-    def kwargs(*kinds):
-        # Learned policies need the observation layout they were trained on (the default
-        # number of rays); the others also play with a coarse scan.
-        base = {**KW, "map": "pillars", "max_cycles": 8}
-        if "learned" in kinds:
-            base.pop("n_rays")
-        return base
-
-    for p, e in itertools.product(entries("pursuer"), entries("evader")):
-        (r,) = play({"pursuer_0": p.name, "evader_0": e.name}, [1], env_kwargs=kwargs(p.kind, e.kind))
-        assert r.winner in ("evader", "pursuer") and 0 <= r.steps <= 8

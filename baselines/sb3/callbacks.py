@@ -2,7 +2,7 @@
 
 All three count environment steps (`model.num_timesteps`, summed over the vectorised
 envs), so a resumed run keeps saving and evaluating on the same step grid. Importing this
-module imports stable-baselines3; `vistrack.baselines.train` imports it lazily.
+module imports stable-baselines3; `vistrack.baselines.sb3.train` imports it lazily.
 """
 
 from __future__ import annotations
@@ -18,7 +18,7 @@ from typing import Any
 from stable_baselines3.common.callbacks import BaseCallback
 from tqdm import tqdm
 
-from vistrack.baselines.evaluation import evaluate
+from vistrack.baselines.evaluation.scoring import evaluate
 
 CHECKPOINT_RE = re.compile(r"^ckpt_(\d+)_steps\.zip$")
 

@@ -3,8 +3,9 @@
 from __future__ import annotations
 
 import argparse
-import math
 from pathlib import Path
+
+from vistrack.envs.params import GameParams
 
 HELP = "play one episode (pursuer vs evader policy on a map) and write it as an animated GIF or MP4"
 
@@ -12,15 +13,16 @@ HELP = "play one episode (pursuer vs evader policy on a map) and write it as an 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--map", default="corner",
                         help="built-in map name or a JSON map file (default: %(default)s)")
-    parser.add_argument("--wedge-angle", type=float, default=math.pi / 2,
-                        help="obstacle angle of the corner map in rad (default: pi/2)")
-    parser.add_argument("--map-seed", type=int, default=0, help="seed of the random map (default: 0)")
+    parser.add_argument("--wedge-angle", type=float, default=None,
+                        help="obstacle angle of the corner map in rad (default: the corner map's, pi/2)")
+    parser.add_argument("--map-seed", type=int, default=None, help="seed of the random map (default: the map's, 0)")
     parser.add_argument("--pursuer", default="greedy", help="pursuer policy name (default: %(default)s)")
     parser.add_argument("--evader", default="random", help="evader policy name (default: %(default)s)")
     parser.add_argument("--seed", type=int, default=0, help="episode seed (default: 0)")
-    parser.add_argument("--v-p", type=float, default=1.0, help="pursuer speed in m/s (default: 1.0)")
-    parser.add_argument("--v-e", type=float, default=0.8, help="evader speed in m/s (default: 0.8)")
-    parser.add_argument("--max-steps", type=int, default=600, help="truncation step (default: 600)")
+    game = GameParams()
+    parser.add_argument("--v-p", type=float, default=game.v_p, help="pursuer speed in m/s (default: %(default)s)")
+    parser.add_argument("--v-e", type=float, default=game.v_e, help="evader speed in m/s (default: %(default)s)")
+    parser.add_argument("--max-steps", type=int, default=game.max_cycles, help="truncation step (default: %(default)s)")
     parser.add_argument("--stride", type=int, default=2,
                         help="keep every STRIDE-th frame (default: %(default)s)")
     parser.add_argument("--fps", type=int, default=20, help="frames per second of the file (default: 20)")
@@ -46,8 +48,10 @@ def run(args: argparse.Namespace) -> int:
         except ImportError:
             raise ValueError("writing MP4 needs imageio-ffmpeg (pip install imageio-ffmpeg); "
                              "or write a .gif") from None
-    env = TrackingEnv(map=args.map, wedge_angle=args.wedge_angle, map_seed=args.map_seed,
-                      v_p=args.v_p, v_e=args.v_e, max_cycles=args.max_steps, render_mode="rgb_array")
+    given = {"wedge_angle": args.wedge_angle, "map_seed": args.map_seed}
+    map_params = {k: v for k, v in given.items() if v is not None}
+    env = TrackingEnv(map=args.map, map_params=map_params, v_p=args.v_p, v_e=args.v_e,
+                      max_cycles=args.max_steps, render_mode="rgb_array")
     policies = {a: registry.make(args.pursuer if a.startswith("pursuer") else args.evader, a)
                 for a in env.possible_agents}
     for p in policies.values():

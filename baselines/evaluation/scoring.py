@@ -12,43 +12,16 @@ rates, Student-t for means.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import asdict, dataclass
 from typing import Any
 
 import numpy as np
 
+from vistrack.baselines.evaluation.stats import mean_ci, wilson
 from vistrack.policies.base import Policy
 from vistrack.policies.play import play, sample_starts
 from vistrack.policies.registry import role_of
-
-Z95 = 1.959963984540054  # two-sided 95% normal quantile
-
-
-def wilson(successes: int, n: int, z: float = Z95) -> tuple[float, float]:
-    """Wilson score interval of a binomial proportion (0, 1) when n == 0."""
-    if n <= 0:
-        return (0.0, 1.0)
-    p = successes / n
-    denom = 1 + z * z / n
-    centre = (p + z * z / (2 * n)) / denom
-    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / denom
-    return (max(0.0, centre - half), min(1.0, centre + half))
-
-
-def mean_ci(values: Sequence[float]) -> tuple[float, float, float]:
-    """(mean, low, high): the tournament's Student-t 95% interval of the mean
-    (`vistrack.baselines.tournament.leaderboard.t_interval`); nan for no values, degenerate
-    (low = high = mean) for one."""
-    from vistrack.baselines.tournament.leaderboard import t_interval
-
-    x = [float(v) for v in values]
-    if not x:
-        return (math.nan, math.nan, math.nan)
-    if len(x) < 2:
-        return (x[0], x[0], x[0])
-    return t_interval(x)
 
 
 @dataclass(frozen=True)

@@ -24,7 +24,8 @@ from typing import Any
 
 import numpy as np
 
-from vistrack.baselines.evaluation import eval_seeds, wilson
+from vistrack.baselines.evaluation.scoring import eval_seeds
+from vistrack.baselines.evaluation.stats import wilson
 
 
 @dataclass(frozen=True)
@@ -91,7 +92,7 @@ def ratio_stats(ratios: Sequence[float]) -> dict[str, Any]:
 def cell(pursuer: str, evader: str, env_kwargs: Mapping[str, Any], seeds: Sequence[int],
          starts: Mapping[int, Any]) -> dict[str, Any]:
     """One pursuer x evader line-up over the shared starts."""
-    from vistrack.baselines.evaluation import score_results
+    from vistrack.baselines.evaluation.scoring import score_results
     from vistrack.policies.play import play
 
     results = list(play({"pursuer_0": pursuer, "evader_0": evader}, seeds, env_kwargs=env_kwargs, starts=starts))
@@ -192,12 +193,12 @@ def markdown(report: Mapping[str, Any], figures: Mapping[str, str], models: Sequ
         lines.append(f"| `{m['name']}` | {m['algo'].upper()} | {', '.join(m['opponents'])} | {m['map']} | "
                      f"{m['steps']} ({m.get('env_steps', m['steps'])}) | {m.get('train_seconds', 0):.0f} s | "
                      f"{_pct(ev.get('win_rate'))}% of {ev.get('episodes')} |")
-    lines += ["", "Recipe (`vistrack train` defaults, see `vistrack.baselines.train`): PPO with a 64x64 MLP "
+    lines += ["", "Recipe (`vistrack train` defaults, see `vistrack.baselines.sb3.train`): PPO with a 64x64 MLP "
               "behind a fixed observation rescaling (relative positions in units of L/5), 8 envs, a decision "
               "every 4 env steps (0.2 s) held in between. Evaders get potential-based shaping for bringing the "
               "sight line to an obstacle corner (it leaves the optimal policies of the env's zero-sum reward "
               "unchanged); the pursuer is paid for closing in (3 per m, the potential kept after LOS breaks) "
-              "and also sees the unit vector toward the evader (see `vistrack.baselines.shipped`). Every number "
+              "and also sees the unit vector toward the evader (see `vistrack.baselines.sb3.shipped`). Every number "
               "below is measured with the env's own rules through `play()`.", "",
               "## 1. Stress test: the analytic corner pursuer against learned and scripted evaders", "",
               f"Corner map, wedge {cfg.wedge_deg:g} deg, v_e/v_p = {cfg.speed_ratio:g}, {cfg.stress_episodes} "
@@ -283,7 +284,7 @@ def cross_play_sentences(cells: Mapping[tuple[str, str], Mapping[str, Any]], cfg
 
 def write(report: Mapping[str, Any], out_dir: str | Path) -> Path:
     """Write docs/learned_report.md and its two figures under `out_dir` (the docs folder)."""
-    from vistrack.baselines.shipped import shipped_models
+    from vistrack.baselines.sb3.shipped import shipped_models
 
     out = Path(out_dir)
     (out / "figures").mkdir(parents=True, exist_ok=True)

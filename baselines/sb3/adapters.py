@@ -1,7 +1,7 @@
 """stable-baselines3 models as `Policy` objects, and their metadata sidecars.
 
 A saved model is two files side by side: ``NAME.zip`` (the SB3 archive) and ``NAME.json``
-(the sidecar written by `vistrack.baselines.train`): algorithm, role, map, opponents,
+(the sidecar written by `vistrack.baselines.sb3.train`): algorithm, role, map, opponents,
 speeds, steps, seed, evaluation score, package version and the observation signature
 (shape and layout of the observation the model was trained on). `load_policy` is the
 loader behind the ``vistrack.policy_loaders`` entry point, so that a path ending in
@@ -26,14 +26,18 @@ pool stalls.
 
 from __future__ import annotations
 
+import base64
+import io
 import json
+import pickle
+import zipfile
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from vistrack.baselines.wrappers import gain_action
+from vistrack.baselines.sb3.wrappers import gain_action
 from vistrack.envs.state import WorldState
 from vistrack.policies.registry import role_of
 
@@ -146,9 +150,9 @@ class SB3Policy:
         name: how error messages name the model (its path, by default "model").
         meta: the sidecar, if the model came from a file.
         action_repeat: decide every `action_repeat` calls and repeat the action in between, as
-            the model was trained (`vistrack.baselines.wrappers.ActionRepeat`).
+            the model was trained (`vistrack.baselines.sb3.wrappers.ActionRepeat`).
         action_gain: multiply the model's action by it, back into the unit disc
-            (`vistrack.baselines.wrappers.ActionGain`).
+            (`vistrack.baselines.sb3.wrappers.ActionGain`).
     """
 
     def __init__(self, model: Any, agent: str, *, deterministic: bool = True, name: str = "model",
@@ -236,11 +240,34 @@ def load_model(path: str | Path, *, check_env: bool = True) -> tuple[Any, dict[s
         current = observation_signature(meta["env_kwargs"], meta.get("agent", f"{meta['role']}_0"))
         check_signature(path, meta["observation"], current)
     use_one_torch_thread()
-    model = algo_class(meta["algo"]).load(str(path), device="cpu")
+    model = algo_class(meta["algo"]).load(str(path), device="cpu", custom_objects=legacy_objects(path))
     if list(model.observation_space.shape) != list(meta["observation"]["shape"]):
         raise ValueError(f"model {str(path)!r}: its observation space {model.observation_space.shape} "
                          f"disagrees with its sidecar {meta['observation']['shape']}")
     return model, meta
+
+
+LEGACY_MODULES = {"vistrack.baselines.features": "vistrack.baselines.sb3.features"}
+"""Modules of models saved before the sub-package layout, and where their classes live now."""
+
+
+class _RenamingUnpickler(pickle.Unpickler):
+    def find_class(self, module: str, name: str) -> Any:
+        return super().find_class(LEGACY_MODULES.get(module, module), name)
+
+
+def legacy_objects(path: str | Path) -> dict[str, Any]:
+    """The pickled entries of a saved model that name a module in `LEGACY_MODULES`, unpickled
+    with the new module names (SB3's ``custom_objects``: it then skips deserialising them)."""
+    with zipfile.ZipFile(path) as archive:
+        data = json.loads(archive.read("data"))
+    out: dict[str, Any] = {}
+    for key, item in data.items():
+        if isinstance(item, dict) and ":serialized:" in item:
+            blob = base64.b64decode(item[":serialized:"])
+            if any(old.encode() in blob for old in LEGACY_MODULES):
+                out[key] = _RenamingUnpickler(io.BytesIO(blob)).load()
+    return out
 
 
 def load_policy(path: str | Path, agent: str, **kwargs: Any) -> SB3Policy:

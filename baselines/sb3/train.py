@@ -1,7 +1,7 @@
 """Train an evader or a pursuer with stable-baselines3 (PPO or SAC) against fixed opponents.
 
 The learner plays one side of the tracking game through the Gymnasium single-agent views
-(`vistrack.baselines.single_agent`: ``EvaderEnv`` learns the evader against pursuer
+(`vistrack.baselines.sb3.single_agent`: ``EvaderEnv`` learns the evader against pursuer
 policies, ``PursuerEnv`` the pursuer against evader policies); a pool of several opponents
 is sampled per episode by the view. Everything else is the `vistrack train` command:
 
@@ -12,7 +12,7 @@ is sampled per episode by the view. Everything else is the `vistrack train` comm
 * seeds: the model seed seeds python, numpy, torch, the action space and env ``i`` with
   ``seed + i``; the same config and seed give the same model with any `vec` (same machine
   type and library versions);
-* the learner's wrappers (`vistrack.baselines.wrappers`): `action_repeat` env steps per
+* the learner's wrappers (`vistrack.baselines.sb3.wrappers`): `action_repeat` env steps per
   decision, `shaping` (potential-based, toward or away from occlusion: the optimal policies
   are the env reward's), `starts="finite"` (corner map: starts with finite T*), `horizon`
   (shorter training episodes);
@@ -24,7 +24,7 @@ is sampled per episode by the view. Everything else is the `vistrack train` comm
   resumed run continues from the newest one and its step count (episodes that were in
   flight restart, so a resumed run is not bit-identical to an uninterrupted one);
 * the final model ``OUT/NAME.zip`` with its sidecar ``OUT/NAME.json`` (see
-  `vistrack.baselines.adapters`): map, opponents, speeds, steps, seed, evaluation score,
+  `vistrack.baselines.sb3.adapters`): map, opponents, speeds, steps, seed, evaluation score,
   package version and observation signature.
 
 Steps count learner decisions (SB3's timesteps): ``env_steps = steps * action_repeat``.
@@ -44,7 +44,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from vistrack.baselines.adapters import (
+from vistrack.baselines.evaluation.scoring import eval_seeds, evaluate
+from vistrack.baselines.sb3.adapters import (
     ALGOS,
     algo_class,
     live_env_kwargs,
@@ -52,8 +53,7 @@ from vistrack.baselines.adapters import (
     use_one_torch_thread,
     write_sidecar,
 )
-from vistrack.baselines.evaluation import eval_seeds, evaluate
-from vistrack.baselines.wrappers import SHAPING_TERMINALS
+from vistrack.baselines.sb3.wrappers import SHAPING_TERMINALS
 from vistrack.policies.registry import ROLES
 
 RUN_FILE = "run.json"
@@ -97,7 +97,7 @@ class TrainConfig:
             for pursuers. Logged episode returns stay the env's own.
         shaping_distance: `OcclusionShaping`'s distance weight per m (rewards closing in when
             > 0); None (default) is 0 for evaders and 1 for pursuers.
-        obs_scale: put `vistrack.baselines.features.ScaledObs` in front of the MLP (relative
+        obs_scale: put `vistrack.baselines.sb3.features.ScaledObs` in front of the MLP (relative
             positions in units of L / 5 instead of L).
         obs_directions: with `obs_scale`, also feed the MLP the unit vector toward each
             opponent; None (default) is True for pursuers, False for evaders.
@@ -239,8 +239,8 @@ class EnvFactory:
         import gymnasium as gym
         from stable_baselines3.common.monitor import Monitor
 
-        from vistrack.baselines.single_agent import EvaderEnv, PursuerEnv
-        from vistrack.baselines.wrappers import ActionGain, ActionRepeat, FiniteStarts, OcclusionShaping
+        from vistrack.baselines.sb3.single_agent import EvaderEnv, PursuerEnv
+        from vistrack.baselines.sb3.wrappers import ActionGain, ActionRepeat, FiniteStarts, OcclusionShaping
 
         kwargs = live_env_kwargs(self.env)
         opponents = list(self.against)
@@ -287,7 +287,7 @@ def make_vec_env(config: TrainConfig) -> Any:
     """The run's vectorised training envs (not yet seeded: the model seeds them)."""
     from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
 
-    from vistrack.baselines.vec import ShardedVecEnv
+    from vistrack.baselines.sb3.vec import ShardedVecEnv
 
     factory = EnvFactory(config.role, config.against, env_kwargs(config), config.action_repeat, config.starts,
                          config.horizon, config.shaping, float(hyperparameters(config)["gamma"]),
@@ -331,7 +331,7 @@ def _check_run_dir(out: Path, config: TrainConfig, resume: bool) -> None:
 def eval_starts(config: TrainConfig, live: Mapping[str, Any], seeds: Sequence[int]) -> dict[int, Any]:
     """Seeded start positions of the evaluation episodes (finite-T* ones for starts="finite")."""
     if config.starts == "finite":
-        from vistrack.baselines.wrappers import finite_starts
+        from vistrack.baselines.sb3.wrappers import finite_starts
 
         return finite_starts(dict(live), list(seeds))
     from vistrack.policies.play import sample_starts
@@ -351,7 +351,7 @@ def train(config: TrainConfig, out: str | Path, *, resume: bool = False, progres
     Raises:
         ValueError: bad config, an occupied output folder, or a resume with other settings.
     """
-    from vistrack.baselines.callbacks import (
+    from vistrack.baselines.sb3.callbacks import (
         Checkpoint,
         PlayEval,
         ProgressBar,
@@ -417,7 +417,7 @@ def train(config: TrainConfig, out: str | Path, *, resume: bool = False, progres
 
 def learner_policy(model: Any, config: TrainConfig, name: str) -> Any:
     """The model as a `Policy` that acts as it trains (action repeat and gain)."""
-    from vistrack.baselines.adapters import SB3Policy
+    from vistrack.baselines.sb3.adapters import SB3Policy
 
     return SB3Policy(model, config.agent, name=name, action_repeat=config.action_repeat,
                      action_gain=config.action_gain)
@@ -427,7 +427,7 @@ def model_kwargs(config: TrainConfig, signature: Mapping[str, Any]) -> dict[str,
     """The algorithm's constructor arguments: `hyperparameters` plus the observation scaling."""
     kwargs = hyperparameters(config)
     if config.obs_scale and signature.get("layout"):
-        from vistrack.baselines.features import ScaledObs, direction_indices, observation_scale
+        from vistrack.baselines.sb3.features import ScaledObs, direction_indices, observation_scale
 
         extractor = {"scale": observation_scale(signature["layout"])}
         if config.obs_directions:

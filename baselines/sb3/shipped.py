@@ -97,7 +97,7 @@ def describe(meta: dict[str, Any]) -> str:
 
 
 def _build(path: Path, agent: str, **kwargs: Any) -> Policy:
-    from vistrack.baselines.adapters import load_policy
+    from vistrack.baselines.sb3.adapters import load_policy
 
     return load_policy(path, agent, **kwargs)
 
@@ -112,7 +112,7 @@ def export_model(result_path: str | Path, dest_dir: str | Path) -> Path:
     """Copy a trained model and its sidecar into `dest_dir` (e.g. the shipped models folder)."""
     import shutil
 
-    from vistrack.baselines.adapters import sidecar_path
+    from vistrack.baselines.sb3.adapters import sidecar_path
 
     src = Path(result_path)
     dest = Path(dest_dir)

@@ -1,4 +1,4 @@
-"""`vistrack train`: train an evader or a pursuer with PPO or SAC (see vistrack.baselines.train)."""
+"""`vistrack train`: train an evader or a pursuer with PPO or SAC (see vistrack.baselines.sb3.train)."""
 
 from __future__ import annotations
 
@@ -61,7 +61,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from vistrack.baselines.train import TrainConfig, train
+    from vistrack.baselines.sb3.train import TrainConfig, train
 
     against = tuple(name for item in args.against for name in item.split(",") if name)
     config = TrainConfig(role=args.role, against=against, map=args.map, algo=args.algo, steps=args.steps,

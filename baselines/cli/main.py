@@ -1,4 +1,4 @@
-"""The `vistrack` command: one entry point, one subcommand per module in vistrack.baselines.commands.
+"""The `vistrack` command: one entry point, one subcommand per ``NAME_command`` module here.
 
 A command module defines `HELP: str`, `add_arguments(parser)` and `run(args) -> int`.
 Heavy imports (torch, SB3, matplotlib) happen inside `run`, so `vistrack --help` is fast.
@@ -12,17 +12,20 @@ import pkgutil
 import sys
 from collections.abc import Sequence
 
-import vistrack.baselines.commands as commands
+import vistrack.baselines.cli as cli
+import vistrack.baselines.commands as legacy_commands
 
 
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="vistrack", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
-    for info in sorted(pkgutil.iter_modules(commands.__path__), key=lambda m: m.name):
-        if info.name.startswith("_"):
-            continue
-        module = importlib.import_module(f"{commands.__name__}.{info.name}")
-        p = sub.add_parser(info.name, help=module.HELP, description=module.HELP)
+    found = {info.name.removesuffix("_command"): f"{cli.__name__}.{info.name}"
+             for info in pkgutil.iter_modules(cli.__path__) if info.name.endswith("_command")}
+    found.update({info.name: f"{legacy_commands.__name__}.{info.name}"
+                  for info in pkgutil.iter_modules(legacy_commands.__path__) if not info.name.startswith("_")})
+    for name, module_name in sorted(found.items()):
+        module = importlib.import_module(module_name)
+        p = sub.add_parser(name, help=module.HELP, description=module.HELP)
         module.add_arguments(p)
         p.set_defaults(_run=module.run)
     return parser

@@ -1,0 +1,109 @@
+"""`GameParams`: the parameters of the tracking game itself, one frozen, validated model.
+
+Speeds in m/s, times in s, lengths in m (`vistrack.envs.state`). The env (`EnvConfig.game`),
+training, the stress test and tournaments all embed this one model, so every game parameter
+and its default is written here only. Validation is pydantic's, with errors turned into one
+line naming the field (`one_line`).
+"""
+
+from __future__ import annotations
+
+import numbers
+from typing import Annotated, Any
+
+from pydantic import BeforeValidator, ConfigDict, Field, ValidationError
+from pydantic.dataclasses import dataclass
+
+
+def _real(value: Any) -> Any:
+    """Numbers (numpy's too) as float; bools and strings pass through to be rejected."""
+    if isinstance(value, numbers.Real) and not isinstance(value, bool):
+        return float(value)
+    return value
+
+
+def _integral(value: Any) -> Any:
+    """Integers (numpy's too) as int; bools, floats and strings pass through to be rejected."""
+    if isinstance(value, numbers.Integral) and not isinstance(value, bool):
+        return int(value)
+    return value
+
+
+PositiveFloat = Annotated[float, BeforeValidator(_real), Field(gt=0, allow_inf_nan=False)]
+"""A finite float > 0 (ints and numpy numbers accepted, bools rejected)."""
+Count = Annotated[int, BeforeValidator(_integral), Field(ge=0)]
+"""An int >= 0 (numpy ints accepted; bools and floats rejected)."""
+PositiveCount = Annotated[int, BeforeValidator(_integral), Field(ge=1)]
+"""An int >= 1."""
+
+STRICT = ConfigDict(extra="forbid", strict=True, arbitrary_types_allowed=True)
+"""The models' pydantic config: unknown fields rejected, no silent type coercion."""
+
+
+@dataclass(frozen=True, config=STRICT)
+class GameParams:
+    """The game: speeds, control period, agent size and episode length.
+
+    Attributes:
+        v_p: pursuers' max speed in m/s.
+        v_e: evader's max speed in m/s.
+        dt: control period in s (one env step).
+        radius: agents' disc radius in m (collisions with obstacles; sight runs between centres).
+        max_cycles: steps before truncation (the pursuer's win); the horizon is max_cycles * dt.
+    """
+
+    v_p: PositiveFloat = 1.0
+    v_e: PositiveFloat = 0.8
+    dt: PositiveFloat = 0.05
+    radius: PositiveFloat = 0.1
+    max_cycles: PositiveCount = 600
+
+    @property
+    def horizon(self) -> float:
+        """Longest possible tracking time in s (an episode truncated at max_cycles)."""
+        return self.max_cycles * self.dt
+
+    @property
+    def speed_ratio(self) -> float:
+        """v_e / v_p."""
+        return self.v_e / self.v_p
+
+    def as_dict(self) -> dict[str, Any]:
+        """The fields as a plain dict (TrackingEnv keyword arguments)."""
+        return {name: getattr(self, name) for name in GAME_FIELDS}
+
+
+GAME_FIELDS = tuple(GameParams.__dataclass_fields__)
+"""The names of the game parameters, in order."""
+
+_MESSAGES = {
+    "float_type": "must be a finite number", "finite_number": "must be a finite number",
+    "int_type": "must be an integer", "greater_than": "must be > {gt}", "greater_than_equal": "must be >= {ge}",
+    "less_than": "must be < {lt}", "less_than_equal": "must be <= {le}", "bool_type": "must be true or false",
+    "string_type": "must be a string", "literal_error": "must be one of {expected}",
+    "missing": "is required", "unexpected_keyword_argument": "is not a field",
+    "extra_forbidden": "is not a field", "missing_argument": "is required",
+}
+
+
+def one_line(exc: ValidationError, prefix: str = "", *, quote: bool = True) -> str:
+    """The first error of a pydantic ValidationError as one line: ``prefix 'field' must be ..., got X``.
+
+    The field is written as a dotted path with indices (``maps[0].starts``), quoted unless
+    `quote` is False.
+    """
+    err = exc.errors(include_url=False)[0]
+    loc = ""
+    for part in err["loc"]:
+        loc += f"[{part}]" if isinstance(part, int) else (f".{part}" if loc else str(part))
+    kind = err["type"]
+    template = _MESSAGES.get(kind)
+    if template is None:  # a custom check: its own message
+        msg = str(err.get("ctx", {}).get("error", err["msg"])).removeprefix("Value error, ")
+        return f"{prefix}{loc}: {msg}" if loc else f"{prefix}{msg}"
+    ctx = {k: v for k, v in (err.get("ctx") or {}).items()}
+    msg = template.format(**ctx) if ctx or "{" not in template else template
+    name = repr(loc) if quote else loc
+    if kind in ("missing", "missing_argument"):
+        return f"{prefix}{name} {msg}"
+    return f"{prefix}{name} {msg}, got {err.get('input')!r}"
