@@ -7,14 +7,14 @@ STAMP := $(VENV)/.installed
 export SDL_VIDEODRIVER ?= dummy
 export MPLBACKEND ?= Agg
 
-.PHONY: install tournament partition test lint bench clean
+.PHONY: install tournament partition test test-fast lint bench clean
 
 $(STAMP): pyproject.toml
 	$(PY) -m venv $(VENV)
 	$(BIN)/pip install --quiet --upgrade pip
 	# CPU torch first, so the [rl] extra finds it satisfied and never downloads a CUDA build.
 	$(BIN)/pip install --quiet "torch==2.13.0"
-	$(BIN)/pip install --quiet -e ".[rl,test,clients]"
+	$(BIN)/pip install --quiet -e ".[rl,test,clients,lint]"
 	touch $(STAMP)
 
 install: $(STAMP)
@@ -25,12 +25,20 @@ tournament: $(STAMP)
 partition: $(STAMP)
 	$(BIN)/vistrack partition --out docs/figures
 
+# the full suite; CI runs exactly this (.ci/run)
 test: $(STAMP)
 	$(BIN)/python -m pytest -n 2 -q
 
+# development loop: everything but the long end-to-end checks (@pytest.mark.slow)
+test-fast: $(STAMP)
+	$(BIN)/python -m pytest -n 2 -q -m "not slow"
+
+# style (ruff), architecture (import-linter: layers envs <- policies <- baselines, no cycles,
+# matplotlib only in baselines.figures) and types (mypy on the library)
 lint: $(STAMP)
-	$(BIN)/pip install --quiet ruff
 	$(BIN)/ruff check envs policies baselines scripts tests
+	$(BIN)/lint-imports
+	$(BIN)/mypy
 
 bench: $(STAMP)
 	$(BIN)/python scripts/bench_corner.py

@@ -50,8 +50,9 @@ import numpy as np
 from vistrack.envs.tracking import TrackingEnv
 from vistrack.policies.corner import CornerSolution, solve
 from vistrack.policies.corner_pursuer import exact_corner, plan_realisable
-from vistrack.policies.play import play, redraw_seed
+from vistrack.policies.play import play
 from vistrack.policies.registry import make
+from vistrack.policies.starts import redraw_seed
 
 STARTS = ("finite", "env")
 MAX_REDRAWS = 10_000

@@ -11,10 +11,11 @@ layers above (policies, baselines).
 
 Modules: `params` (GameParams), `config` (EnvConfig), `maps/` (JSON maps, built-ins,
 validation, `load_map`), `world` (pymunk motion), `visibility` (exact line of sight),
-`observation` (observations and state), `render` (pygame, lazy), `tracking` (TrackingEnv),
-`tracking_v0` (PettingZoo entry points), `state` (TrackingMap, WorldState), `contact` (exact
-disc contact), and the sub-package `batch`: `BatchTrackingEnv` (B worlds at once), importable
-from here (lazily: numba loads only when it is used).
+`observation` (observations and state), `polygons` (orientation, convexity, convex pieces),
+`render` (pygame, lazy), `tracking` (TrackingEnv), `tracking_v0` (PettingZoo entry points),
+`state` (TrackingMap, WorldState), `contact` (exact disc contact), and the sub-package `batch`:
+`BatchTrackingEnv` (B worlds at once), importable from here (lazily: numba loads only when it
+is used).
 """
 
 from typing import Any

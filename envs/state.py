@@ -43,7 +43,7 @@ class TrackingMap:
     @cached_property
     def pieces(self) -> tuple[tuple[np.ndarray, ...], ...]:
         """Each obstacle split into convex counter-clockwise pieces (for pymunk; built once)."""
-        from vistrack.envs.maps import convex_pieces
+        from vistrack.envs.polygons import convex_pieces
 
         return tuple(tuple(convex_pieces(p)) for p in self.obstacles)
 

@@ -74,7 +74,7 @@ class Occluders:
     def space(self) -> pymunk.Space:
         """A static pymunk space of the obstacles (convex pieces), built on first use."""
         if self._space is None:
-            from vistrack.envs.maps import convex_pieces, signed_area
+            from vistrack.envs.polygons import convex_pieces, signed_area
 
             space = pymunk.Space()
             for poly in self.polygons:

@@ -19,14 +19,14 @@ Time bookkeeping: `tracking_time = steps * dt`, where `steps` counts the steps a
 LOS still held; the step at which LOS broke is not counted. So an evader first hidden at
 time k * dt yields tracking_time (k - 1) * dt.
 
-`sample_starts` returns the env's own seeded random start positions, so that several
-line-ups can be played from identical starts (paired comparisons).
+Start positions shared by several line-ups (paired comparisons) come from
+`vistrack.policies.starts`.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Iterable, Iterator, Mapping
+from collections.abc import Iterable, Iterator, Mapping
 from dataclasses import dataclass
 from typing import Any
 
@@ -84,7 +84,7 @@ def _json_float(value: float) -> float | None:
 
 
 def _make_env(env_kwargs: Mapping[str, Any] | None) -> Any:
-    from vistrack.envs.tracking import TrackingEnv  # the env module pulls in pymunk
+    from vistrack.envs.tracking import TrackingEnv
 
     return TrackingEnv(**dict(env_kwargs or {}))
 
@@ -176,55 +176,3 @@ def _episode(env: Any, policies: Mapping[str, Policy], seed: int, start: Start |
 
 def _stack(track: dict[str, list[np.ndarray]] | None) -> dict[str, np.ndarray] | None:
     return None if track is None else {a: np.stack(ps) for a, ps in track.items()}
-
-
-def redraw_seed(seed: int, k: int) -> int:
-    """The k-th redraw of a seed (k = 0: the seed itself), a deterministic, well-mixed integer."""
-    return seed if k == 0 else int(np.random.SeedSequence((seed, k)).generate_state(1)[0])
-
-
-def finite_starts(env_kwargs: Mapping[str, Any] | None, seeds: Iterable[int],
-                  t_star: Callable[[dict[str, tuple[float, float]]], float], max_draws: int = 1000
-                  ) -> tuple[dict[int, dict[str, tuple[float, float]]], dict[int, float]]:
-    """Per seed, the first env start over `redraw_seed(seed, 0, 1, ...)` with a finite
-    ``t_star(start)``; returns (seed -> start, seed -> its T*).
-
-    Raises:
-        ValueError: when none of `max_draws` draws of a seed has a finite T*.
-    """
-    env = _make_env(env_kwargs)
-    starts: dict[int, dict[str, tuple[float, float]]] = {}
-    times: dict[int, float] = {}
-    try:
-        for seed in seeds:
-            for k in range(max_draws):
-                env.reset(seed=redraw_seed(int(seed), k))
-                pos = {a: (float(p[0]), float(p[1])) for a, p in env.world_state().positions.items()}
-                t = float(t_star(pos))
-                if math.isfinite(t):
-                    starts[int(seed)], times[int(seed)] = pos, t
-                    break
-            else:
-                raise ValueError(f"no start with finite T* in {max_draws} draws of seed {seed} "
-                                 "(the pursuer wins from almost everywhere at these speeds)")
-    finally:
-        env.close()
-    return starts, times
-
-
-def sample_starts(env_kwargs: Mapping[str, Any] | None, seeds: Iterable[int]
-                  ) -> dict[int, dict[str, tuple[float, float]]]:
-    """The env's own seeded random valid start positions: seed -> {agent id: (x, y)}.
-
-    Playing several line-ups with ``starts=sample_starts(...)`` gives them identical starts.
-    """
-    env = _make_env(env_kwargs)
-    try:
-        out: dict[int, dict[str, tuple[float, float]]] = {}
-        for seed in seeds:
-            env.reset(seed=int(seed))
-            out[int(seed)] = {a: (float(p[0]), float(p[1]))
-                              for a, p in env.world_state().positions.items()}
-        return out
-    finally:
-        env.close()

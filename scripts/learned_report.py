@@ -6,7 +6,7 @@
 Part 1 plays the analytic corner pursuer against learned and scripted evaders (the stress
 test: violations, escape time / T*); part 2 plays learned and scripted evaders against the
 analytic, field, scripted and learned pursuers on the multi-obstacle map. All from paired
-seeded starts; see `vistrack.baselines.evaluation.learned_report`.
+seeded starts; see `vistrack.baselines.reports.learned_report`.
 """
 
 from __future__ import annotations
@@ -15,7 +15,7 @@ import argparse
 import json
 import time
 
-from vistrack.baselines.evaluation.learned_report import ReportConfig, run_report, write
+from vistrack.baselines.reports.learned_report import ReportConfig, run_report, write
 
 
 def main(argv: list[str] | None = None) -> None:

@@ -12,6 +12,13 @@ os.environ.setdefault("SDL_VIDEODRIVER", "dummy")
 os.environ.setdefault("MPLBACKEND", "Agg")
 
 SEEDS = (0, 1, 2)
+"""The seeds most tests run (through the `seed` fixture; tests never import this module)."""
+
+
+@pytest.fixture(params=SEEDS, ids=lambda s: f"seed{s}")
+def seed(request: pytest.FixtureRequest) -> int:
+    """Each of `SEEDS` in turn."""
+    return int(request.param)
 
 
 @pytest.fixture

@@ -35,8 +35,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from vistrack.baselines.reports.tournament_report import write_report
     from vistrack.baselines.tournament import config as tconfig
-    from vistrack.baselines.tournament.report import write_report
     from vistrack.baselines.tournament.runner import run_tournament
 
     if args.workers is not None and args.workers < 0:

@@ -20,8 +20,9 @@ import numpy as np
 
 from vistrack.baselines.evaluation.stats import mean_ci, wilson
 from vistrack.policies.base import Policy
-from vistrack.policies.play import play, sample_starts
+from vistrack.policies.play import play
 from vistrack.policies.registry import role_of
+from vistrack.policies.starts import sample_starts
 
 
 @dataclass(frozen=True)

@@ -247,8 +247,12 @@ class EnvFactory:
         view: Any = EvaderEnv(pursuer=opponents, **kwargs) if self.role == "evader" else \
             PursuerEnv(evader=opponents, **kwargs)
         if self.starts == "finite":
-            cfg = view.env.config
-            view = FiniteStarts(view, cfg.wedge_angle, cfg.v_p, cfg.v_e)
+            from vistrack.policies.starts import corner_wedge
+
+            cfg, wedge = view.env.config, corner_wedge(view.env.map)
+            if wedge is None:
+                raise ValueError(f"starts='finite' needs a corner map, got {cfg.map!r}")
+            view = FiniteStarts(view, wedge, cfg.v_p, cfg.v_e)
         if self.horizon > 0:
             view = gym.wrappers.TimeLimit(view, max_episode_steps=self.horizon)
         if self.action_repeat > 1:
@@ -334,7 +338,7 @@ def eval_starts(config: TrainConfig, live: Mapping[str, Any], seeds: Sequence[in
         from vistrack.baselines.sb3.wrappers import finite_starts
 
         return finite_starts(dict(live), list(seeds))
-    from vistrack.policies.play import sample_starts
+    from vistrack.policies.starts import sample_starts
 
     return sample_starts(live, seeds)
 

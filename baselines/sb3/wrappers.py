@@ -162,24 +162,22 @@ class FiniteStarts(gym.Wrapper):
                          f"{self.wedge_angle} rad, v_e/v_p = {self.v_e / self.v_p}: the pursuer wins everywhere")
 
     def t_star(self) -> float:
-        """T*(p0, e0) of the current positions."""
-        from vistrack.policies.corner import solve
+        """T*(p0, e0) of the current positions (`vistrack.policies.starts.corner_t_star`)."""
+        from vistrack.policies.starts import corner_t_star
 
         state = self.env.unwrapped.world_state()
-        p = np.asarray(state.positions["pursuer_0"])
-        e = np.asarray(state.positions["evader_0"])
-        return float(solve(p, e, wedge_angle=self.wedge_angle, v_p=self.v_p, v_e=self.v_e).time)
+        return corner_t_star(state.positions, self.wedge_angle, self.v_p, self.v_e)
 
 
 def finite_starts(env_kwargs: dict[str, Any], seeds: list[int]) -> dict[int, dict[str, tuple[float, float]]]:
-    """Seed -> corner-map start positions with finite T* (`vistrack.policies.play.finite_starts`)."""
+    """Seed -> corner-map start positions with finite T* (`vistrack.policies.starts.finite_starts`)."""
     from vistrack.envs.config import EnvConfig
-    from vistrack.policies.corner import solve
-    from vistrack.policies.play import finite_starts as draw
+    from vistrack.envs.maps import load_map
+    from vistrack.policies.starts import corner_wedge
+    from vistrack.policies.starts import finite_starts as draw
 
     cfg = EnvConfig(**env_kwargs)
-
-    def t_star(pos: dict[str, tuple[float, float]]) -> float:
-        return solve(pos["pursuer_0"], pos["evader_0"], wedge_angle=cfg.wedge_angle, v_p=cfg.v_p, v_e=cfg.v_e).time
-
-    return draw(env_kwargs, seeds, t_star, max_draws=MAX_REDRAWS)[0]
+    wedge = corner_wedge(load_map(cfg.map, **cfg.map_params))
+    if wedge is None:
+        raise ValueError(f"starts='finite' needs a corner map, got {cfg.map!r}")
+    return draw(env_kwargs, seeds, wedge, cfg.v_p, cfg.v_e, max_draws=MAX_REDRAWS)[0]

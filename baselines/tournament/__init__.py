@@ -6,8 +6,9 @@ per episode to DIR/results.jsonl (resumable), and writes DIR/leaderboard.md/.csv
 heatmap PNG per map and GIFs of the most interesting matchups.
 
 Modules: `config` (TOML -> validated, hashed config), `store` (the results file),
-`runner` (planning, local workers, T* on corner maps), `ray_backend` (optional Ray),
-`leaderboard` (rankings, Markdown/CSV), `report` (writes
-all outputs), `maps` (the map names and builder of vistrack.envs). Submodules are
-imported on use (nothing heavy at package import).
+`runner` (planning, shared starts and T* on corner maps), `workers` (tasks and the local
+process pool), `ray_backend` (optional Ray), `leaderboard` (statistics per matchup,
+rankings, Markdown/CSV). The outputs are written by `vistrack.baselines.reports.tournament_report`
+with the drawings of `vistrack.baselines.figures.tournament_plots`. Submodules are imported on
+use (nothing heavy at package import).
 """

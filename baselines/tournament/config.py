@@ -304,7 +304,9 @@ def _learned(role: str) -> list[PolicySpec]:
 
 
 def _maps(raw: dict[str, Any], base: Path) -> list[MapSpec]:
-    from vistrack.baselines.tournament import maps as map_api
+    from vistrack.envs.maps import builtin_names, load_map
+    from vistrack.policies.starts import corner_wedge
+
 
     items = raw.get("maps", [])
     if not isinstance(items, list) or not items:
@@ -318,7 +320,7 @@ def _maps(raw: dict[str, Any], base: Path) -> list[MapSpec]:
             raise ValueError(f"config field {where} must be a map name or a table with a 'name', got {item!r}")
         name = item["name"]
         params = {k: v for k, v in item.items() if k not in _MAP_RESERVED}
-        builtin = map_api.builtin_names()
+        builtin = builtin_names()
         path = None
         if name in builtin:
             label, digest = item.get("label", name), ""
@@ -337,10 +339,10 @@ def _maps(raw: dict[str, Any], base: Path) -> list[MapSpec]:
             raise ValueError(f"config field {where}.starts must be one of {list(STARTS)}, got {starts!r}")
         spec = MapSpec(label, name, params, digest, "" if path is None else str(path.resolve()), starts)
         try:
-            tmap = map_api.build(spec.source, params)
+            tmap = load_map(spec.source, **params)
         except (ValueError, TypeError) as exc:
             raise ValueError(f"config field {where} ({name!r}): {exc}") from None
-        if starts == "finite" and map_api.corner_wedge(tmap) is None:
+        if starts == "finite" and corner_wedge(tmap) is None:
             raise ValueError(f"config field {where}.starts: 'finite' (starts with finite T*) needs a corner "
                              f"map, and {name!r} is not one")
         specs.append(spec)

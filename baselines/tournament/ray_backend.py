@@ -14,7 +14,7 @@ import os
 from collections.abc import Iterator
 from typing import Any
 
-from vistrack.baselines.tournament.runner import Done, Task, run_task
+from vistrack.baselines.tournament.workers import Done, Task, run_task
 
 
 def _ray() -> Any:

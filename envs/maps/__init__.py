@@ -2,7 +2,7 @@
 
 Frame and units as in `vistrack.envs.state` (metres, radians counter-clockwise from +x).
 
-Modules: `polygons` (orientation, convexity, convex pieces), `validation` (`validate_map`,
+Modules: `validation` (`validate_map`,
 shapely checks with errors naming the source, the obstacle index and the problem), `io` (the
 JSON format), `builtins` (corner, pillars, office, random; each a function of its map
 parameters), `registry` (`BUILTIN_MAPS`, `load_map`). A map's parameters travel with it:
@@ -12,9 +12,9 @@ parameters), `registry` (`BUILTIN_MAPS`, `load_map`). A map's parameters travel 
 
 from vistrack.envs.maps.builtins import CORNER_HALF, corner_map, office_map, pillars_map, random_map
 from vistrack.envs.maps.io import load_map_file, map_from_dict, map_to_dict, save_map
-from vistrack.envs.maps.polygons import convex_pieces, convex_vertex_mask, is_convex, signed_area
 from vistrack.envs.maps.registry import BUILTIN_MAPS, MapSource, builtin_names, load_map, map_defaults
 from vistrack.envs.maps.validation import ROLES, validate_map, view_box
+from vistrack.envs.polygons import convex_pieces, convex_vertex_mask, is_convex, signed_area
 
 __all__ = ["BUILTIN_MAPS", "CORNER_HALF", "ROLES", "MapSource", "builtin_names", "convex_pieces",
            "convex_vertex_mask", "corner_map", "is_convex", "load_map", "load_map_file", "map_defaults",

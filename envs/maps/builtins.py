@@ -1,6 +1,6 @@
 """The built-in maps, each a function of its map parameters (``map_params``).
 
-* ``corner`` (``wedge_angle`` in (0, pi), default pi/2): exactly the corner solver's frame
+* ``corner`` (``wedge_angle`` in (0, pi), default pi/2, or ``wedge_deg`` in degrees): exactly the corner solver's frame
   (`vistrack.policies.corner`): one convex obstacle with its vertex at the origin and its edges
   along polar angles 0 and -wedge_angle, i.e. vertex 0 of the polygon is (0, 0), the edge to the
   previous (last) vertex runs along +x and the edge to the next vertex along angle -wedge_angle.
@@ -30,8 +30,15 @@ CORNER_HALF = 10.0  # m: the corner map's bounds are [-10, 10]^2
 _CORNER_CUT = 12.0  # m: the wedge is cut by [-12, 12]^2, beyond the bounds
 
 
-def corner_map(wedge_angle: float = math.pi / 2) -> TrackingMap:
-    """One convex wedge in the corner solver's frame (see the module docstring)."""
+def corner_map(wedge_angle: float = math.pi / 2, wedge_deg: float | None = None) -> TrackingMap:
+    """One convex wedge in the corner solver's frame (see the module docstring); `wedge_deg`
+    gives the angle in degrees instead (the map's params hold it in rad either way)."""
+    if wedge_deg is not None:
+        if wedge_angle != math.pi / 2:
+            raise ValueError("give wedge_deg or wedge_angle, not both")
+        if isinstance(wedge_deg, bool) or not isinstance(wedge_deg, int | float) or not 0 < wedge_deg < 180:
+            raise ValueError(f"wedge_deg must be a number of degrees in (0, 180), got {wedge_deg!r}")
+        wedge_angle = math.radians(wedge_deg)
     theta = float(wedge_angle)
     if not (math.isfinite(theta) and 0.0 < theta < math.pi):
         raise ValueError(f"wedge_angle must be in (0, pi) rad, got {wedge_angle!r}")

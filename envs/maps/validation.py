@@ -16,7 +16,7 @@ import numpy as np
 import shapely
 from shapely.geometry import LinearRing, Polygon, box
 
-from vistrack.envs.maps.polygons import signed_area
+from vistrack.envs.polygons import signed_area
 from vistrack.envs.state import TrackingMap
 
 ROLES = ("pursuer", "evader")

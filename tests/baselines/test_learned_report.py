@@ -9,8 +9,9 @@ import pytest
 
 pytest.importorskip("stable_baselines3")
 
-from vistrack.baselines.evaluation.learned_report import ReportConfig, ratio_stats, run_report, write  # noqa: E402
-from vistrack.policies.play import play, sample_starts  # noqa: E402
+from vistrack.baselines.reports.learned_report import ReportConfig, ratio_stats, run_report, write  # noqa: E402
+from vistrack.policies.play import play
+from vistrack.policies.starts import sample_starts  # noqa: E402
 
 
 def test_ratio_stats_counts_escapes_and_ignores_infinite_t_star():

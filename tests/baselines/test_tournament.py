@@ -15,8 +15,8 @@ from collections import defaultdict
 import pytest
 from scipy import stats as sstats
 
+from vistrack.baselines.reports.tournament_report import write_report
 from vistrack.baselines.tournament import config as tconfig
-from vistrack.baselines.tournament.report import write_report
 from vistrack.baselines.tournament.runner import run_tournament
 from vistrack.baselines.tournament.store import RESULTS, read_rows
 

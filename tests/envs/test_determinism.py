@@ -8,17 +8,14 @@ import numpy as np
 import pytest
 from gymnasium.utils.env_checker import data_equivalence
 
-from tests.conftest import SEEDS
-
 
 def rollout_actions(env, seed: int, steps: int):
     rng = np.random.default_rng(seed + 100)
     return [{a: rng.uniform(-1, 1, 2).astype(np.float32) for a in env.possible_agents} for _ in range(steps)]
 
 
-@pytest.mark.parametrize("seed", SEEDS)
 @pytest.mark.parametrize("map_name", ["pillars", "office"])
-def test_same_seed_same_rollout_for_500_steps(make_env, seed, map_name):
+def test_same_seed_same_rollout_for_500_steps(make_env, seed, map_name):  # seed: conftest fixture
     a, b = make_env(map=map_name, max_cycles=500), make_env(map=map_name, max_cycles=500)
     assert data_equivalence(a.reset(seed=seed), b.reset(seed=seed), exact=True)
     steps = 0

@@ -51,7 +51,8 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from corner_reference_geometry import (
+
+from tests.policies.corner_reference_geometry import (
     PathCheck,
     check_wedge_angle,
     free_polar_angle,
@@ -59,7 +60,7 @@ from corner_reference_geometry import (
     path_survival_time,
     segment_blocked,
 )
-from corner_reference_polygons import clip, edges, minkowski, project
+from tests.policies.corner_reference_polygons import clip, edges, minkowski, project
 
 __all__ = [
     "PathCheck",

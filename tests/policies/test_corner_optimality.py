@@ -15,8 +15,8 @@ import math
 
 import numpy as np
 import pytest
-from corner_reference import reference_bounds
 
+from tests.policies.corner_reference import reference_bounds
 from vistrack.policies import corner_class2
 from vistrack.policies import corner_geometry as geo
 from vistrack.policies.corner import solve, solve_grid

@@ -14,7 +14,8 @@ import math
 
 import numpy as np
 import pytest
-from corner_reference import (
+
+from tests.policies.corner_reference import (
     constraint_angle,
     deadline,
     path_survival_time,
@@ -22,7 +23,12 @@ from corner_reference import (
     reference_path,
     reference_time,
 )
-from corner_reference_geometry import free_polar_angle, in_obstacle, sees_reachable_set, segment_blocked
+from tests.policies.corner_reference_geometry import (
+    free_polar_angle,
+    in_obstacle,
+    sees_reachable_set,
+    segment_blocked,
+)
 
 WEDGES = (math.radians(40), math.pi / 2, math.radians(140))
 

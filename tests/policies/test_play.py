@@ -11,8 +11,9 @@ import pytest
 
 from vistrack.envs.state import WorldState
 from vistrack.envs.tracking import TrackingEnv
-from vistrack.policies.play import EpisodeResult, build_lineup, play, sample_starts
+from vistrack.policies.play import EpisodeResult, build_lineup, play
 from vistrack.policies.registry import make
+from vistrack.policies.starts import sample_starts
 
 KW = {"map": "corner", "dt": 0.2, "max_cycles": 60, "n_rays": 4}
 

@@ -6,8 +6,8 @@ import math
 
 import numpy as np
 import pytest
-from policy_helpers import free_visible_pairs, state  # tests/policies helper module
 
+from tests.policies.policy_helpers import free_visible_pairs, state  # tests/policies helper module
 from vistrack.envs.maps import load_map
 from vistrack.policies.base import Policy
 from vistrack.policies.evaders import WaypointEvader, random_path

@@ -51,7 +51,7 @@ def _run_gif_jobs(jobs: list[GifJob], workers: int) -> None:
         for job in jobs:
             _gif_job(job)
         return
-    from vistrack.baselines.tournament.runner import _context
+    from vistrack.baselines.tournament.workers import _context
 
     with _context().Pool(min(workers, len(jobs))) as pool:
         pool.map(_gif_job, jobs, chunksize=1)

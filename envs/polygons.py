@@ -1,4 +1,4 @@
-"""Polygon helpers of the map format: orientation, convexity and convex decomposition.
+"""Polygon helpers of maps, physics and sight: orientation, convexity and convex decomposition.
 
 Polygons are (n, 2) float arrays in world coordinates (m); counter-clockwise (CCW) is positive.
 """

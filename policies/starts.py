@@ -1,0 +1,120 @@
+"""Start positions: the env's seeded starts, one drawer with an acceptance predicate, and T*.
+
+Every consumer that needs shared start positions (the tournament, training evaluation, the
+stress test, the learned-policy report) draws them here, so that paired comparisons start
+from identical positions and the finite-T* rule is written once:
+
+* `sample_starts(env_kwargs, seeds)`: the env's own seeded random valid starts;
+* `draw_starts(env_kwargs, seeds, accept)`: per seed, the first start over the seed's
+  deterministic redraws (`redraw_seed(seed, 0)`, `redraw_seed(seed, 1)`, ...) that `accept`
+  takes; draw 0 is the env's own start of that seed;
+* `corner_t_star(...)`: T* of the corner game (paper §III) from a start on a corner map, the
+  one T* helper; `finite_starts` is `draw_starts` with "T* is finite" as the predicate.
+
+A start maps agent ids to (x, y) positions in m.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Iterable, Mapping
+from typing import Any
+
+import numpy as np
+
+from vistrack.envs.state import TrackingMap
+
+Start = dict[str, tuple[float, float]]
+Starts = dict[int, Start]
+PURSUER, EVADER = "pursuer_0", "evader_0"
+
+
+def _make_env(env_kwargs: Mapping[str, Any] | None) -> Any:
+    from vistrack.envs.tracking import TrackingEnv
+
+    return TrackingEnv(**dict(env_kwargs or {}))
+
+
+def _positions(env: Any) -> Start:
+    return {a: (float(p[0]), float(p[1])) for a, p in env.world_state().positions.items()}
+
+
+def redraw_seed(seed: int, k: int) -> int:
+    """The k-th redraw of a seed (k = 0: the seed itself), a deterministic, well-mixed integer."""
+    return seed if k == 0 else int(np.random.SeedSequence((seed, k)).generate_state(1)[0])
+
+
+def sample_starts(env_kwargs: Mapping[str, Any] | None, seeds: Iterable[int]) -> Starts:
+    """The env's own seeded random valid start positions: seed -> {agent id: (x, y)}.
+
+    Playing several line-ups with ``starts=sample_starts(...)`` gives them identical starts.
+    """
+    env = _make_env(env_kwargs)
+    try:
+        out: Starts = {}
+        for seed in seeds:
+            env.reset(seed=int(seed))
+            out[int(seed)] = _positions(env)
+        return out
+    finally:
+        env.close()
+
+
+def draw_starts(env_kwargs: Mapping[str, Any] | None, seeds: Iterable[int], accept: Callable[[Start], bool],
+                max_draws: int = 1000, what: str = "an accepted start") -> Starts:
+    """Per seed, the first env start over `redraw_seed(seed, 0, 1, ...)` that `accept` takes.
+
+    Raises:
+        ValueError: "no {what} in {max_draws} draws of seed {seed}" when none is accepted.
+    """
+    env = _make_env(env_kwargs)
+    out: Starts = {}
+    try:
+        for seed in seeds:
+            for k in range(max_draws):
+                env.reset(seed=redraw_seed(int(seed), k))
+                pos = _positions(env)
+                if accept(pos):
+                    out[int(seed)] = pos
+                    break
+            else:
+                raise ValueError(f"no {what} in {max_draws} draws of seed {seed}")
+    finally:
+        env.close()
+    return out
+
+
+def corner_wedge(tmap: TrackingMap) -> float | None:
+    """The wedge angle (rad) of a corner map (one carrying ``wedge_angle`` in its params), else None."""
+    if "wedge_angle" in tmap.params:
+        return float(tmap.params["wedge_angle"])
+    return None
+
+
+def corner_t_star(start: Mapping[str, Any], wedge_angle: float, v_p: float, v_e: float) -> float:
+    """T* (s) of the corner game from `start` ({"pursuer_0": p, "evader_0": e}) on a corner map
+    in the solver's frame (`vistrack.policies.corner.solve`; inf: the pursuer wins)."""
+    from vistrack.policies.corner import solve
+
+    return float(solve(start[PURSUER], start[EVADER], wedge_angle=wedge_angle, v_p=v_p, v_e=v_e).time)
+
+
+def finite_starts(env_kwargs: Mapping[str, Any], seeds: Iterable[int], wedge_angle: float, v_p: float,
+                  v_e: float, max_draws: int = 1000) -> tuple[Starts, dict[int, float]]:
+    """`draw_starts` with "T* is finite" (the evader can win) as the predicate; returns
+    (seed -> start, seed -> its T*).
+
+    Raises:
+        ValueError: when no draw of a seed has a finite T* (the pursuer wins almost everywhere).
+    """
+    solved: dict[tuple[float, ...], float] = {}
+
+    def t_star(start: Start) -> float:
+        key = (*start[PURSUER], *start[EVADER])
+        if key not in solved:
+            solved[key] = corner_t_star(start, wedge_angle, v_p, v_e)
+        return solved[key]
+
+    starts = draw_starts(env_kwargs, seeds, lambda st: math.isfinite(t_star(st)), max_draws,
+                         what="start with finite T*")
+    return starts, {seed: t_star(st) for seed, st in starts.items()}
