@@ -1,1 +1,19 @@
-"""vistrack.policies: the Policy protocol, the corner solver, pursuit fields, scripted policies, play()."""
+"""vistrack.policies: the Policy protocol, the corner solver, pursuit fields, scripted policies, play().
+
+    from vistrack.policies import make, play
+    (result,) = play({"pursuer_0": "field-time", "evader_0": "to-corner"}, [0], env_kwargs={"map": "pillars"})
+
+Public API: `Policy` (the protocol), `make` (a policy by registry name or model path),
+`names` (the registered names of a role), `play` (seeded episodes of a line-up),
+`EpisodeResult`. Modules: `base` (protocol, registry entries), `registry`, `builtin` (the
+built-in entries), `play`, `starts` (shared starts, the one T* helper), `scripted`,
+`pursuers`, `evaders`, `geometry` (map corners), `fields` (pursuit fields, paper §IV),
+`corner_pursuer` (the receding-horizon corner pursuer), `corner/` (the corner game, §III).
+Learned policies are registered by `vistrack.baselines`; nothing here imports it.
+"""
+
+from vistrack.policies.base import Policy
+from vistrack.policies.play import EpisodeResult, play
+from vistrack.policies.registry import make, names
+
+__all__ = ["EpisodeResult", "Policy", "make", "names", "play"]

@@ -9,7 +9,9 @@ evaders) read the map and both positions from it, never from env internals.
 
 from __future__ import annotations
 
-from typing import Protocol, runtime_checkable
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 
@@ -42,3 +44,15 @@ def heading_to_action(heading: np.ndarray, speed_fraction: float = 1.0) -> np.nd
     if not np.isfinite(n) or n == 0.0:
         return np.zeros(2, dtype=np.float32)
     return (h / n * speed_fraction).astype(np.float32)
+
+
+@dataclass(frozen=True)
+class PolicyEntry:
+    """A policy in the registry: its name, role, factory ``factory(agent, **kwargs) -> Policy``,
+    one-line description and kind ("analytic", "scripted" or "learned")."""
+
+    name: str
+    role: str
+    factory: Callable[..., Any]
+    description: str
+    kind: str = "scripted"

@@ -1,4 +1,4 @@
-"""Registers every built-in policy with vistrack.policies.registry (imported lazily by it).
+"""The built-in policies, as registry entries (`vistrack.policies.registry` loads them lazily).
 
 Factories take the agent id and optional keyword arguments of the policy class, e.g.
 ``make("field-time", "pursuer_0", evader_weight=0.0)``.
@@ -9,27 +9,28 @@ from __future__ import annotations
 from functools import partial
 
 from vistrack.policies import scripted
+from vistrack.policies.base import PolicyEntry
 from vistrack.policies.corner_pursuer import CornerPursuer
 from vistrack.policies.evaders import TangentEvader, ToCornerEvader, WaypointEvader
 from vistrack.policies.fields import FieldPursuer
 from vistrack.policies.pursuers import KeepDistancePursuer, MaxMinEscapePursuer
-from vistrack.policies.registry import register
 
-register("random", "pursuer", scripted.RandomPolicy, "uniform random velocity commands")
-register("random", "evader", scripted.RandomPolicy, "uniform random velocity commands")
-register("greedy", "pursuer", scripted.GreedyPursuer, "move straight at the evader at full speed")
-register("corner", "pursuer", CornerPursuer,
-         "paper §III optimal corner pursuer, re-solved every step (receding horizon)", kind="analytic")
-register("field-distance", "pursuer", partial(FieldPursuer, weighting="distance"),
-         "pursuit field, distance weighting: the corner with least d_p + d_e (paper §IV-A)", kind="analytic")
-register("field-time", "pursuer", partial(FieldPursuer, weighting="time"),
-         "pursuit field, time weighting w_i = 1/T_i (paper §IV-B)", kind="analytic")
-register("keep-distance", "pursuer", KeepDistancePursuer, "hold a fixed distance to the evader")
-register("max-min-escape", "pursuer", MaxMinEscapePursuer,
-         "LaValle et al.'s one-step max-min escape-time heuristic")
-register("to-corner", "evader", ToCornerEvader,
-         "run to the nearest corner the pursuer cannot see around, then round it")
-register("tangent", "evader", TangentEvader,
-         "corner-game best response: run to where the reachable disc touches the terminal line",
-         kind="analytic")
-register("waypoints", "evader", WaypointEvader, "follow a fixed (seeded random) waypoint path")
+BUILTINS: tuple[PolicyEntry, ...] = (
+    PolicyEntry("random", "pursuer", scripted.RandomPolicy, "uniform random velocity commands", "scripted"),
+    PolicyEntry("random", "evader", scripted.RandomPolicy, "uniform random velocity commands", "scripted"),
+    PolicyEntry("greedy", "pursuer", scripted.GreedyPursuer, "move straight at the evader at full speed", "scripted"),
+    PolicyEntry("corner", "pursuer", CornerPursuer,
+                "paper §III optimal corner pursuer, re-solved every step (receding horizon)", "analytic"),
+    PolicyEntry("field-distance", "pursuer", partial(FieldPursuer, weighting="distance"),
+                "pursuit field, distance weighting: the corner with least d_p + d_e (paper §IV-A)", "analytic"),
+    PolicyEntry("field-time", "pursuer", partial(FieldPursuer, weighting="time"),
+                "pursuit field, time weighting w_i = 1/T_i (paper §IV-B)", "analytic"),
+    PolicyEntry("keep-distance", "pursuer", KeepDistancePursuer, "hold a fixed distance to the evader", "scripted"),
+    PolicyEntry("max-min-escape", "pursuer", MaxMinEscapePursuer,
+                "LaValle et al.'s one-step max-min escape-time heuristic", "scripted"),
+    PolicyEntry("to-corner", "evader", ToCornerEvader,
+                "run to the nearest corner the pursuer cannot see around, then round it", "scripted"),
+    PolicyEntry("tangent", "evader", TangentEvader,
+                "corner-game best response: run to where the reachable disc touches the terminal line", "analytic"),
+    PolicyEntry("waypoints", "evader", WaypointEvader, "follow a fixed (seeded random) waypoint path", "scripted"),
+)

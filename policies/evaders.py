@@ -16,7 +16,7 @@ evader is `vistrack.policies.scripted.RandomPolicy`.
   alpha = asin(v_e T* / R_e), which it reaches exactly at T* along the disc's radius (against
   the optimal pursuer LOS breaks there). On the corner map the game is the exact one (the
   solve is shared with the corner pursuer of the same step; where the tabulated game of
-  `corner_table` says T* = inf with all 8 surrounding nodes inf, the solve is skipped).
+  `corner.table` says T* = inf with all 8 surrounding nodes inf, the solve is skipped).
   Elsewhere every convex vertex seen by both is a local corner (`Corner.from_polygon`), solved
   in the tabulated game; it escapes through the one with the least finite T* below the race
   time R_e / v_e (ties to the nearest). When no corner offers such an escape (the pursuer wins
@@ -38,8 +38,8 @@ import numpy as np
 from vistrack.envs.state import TrackingMap, WorldState
 from vistrack.policies.base import heading_to_action
 from vistrack.policies.corner import Corner
+from vistrack.policies.corner.table import table
 from vistrack.policies.corner_pursuer import exact_corner, solve_memo
-from vistrack.policies.corner_table import table
 from vistrack.policies.fields import solve_local
 from vistrack.policies.geometry import (
     MapCorners,

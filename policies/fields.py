@@ -8,7 +8,7 @@ World frame and units as in `vistrack.envs.state`. For a pursuer at p and an eva
   its two edges). Both players are mapped into its solver frame and the corner game is solved
   there; the solver's heading is mapped back to the world (`MapCorners.vec_to_world`), giving
   v_i and T_i. By default the game is looked up in the tabulated solver answers of
-  `vistrack.policies.corner_table` (one table per wedge angle and speed ratio, built on first
+  `vistrack.policies.corner.table` (one table per wedge angle and speed ratio, built on first
   use in ~0.3 s); ``exact=True`` calls `solve_grid` instead (one vectorised call per wedge
   angle: right for many points at once, e.g. quiver plots, but 0.1-70 ms per call).
   Corners whose local game says "hidden" (T_i = 0) or "obstacle" are dropped from V*: the
@@ -39,7 +39,7 @@ import numpy as np
 from vistrack.envs.state import WorldState
 from vistrack.policies.base import heading_to_action
 from vistrack.policies.corner import STRATEGIES, solve_grid
-from vistrack.policies.corner_table import stack
+from vistrack.policies.corner.table import stack
 from vistrack.policies.geometry import MapCorners, vertices_visible
 
 WEIGHTINGS = ("distance", "time")
@@ -76,7 +76,7 @@ def solve_local(mc: MapCorners, pursuers: np.ndarray, evader: np.ndarray, *, v_p
         evader: (2,) evader position (world).
         v_p, v_e: speed bounds in m/s.
         exact: call `solve_grid` (exact; 0.1-70 ms per call and wedge angle) instead of the
-            tabulated game of `vistrack.policies.corner_table` (~0.1 ms; T* within a few per
+            tabulated game of `vistrack.policies.corner.table` (~0.1 ms; T* within a few per
             cent except within a grid cell of its jumps).
         mask: optional (N, M) extra filter on the (point, corner) pairs.
 
@@ -162,7 +162,7 @@ class FieldPursuer:
         weighting: "distance" (argmin d_p + d_e) or "time" (w_i = 1 / T_i).
         evader_weight: lam, weight of the unit vector towards the evader (0 = pure field).
         exact: solve every local corner game exactly (`solve_grid`) instead of looking it up
-            in the tabulated game (`vistrack.policies.corner_table`, the default: ~20x faster).
+            in the tabulated game (`vistrack.policies.corner.table`, the default: ~20x faster).
     """
 
     agent: str

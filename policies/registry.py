@@ -20,22 +20,12 @@ from __future__ import annotations
 
 import importlib.metadata
 from collections.abc import Callable
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from vistrack.policies.base import Policy
+from vistrack.policies.base import Policy, PolicyEntry
 
 ROLES = ("pursuer", "evader")
-
-
-@dataclass(frozen=True)
-class PolicyEntry:
-    name: str
-    role: str
-    factory: Callable[..., Policy]
-    description: str
-    kind: str  # "analytic", "scripted" or "learned"
 
 
 _REGISTRY: dict[tuple[str, str], PolicyEntry] = {}
@@ -73,7 +63,10 @@ def _load_plugins() -> None:
     if _PLUGINS_LOADED:
         return
     _PLUGINS_LOADED = True
-    import vistrack.policies.builtin  # noqa: F401  (registers the built-in policies)
+    from vistrack.policies.builtin import BUILTINS
+
+    for entry in BUILTINS:
+        _REGISTRY.setdefault((entry.role, entry.name), entry)
 
     for ep in importlib.metadata.entry_points(group="vistrack.policies"):
         ep.load()()

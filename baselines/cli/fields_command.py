@@ -1,6 +1,6 @@
 """`vistrack fields`: the pursuit-field figures of the paper's §IV as PNGs.
 
-Thin CLI over `vistrack.policies.field_figures` (see it for what each figure shows).
+Thin CLI over `vistrack.baselines.figures.pursuit_fields` (see it for what each figure shows).
 """
 
 from __future__ import annotations
@@ -29,8 +29,8 @@ def run(args: argparse.Namespace) -> int:
         raise ValueError(f"--ve must be a finite number > 0, got {args.ve:g}")
     if args.arrows < 2:
         raise ValueError(f"--arrows must be >= 2, got {args.arrows}")
+    from vistrack.baselines.figures.pursuit_fields import FIGURES, FieldScene, write_figures
     from vistrack.envs.maps import builtin_names
-    from vistrack.policies.field_figures import FIGURES, FieldScene, write_figures
 
     if args.map not in builtin_names():
         raise ValueError(f"--map: unknown built-in map {args.map!r}; choose from {', '.join(builtin_names())}")

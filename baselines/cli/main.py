@@ -13,7 +13,6 @@ import sys
 from collections.abc import Sequence
 
 import vistrack.baselines.cli as cli
-import vistrack.baselines.commands as legacy_commands
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -21,8 +20,6 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     found = {info.name.removesuffix("_command"): f"{cli.__name__}.{info.name}"
              for info in pkgutil.iter_modules(cli.__path__) if info.name.endswith("_command")}
-    found.update({info.name: f"{legacy_commands.__name__}.{info.name}"
-                  for info in pkgutil.iter_modules(legacy_commands.__path__) if not info.name.startswith("_")})
     for name, module_name in sorted(found.items()):
         module = importlib.import_module(module_name)
         p = sub.add_parser(name, help=module.HELP, description=module.HELP)

@@ -1,6 +1,6 @@
 """`vistrack partition`: the corner-game figures of the paper's §III as PNGs.
 
-Thin CLI over `vistrack.policies.corner_figures` (see it for the figures and the frame:
+Thin CLI over `vistrack.baselines.figures.corner_partition` (see it for the figures and the frame:
 obstacle wedge between polar angles -theta_o and 0, free space counter-clockwise from +x).
 """
 
@@ -52,7 +52,8 @@ def _check(args: argparse.Namespace) -> None:
 
 def run(args: argparse.Namespace) -> int:
     _check(args)
-    from vistrack.policies.corner_figures import FIGURES, CornerScene, default_players, write_figures
+    from vistrack.baselines.figures.corner_figures import write_figures
+    from vistrack.baselines.figures.corner_partition import FIGURES, CornerScene, default_players
 
     names = FIGURES if args.only is None else tuple(n.strip() for n in args.only.split(",") if n.strip())
     unknown = [n for n in names if n not in FIGURES]

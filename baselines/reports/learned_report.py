@@ -2,7 +2,7 @@
 
 Two parts, both from seeded starts shared by every line-up (paired comparisons):
 
-1. The stress test with learned evaders (`vistrack.baselines.stress`): the analytic corner
+1. The stress test with learned evaders (`vistrack.baselines.evaluation.stress`): the analytic corner
    pursuer against each evader on the corner map from starts with finite T*. Reports
    violations (escapes before T* - 2 dt; expected 0), escapes before T*, and the distribution
    of escape time / T* (1 is the best any evader can do), learned vs the tangent-escape script.
@@ -65,7 +65,7 @@ def stress_one(evader: str, cfg: ReportConfig, wedge_deg: float | None = None, s
 
     The corner and the episode count default to the report's main setting.
     """
-    from vistrack.baselines.stress import StressConfig, summarise
+    from vistrack.baselines.evaluation.stress import StressConfig, summarise
 
     sc = StressConfig(wedge_deg=cfg.wedge_deg if wedge_deg is None else wedge_deg,
                       speed_ratio=cfg.speed_ratio if speed_ratio is None else speed_ratio, evader=evader,

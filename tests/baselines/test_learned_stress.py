@@ -7,7 +7,7 @@ import pytest
 
 pytest.importorskip("stable_baselines3")
 
-from vistrack.baselines.stress import StressConfig, summarise  # noqa: E402
+from vistrack.baselines.evaluation.stress import StressConfig, summarise  # noqa: E402
 from vistrack.policies.play import play  # noqa: E402
 from vistrack.policies.registry import entries  # noqa: E402
 

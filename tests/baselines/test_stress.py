@@ -11,7 +11,7 @@ import json
 import pytest
 
 from vistrack.baselines.cli import main
-from vistrack.baselines.stress import StressConfig, run_stress, summarise
+from vistrack.baselines.evaluation.stress import StressConfig, run_stress, summarise
 from vistrack.policies.registry import entries
 
 EVADERS = [e.name for e in entries("evader") if e.kind != "learned"]

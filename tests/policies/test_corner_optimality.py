@@ -17,8 +17,8 @@ import numpy as np
 import pytest
 
 from tests.policies.corner_reference import reference_bounds
-from vistrack.policies import corner_class2
-from vistrack.policies import corner_geometry as geo
+from vistrack.policies.corner import class2 as corner_class2
+from vistrack.policies.corner import geometry as geo
 from vistrack.policies.corner import solve, solve_grid
 
 TOL = 0.01

@@ -1,4 +1,4 @@
-"""The tabulated corner game (vistrack.policies.corner_table) against the exact solve_grid."""
+"""The tabulated corner game (vistrack.policies.corner.table) against the exact solve_grid."""
 
 from __future__ import annotations
 
@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 from vistrack.policies.corner import STRATEGIES, solve_grid
-from vistrack.policies.corner_geometry import mirror_matrix
-from vistrack.policies.corner_table import table
+from vistrack.policies.corner.geometry import mirror_matrix
+from vistrack.policies.corner.table import table
 
 CASES = [(math.pi / 2, 0.8), (0.7, 1.2), (2.3, 0.5)]
 

@@ -112,7 +112,7 @@ def junction_point(r_p: np.ndarray, psi_p: np.ndarray, alpha: np.ndarray, alpha_
     """The meeting point A of stage 1 (see `junction_residual`)."""
     delta = alpha - alpha_p
     with np.errstate(invalid="ignore", divide="ignore"):
-        # delta = 0 (collinear start, see corner_class2.junction_roots): the junction is p0 itself.
+        # delta = 0 (collinear start, see class2.junction_roots): the junction is p0 itself.
         rho = np.where(delta > 1e-12, r_p * np.sin(delta) / np.tan(alpha), r_p)
     return rho[..., None] * unit(psi_p + delta)
 

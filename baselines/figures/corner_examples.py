@@ -1,13 +1,13 @@
 """Example trajectories of the corner game: class 1 and class 2 (paper Figs. optimal, findT1, case2path).
 
-Frame and drawing conventions: those of `vistrack.policies.corner_figures` (obstacle wedge
+Frame and drawing conventions: those of `vistrack.baselines.figures.corner_partition` (obstacle wedge
 between polar angles -theta_o and 0, S* = [pi - theta_o, pi] between the dashed rays, evader
 red, pursuer blue). For a pursuer starting in U the terminal line l_t is the evader disc's far
 tangent from O (polar angle psi_e + alpha(t), alpha = asin(v_e t / R_e)); for one in L the
 mirror image (psi_e - alpha(t)); the pursuer rides the opposite ray of l_t. l_T1 is l_t at the
 switching time T1, l_f at the tracking time T*.
 
-Only `vistrack.policies.corner_figures.write_figures` (the `vistrack partition` command)
+Only `vistrack.baselines.figures.corner_figures.write_figures` (the `vistrack partition` command)
 imports this module.
 """
 
@@ -20,9 +20,7 @@ import numpy as np
 from matplotlib.figure import Figure
 from matplotlib.patches import Circle
 
-from vistrack.policies import corner_geometry as geo
-from vistrack.policies.corner import STRATEGIES, CornerSolution, GridSolution, solve
-from vistrack.policies.corner_figures import (
+from vistrack.baselines.figures.corner_partition import (
     EVADER_COLOUR,
     PURSUER_COLOUR,
     CornerScene,
@@ -30,6 +28,8 @@ from vistrack.policies.corner_figures import (
     draw_corner,
     draw_dot,
 )
+from vistrack.policies.corner import STRATEGIES, CornerSolution, GridSolution, solve
+from vistrack.policies.corner import geometry as geo
 
 
 def tangent_angle(solution: CornerSolution, t: float | np.ndarray, wedge_angle: float, v_e: float) -> np.ndarray:

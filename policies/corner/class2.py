@@ -1,6 +1,6 @@
 """Class 2 of the corner game for the scalar solver: switching time, the ride on l_t, the exit.
 
-Canonical frame of `corner_geometry` (pursuer in U). The optimal class-2 path found here is
+Canonical frame of `geometry` (pursuer in U). The optimal class-2 path found here is
     stage 1: a straight full-speed run that meets the terminal line l_t with equal angular
              speed at the switching time T1 (a root of `junction_residual`; all roots tried);
     stage 2: ride l_t at full speed, turning inward as fast as matching its angular speed allows;
@@ -26,7 +26,7 @@ import numpy as np
 from scipy.integrate import solve_ivp
 from scipy.optimize import brentq, minimize_scalar
 
-from vistrack.policies import corner_geometry as geo
+from vistrack.policies.corner import geometry as geo
 
 SLACK_TOL = 1e-9  # rad: visibility slack accepted as zero (roundoff at the touching points)
 _EXIT_SAMPLES = 64

@@ -18,7 +18,7 @@ Frame and conventions
 What `solve` does (pursuer in U; L by mirroring)
 ------------------------------------------------
 1. Upper bound, valid for every path: at time t the pursuer is within v_p t of p0 and must be
-   at polar angle >= c(t) (see `corner_geometry`). The first t at which the disc of radius
+   at polar angle >= c(t) (see `geometry`). The first t at which the disc of radius
    v_p t around p0 misses that cone is T_ub (closed form, `class1_alpha`); when it never
    misses it before the cone shrinks to S*, T_ub = inf (reach S*) or, if even S* is out of
    reach when the evader gets to the corner, T_ub = R_e / v_e.
@@ -47,7 +47,7 @@ Where the paper is silent or imprecise (and what this module does)
   feasible root is computed and the largest total kept (the paper's Proposition 2 says they
   coincide; computing both costs nothing and does not rely on it).
 * The paper's partition has an "obstacle" colour; `solve` raises ValueError for a player
-  inside the obstacle, `solve_grid` (in `corner_grid`) labels such cells "obstacle".
+  inside the obstacle, `solve_grid` (in `grid`) labels such cells "obstacle".
 """
 
 from __future__ import annotations
@@ -58,10 +58,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from vistrack.policies import corner_geometry as geo
-from vistrack.policies.corner_class2 import SLACK_TOL, Class2Path, Game, best_exit, junction_roots, ride
-from vistrack.policies.corner_geometry import STRATEGIES, validate_parameters
-from vistrack.policies.corner_grid import GridSolution, solve_grid
+from vistrack.policies.corner import geometry as geo
+from vistrack.policies.corner.class2 import SLACK_TOL, Class2Path, Game, best_exit, junction_roots, ride
+from vistrack.policies.corner.geometry import STRATEGIES, validate_parameters
+from vistrack.policies.corner.grid import GridSolution, solve_grid
 
 
 @dataclass(frozen=True)

@@ -6,7 +6,7 @@ the origin O between polar angles -theta_o and 0; free space runs counter-clockw
 figure shows the view [-extent, extent]^2 around O, the obstacle as a filled hatched wedge,
 the evader as a red dot and the pursuer as a blue dot.
 
-The figures (`FIGURES`, written as ``corner_<name>.png`` by `write_figures`):
+The figures (`FIGURES`, written as ``corner_<name>.png`` by `corner_figures.write_figures`):
 
 * ``evader_partition``: T* over pursuer start positions for the fixed evader (the paper's
   Fig. e_par_holo); light yellow = infinite time (pursuer wins), time 0 = evader hidden.
@@ -28,7 +28,6 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
-from pathlib import Path
 
 import matplotlib as mpl
 import numpy as np
@@ -37,13 +36,9 @@ from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.patches import Patch, Polygon
 
-from vistrack.policies import corner_geometry as geo
-from vistrack.policies.corner import (
-    STRATEGIES,
-    GridSolution,
-    solve_grid,
-    validate_parameters,
-)
+from vistrack.policies.corner import STRATEGIES, GridSolution, solve_grid
+from vistrack.policies.corner import geometry as geo
+from vistrack.policies.corner.geometry import validate_parameters
 
 FIGURES = ("evader_partition", "strategy", "vector_field", "pursuer_partition", "class1", "class2")
 """Figure names, in the order they are written."""
@@ -249,70 +244,3 @@ def pursuer_partition_figure(scene: CornerScene, grid: GridSolution | None = Non
     draw_dot(ax, scene.pursuer, PURSUER_COLOUR, "pursuer")
     _time_legend(fig, [Line2D([], [], marker="o", color=PURSUER_COLOUR, linestyle="", label="pursuer")])
     return fig
-
-
-# ------------------------------------------------------------------------------------------ writing
-def write_figures(scene: CornerScene, out: str | Path, names: Sequence[str] = FIGURES, *,
-                  class1_pursuer: Sequence[float] | None = None, class2_pursuer: Sequence[float] | None = None,
-                  skip_missing_examples: bool = False) -> tuple[list[Path], dict[str, str]]:
-    """Render the named figures into `out` as corner_<name>.png.
-
-    Args:
-        scene: the game and the view.
-        out: output folder (created if missing).
-        names: a subset of FIGURES.
-        class1_pursuer, class2_pursuer: pursuer starts of the example trajectories (against
-            scene.evader); None searches the evader-based grid (`pick_example`).
-        skip_missing_examples: when no example of a class exists in view, skip that figure
-            (and say why in the second return value) instead of raising.
-
-    Returns:
-        (written paths, {skipped figure name: reason}).
-
-    Raises:
-        ValueError: an unknown figure name, a given pursuer whose solution is not of the
-            figure's class, or (unless skipped) no example of a class in view. Nothing is
-            written then.
-    """
-    from vistrack.policies.corner_example_figures import (  # imports this module
-        example_solution,
-        pick_example,
-        trajectory_figure,
-    )
-
-    unknown = [n for n in names if n not in FIGURES]
-    if unknown:
-        raise ValueError(f"unknown figure name(s) {unknown}; choose from {', '.join(FIGURES)}")
-    grid = scene.evader_grid() if set(names) - {"pursuer_partition"} else None
-    given = {"class1": class1_pursuer, "class2": class2_pursuer}
-    examples, skipped = {}, {}
-    for name in ("class1", "class2"):
-        if name not in names:
-            continue
-        if given[name] is not None or not skip_missing_examples:
-            examples[name] = example_solution(scene, grid, name, given[name])
-            continue
-        try:
-            examples[name] = pick_example(scene, grid, name)
-        except ValueError as exc:
-            skipped[name] = str(exc)
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
-    written = []
-    for name in FIGURES:
-        if name not in names or name in skipped:
-            continue
-        if name == "evader_partition":
-            fig = evader_partition_figure(scene, grid)
-        elif name == "strategy":
-            fig = strategy_figure(scene, grid)
-        elif name == "vector_field":
-            fig = strategy_figure(scene, grid, quiver=True)
-        elif name == "pursuer_partition":
-            fig = pursuer_partition_figure(scene)
-        else:
-            fig = trajectory_figure(scene, examples[name])
-        path = out / f"corner_{name}.png"
-        fig.savefig(path, dpi=100)
-        written.append(path)
-    return written, skipped

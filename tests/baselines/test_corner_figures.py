@@ -18,8 +18,9 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from PIL import Image
 
 from vistrack.baselines.cli import main as cli_main
-from vistrack.policies import corner_figures as cf
-from vistrack.policies.corner_example_figures import (
+from vistrack.baselines.figures import corner_figures
+from vistrack.baselines.figures import corner_partition as cf
+from vistrack.baselines.figures.corner_examples import (
     on_terminal_line,
     pick_example,
     tangency_curve,
@@ -182,7 +183,7 @@ def test_class2_example_rides_the_switching_line(examples):
 
 def test_missing_example_is_skipped_by_default_and_an_error_by_name(tmp_path, capsys):
     scene = cf.CornerScene(math.radians(135), 1.0, 0.8, *cf.default_players(math.radians(135)), resolution=24)
-    written, skipped = cf.write_figures(scene, tmp_path, ("class2",), skip_missing_examples=True)
+    written, skipped = corner_figures.write_figures(scene, tmp_path, ("class2",), skip_missing_examples=True)
     assert written == [] and "no class2 start" in skipped["class2"]
     assert cli_main(["partition", "--out", str(tmp_path), "--wedge-deg", "135", "--resolution", "24",
                      "--only", "class2"]) == 2

@@ -1,6 +1,6 @@
 """`vistrack stress`: the corner pursuer's guarantee against an evader from many seeded starts.
 
-Thin CLI over `vistrack.baselines.stress` (definitions of violation, ratio, starts there).
+Thin CLI over `vistrack.baselines.evaluation.stress` (definitions of violation, ratio, starts there).
 Episodes stream: a tqdm bar on stderr, each violation printed as it happens, then the
 summary (one JSON object with --json).
 """
@@ -47,7 +47,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     from tqdm import tqdm
 
-    from vistrack.baselines.stress import StressConfig, StressSummary, run_stress
+    from vistrack.baselines.evaluation.stress import StressConfig, StressSummary, run_stress
     from vistrack.policies.registry import make
 
     cfg = StressConfig(wedge_deg=args.wedge_deg, speed_ratio=args.speed_ratio, evader=args.evader,

@@ -39,7 +39,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from vistrack.policies.corner import STRATEGIES, solve_grid
+from vistrack.policies.corner.geometry import STRATEGIES
+from vistrack.policies.corner.grid import solve_grid
 
 N_E, N_P, N_R = 49, 33, 41
 L_MIN, L_MAX = math.log(1 / 32), math.log(32.0)

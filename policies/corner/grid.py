@@ -21,10 +21,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from vistrack.policies import corner_geometry as geo
-from vistrack.policies import corner_grid_ride as ride_grid
-from vistrack.policies.corner_class2 import SLACK_TOL
-from vistrack.policies.corner_geometry import STRATEGIES, validate_parameters
+from vistrack.policies.corner import geometry as geo
+from vistrack.policies.corner import grid_ride as ride_grid
+from vistrack.policies.corner.class2 import SLACK_TOL
+from vistrack.policies.corner.geometry import STRATEGIES, validate_parameters
 
 STAR, TO_STAR, CLASS1, CLASS2, HIDDEN, OBSTACLE = range(6)
 _SAMPLES = 32
@@ -239,7 +239,7 @@ def _class2(p0, rp, pp, re, pe, ap, k, alpha_end, v_p, v_e, wedge_angle):
         b = np.where(same, b, mid)
     alpha1 = 0.5 * (a + b)
     # Collinear start (alpha_p = 0): the pursuer is already on l_t; its start is a junction (T1 = 0)
-    # when it can match l_t's initial angular speed (see corner_class2.junction_roots).
+    # when it can match l_t's initial angular speed (see class2.junction_roots).
     on_line = np.nonzero((ap <= SLACK_TOL) & (lam >= 1.0))[0]
     row, alpha1 = np.concatenate([row, on_line]), np.concatenate([alpha1, ap[on_line]])
     t_e = re[row] / v_e

@@ -1,12 +1,12 @@
 """Vectorised stage 2 of class 2 for `solve_grid`: the ride on l_t and the best tangent exit.
 
-Scale-free variables (canonical frame of `corner_geometry`): alpha (t = T_e sin alpha) and
+Scale-free variables (canonical frame of `geometry`): alpha (t = T_e sin alpha) and
 beta, the inward tilt of the riding pursuer's velocity from the tangential direction, so that
 its radius is r = k cos(alpha) cos(beta) with k = v_p T_e. Riding at full speed while matching
 l_t's angular speed gives, in a parameter s,
     d alpha / ds = cos(alpha) sin(beta),    d beta / ds = sin(beta - alpha),
 which has no parameters and no singularity where the ride ends (beta = 0: the pursuer can no
-longer match; beta = pi/2: it reaches O). See `corner_class2` for why and how the ride is left
+longer match; beta = pi/2: it reaches O). See `class2` for why and how the ride is left
 on a straight tangent run (the exit) when that tracks longer.
 """
 
@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from vistrack.policies import corner_geometry as geo
+from vistrack.policies.corner import geometry as geo
 
 SLACK_TOL = 1e-9
 _RIDE_STEP = 0.005

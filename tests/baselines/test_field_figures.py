@@ -7,7 +7,7 @@ import pytest
 from PIL import Image
 
 from vistrack.baselines.cli import main
-from vistrack.policies.field_figures import FIGURES, FieldScene, trajectory_runs, write_figures
+from vistrack.baselines.figures.pursuit_fields import FIGURES, FieldScene, trajectory_runs, write_figures
 
 
 def test_figures_written(tmp_path):

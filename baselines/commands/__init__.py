@@ -1,1 +1,0 @@
-"""Subcommands of `vistrack` (one module each; see vistrack.baselines.cli.main)."""
