@@ -83,6 +83,8 @@ _MESSAGES = {
     "string_type": "must be a string", "literal_error": "must be one of {expected}",
     "missing": "is required", "unexpected_keyword_argument": "is not a field",
     "extra_forbidden": "is not a field", "missing_argument": "is required",
+    "model_type": "must be a table", "dict_type": "must be a table", "list_type": "must be a list",
+    "too_short": "must have at least {min_length} item(s)", "dataclass_type": "must be a table",
 }
 
 

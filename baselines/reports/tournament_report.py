@@ -10,6 +10,7 @@ alone, so it can be rebuilt from results.jsonl at any time.
 
 from __future__ import annotations
 
+import dataclasses
 import os
 import re
 from dataclasses import dataclass, field
@@ -18,7 +19,7 @@ from typing import Any
 
 from vistrack.baselines.figures import tournament_plots as figures
 from vistrack.baselines.tournament import leaderboard
-from vistrack.baselines.tournament.config import TournamentConfig, replace
+from vistrack.baselines.tournament.config import TournamentConfig
 from vistrack.baselines.tournament.store import RESULTS, read_rows
 
 
@@ -107,7 +108,7 @@ def write_report(cfg: TournamentConfig, out: str | os.PathLike[str], *, gifs: in
                 extra[m.label].append(f"[{leaderboard.short(s.pursuer)} vs {leaderboard.short(s.evader)}, "
                                       f"seed {row['seed']}, "
                                       f"{row['tracking_time']:.1f} s]({path.name})")
-    _run_gif_jobs(jobs, cfg.n_workers() if workers is None else replace(cfg, workers=workers).n_workers())
+    _run_gif_jobs(jobs, cfg.n_workers() if workers is None else dataclasses.replace(cfg, workers=workers).n_workers())
     seeds = cfg.seeds
     seed_text = (f"{seeds[0]}..{seeds[-1]}" if list(seeds) == list(range(seeds[0], seeds[-1] + 1))
                  else ", ".join(map(str, seeds)))

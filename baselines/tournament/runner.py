@@ -31,7 +31,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from vistrack.baselines.tournament.config import MapSpec, TournamentConfig
+from vistrack.baselines.tournament.config import TournamentConfig, TournamentMap
 from vistrack.baselines.tournament.store import Key, ResultsStore
 from vistrack.baselines.tournament.workers import EVADER, PURSUER, Done, Starts, Task, execute_local
 from vistrack.envs.maps import load_map
@@ -41,18 +41,18 @@ from vistrack.envs.maps import load_map
 class MapRun:
     """One map made ready: its built map, env kwargs, start positions and T* per seed."""
 
-    spec: MapSpec
+    spec: TournamentMap
     env_kwargs: dict[str, Any]
     starts: Starts
     t_star: dict[int, float] | None  # None off corner maps
 
 
-def map_env_kwargs(cfg: TournamentConfig, spec: MapSpec) -> dict[str, Any]:
+def map_env_kwargs(cfg: TournamentConfig, spec: TournamentMap) -> dict[str, Any]:
     """TrackingEnv kwargs of one map of the tournament (the built map object included)."""
     return {**cfg.env_kwargs(), "map": load_map(spec.source, **spec.params)}
 
 
-def prepare_map(cfg: TournamentConfig, spec: MapSpec) -> MapRun:
+def prepare_map(cfg: TournamentConfig, spec: TournamentMap) -> MapRun:
     """Build a map, draw the shared start positions of every seed and solve T* on corner maps."""
     from vistrack.policies.starts import corner_t_star, corner_wedge, finite_starts, sample_starts
 

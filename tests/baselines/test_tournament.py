@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import csv
+import dataclasses
 import math
 import os
 import signal
@@ -133,7 +134,7 @@ def test_restricted_policy_plays_only_its_maps(tmp_path):
 def test_interrupted_pool_run_resumes_to_the_same_rows(reference, tmp_path):
     """Two worker processes, interrupted after 5 rows, restarted: exactly the reference rows."""
     cfg, _, ref = reference
-    cfg2 = tconfig.replace(cfg, workers=2)
+    cfg2 = dataclasses.replace(cfg, workers=2)
 
     def interrupt(row, seen=[]):  # noqa: B006  (counts rows across calls)
         seen.append(row)

@@ -68,9 +68,11 @@ def test_hash_covers_outcomes_not_workers():
     (with_("policies.evaders", []), r"'policies\.evaders' is empty"),
     (with_("policies.pursuers", [{"name": "greedy", "maps": ["attic"]}]),
      r"policies\.pursuers\[0\]\.maps: unknown map\(s\) \['attic'\]; maps of this config: \['corner', 'office'\]"),
-    (with_("policies.pursuers", [{"name": "greedy", "map": ["corner"]}]), r"policies\.pursuers\[0\] must be"),
+    (with_("policies.pursuers", [{"name": "greedy", "map": ["corner"]}]),
+     r"'policies\.pursuers\[0\]\.map' is not a field, got \['corner'\]; valid fields: maps, name"),
+    (with_("policies.pursuers", [3]), r"'policies\.pursuers\[0\]' must be a table, got 3"),
     (with_("policies.learned", "yes"), r"'policies\.learned' must be true or false"),
-    (with_("policies.teams", 2), r"unknown config field\(s\) \['policies\.teams'\]"),
+    (with_("policies.teams", 2), r"'policies\.teams' is not a field, got 2; valid fields: evaders, learned, pursuers"),
     (with_("maps", [{"name": "attic"}]),
      r"maps\[0\]\.name: unknown map 'attic'; built-in maps: corner, office, pillars, random"),
     (with_("maps", ["nowhere.json"]), r"maps\[0\]\.name: map file 'nowhere.json' does not exist"),
@@ -78,17 +80,20 @@ def test_hash_covers_outcomes_not_workers():
     (with_("maps", [{"name": "office", "wedge_deg": 90}]), r"maps\[0\] \('office'\): .*takes params"),
     (with_("maps", [{"name": "random", "map_seed": -1}]), r"maps\[0\] \('random'\): map_seed"),
     (with_("maps", ["corner", "corner"]), r"duplicate map labels \['corner'\]"),
-    (with_("maps", [{"name": "corner", "starts": "hard"}]), r"maps\[0\]\.starts must be one of \['env', 'finite'\]"),
+    (with_("maps", [{"name": "corner", "starts": "hard"}]), r"'maps\[0\]\.starts' must be one of 'env' or 'finite'"),
     (with_("maps", [{"name": "office", "starts": "finite"}]), r"maps\[0\]\.starts: 'finite' .* needs a corner map"),
-    (with_("maps", []), r"'maps' must be a non-empty list"),
+    (with_("maps", []), r"'maps' must have at least 1 item"),
+    (with_("maps", [5]), r"'maps\[0\]' must be a table, got 5"),
     (with_("episodes", "3"), r"'episodes' must be an integer, got '3'"),
     (with_("episodes", 0), r"'episodes' must be >= 1"),
     (with_("v_e", -1.0), r"'v_e' must be > 0"),
+    (with_("radius", 0), r"'radius' must be > 0"),
+    ({**BASE, "game": {"v_x": 1.0}}, r"'v_x' is not a field"),
     (with_("dt", True), r"'dt' must be a finite number"),
     (with_("max_cycles", 2.5), r"'max_cycles' must be an integer"),
     ({**BASE, "seeds": [1, 1]}, r"'seeds' has duplicates"),
     ({**BASE, "seeds": [1, 2, 3]}, r"'episodes' \(2\) and 'seeds' \(3 seeds\) disagree"),
-    ({**BASE, "episode": 3}, r"unknown config field\(s\) \['episode'\]; valid fields: .*'episodes'"),
+    ({**BASE, "episode": 3}, r"'episode' is not a field, got 3; valid fields: .*episodes"),
 ], ids=lambda x: "" if isinstance(x, dict) else x[:40])
 def test_bad_config_names_the_field(raw, match):
     with pytest.raises(ValueError, match=match):
@@ -110,7 +115,7 @@ def test_cli_bad_config_is_one_line_and_plays_nothing(tmp_path, capsys):
     out = tmp_path / "out"
     assert main(["tournament", str(cfg), "--out", str(out)]) == 2
     err = capsys.readouterr().err.strip()
-    assert err.startswith("vistrack tournament: error: config field policies.evaders[0]: unknown evader policy")
+    assert err.startswith(f"vistrack tournament: error: {cfg}: config field policies.evaders[0]: unknown evader policy")
     assert "\n" not in err and not out.exists()
 
 
