@@ -5,31 +5,41 @@ Thin CLI over `vistrack.baselines.figures.pursuit_fields` (see it for what each 
 
 from __future__ import annotations
 
-import argparse
 import math
+from dataclasses import dataclass, fields
+
+from vistrack.baselines.figures.pursuit_fields import FieldScene
 
 HELP = "draw the pursuit-field quiver plots and the field-pursuer trajectory comparison as PNGs"
+_SCENE = {f.name: f.default for f in fields(FieldScene)}
 
 
-def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--out", default="docs/figures", help="output folder (default: %(default)s)")
-    parser.add_argument("--map", default="pillars", help="built-in map (default: %(default)s)")
-    parser.add_argument("--evader", type=float, nargs=2, metavar=("X", "Y"),
-                        help="evader of the quiver plots (default: the scene's)")
-    parser.add_argument("--pursuer", type=float, nargs=2, metavar=("X", "Y"),
-                        help="example pursuer and trajectory start (default: the scene's)")
-    parser.add_argument("--ve", type=float, default=0.8, help="evader speed, v_p = 1 (default: %(default)s)")
-    parser.add_argument("--arrows", type=int, default=28, help="quiver arrows per side (default: %(default)s)")
-    parser.add_argument("--only", metavar="NAME[,NAME]",
-                        help="comma-separated subset of: field_distance, field_time, field_trajectories")
+@dataclass(frozen=True)
+class Args:
+    """Draw the pursuit-field figures (defaults: `FieldScene`'s)."""
+
+    out: str = "docs/figures"
+    """output folder"""
+    map: str = _SCENE["map_name"]
+    """built-in map"""
+    evader: tuple[float, float] | None = None
+    """X Y of the evader of the quiver plots (default: the scene's)"""
+    pursuer: tuple[float, float] | None = None
+    """X Y of the example pursuer and trajectory start (default: the scene's)"""
+    ve: float = _SCENE["v_e"]
+    """evader speed in m/s (the scene's v_p is 1)"""
+    arrows: int = _SCENE["arrows"]
+    """quiver arrows per side"""
+    only: str | None = None
+    """comma-separated subset of: field_distance, field_time, field_trajectories"""
 
 
-def run(args: argparse.Namespace) -> int:
+def run(args: Args) -> int:
     if not (math.isfinite(args.ve) and args.ve > 0):
         raise ValueError(f"--ve must be a finite number > 0, got {args.ve:g}")
     if args.arrows < 2:
         raise ValueError(f"--arrows must be >= 2, got {args.arrows}")
-    from vistrack.baselines.figures.pursuit_fields import FIGURES, FieldScene, write_figures
+    from vistrack.baselines.figures.pursuit_fields import FIGURES, write_figures
     from vistrack.envs.maps import builtin_names
 
     if args.map not in builtin_names():
@@ -38,17 +48,10 @@ def run(args: argparse.Namespace) -> int:
     unknown = [n for n in names if n not in FIGURES]
     if unknown or not names:
         raise ValueError(f"--only: unknown figure name(s) {unknown or [args.only]}; choose from {', '.join(FIGURES)}")
-    scene = FieldScene(map_name=args.map, v_e=args.ve, arrows=args.arrows)
-    if args.evader is not None:
-        scene = _replace(scene, evader=tuple(args.evader))
-    if args.pursuer is not None:
-        scene = _replace(scene, pursuer=tuple(args.pursuer))
+    given = {"evader": args.evader, "pursuer": args.pursuer}
+    scene = FieldScene(map_name=args.map, v_e=args.ve, arrows=args.arrows,
+                       **{k: tuple(v) for k, v in given.items() if v is not None})
     for path in write_figures(scene, args.out, names):
         print(path)
     return 0
 
-
-def _replace(scene, **kw):
-    import dataclasses
-
-    return dataclasses.replace(scene, **kw)

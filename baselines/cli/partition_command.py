@@ -6,40 +6,51 @@ obstacle wedge between polar angles -theta_o and 0, free space counter-clockwise
 
 from __future__ import annotations
 
-import argparse
 import math
 import sys
+from dataclasses import dataclass, fields
+from typing import Annotated
+
+import tyro
+
+from vistrack.baselines.figures.corner_partition import CornerScene
+from vistrack.envs.params import GameParams
 
 HELP = "draw the corner-game figures (partitions, vector field, class 1/2 trajectories) as PNGs"
+_SCENE = {f.name: f.default for f in fields(CornerScene)}
+_GAME = GameParams()
+XY = tuple[float, float] | None
 
 
+@dataclass(frozen=True)
+class Args:
+    """Draw the corner-game figures (defaults: the game's speeds, `CornerScene`'s view)."""
 
-def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--out", default="docs/figures", help="output folder (default: %(default)s)")
-    parser.add_argument("--wedge-deg", type=float, default=90.0,
-                        help="obstacle angle theta_o in degrees, in (0, 180) (default: %(default)s)")
-    parser.add_argument("--vp", type=float, default=1.0, help="pursuer speed bound (default: %(default)s)")
-    parser.add_argument("--ve", type=float, default=0.8, help="evader speed bound (default: %(default)s)")
-    parser.add_argument("--evader", type=float, nargs=2, metavar=("X", "Y"),
-                        help="evader of the evader-based figures and examples (default: in U next to S*, "
-                             "(0.4, 2.5) for the right angle)")
-    parser.add_argument("--pursuer", type=float, nargs=2, metavar=("X", "Y"),
-                        help="pursuer of the pursuer-based partition (default: in L, about (-2, -2.5) for the "
-                             "right angle)")
-    parser.add_argument("--class1-pursuer", type=float, nargs=2, metavar=("X", "Y"),
-                        help="pursuer start of the class 1 example (default: searched on the grid)")
-    parser.add_argument("--class2-pursuer", type=float, nargs=2, metavar=("X", "Y"),
-                        help="pursuer start of the class 2 example (default: searched on the grid)")
-    parser.add_argument("--extent", type=float, default=5.0,
-                        help="half width of the square view around the corner (default: %(default)s)")
-    parser.add_argument("--resolution", type=int, default=300,
-                        help="grid cells per side of the partitions (default: %(default)s)")
-    parser.add_argument("--only", metavar="NAME[,NAME]",
-                        help="comma-separated subset of: evader_partition, strategy, vector_field, "
-                             "pursuer_partition, class1, class2")
+    out: str = "docs/figures"
+    """output folder"""
+    wedge_deg: float = 90.0
+    """obstacle angle theta_o in degrees, in (0, 180)"""
+    vp: Annotated[float, tyro.conf.arg(aliases=("--v-p",))] = _GAME.v_p
+    """pursuer speed bound in m/s"""
+    ve: Annotated[float, tyro.conf.arg(aliases=("--v-e",))] = _GAME.v_e
+    """evader speed bound in m/s"""
+    evader: XY = None
+    """X Y of the evader of the evader-based figures and examples (default: in U next to S*, (0.4, 2.5) for the right angle)"""
+    pursuer: XY = None
+    """X Y of the pursuer of the pursuer-based partition (default: in L, about (-2, -2.5) for the right angle)"""
+    class1_pursuer: XY = None
+    """X Y of the pursuer start of the class 1 example (default: searched on the grid)"""
+    class2_pursuer: XY = None
+    """X Y of the pursuer start of the class 2 example (default: searched on the grid)"""
+    extent: float = _SCENE["extent"]
+    """half width of the square view around the corner"""
+    resolution: int = _SCENE["resolution"]
+    """grid cells per side of the partitions"""
+    only: str | None = None
+    """comma-separated subset of: evader_partition, strategy, vector_field, pursuer_partition, class1, class2"""
 
 
-def _check(args: argparse.Namespace) -> None:
+def _check(args: Args) -> None:
     """ValueError naming the flag, before anything is computed."""
     if not (math.isfinite(args.wedge_deg) and 0 < args.wedge_deg < 180):
         raise ValueError(f"--wedge-deg must be in (0, 180) (a convex corner), got {args.wedge_deg:g}")
@@ -50,10 +61,10 @@ def _check(args: argparse.Namespace) -> None:
         raise ValueError(f"--resolution must be >= 2, got {args.resolution}")
 
 
-def run(args: argparse.Namespace) -> int:
+def run(args: Args) -> int:
     _check(args)
     from vistrack.baselines.figures.corner_figures import write_figures
-    from vistrack.baselines.figures.corner_partition import FIGURES, CornerScene, default_players
+    from vistrack.baselines.figures.corner_partition import FIGURES, default_players
 
     names = FIGURES if args.only is None else tuple(n.strip() for n in args.only.split(",") if n.strip())
     unknown = [n for n in names if n not in FIGURES]

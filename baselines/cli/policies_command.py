@@ -2,19 +2,24 @@
 
 from __future__ import annotations
 
-import argparse
 import json
+from dataclasses import dataclass
+from typing import Literal
 
 HELP = "list the registered pursuer and evader policies"
 
 
-def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--role", choices=["pursuer", "evader"], help="only this role")
-    parser.add_argument("--json", action="store_true",
-                        help="one JSON array of {name, role, kind, description}")
+@dataclass(frozen=True)
+class Args:
+    """List the registered policies."""
+
+    role: Literal["pursuer", "evader"] | None = None
+    """only this role"""
+    json: bool = False
+    """one JSON array of {name, role, kind, description}"""
 
 
-def run(args: argparse.Namespace) -> int:
+def run(args: Args) -> int:
     from vistrack.policies.registry import entries
 
     rows = [{"name": e.name, "role": e.role, "kind": e.kind, "description": e.description}

@@ -2,35 +2,42 @@
 
 from __future__ import annotations
 
-import argparse
+from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Annotated
 
+import tyro
+
+from vistrack.baselines.options import KeyValues
 from vistrack.envs.params import GameParams
 
 HELP = "play one episode (pursuer vs evader policy on a map) and write it as an animated GIF or MP4"
 
 
-def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--map", default="corner",
-                        help="built-in map name or a JSON map file (default: %(default)s)")
-    parser.add_argument("--wedge-angle", type=float, default=None,
-                        help="obstacle angle of the corner map in rad (default: the corner map's, pi/2)")
-    parser.add_argument("--map-seed", type=int, default=None, help="seed of the random map (default: the map's, 0)")
-    parser.add_argument("--pursuer", default="greedy", help="pursuer policy name (default: %(default)s)")
-    parser.add_argument("--evader", default="random", help="evader policy name (default: %(default)s)")
-    parser.add_argument("--seed", type=int, default=0, help="episode seed (default: 0)")
-    game = GameParams()
-    parser.add_argument("--v-p", type=float, default=game.v_p, help="pursuer speed in m/s (default: %(default)s)")
-    parser.add_argument("--v-e", type=float, default=game.v_e, help="evader speed in m/s (default: %(default)s)")
-    parser.add_argument("--max-steps", type=int, default=game.max_cycles, help="truncation step (default: %(default)s)")
-    parser.add_argument("--stride", type=int, default=2,
-                        help="keep every STRIDE-th frame (default: %(default)s)")
-    parser.add_argument("--fps", type=int, default=20, help="frames per second of the file (default: 20)")
-    parser.add_argument("--out", default="runs/episode.gif",
-                        help="output .gif or .mp4 (MP4 needs imageio-ffmpeg; default: %(default)s)")
+@dataclass(frozen=True)
+class Args:
+    """Play one episode between two registry policies and write it as a GIF or MP4."""
+
+    map: str = "corner"
+    """built-in map name or a JSON map file"""
+    map_params: KeyValues = field(default_factory=dict)
+    """map parameters as KEY=VALUE (e.g. wedge_deg=60, map_seed=3; default: the map's)"""
+    pursuer: str = "greedy"
+    """pursuer policy name"""
+    evader: str = "random"
+    """evader policy name"""
+    seed: int = 0
+    """episode seed"""
+    game: Annotated[GameParams, tyro.conf.arg(name="")] = GameParams()
+    stride: int = 2
+    """keep every STRIDE-th frame"""
+    fps: int = 20
+    """frames per second of the file"""
+    out: str = "runs/episode.gif"
+    """output .gif or .mp4 (MP4 needs imageio-ffmpeg)"""
 
 
-def run(args: argparse.Namespace) -> int:
+def run(args: Args) -> int:
     import imageio.v2 as imageio
 
     from vistrack.envs.infos import WINNER_NAMES
@@ -48,10 +55,7 @@ def run(args: argparse.Namespace) -> int:
         except ImportError:
             raise ValueError("writing MP4 needs imageio-ffmpeg (pip install imageio-ffmpeg); "
                              "or write a .gif") from None
-    given = {"wedge_angle": args.wedge_angle, "map_seed": args.map_seed}
-    map_params = {k: v for k, v in given.items() if v is not None}
-    env = TrackingEnv(map=args.map, map_params=map_params, v_p=args.v_p, v_e=args.v_e,
-                      max_cycles=args.max_steps, render_mode="rgb_array")
+    env = TrackingEnv(map=args.map, map_params=dict(args.map_params), game=args.game, render_mode="rgb_array")
     policies = {a: registry.make(args.pursuer if a.startswith("pursuer") else args.evader, a)
                 for a in env.possible_agents}
     for p in policies.values():

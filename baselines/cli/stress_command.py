@@ -7,58 +7,43 @@ summary (one JSON object with --json).
 
 from __future__ import annotations
 
-import argparse
 import json
 import sys
+from dataclasses import dataclass
+from typing import Annotated, Literal
+
+import tyro
+
+from vistrack.baselines.evaluation.stress import StressConfig
 
 HELP = "stress-test the corner pursuer's guarantee T* against an evader (corner map)"
 
 
-def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--map", default="corner", choices=["corner"],
-                        help="the map: the guarantee is the corner game's (default: %(default)s)")
-    parser.add_argument("--wedge-deg", type=float, default=90.0,
-                        help="obstacle angle theta_o in degrees, in (0, 180) (default: %(default)s)")
-    parser.add_argument("--speed-ratio", type=float, default=0.8,
-                        help="v_e / v_p, > 0 (default: %(default)s)")
-    parser.add_argument("--evader", default="tangent",
-                        help="evader policy: a registry name (see `vistrack policies`) or a model .zip "
-                             "(default: %(default)s)")
-    parser.add_argument("--episodes", type=int, default=500, help="seeded starts (default: %(default)s)")
-    parser.add_argument("--seed", type=int, default=0, help="first seed (default: %(default)s)")
-    parser.add_argument("--dt", type=float, default=0.05, help="control period in s (default: %(default)s)")
-    parser.add_argument("--radius", type=float, default=0.1, help="agent radius in m (default: %(default)s)")
-    parser.add_argument("--vp", type=float, default=1.0, help="pursuer speed in m/s (default: %(default)s)")
-    parser.add_argument("--starts", default="finite", choices=["finite", "env"],
-                        help="finite: starts with finite T* only; env: the env's random starts as they "
-                             "are (default: %(default)s)")
-    parser.add_argument("--horizon", type=float, default=2.0,
-                        help="episode length in units of R_e / v_e, >= 1 (default: %(default)s)")
-    parser.add_argument("--pursuer", default="corner",
-                        help="pursuer under test; the guarantee is the 'corner' pursuer's, others are "
-                             "measured against the same T* (default: %(default)s)")
-    parser.add_argument("--keep-unrealisable", action="store_true",
-                        help="keep starts whose optimal plan runs into the arena's walls or the "
-                             "vertex (outside the corner game's model) instead of redrawing them")
-    parser.add_argument("--json", action="store_true", help="print the summary as one JSON object")
-    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+@dataclass(frozen=True)
+class Args:
+    """Stress-test the corner pursuer's guarantee T* against an evader from many seeded starts."""
+
+    config: Annotated[StressConfig, tyro.conf.arg(name="")] = StressConfig()
+    map: Literal["corner"] = "corner"
+    """the map: the guarantee is the corner game's"""
+    json: bool = False
+    """print the summary as one JSON object"""
+    progress: bool = True
+    """show a progress bar"""
 
 
-def run(args: argparse.Namespace) -> int:
+def run(args: Args) -> int:
     from tqdm import tqdm
 
-    from vistrack.baselines.evaluation.stress import StressConfig, StressSummary, run_stress
+    from vistrack.baselines.evaluation.stress import StressSummary, run_stress
     from vistrack.policies.registry import make
 
-    cfg = StressConfig(wedge_deg=args.wedge_deg, speed_ratio=args.speed_ratio, evader=args.evader,
-                       episodes=args.episodes, seed=args.seed, dt=args.dt, radius=args.radius,
-                       v_p=args.vp, horizon_factor=args.horizon, starts=args.starts,
-                       pursuer=args.pursuer, realisable_only=not args.keep_unrealisable)
+    cfg = args.config
     make(cfg.pursuer, "pursuer_0")  # unknown names fail here, before any episode
     make(cfg.evader, "evader_0")
     summary = StressSummary(cfg)
     bar = tqdm(total=cfg.episodes, desc=f"stress {cfg.evader}", unit="ep", file=sys.stderr,
-               disable=args.no_progress, dynamic_ncols=True)
+               disable=not args.progress, dynamic_ncols=True)
     with bar:
         for ep in run_stress(cfg):
             summary.add(ep)

@@ -2,39 +2,59 @@
 
 from __future__ import annotations
 
-import argparse
 import sys
+from dataclasses import dataclass
 from pathlib import Path
+from typing import Literal
+
+import tyro
 
 HELP = ("play a tournament (default: the main job: built-in maps, analytic, field, scripted and "
         "learned policies) and write its leaderboard, heatmaps and GIFs")
 
 
-def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("config", nargs="?", default=None,
-                        help="TOML config file (default: the built-in default job, see "
-                             "vistrack/baselines/tournament/default.toml)")
-    parser.add_argument("--out", default="runs/tournament",
-                        help="output folder: results.jsonl, leaderboard.md/.csv, PNGs, GIFs "
-                             "(an interrupted run resumes here; default: %(default)s)")
-    parser.add_argument("--workers", type=int, default=None,
-                        help="worker processes (default: the config's; 0 = every core)")
-    parser.add_argument("--episodes", type=int, default=None,
-                        help="episodes per matchup per map (overrides the config's episodes/seeds)")
-    parser.add_argument("--gifs", type=int, default=None,
-                        help="GIFs of interesting matchups per map (default: the config's; 0 = none)")
-    parser.add_argument("--backend", choices=("local", "ray"), default="local",
-                        help="local process pool, or a Ray cluster (RAY_ADDRESS, else a local "
-                             "Ray instance; needs the 'ray' extra)")
-    parser.add_argument("--fresh", action="store_true",
-                        help="discard the results already in --out (needed after a config or code "
-                             "change: results of another config are never mixed)")
-    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
-    parser.add_argument("--check", action="store_true",
-                        help="validate the config, print the plan and exit without playing")
+def _schema() -> str:
+    """The config file's keys with their defaults, for --help (from the pydantic schema)."""
+    from vistrack.baselines.tournament.config import DEFAULT_EPISODES, RawTournament
+    from vistrack.envs.params import GAME_FIELDS, GameParams
+
+    game = GameParams()
+    keys = [f"{k} = {DEFAULT_EPISODES if k == 'episodes' else f.default!r}"
+            for k, f in RawTournament.model_fields.items() if k not in ("game", "policies", "maps")]
+    keys += [f"{k} = {getattr(game, k)!r}" for k in GAME_FIELDS]
+    return ("CONFIG keys (TOML; see vistrack.baselines.tournament.config): " + ", ".join(keys)
+            + ", [policies] learned/pursuers/evaders, [[maps]] name/label/starts/map parameters")
 
 
-def run(args: argparse.Namespace) -> int:
+@dataclass(frozen=True)
+class Args:
+    """Play every pursuer x evader x map x N seeded episodes; write the leaderboard, heatmaps and GIFs."""
+
+    config: tyro.conf.Positional[str | None] = None
+    """TOML config file (default: the built-in default job, vistrack/baselines/tournament/default.toml)"""
+    out: str = "runs/tournament"
+    """output folder: results.jsonl, leaderboard.md/.csv, PNGs, GIFs (an interrupted run resumes here)"""
+    workers: int | None = None
+    """worker processes (default: the config's; 0 = every core)"""
+    episodes: int | None = None
+    """episodes per matchup per map (overrides the config's episodes/seeds)"""
+    gifs: int | None = None
+    """GIFs of interesting matchups per map (default: the config's; 0 = none)"""
+    backend: Literal["local", "ray"] = "local"
+    """local process pool, or a Ray cluster (RAY_ADDRESS, else a local Ray instance; needs the 'ray' extra)"""
+    fresh: bool = False
+    """discard the results already in --out (needed after a config or code change: results of another config are never mixed)"""
+    progress: bool = True
+    """show a progress bar"""
+    check: bool = False
+    """validate the config, print the plan and exit without playing"""
+
+
+DESCRIPTION = _schema
+"""Appended to --help by the CLI."""
+
+
+def run(args: Args) -> int:
     from vistrack.baselines.reports.tournament_report import write_report
     from vistrack.baselines.tournament import config as tconfig
     from vistrack.baselines.tournament.runner import run_tournament
@@ -57,7 +77,7 @@ def run(args: argparse.Namespace) -> int:
 
         discard(args.out)
     try:
-        summary = run_tournament(cfg, args.out, backend=args.backend, progress=not args.no_progress)
+        summary = run_tournament(cfg, args.out, backend=args.backend, progress=args.progress)
     except KeyboardInterrupt:
         from vistrack.baselines.tournament.store import RESULTS, read_rows
 

@@ -43,10 +43,14 @@ import math
 import warnings
 from collections.abc import Iterator
 from dataclasses import asdict, dataclass, field
-from typing import Any
+from typing import Annotated, Any, Literal
 
 import numpy as np
+from pydantic import BeforeValidator, Field
+from pydantic.dataclasses import dataclass as pydantic_dataclass
+from tyro.conf import arg as tyro_arg
 
+from vistrack.envs.params import STRICT, Count, GameParams, PositiveCount, PositiveFloat, _real
 from vistrack.envs.tracking import TrackingEnv
 from vistrack.policies.corner import CornerSolution, solve
 from vistrack.policies.corner_pursuer import exact_corner, plan_realisable
@@ -54,23 +58,22 @@ from vistrack.policies.play import play
 from vistrack.policies.registry import make
 from vistrack.policies.starts import redraw_seed
 
-STARTS = ("finite", "env")
 MAX_REDRAWS = 10_000
 
 
-@dataclass(frozen=True)
+@pydantic_dataclass(frozen=True, config=STRICT)
 class StressConfig:
-    """One stress run.
+    """One stress run (validated by pydantic; the game is a `GameParams`).
 
     Attributes:
+        game: speeds, dt and radius (`vistrack.envs.params.GameParams`); its max_cycles is not
+            used: each episode's horizon is `horizon_factor` * R_e / v_e.
         wedge_deg: obstacle angle theta_o in degrees, in (0, 180).
-        speed_ratio: a = v_e / v_p > 0.
+        speed_ratio: a = v_e / v_p > 0; when given it sets v_e = speed_ratio * v_p (default: the
+            game's v_e / v_p).
         evader: evader policy (registry name or model path).
         episodes: number of seeded random starts.
         seed: first seed (episodes use seed, seed + 1, ...).
-        dt: control period in s.
-        radius: agents' radius in m.
-        v_p: pursuer speed in m/s.
         horizon_factor: horizon in units of R_e / v_e (>= 1).
         starts: "finite" or "env" (see the module docstring).
         pursuer: the pursuer under test; the guarantee is the analytic "corner" pursuer's, any
@@ -79,39 +82,40 @@ class StressConfig:
             agent radius); False keeps them, to measure that modelling difference.
     """
 
-    wedge_deg: float = 90.0
-    speed_ratio: float = 0.8
+    game: Annotated[GameParams, tyro_arg(name="")] = GameParams()
+    wedge_deg: Annotated[float, BeforeValidator(_real), Field(gt=0, lt=180, allow_inf_nan=False)] = 90.0
+    speed_ratio: PositiveFloat | None = None
     evader: str = "tangent"
-    episodes: int = 500
-    seed: int = 0
-    dt: float = 0.05
-    radius: float = 0.1
-    v_p: float = 1.0
-    horizon_factor: float = 2.0
-    starts: str = "finite"
+    episodes: PositiveCount = 500
+    seed: Count = 0
+    horizon_factor: Annotated[float, BeforeValidator(_real), Field(ge=1, allow_inf_nan=False)] = 2.0
+    starts: Literal["finite", "env"] = "finite"
     pursuer: str = "corner"
     realisable_only: bool = True
 
-    def __post_init__(self) -> None:
-        if self.starts not in STARTS:
-            raise ValueError(f"starts must be one of {STARTS}, got {self.starts!r}")
-        if not (math.isfinite(self.wedge_deg) and 0.0 < self.wedge_deg < 180.0):
-            raise ValueError(f"wedge_deg must be in (0, 180), got {self.wedge_deg!r}")
-        for name in ("speed_ratio", "dt", "radius", "v_p"):
-            v = getattr(self, name)
-            if not (math.isfinite(v) and v > 0):
-                raise ValueError(f"{name} must be a finite number > 0, got {v!r}")
-        if self.episodes < 1:
-            raise ValueError(f"episodes must be >= 1, got {self.episodes!r}")
-        if not (math.isfinite(self.horizon_factor) and self.horizon_factor >= 1.0):
-            raise ValueError(f"horizon_factor must be >= 1, got {self.horizon_factor!r}")
+    @property
+    def v_p(self) -> float:
+        return self.game.v_p
 
     @property
     def v_e(self) -> float:
-        return self.speed_ratio * self.v_p
+        return self.game.v_e if self.speed_ratio is None else self.speed_ratio * self.game.v_p
+
+    @property
+    def ratio(self) -> float:
+        """v_e / v_p of this run."""
+        return self.v_e / self.v_p
+
+    @property
+    def dt(self) -> float:
+        return self.game.dt
+
+    @property
+    def radius(self) -> float:
+        return self.game.radius
 
     def env_kwargs(self) -> dict[str, Any]:
-        return {"map": "corner", "wedge_angle": math.radians(self.wedge_deg), "v_p": self.v_p,
+        return {"map": "corner", "map_params": {"wedge_deg": self.wedge_deg}, "v_p": self.v_p,
                 "v_e": self.v_e, "dt": self.dt, "radius": self.radius}
 
 
@@ -185,7 +189,7 @@ def draw_start(env: TrackingEnv, seed: int, cfg: StressConfig
             continue
         return start, sol, unrealisable if cfg.realisable_only else int(not ok), failed
     raise ValueError(f"no start with finite T* in {MAX_REDRAWS} draws (seed {seed}): the pursuer wins "
-                     f"everywhere at wedge {cfg.wedge_deg} deg, speed ratio {cfg.speed_ratio}; use starts='env'")
+                     f"everywhere at wedge {cfg.wedge_deg} deg, speed ratio {cfg.ratio}; use starts='env'")
 
 
 def summarise(cfg: StressConfig) -> StressSummary:
@@ -249,5 +253,6 @@ class StressSummary:
             "finite_t_star": len(r),
             "violation_seeds": self.violation_seeds[:50],
             "worst_seed": None if worst is None else self._ratio_seeds[worst],
-            **asdict(self.cfg),
+            **{k: v for k, v in asdict(self.cfg).items() if k != "game"},
+            **self.cfg.game.as_dict(), "v_e": self.cfg.v_e, "speed_ratio": self.cfg.ratio,
         }

@@ -72,7 +72,7 @@ def stress_one(evader: str, cfg: ReportConfig, wedge_deg: float | None = None, s
                       episodes=cfg.stress_episodes if episodes is None else episodes, seed=cfg.seed)
     summary = summarise(sc)
     ratios = summary.ratios
-    return {"evader": evader, "wedge_deg": sc.wedge_deg, "speed_ratio": sc.speed_ratio,
+    return {"evader": evader, "wedge_deg": sc.wedge_deg, "speed_ratio": sc.ratio,
             "summary": summary.to_dict(), "ratios": ratios}
 
 

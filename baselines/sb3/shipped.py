@@ -69,7 +69,7 @@ SHIPPED: tuple[ShippedSpec, ...] = (
                 extra=("--eval-every", "55000", "--eval-episodes", "10")),
     ShippedSpec("ppo-pursuer-scripted", "pursuer", SCRIPTED_EVADERS, "pillars", 600_000,
                 extra=("--shaping", "0", "--shaping-distance", "3", "--hyper", "n_steps=64",
-                       "--hyper", 'policy_kwargs={"net_arch": [64, 64], "log_std_init": -0.7}',
+                       'policy_kwargs={"net_arch": [64, 64], "log_std_init": -0.7}',
                        "--eval-every", "150000", "--eval-episodes", "10")),
 )
 """The shipped models and how `scripts/train_shipped.py` retrains them."""

@@ -34,182 +34,33 @@ a map file, the map's JSON object, so a model's sidecar rebuilds its env anywher
 
 from __future__ import annotations
 
-import dataclasses
 import importlib.metadata
 import json
-import math
 import time
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 from vistrack.baselines.evaluation.scoring import eval_seeds, evaluate
 from vistrack.baselines.sb3.adapters import (
-    ALGOS,
     algo_class,
     live_env_kwargs,
     observation_signature,
     use_one_torch_thread,
     write_sidecar,
 )
-from vistrack.baselines.sb3.wrappers import SHAPING_TERMINALS
-from vistrack.policies.registry import ROLES
+from vistrack.baselines.sb3.train_config import DEFAULT_HYPER, TrainConfig, hyperparameters
 
 RUN_FILE = "run.json"
-STARTS = ("env", "finite")
-VECS = ("auto", "sharded", "subproc", "dummy")
-
-
-@dataclass(frozen=True)
-class TrainConfig:
-    """One training run (everything but the output folder and the resume flag).
-
-    Attributes:
-        role: the learner's role, "evader" or "pursuer".
-        against: opponent policy names or model paths (a pool when several).
-        map: built-in map name or path to a JSON map file.
-        algo: "ppo" or "sac".
-        steps: total environment steps.
-        seed: the run's seed.
-        env: more `TrackingEnv` arguments (v_p, v_e, dt, max_cycles, wedge_angle, n_rays, ...).
-        hyper: algorithm constructor arguments overriding `DEFAULT_HYPER`.
-        n_envs: number of vectorised envs.
-        vec: "sharded" (the envs split over two worker processes, `ShardedVecEnv`), "subproc"
-            (SB3's SubprocVecEnv, one process per env), "dummy" (all in the learner's process) or
-            "auto" (default: `resolve_vec`). All give bit-identical runs; only the speed differs.
-        eval_every: steps between evaluations (0: only the final one).
-        eval_episodes: episodes per opponent in a periodic evaluation.
-        final_eval_episodes: episodes per opponent in the final evaluation (the sidecar's score).
-        checkpoint_every: steps between checkpoints (0: only the final one).
-        name: the saved model's name (default "<algo>-<role>-<map>").
-        action_repeat: env steps per learner decision (`ActionRepeat`); `steps` counts decisions.
-        action_gain: the learner's actions times this (`ActionGain`; pair it with the policy's
-            ``log_std_init = -ln(gain)``).
-        starts: "env" (the env's random starts) or "finite" (corner map only: starts with finite
-            T*, `FiniteStarts`), for training and evaluation alike.
-        horizon: if > 0, training episodes are truncated after this many env steps (a time
-            limit that SB3 bootstraps through, so the objective stays the full game's; the
-            learner just sees more episode starts). Evaluation always plays full episodes.
-        shaping: weight of `OcclusionShaping` in reward units per m: positive rewards an evader
-            for bringing the sight line to an obstacle corner, negative a pursuer for keeping it
-            clear, 0 trains on the env's reward only; None (default) is +1 for evaders and -1
-            for pursuers. Logged episode returns stay the env's own.
-        shaping_distance: `OcclusionShaping`'s distance weight per m (rewards closing in when
-            > 0); None (default) is 0 for evaders and 1 for pursuers.
-        obs_scale: put `vistrack.baselines.sb3.features.ScaledObs` in front of the MLP (relative
-            positions in units of L / 5 instead of L).
-        obs_directions: with `obs_scale`, also feed the MLP the unit vector toward each
-            opponent; None (default) is True for pursuers, False for evaders.
-        shaping_terminal: the shaping potential after a terminating step: "zero" (Ng et al.'s
-            convention, the shaping sums to -Phi(s0) and leaves the optimal policies unchanged)
-            or "keep" (Phi of the final state: a pursuer's -distance_weight * |p - e| at the
-            moment LOS breaks is then charged, instead of the "zero" convention's refund of the
-            distance it lost LOS at). None (default) is "zero" for evaders, "keep" for pursuers.
-    """
-
-    role: str
-    against: tuple[str, ...]
-    map: str = "corner"
-    algo: str = "ppo"
-    steps: int = 100_000
-    seed: int = 0
-    env: dict[str, Any] = field(default_factory=dict)
-    hyper: dict[str, Any] = field(default_factory=dict)
-    n_envs: int = 8
-    vec: str = "auto"
-    eval_every: int = 20_000
-    eval_episodes: int = 20
-    final_eval_episodes: int = 100
-    checkpoint_every: int = 20_000
-    name: str | None = None
-    action_repeat: int = 4
-    starts: str = "env"
-    horizon: int = 0
-    shaping: float | None = None
-    action_gain: float = 1.0
-    shaping_distance: float | None = None
-    obs_scale: bool = True
-    obs_directions: bool | None = None
-    shaping_terminal: str | None = None
-
-    def __post_init__(self) -> None:
-        if self.role not in ROLES:
-            raise ValueError(f"role must be one of {ROLES}, got {self.role!r}")
-        if isinstance(self.against, str):
-            object.__setattr__(self, "against", (self.against,))
-        object.__setattr__(self, "against", tuple(self.against))
-        if not self.against:
-            raise ValueError("against: name at least one opponent policy")
-        if self.algo not in ALGOS:
-            raise ValueError(f"algo must be one of {ALGOS}, got {self.algo!r}")
-        if self.vec not in VECS:
-            raise ValueError(f"vec must be one of {VECS}, got {self.vec!r}")
-        for key in ("steps", "n_envs", "eval_episodes", "final_eval_episodes"):
-            if int(getattr(self, key)) < 1:
-                raise ValueError(f"{key} must be >= 1, got {getattr(self, key)!r}")
-        for key in ("eval_every", "checkpoint_every", "horizon"):
-            if int(getattr(self, key)) < 0:
-                raise ValueError(f"{key} must be >= 0, got {getattr(self, key)!r}")
-        if self.starts not in STARTS:
-            raise ValueError(f"starts must be one of {STARTS}, got {self.starts!r}")
-        if self.starts == "finite" and self.map != "corner":
-            raise ValueError(f"starts='finite' needs the corner map, got map {self.map!r}")
-        if isinstance(self.action_repeat, bool) or not isinstance(self.action_repeat, int) or \
-                self.action_repeat < 1:
-            raise ValueError(f"action_repeat must be an int >= 1, got {self.action_repeat!r}")
-        if not (isinstance(self.action_gain, int | float) and math.isfinite(self.action_gain) and
-                self.action_gain > 0):
-            raise ValueError(f"action_gain must be a finite number > 0, got {self.action_gain!r}")
-        if self.shaping is None:
-            object.__setattr__(self, "shaping", 1.0 if self.role == "evader" else -1.0)
-        if self.shaping_distance is None:
-            object.__setattr__(self, "shaping_distance", 0.0 if self.role == "evader" else 1.0)
-        if self.obs_directions is None:
-            object.__setattr__(self, "obs_directions", self.role == "pursuer")
-        if self.shaping_terminal is None:
-            object.__setattr__(self, "shaping_terminal", "keep" if self.role == "pursuer" else "zero")
-        if self.shaping_terminal not in SHAPING_TERMINALS:
-            raise ValueError(f"shaping_terminal must be one of {SHAPING_TERMINALS}, got {self.shaping_terminal!r}")
-        if "map" in self.env:
-            raise ValueError("env: give the map as TrainConfig.map, not env['map']")
-
-    @property
-    def agent(self) -> str:
-        return f"{self.role}_0"
-
-    @property
-    def model_name(self) -> str:
-        return self.name or f"{self.algo}-{self.role}-{Path(self.map).stem}"
-
-    def to_dict(self) -> dict[str, Any]:
-        d = dataclasses.asdict(self)
-        d["against"] = list(self.against)
-        return d
-
-    @classmethod
-    def from_dict(cls, data: Mapping[str, Any]) -> TrainConfig:
-        names = {f.name for f in dataclasses.fields(cls)}
-        unknown = sorted(set(data) - names)
-        if unknown:
-            raise ValueError(f"unknown training config keys {unknown}")
-        return cls(**{**data, "against": tuple(data["against"])})
-
-
-# Small networks (a few hundred KB saved) and settings that learn this game in minutes on 2 cores.
-DEFAULT_HYPER: dict[str, dict[str, Any]] = {
-    "ppo": {"n_steps": 128, "batch_size": 256, "n_epochs": 10, "learning_rate": 3e-4, "gamma": 0.99,
-            "gae_lambda": 0.95, "ent_coef": 0.0, "policy_kwargs": {"net_arch": [64, 64]}},
-    "sac": {"learning_starts": 1_000, "batch_size": 256, "buffer_size": 200_000, "learning_rate": 3e-4,
-            "gamma": 0.99, "train_freq": 1, "gradient_steps": 1, "policy_kwargs": {"net_arch": [64, 64]}},
-}
+__all__ = ["DEFAULT_HYPER", "TrainConfig", "hyperparameters", "train"]
 
 
 def env_kwargs(config: TrainConfig) -> dict[str, Any]:
     """JSON-safe `TrackingEnv` arguments of a run: a map file becomes its JSON object."""
     from vistrack.envs.maps import BUILTIN_MAPS, load_map, map_to_dict
 
-    kwargs = dict(config.env)
+    kwargs = {**config.game.as_dict(), **config.env}
     if config.map in BUILTIN_MAPS:
         kwargs["map"] = config.map
     else:
@@ -439,11 +290,6 @@ def model_kwargs(config: TrainConfig, signature: Mapping[str, Any]) -> dict[str,
         kwargs["policy_kwargs"] = {**kwargs.get("policy_kwargs", {}), "features_extractor_class": ScaledObs,
                                    "features_extractor_kwargs": extractor}
     return kwargs
-
-
-def hyperparameters(config: TrainConfig) -> dict[str, Any]:
-    """`DEFAULT_HYPER` of the algorithm updated with the run's `hyper`."""
-    return {**DEFAULT_HYPER[config.algo], **config.hyper}
 
 
 def sidecar(config: TrainConfig, kwargs: Mapping[str, Any], signature: Mapping[str, Any], steps: int,

@@ -61,6 +61,8 @@ from vistrack.envs.params import GAME_FIELDS, Count, GameParams, PositiveCount, 
 
 DEFAULT_CONFIG = Path(__file__).with_name("default.toml")
 STARTS = ("env", "finite")
+DEFAULT_EPISODES = 8
+"""Episodes per matchup per map when a config gives neither `episodes` nor `seeds`."""
 ROLES = ("pursuer", "evader")
 
 
@@ -137,7 +139,7 @@ class RawTournament(_Strict):
                 raise ValueError(f"config fields 'episodes' ({self.episodes!r}) and 'seeds' "
                                  f"({len(self.seeds)} seeds) disagree; give one of them")
             return tuple(self.seeds)
-        n = 8 if self.episodes is None else self.episodes
+        n = DEFAULT_EPISODES if self.episodes is None else self.episodes
         return tuple(range(self.seed, self.seed + n))
 
 

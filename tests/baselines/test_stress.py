@@ -12,6 +12,7 @@ import pytest
 
 from vistrack.baselines.cli import main
 from vistrack.baselines.evaluation.stress import StressConfig, run_stress, summarise
+from vistrack.envs.params import GameParams
 from vistrack.policies.registry import entries
 
 EVADERS = [e.name for e in entries("evader") if e.kind != "learned"]
@@ -53,8 +54,8 @@ def test_a_weak_pursuer_shows_violations():
 def test_violations_without_screening_come_from_the_walls():
     """Keeping starts whose optimal plan runs into the arena walls (outside the corner game's
     unbounded plane) does produce violations; every one of them is such a start."""
-    cfg = StressConfig(evader="tangent", wedge_deg=90.0, speed_ratio=0.8, episodes=80, seed=0, dt=0.25,
-                       horizon_factor=1.2, realisable_only=False)
+    cfg = StressConfig(evader="tangent", wedge_deg=90.0, speed_ratio=0.8, episodes=80, seed=0,
+                       game=GameParams(dt=0.25), horizon_factor=1.2, realisable_only=False)
     eps = list(run_stress(cfg))
     bad = [ep for ep in eps if ep.early]
     assert bad, "expected some early escapes from starts whose plan leaves the arena"

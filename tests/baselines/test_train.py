@@ -212,8 +212,8 @@ def test_vistrack_train_command(tmp_path, capsys):
     path = tmp_path / "tiny.json"
     path.write_text(json.dumps(TINY_MAP))
     base = ["train", "--role", "pursuer", "--against", "random,waypoints", "--map", str(path), "--steps", "128",
-            "--n-envs", "2", "--vec", "dummy", "--hyper", "n_steps=32", "--hyper", "batch_size=32",
-            "--env", "max_cycles=60", "--env", "n_rays=8", "--env", "n_corners=2", "--eval-every", "64",
+            "--n-envs", "2", "--vec", "dummy", "--hyper", "n_steps=32", "batch_size=32",
+            "--max-cycles", "60", "--env", "n_rays=8", "n_corners=2", "--eval-every", "64",
             "--eval-episodes", "2", "--final-eval-episodes", "2", "--no-progress"]
     assert main([*base, "--out", str(tmp_path / "run")]) == 0
     out = capsys.readouterr().out

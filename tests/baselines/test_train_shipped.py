@@ -9,7 +9,7 @@ import pytest
 
 pytest.importorskip("stable_baselines3")
 
-from vistrack.baselines.cli.main import build_parser, main  # noqa: E402
+from vistrack.baselines.cli.main import main, parse  # noqa: E402
 from vistrack.baselines.sb3.adapters import live_env_kwargs, observation_signature, read_sidecar  # noqa: E402
 from vistrack.baselines.sb3.shipped import MODELS_DIR, SHIPPED, shipped_models  # noqa: E402
 from vistrack.policies.play import play  # noqa: E402
@@ -34,8 +34,8 @@ def test_sidecar_matches_its_spec_and_the_installed_env(spec):
     # the env the model was trained on still gives the same observation layout
     assert meta["observation"] == observation_signature(live_env_kwargs(meta["env_kwargs"]), meta["agent"])
     # the spec is a valid `vistrack train` command line
-    args = build_parser().parse_args(["train", *spec.argv("runs/x")])
-    assert args.role == spec.role and args.steps == spec.steps
+    _, _, args = parse(["train", *spec.argv("runs/x")])
+    assert args.config.role == spec.role and args.config.steps == spec.steps
 
 
 def test_shipped_models_are_listed_as_learned():

@@ -56,7 +56,7 @@ def test_render_command_writes_a_gif(tmp_path, capsys):
     from vistrack.baselines.cli import main
 
     out = tmp_path / "ep.gif"
-    assert main(["render", "--map", "office", "--seed", "1", "--max-steps", "30", "--out", str(out)]) == 0
+    assert main(["render", "--map", "office", "--seed", "1", "--max-cycles", "30", "--out", str(out)]) == 0
     frames = imageio.mimread(out)
     assert len(frames) >= 2 and frames[0].shape[:2] == (448, 640)
     text = capsys.readouterr().out.strip()
@@ -70,7 +70,7 @@ def test_render_command_writes_an_mp4(tmp_path):
     from vistrack.baselines.cli import main
 
     out = tmp_path / "ep.mp4"
-    assert main(["render", "--map", "corner", "--max-steps", "20", "--stride", "1", "--out", str(out)]) == 0
+    assert main(["render", "--map", "corner", "--max-cycles", "20", "--stride", "1", "--out", str(out)]) == 0
     assert out.stat().st_size > 1000 and out.read_bytes()[4:8] == b"ftyp"  # an MP4 container
 
 

@@ -1,0 +1,155 @@
+"""`TrainConfig`: one training run of `vistrack train`, validated by pydantic, and the
+algorithms' default hyperparameters. The game is a `vistrack.envs.params.GameParams`; the
+`vistrack train` flags are generated from these fields (tyro), so each default is written here.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Mapping
+from dataclasses import field
+from pathlib import Path
+from typing import Annotated, Any, Literal
+
+from pydantic import BeforeValidator, Field
+from pydantic.dataclasses import dataclass as pydantic_dataclass
+from tyro.conf import arg as tyro_arg
+
+from vistrack.baselines.options import KeyValues
+from vistrack.envs.params import GAME_FIELDS, STRICT, Count, GameParams, PositiveCount, PositiveFloat
+
+
+def _names(value: Any) -> Any:
+    """Opponent names: one string, or several (each may be comma-separated), as a tuple."""
+    items = [value] if isinstance(value, str) else value
+    if isinstance(items, list | tuple):
+        return tuple(name for item in items for name in str(item).split(",") if name)
+    return value
+
+
+@pydantic_dataclass(frozen=True, config=STRICT)
+class TrainConfig:
+    """One training run (everything but the output folder and the resume flag).
+
+    Attributes:
+        role: the learner's role, "evader" or "pursuer".
+        against: opponent policy names or model paths (a pool when several).
+        map: built-in map name or path to a JSON map file.
+        algo: "ppo" or "sac".
+        steps: total environment steps.
+        seed: the run's seed.
+        game: the game (`GameParams`: v_p, v_e, dt, radius, max_cycles).
+        env: more `TrackingEnv` arguments as KEY=VALUE (n_rays, n_corners, map_params, ...; game
+            fields given here are moved into `game`).
+        hyper: algorithm constructor arguments overriding `DEFAULT_HYPER`.
+        n_envs: number of vectorised envs.
+        vec: "sharded" (the envs split over two worker processes, `ShardedVecEnv`), "subproc"
+            (SB3's SubprocVecEnv, one process per env), "dummy" (all in the learner's process) or
+            "auto" (default: `resolve_vec`). All give bit-identical runs; only the speed differs.
+        eval_every: steps between evaluations (0: only the final one).
+        eval_episodes: episodes per opponent in a periodic evaluation.
+        final_eval_episodes: episodes per opponent in the final evaluation (the sidecar's score).
+        checkpoint_every: steps between checkpoints (0: only the final one).
+        name: the saved model's name (default "<algo>-<role>-<map>").
+        action_repeat: env steps per learner decision (`ActionRepeat`); `steps` counts decisions.
+        action_gain: the learner's actions times this (`ActionGain`; pair it with the policy's
+            ``log_std_init = -ln(gain)``).
+        starts: "env" (the env's random starts) or "finite" (corner map only: starts with finite
+            T*, `FiniteStarts`), for training and evaluation alike.
+        horizon: if > 0, training episodes are truncated after this many env steps (a time
+            limit that SB3 bootstraps through, so the objective stays the full game's; the
+            learner just sees more episode starts). Evaluation always plays full episodes.
+        shaping: weight of `OcclusionShaping` in reward units per m: positive rewards an evader
+            for bringing the sight line to an obstacle corner, negative a pursuer for keeping it
+            clear, 0 trains on the env's reward only; None (default) is +1 for evaders and -1
+            for pursuers. Logged episode returns stay the env's own.
+        shaping_distance: `OcclusionShaping`'s distance weight per m (rewards closing in when
+            > 0); None (default) is 0 for evaders and 1 for pursuers.
+        obs_scale: put `vistrack.baselines.sb3.features.ScaledObs` in front of the MLP (relative
+            positions in units of L / 5 instead of L).
+        obs_directions: with `obs_scale`, also feed the MLP the unit vector toward each
+            opponent; None (default) is True for pursuers, False for evaders.
+        shaping_terminal: the shaping potential after a terminating step: "zero" (Ng et al.'s
+            convention, the shaping sums to -Phi(s0) and leaves the optimal policies unchanged)
+            or "keep" (Phi of the final state: a pursuer's -distance_weight * |p - e| at the
+            moment LOS breaks is then charged, instead of the "zero" convention's refund of the
+            distance it lost LOS at). None (default) is "zero" for evaders, "keep" for pursuers.
+    """
+
+    role: Literal["evader", "pursuer"]
+    against: Annotated[tuple[str, ...], BeforeValidator(_names), Field(min_length=1)]
+    map: str = "corner"
+    algo: Literal["ppo", "sac"] = "ppo"
+    steps: PositiveCount = 100_000
+    seed: Count = 0
+    game: Annotated[GameParams, tyro_arg(name="")] = GameParams()
+    env: KeyValues = field(default_factory=dict)
+    hyper: KeyValues = field(default_factory=dict)
+    n_envs: PositiveCount = 8
+    vec: Literal["auto", "sharded", "subproc", "dummy"] = "auto"
+    eval_every: Count = 20_000
+    eval_episodes: PositiveCount = 20
+    final_eval_episodes: PositiveCount = 100
+    checkpoint_every: Count = 20_000
+    name: str | None = None
+    action_repeat: PositiveCount = 4
+    starts: Literal["env", "finite"] = "env"
+    horizon: Count = 0
+    shaping: float | None = None
+    action_gain: PositiveFloat = 1.0
+    shaping_distance: float | None = None
+    obs_scale: bool = True
+    obs_directions: bool | None = None
+    shaping_terminal: Literal["zero", "keep"] | None = None
+
+    def __post_init__(self) -> None:
+        if self.starts == "finite" and self.map != "corner":
+            raise ValueError(f"starts='finite' needs the corner map, got map {self.map!r}")
+        if "map" in self.env:
+            raise ValueError("env: give the map as TrainConfig.map, not env['map']")
+        game = {k: self.env[k] for k in GAME_FIELDS if k in self.env}
+        if game:  # game fields given as env arguments (older configs): they belong to `game`
+            object.__setattr__(self, "game", dataclasses.replace(self.game, **game))
+            object.__setattr__(self, "env", {k: v for k, v in self.env.items() if k not in game})
+        for name, evader, pursuer in (("shaping", 1.0, -1.0), ("shaping_distance", 0.0, 1.0),
+                                      ("obs_directions", False, True), ("shaping_terminal", "zero", "keep")):
+            if getattr(self, name) is None:  # the role's default
+                object.__setattr__(self, name, evader if self.role == "evader" else pursuer)
+
+    @property
+    def agent(self) -> str:
+        return f"{self.role}_0"
+
+    @property
+    def model_name(self) -> str:
+        return self.name or f"{self.algo}-{self.role}-{Path(self.map).stem}"
+
+    def to_dict(self) -> dict[str, Any]:
+        d = dataclasses.asdict(self)
+        d["against"] = list(self.against)
+        return d
+
+    @classmethod
+    def from_dict(cls, data: Mapping[str, Any]) -> TrainConfig:
+        """The inverse of `to_dict` (also reads configs saved before `game` existed)."""
+        names = {f.name for f in dataclasses.fields(cls)}
+        unknown = sorted(set(data) - names)
+        if unknown:
+            raise ValueError(f"unknown training config keys {unknown}")
+        game = data.get("game", {})
+        return cls(**{**data, "against": tuple(data["against"]),
+                      "game": game if isinstance(game, GameParams) else GameParams(**game)})
+
+
+# Small networks (a few hundred KB saved) and settings that learn this game in minutes on 2 cores.
+DEFAULT_HYPER: dict[str, dict[str, Any]] = {
+    "ppo": {"n_steps": 128, "batch_size": 256, "n_epochs": 10, "learning_rate": 3e-4, "gamma": 0.99,
+            "gae_lambda": 0.95, "ent_coef": 0.0, "policy_kwargs": {"net_arch": [64, 64]}},
+    "sac": {"learning_starts": 1_000, "batch_size": 256, "buffer_size": 200_000, "learning_rate": 3e-4,
+            "gamma": 0.99, "train_freq": 1, "gradient_steps": 1, "policy_kwargs": {"net_arch": [64, 64]}},
+}
+
+
+def hyperparameters(config: TrainConfig) -> dict[str, Any]:
+    """`DEFAULT_HYPER` of the algorithm updated with the run's `hyper`."""
+    return {**DEFAULT_HYPER[config.algo], **config.hyper}
