@@ -1,4 +1,4 @@
-"""The learned-policy report: docs/learned_report.md and its figures (`scripts/learned_report.py`).
+"""The learned-policy report: docs/learned_report.md and its figures (`scripts/make_learned_report.py`).
 
 Two parts, both from seeded starts shared by every line-up (paired comparisons):
 
@@ -10,7 +10,8 @@ Two parts, both from seeded starts shared by every line-up (paired comparisons):
    multi-obstacle map: escape rate (Wilson 95% interval) and mean tracking time (t interval)
    per pursuer x evader, so that "who exploits whom, by how much" is read off one matrix.
 
-Line-ups are played in a process pool (`workers`), one (pursuer, evader) cell per task.
+Part 2 runs as a tournament config (`cross_play_config`: resumable, hashed, on the
+tournament's workers); part 1's stress runs share a process pool of the same start method.
 """
 
 from __future__ import annotations
@@ -20,12 +21,14 @@ from collections.abc import Mapping, Sequence
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from vistrack.baselines.evaluation.scoring import eval_seeds
 from vistrack.baselines.evaluation.stats import wilson
+
+if TYPE_CHECKING:
+    from vistrack.baselines.tournament.config import TournamentConfig
 
 
 @dataclass(frozen=True)
@@ -89,34 +92,49 @@ def ratio_stats(ratios: Sequence[float]) -> dict[str, Any]:
 # ------------------------------------------------------------------ part 2: matrix
 
 
-def cell(pursuer: str, evader: str, env_kwargs: Mapping[str, Any], seeds: Sequence[int],
-         starts: Mapping[int, Any]) -> dict[str, Any]:
-    """One pursuer x evader line-up over the shared starts."""
-    from vistrack.baselines.evaluation.scoring import score_results
-    from vistrack.policies.play import play
+def cross_play_config(cfg: ReportConfig) -> TournamentConfig:
+    """Part 2 as a tournament config: every pursuer x evader on `cfg.map`, `cfg.episodes` seeds
+    from 3,000,000 + `cfg.seed` (disjoint from training and evaluation seeds), no GIFs."""
+    from vistrack.baselines.tournament import config as tconfig
 
-    results = list(play({"pursuer_0": pursuer, "evader_0": evader}, seeds, env_kwargs=env_kwargs, starts=starts))
-    s = score_results(pursuer, (r.winner for r in results), (r.tracking_time for r in results), role="evader")
+    return tconfig.from_dict({"seed": cfg.seed + 3_000_000, "episodes": cfg.episodes, "workers": cfg.workers,
+                              "gifs": 0, "policies": {"pursuers": list(cfg.pursuers), "evaders": list(cfg.evaders)},
+                              "maps": [cfg.map]}, source="learned-policy report")
+
+
+def cell(pursuer: str, evader: str, rows: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
+    """One pursuer x evader cell from its tournament rows."""
+    from vistrack.baselines.evaluation.scoring import score_results
+
+    mine = sorted((r for r in rows if r["pursuer"] == pursuer and r["evader"] == evader), key=lambda r: r["seed"])
+    s = score_results(pursuer, (r["winner"] for r in mine), (float(r["tracking_time"]) for r in mine), role="evader")
     return {"pursuer": pursuer, "evader": evader, "episodes": s.episodes, "escapes": s.wins,
             "escape_rate": s.win_rate, "escape_ci": s.win_rate_ci, "tracking_time": s.tracking_time,
             "tracking_time_ci": s.tracking_time_ci}
 
 
-def run_report(cfg: ReportConfig) -> dict[str, Any]:
-    """Play everything; returns {"stress": [...], "matrix": [...], "config": ...}."""
-    from vistrack.policies.starts import sample_starts
+def run_report(cfg: ReportConfig, results: str | Path = "runs/learned_report", *,
+               progress: bool = False) -> dict[str, Any]:
+    """Play everything; returns {"stress": [...], "other_corners": [...], "matrix": [...], "config": cfg}.
 
-    env_kwargs = {"map": cfg.map}
-    seeds = eval_seeds(cfg.episodes, base=cfg.seed + 3_000_000)
-    starts = sample_starts(env_kwargs, seeds)
-    with ProcessPoolExecutor(cfg.workers) as pool:
+    The cross-play is a tournament (`cross_play_config`) run in `results`: resumable, its
+    results file tied to the config hash. The stress runs share a process pool of the
+    tournament's start method.
+    """
+    from vistrack.baselines.tournament.runner import run_tournament
+    from vistrack.baselines.tournament.store import RESULTS, read_rows
+    from vistrack.baselines.tournament.workers import pool_context
+
+    tcfg = cross_play_config(cfg)
+    run_tournament(tcfg, results, progress=progress)
+    rows = [r for r in read_rows(Path(results) / RESULTS) if r.get("config_hash") == tcfg.hash]
+    matrix = [cell(p, e, rows) for p in cfg.pursuers for e in cfg.evaders]
+    with ProcessPoolExecutor(cfg.workers, mp_context=pool_context()) as pool:
         stress_jobs = [pool.submit(stress_one, e, cfg) for e in cfg.stress_evaders]
         other_jobs = [pool.submit(stress_one, e, cfg, w, a, cfg.other_episodes)
                       for w, a in cfg.other_corners for e in cfg.other_evaders]
-        cell_jobs = [pool.submit(cell, p, e, env_kwargs, seeds, starts) for p in cfg.pursuers for e in cfg.evaders]
         stress = [j.result() for j in stress_jobs]
         others = [j.result() for j in other_jobs]
-        matrix = [j.result() for j in cell_jobs]
     return {"stress": stress, "other_corners": others, "matrix": matrix, "config": cfg}
 
 
@@ -139,7 +157,7 @@ def markdown(report: Mapping[str, Any], figures: Mapping[str, str], models: Sequ
     """The report page (numbers and sentences computed from `report`)."""
     cfg: ReportConfig = report["config"]
     lines = ["# Learned evaders and pursuers: stress test and cross-play", "",
-             "Generated by `.venv/bin/python scripts/learned_report.py` (numbers below come from that run; "
+             "Generated by `.venv/bin/python scripts/make_learned_report.py` (numbers below come from that run; "
              "rerun it after retraining). Shipped models (`vistrack policies` lists them as kind "
              "\"learned\"; `scripts/train_shipped.py` retrains them):", "",
              "| model | algo | trained against | map | steps (env steps) | train time | own eval: wins |",

@@ -52,9 +52,9 @@ def _run_gif_jobs(jobs: list[GifJob], workers: int) -> None:
         for job in jobs:
             _gif_job(job)
         return
-    from vistrack.baselines.tournament.workers import _context
+    from vistrack.baselines.tournament.workers import pool_context
 
-    with _context().Pool(min(workers, len(jobs))) as pool:
+    with pool_context().Pool(min(workers, len(jobs))) as pool:
         pool.map(_gif_job, jobs, chunksize=1)
 
 

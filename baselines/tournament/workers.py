@@ -81,7 +81,9 @@ def run_task(task: Task) -> Done:
 
 
 
-def _context() -> mp.context.BaseContext:
+def pool_context() -> mp.context.BaseContext:
+    """The start method of every process pool of vistrack: "forkserver" where the platform has
+    it, else "spawn" (never "fork": unsafe once torch's threads exist)."""
     if "forkserver" not in mp.get_all_start_methods():
         return mp.get_context("spawn")
     ctx = mp.get_context("forkserver")
@@ -105,6 +107,6 @@ def execute_local(tasks: list[Task], workers: int) -> Iterator[Done]:
                 yield [row], time.process_time() - t0
                 t0 = time.process_time()
         return
-    ctx = _context()
+    ctx = pool_context()
     with ctx.Pool(min(workers, len(tasks)), initializer=_init_worker) as pool:
         yield from pool.imap_unordered(run_task, tasks)

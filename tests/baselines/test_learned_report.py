@@ -26,7 +26,9 @@ def test_tiny_report_matches_its_episodes(tmp_path):
     cfg = ReportConfig(stress_evaders=("ppo-evader-corner", "tangent"), stress_episodes=3, pursuers=("greedy",),
                        evaders=("ppo-evader-greedy", "random"), episodes=4, workers=1, other_corners=((60.0, 0.8),),
                        other_evaders=("tangent",), other_episodes=2)
-    report = run_report(cfg)
+    report = run_report(cfg, tmp_path / "runs")
+    assert (tmp_path / "runs" / "results.jsonl").is_file()  # the cross-play ran as a tournament
+    assert run_report(cfg, tmp_path / "runs")["matrix"] == report["matrix"]  # resumed: nothing replayed
     page = write(report, tmp_path)
     text = page.read_text()
     for fig in ("figures/learned_escape_ratio.png", "figures/learned_cross_play.png"):

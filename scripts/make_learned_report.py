@@ -1,7 +1,7 @@
 """Write docs/learned_report.md and its figures: the shipped learned policies under test.
 
-    .venv/bin/python scripts/learned_report.py                      # the committed report
-    .venv/bin/python scripts/learned_report.py --episodes 20 --stress-episodes 50 --out runs/report
+    .venv/bin/python scripts/make_learned_report.py                      # the committed report
+    .venv/bin/python scripts/make_learned_report.py --episodes 20 --stress-episodes 50 --out runs/report
 
 Part 1 plays the analytic corner pursuer against learned and scripted evaders (the stress
 test: violations, escape time / T*); part 2 plays learned and scripted evaders against the
@@ -28,13 +28,15 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--stress-evaders", nargs="+", default=list(d.stress_evaders))
     parser.add_argument("--pursuers", nargs="+", default=list(d.pursuers))
     parser.add_argument("--evaders", nargs="+", default=list(d.evaders))
+    parser.add_argument("--results", default="runs/learned_report",
+                        help="tournament folder of the cross-play (resumable; results.jsonl)")
     parser.add_argument("--json", default=None, help="also dump the raw numbers to this file")
     args = parser.parse_args(argv)
     cfg = ReportConfig(stress_evaders=tuple(args.stress_evaders), stress_episodes=args.stress_episodes,
                        pursuers=tuple(args.pursuers), evaders=tuple(args.evaders), episodes=args.episodes,
                        workers=args.workers)
     t0 = time.perf_counter()
-    report = run_report(cfg)
+    report = run_report(cfg, args.results, progress=True)
     page = write(report, args.out)
     if args.json:
         with open(args.json, "w") as fh:
