@@ -44,7 +44,7 @@ def main() -> None:
     parser.add_argument("--steps", type=int, default=10_000, help="training steps per measurement")
     parser.add_argument("--maps", nargs="+", default=["corner", "pillars"])
     parser.add_argument("--algos", nargs="+", default=["ppo", "sac"])
-    parser.add_argument("--vecs", nargs="+", default=["sharded", "subproc", "dummy"])
+    parser.add_argument("--vecs", nargs="+", default=["dummy", "subproc"])
     parser.add_argument("--n-envs", type=int, nargs="+", default=[2, 8])
     parser.add_argument("--action-repeat", type=int, default=4)
     parser.add_argument("--against", default="greedy", help="the fixed pursuer the evader trains against")

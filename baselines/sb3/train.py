@@ -5,9 +5,9 @@ The learner plays one side of the tracking game through the Gymnasium single-age
 policies, ``PursuerEnv`` the pursuer against evader policies); a pool of several opponents
 is sampled per episode by the view. Everything else is the `vistrack train` command:
 
-* vectorised envs (`vec`): `n_envs` envs split over two worker processes (`ShardedVecEnv`,
-  one pipe round trip per worker and step), SB3's ``SubprocVecEnv`` (one process per env) or
-  a ``DummyVecEnv``; "auto" picks sharded when two cores are idle. torch runs with one thread
+* vectorised envs (`vec`): SB3's own ``DummyVecEnv`` (default: all envs in the learner's
+  process) or ``SubprocVecEnv`` (one process per env); `scripts/bench_train.py` compares them
+  (a hand-written sharded VecEnv gained at most 3% and was removed). torch runs with one thread
   in the learner and in every worker (its default thread pool stalls a 2-core machine);
 * seeds: the model seed seeds python, numpy, torch, the action space and env ``i`` with
   ``seed + i``; the same config and seed give the same model with any `vec` (same machine
@@ -119,39 +119,19 @@ class EnvFactory:
         return view
 
 
-def resolve_vec(vec: str, n_envs: int) -> str:
-    """"auto" -> "sharded" when two cores are idle (1-minute load average), else "dummy".
-
-    Two worker processes only pay off when two cores are free: on a busy machine every pipe
-    round trip waits for the scheduler and one process stepping all envs is faster
-    (`scripts/bench_train.py` measures both).
-    """
-    if vec != "auto":
-        return vec
-    import os
-
-    cores = os.cpu_count() or 1
-    try:
-        idle = cores - os.getloadavg()[0]
-    except OSError:  # no load average on this platform
-        idle = 0.0
-    return "sharded" if n_envs >= 2 and cores >= 2 and idle >= 2.0 else "dummy"
-
-
 def make_vec_env(config: TrainConfig) -> Any:
     """The run's vectorised training envs (not yet seeded: the model seeds them)."""
     from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
-
-    from vistrack.baselines.sb3.vec import ShardedVecEnv
 
     factory = EnvFactory(config.role, config.against, env_kwargs(config), config.action_repeat, config.starts,
                          config.horizon, config.shaping, float(hyperparameters(config)["gamma"]),
                          config.action_gain, config.shaping_distance, config.shaping_terminal)
     fns = [factory] * config.n_envs  # frozen and stateless: one factory builds every env
-    vec = resolve_vec(config.vec, config.n_envs)
-    if vec == "sharded":
-        return ShardedVecEnv(fns, workers=min(2, config.n_envs))
-    return SubprocVecEnv(fns) if vec == "subproc" else DummyVecEnv(fns)
+    if config.vec == "subproc":  # forkserver/spawn, as every pool of vistrack (never fork)
+        from vistrack.baselines.tournament.workers import pool_context
+
+        return SubprocVecEnv(fns, start_method=pool_context().get_start_method())
+    return DummyVecEnv(fns)
 
 
 @dataclass(frozen=True)

@@ -19,6 +19,11 @@ from vistrack.baselines.options import KeyValues
 from vistrack.envs.params import GAME_FIELDS, STRICT, Count, GameParams, PositiveCount, PositiveFloat
 
 
+def _legacy_vec(value: Any) -> Any:
+    """Configs saved before the sharded VecEnv was removed ("auto", "sharded") ran bit-identically on "dummy"."""
+    return "dummy" if value in ("auto", "sharded") else value
+
+
 def _names(value: Any) -> Any:
     """Opponent names: one string, or several (each may be comma-separated), as a tuple."""
     items = [value] if isinstance(value, str) else value
@@ -43,9 +48,10 @@ class TrainConfig:
             fields given here are moved into `game`).
         hyper: algorithm constructor arguments overriding `DEFAULT_HYPER`.
         n_envs: number of vectorised envs.
-        vec: "sharded" (the envs split over two worker processes, `ShardedVecEnv`), "subproc"
-            (SB3's SubprocVecEnv, one process per env), "dummy" (all in the learner's process) or
-            "auto" (default: `resolve_vec`). All give bit-identical runs; only the speed differs.
+        vec: "dummy" (SB3's DummyVecEnv: every env in the learner's process; the fastest on 2
+            cores, `scripts/bench_train.py`) or "subproc" (SB3's SubprocVecEnv, one process per
+            env). Both give bit-identical runs; only the speed differs. Configs saved with the
+            removed "auto" or "sharded" read as "dummy".
         eval_every: steps between evaluations (0: only the final one).
         eval_episodes: episodes per opponent in a periodic evaluation.
         final_eval_episodes: episodes per opponent in the final evaluation (the sidecar's score).
@@ -86,7 +92,7 @@ class TrainConfig:
     env: KeyValues = field(default_factory=dict)
     hyper: KeyValues = field(default_factory=dict)
     n_envs: PositiveCount = 8
-    vec: Literal["auto", "sharded", "subproc", "dummy"] = "auto"
+    vec: Annotated[Literal["dummy", "subproc"], BeforeValidator(_legacy_vec)] = "dummy"
     eval_every: Count = 20_000
     eval_episodes: PositiveCount = 20
     final_eval_episodes: PositiveCount = 100

@@ -164,13 +164,12 @@ def test_same_seed_same_model_with_every_vec_env(tmp_path):
     kw = dict(steps=256, n_envs=4, final_eval_episodes=1, checkpoint_every=0,
               hyper={"n_steps": 64, "batch_size": 64, "n_epochs": 2})
     params = {}
-    for vec in ("dummy", "sharded", "subproc"):
+    for vec in ("dummy", "subproc"):
         result = train(tiny_config(tmp_path, vec=vec, **kw), tmp_path / vec, progress=False)
-        assert result.sidecar["vec"] == {"dummy": "DummyVecEnv", "sharded": "ShardedVecEnv",
-                                         "subproc": "SubprocVecEnv"}[vec]
+        assert result.sidecar["vec"] == {"dummy": "DummyVecEnv", "subproc": "SubprocVecEnv"}[vec]
         params[vec] = load_model(result.model_path)[0].policy.state_dict()
     pa = params["dummy"]
-    for vec in ("sharded", "subproc"):
+    for vec in ("subproc",):
         assert all(torch.equal(pa[k], params[vec][k]) for k in pa), vec
     c = train(tiny_config(tmp_path, vec="dummy", **{**kw, "seed": 4}), tmp_path / "c", progress=False)
     pc = load_model(c.model_path)[0].policy.state_dict()

@@ -1,4 +1,4 @@
-"""The training wrappers, the observation scaling and ShardedVecEnv, without any learning."""
+"""The training wrappers and the observation scaling, without any learning."""
 
 from __future__ import annotations
 
@@ -96,26 +96,11 @@ def test_finite_starts_have_finite_t_star():
         assert math.isfinite(solve(s["pursuer_0"], s["evader_0"], wedge_angle=math.pi / 2, v_e=0.8).time)
 
 
-def test_sharded_vec_env_proxies_attributes_and_methods():
-    from vistrack.baselines.sb3.vec import ShardedVecEnv
+def test_configs_of_the_removed_sharded_vec_env_still_read():
+    from vistrack.baselines.sb3.train_config import TrainConfig
 
-    def make_env() -> EvaderEnv:
-        return EvaderEnv(pursuer="random", map="pillars", n_rays=4)
-
-    venv = ShardedVecEnv([make_env] * 3, workers=2)
-    try:
-        venv.seed(7)
-        obs = venv.reset()
-        assert obs.shape == (3, 5 + 5 + 4 + 8)
-        assert venv.get_attr("learner") == ["evader_0"] * 3
-        assert venv.get_attr("learner", indices=[2]) == ["evader_0"]
-        venv.set_attr("render_mode", None, indices=[0, 2])
-        assert venv.env_is_wrapped(ActionRepeat) == [False] * 3
-        assert len(venv.env_method("world_state")) == 3
-        obs, rewards, dones, infos = venv.step(np.zeros((3, 2), dtype=np.float32))
-        assert obs.shape == (3, 22) and rewards.shape == (3,) and len(infos) == 3
-    finally:
-        venv.close()
+    for old in ("auto", "sharded"):
+        assert TrainConfig(role="evader", against=("random",), vec=old).vec == "dummy"
 
 
 def test_observation_scale_follows_the_layout():
