@@ -38,6 +38,7 @@ test-fast: $(STAMP)
 lint: $(STAMP)
 	$(BIN)/ruff check envs policies baselines scripts tests
 	$(BIN)/lint-imports
+	mkdir -p .typecheck/vistrack && for p in envs policies baselines; do ln -sfn ../../$$p .typecheck/vistrack/$$p; done
 	$(BIN)/mypy
 
 bench: $(STAMP)

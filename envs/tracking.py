@@ -148,10 +148,10 @@ def clip_command(ax: float, ay: float, speed: float) -> tuple[float, float]:
     return ax * k, ay * k
 
 
-class TrackingEnv(ParallelEnv):
+class TrackingEnv(ParallelEnv[str, np.ndarray, np.ndarray]):
     """The tracking game as a PettingZoo ParallelEnv (the module docstring is its doc page)."""
 
-    metadata = {"name": "tracking_v0", "render_modes": ["human", "rgb_array"], "render_fps": 30,
+    metadata: dict[str, Any] = {"name": "tracking_v0", "render_modes": ["human", "rgb_array"], "render_fps": 30,
                 "is_parallelizable": True}
 
     def __init__(self, config: EnvConfig | None = None, *, render_mode: str | None = None,
@@ -349,7 +349,7 @@ class TrackingEnv(ParallelEnv):
                                      f"does not see the evader at {tuple(placed[n].tolist())}")
         for _ in range(10_000):
             pos = [placed[i] if i in placed else
-                   w.sample_free(self.np_random, None if boxes[i] is None else tuple(boxes[i]))
+                   w.sample_free(self.np_random, _box(boxes[i]))
                    for i in range(n + 1)]
             if all(line_of_sight(pos[i], pos[n], occ) for i in range(n)):
                 w.positions[:] = np.array(pos)
@@ -404,9 +404,14 @@ class TrackingEnv(ParallelEnv):
         if reward == "sparse":
             r = -1.0 if terminated else (1.0 if truncated else 0.0)
             return {a: (r if a.startswith("pursuer") else -r) for a in agents}
-        got = reward(self.world_state(), terminated, truncated)  # type: ignore[operator]
+        got = reward(self.world_state(), terminated, truncated)
         return {a: float(got.get(a, 0.0)) for a in agents}
 
     def _observe(self) -> dict[str, np.ndarray]:
         out = self._observer.observe(self._world, self._vis, self._step / self.config.max_cycles)
         return {a: out[i] for i, a in enumerate(self.agents)}
+
+
+def _box(b: list[float] | None) -> tuple[float, float, float, float] | None:
+    """A map's spawn box (validated to 4 numbers by `vistrack.envs.maps.validation`), or None."""
+    return None if b is None else (float(b[0]), float(b[1]), float(b[2]), float(b[3]))

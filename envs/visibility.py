@@ -99,7 +99,7 @@ def as_occluders(obstacles: ObstaclesLike) -> Occluders:
     return Occluders(obstacles)
 
 
-def line_of_sight(a: Sequence[float], b: Sequence[float], obstacles: ObstaclesLike) -> bool:
+def line_of_sight(a: Sequence[float] | np.ndarray, b: Sequence[float] | np.ndarray, obstacles: ObstaclesLike) -> bool:
     """Whether points `a` and `b` see each other (exact; see the module docstring)."""
     occ = as_occluders(obstacles)
     ax, ay = float(a[0]), float(a[1])
@@ -220,9 +220,9 @@ def _exact_blocked_poly(a: Pt, b: Pt, poly: list[Pt]) -> bool:
     cuts = sorted(ts)
     for t0, t1 in itertools.pairwise(cuts):
         t = (t0 + t1) / 2
-        num, q = t.numerator, t.denominator
-        mid = (a[0] * q + num * dx, a[1] * q + num * dy)
-        if _strictly_inside(mid, [(x * q, y * q) for x, y in poly]):
+        num, den_t = t.numerator, t.denominator
+        mid = (a[0] * den_t + num * dx, a[1] * den_t + num * dy)
+        if _strictly_inside(mid, [(x * den_t, y * den_t) for x, y in poly]):
             return True
     return False
 

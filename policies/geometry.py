@@ -157,7 +157,7 @@ def segments_clear(a: np.ndarray, b: np.ndarray, mc: MapCorners) -> np.ndarray:
     b = np.asarray(b, dtype=np.float64)
     if len(mc.edges) == 0:
         return np.ones(np.broadcast_shapes(a.shape, b.shape)[:-1], dtype=bool)
-    return ~_proper_crossings(a, b, mc.edges).any(axis=-1)
+    return np.asarray(~_proper_crossings(a, b, mc.edges).any(axis=-1))
 
 
 def vertices_visible(points: np.ndarray, mc: MapCorners) -> np.ndarray:

@@ -36,7 +36,7 @@ from vistrack.policies.geometry import (
 )
 
 
-def _nearest_evader(state: WorldState, me: np.ndarray) -> np.ndarray:
+def _nearest_evader(state: WorldState, me: np.ndarray) -> tuple[np.ndarray, float]:
     a = min(state.evaders, key=lambda x: float(np.hypot(*(state.positions[x] - me))))
     return np.asarray(state.positions[a], dtype=np.float64), float(state.max_speeds[a])
 

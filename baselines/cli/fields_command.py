@@ -5,13 +5,15 @@ Thin CLI over `vistrack.baselines.figures.pursuit_fields` (see it for what each 
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, fields
+from typing import Any
 
 from vistrack.baselines.figures.pursuit_fields import FieldScene
 
 HELP = "draw the pursuit-field quiver plots and the field-pursuer trajectory comparison as PNGs"
-_SCENE = {f.name: f.default for f in fields(FieldScene)}
+_SCENE: dict[str, Any] = {f.name: f.default for f in fields(FieldScene)}
 
 
 @dataclass(frozen=True)
@@ -48,9 +50,11 @@ def run(args: Args) -> int:
     unknown = [n for n in names if n not in FIGURES]
     if unknown or not names:
         raise ValueError(f"--only: unknown figure name(s) {unknown or [args.only]}; choose from {', '.join(FIGURES)}")
-    given = {"evader": args.evader, "pursuer": args.pursuer}
-    scene = FieldScene(map_name=args.map, v_e=args.ve, arrows=args.arrows,
-                       **{k: tuple(v) for k, v in given.items() if v is not None})
+    scene = FieldScene(map_name=args.map, v_e=args.ve, arrows=args.arrows)
+    if args.evader is not None:
+        scene = dataclasses.replace(scene, evader=args.evader)
+    if args.pursuer is not None:
+        scene = dataclasses.replace(scene, pursuer=args.pursuer)
     for path in write_figures(scene, args.out, names):
         print(path)
     return 0

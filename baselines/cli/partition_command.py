@@ -9,7 +9,7 @@ from __future__ import annotations
 import math
 import sys
 from dataclasses import dataclass, fields
-from typing import Annotated
+from typing import Annotated, Any
 
 import tyro
 
@@ -17,7 +17,7 @@ from vistrack.baselines.figures.corner_partition import CornerScene
 from vistrack.envs.params import GameParams
 
 HELP = "draw the corner-game figures (partitions, vector field, class 1/2 trajectories) as PNGs"
-_SCENE = {f.name: f.default for f in fields(CornerScene)}
+_SCENE: dict[str, Any] = {f.name: f.default for f in fields(CornerScene)}
 _GAME = GameParams()
 XY = tuple[float, float] | None
 
@@ -73,7 +73,7 @@ def run(args: Args) -> int:
     try:
         wedge = math.radians(args.wedge_deg)
         evader, pursuer = default_players(wedge)
-        scene = CornerScene(wedge, args.vp, args.ve, tuple(args.evader or evader), tuple(args.pursuer or pursuer),
+        scene = CornerScene(wedge, args.vp, args.ve, args.evader or evader, args.pursuer or pursuer,
                             extent=args.extent, resolution=args.resolution)
         # Asked for by name, a missing example is an error; in the default set it is skipped.
         paths, skipped = write_figures(scene, args.out, names, class1_pursuer=args.class1_pursuer,

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Annotated
+from typing import Annotated, Any
 
 import tyro
 
@@ -61,7 +61,7 @@ def run(args: Args) -> int:
     for p in policies.values():
         p.reset(seed=args.seed)
     obs, _ = env.reset(seed=args.seed)
-    frames = [env.render()]
+    frames: list[Any] = [env.render()]
     infos: dict = {}
     step = 0
     while env.agents:
@@ -76,7 +76,7 @@ def run(args: Args) -> int:
         imageio.mimsave(out, frames, duration=1000 / args.fps, loop=0)
     else:
         imageio.mimsave(out, frames, fps=args.fps)
-    info = next(iter(infos.values()), {})
+    info: dict[str, Any] = next(iter(infos.values()), {})
     print(f"{out}: {len(frames)} frames, {step} steps, {info.get('time', 0.0):.2f} s, "
           f"winner {WINNER_NAMES[info['winner']] if 'winner' in info else '?'}")
     return 0

@@ -183,7 +183,9 @@ def draw_start(env: TrackingEnv, seed: int, cfg: StressConfig
             continue
         if cfg.starts == "finite" and not math.isfinite(sol.time):
             continue
-        ok = sol.strategy == "star" or plan_realisable(sol, exact_corner(state.map), state.map, cfg.radius)
+        corner = exact_corner(state.map)
+        assert corner is not None  # the stress test's map is the corner map
+        ok = sol.strategy == "star" or plan_realisable(sol, corner, state.map, cfg.radius)
         if cfg.realisable_only and not ok:
             unrealisable += 1
             continue

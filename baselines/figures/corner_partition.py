@@ -28,11 +28,15 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import matplotlib as mpl
 import numpy as np
 from matplotlib import colors
+from matplotlib.artist import Artist
+from matplotlib.axes import Axes
 from matplotlib.figure import Figure
+from matplotlib.image import AxesImage
 from matplotlib.lines import Line2D
 from matplotlib.patches import Patch, Polygon
 
@@ -131,7 +135,7 @@ class CornerScene:
 
 
 # --------------------------------------------------------------------------------------------- drawing
-def _scene_axes(scene: CornerScene, title: str, width: float = 6.4) -> tuple[Figure, object]:
+def _scene_axes(scene: CornerScene, title: str, width: float = 6.4) -> tuple[Figure, Axes]:
     fig = Figure(figsize=(width, 5.0), dpi=100, layout="constrained")
     ax = fig.add_subplot()
     ax.set_xlim(-scene.extent, scene.extent)
@@ -143,7 +147,7 @@ def _scene_axes(scene: CornerScene, title: str, width: float = 6.4) -> tuple[Fig
     return fig, ax
 
 
-def draw_corner(ax, th: float) -> None:
+def draw_corner(ax: Axes, th: float) -> None:
     """The obstacle wedge (obstacle angle th) and the dashed rays of S*; set the axes' limits first."""
     (x0, x1), (y0, y1) = ax.get_xlim(), ax.get_ylim()
     big = 4.0 * max(abs(x0), abs(x1), abs(y0), abs(y1))
@@ -154,24 +158,24 @@ def draw_corner(ax, th: float) -> None:
         ax.plot([0, big * math.cos(ang)], [0, big * math.sin(ang)], "--", color="black", linewidth=1.0,
                 zorder=4)
     # Label S* on its bisector, 80% of the way from O to the edge of the view.
-    d = geo.unit(np.float64(math.pi - th / 2))
+    d = np.array([math.cos(math.pi - th / 2), math.sin(math.pi - th / 2)])
     reach = min((lim - 0.0) / c for lim, c in ((x0, d[0]), (x1, d[0]), (y0, d[1]), (y1, d[1])) if lim * c > 0)
-    ax.text(*(0.8 * reach * d), "S*", ha="center", va="center", fontsize=11, zorder=5,
+    ax.text(float(0.8 * reach * d[0]), float(0.8 * reach * d[1]), "S*", ha="center", va="center", fontsize=11, zorder=5,
             bbox={"boxstyle": "round", "facecolor": "white", "alpha": 0.7, "linewidth": 0})
 
 
-def draw_dot(ax, point: Sequence[float], colour: str, label: str) -> None:
+def draw_dot(ax: Axes, point: Sequence[float] | np.ndarray, colour: str, label: str) -> None:
     ax.plot(*point, "o", color=colour, markersize=8, markeredgecolor="white", markeredgewidth=1.2, zorder=6,
             label=label)
 
 
-def _image(ax, scene: CornerScene, values: np.ndarray, **kw) -> object:
+def _image(ax: Axes, scene: CornerScene, values: np.ndarray, **kw: Any) -> AxesImage:
     n = int(scene.resolution)
     return ax.imshow(values.reshape(n, n), origin="lower", interpolation="nearest", zorder=1,
                      extent=(-scene.extent, scene.extent, -scene.extent, scene.extent), **kw)
 
 
-def _time_map(ax, scene: CornerScene, grid: GridSolution) -> object:
+def _time_map(ax: Axes, scene: CornerScene, grid: GridSolution) -> AxesImage:
     """Finite times through the colour map, infinite times light yellow; returns the mappable."""
     t = grid.time
     finite = np.isfinite(t)
@@ -182,7 +186,7 @@ def _time_map(ax, scene: CornerScene, grid: GridSolution) -> object:
 
 
 def _time_legend(fig: Figure, extra: list) -> None:
-    handles = [Patch(facecolor=INF_COLOUR, edgecolor="0.5", label="T* = inf (pursuer wins)"),
+    handles: list[Artist] = [Patch(facecolor=INF_COLOUR, edgecolor="0.5", label="T* = inf (pursuer wins)"),
                Patch(facecolor=_TIME_CMAP(0.0), edgecolor="0.5", label="T* = 0 (hidden)"),
                Patch(facecolor=OBSTACLE_COLOUR, hatch="//", label="obstacle")] + extra
     fig.legend(handles=handles, loc="outside lower center", ncol=len(handles), fontsize=8, frameon=False)
@@ -215,7 +219,7 @@ def strategy_figure(scene: CornerScene, grid: GridSolution | None = None, *, qui
         _quiver(ax, scene, grid)
     draw_corner(ax, scene.wedge_angle)
     draw_dot(ax, scene.evader, EVADER_COLOUR, "evader")
-    handles = [Patch(facecolor=c, edgecolor="0.4", label=lab, hatch="//" if name == "obstacle" else None)
+    handles: list[Artist] = [Patch(facecolor=c, edgecolor="0.4", label=lab, hatch="//" if name == "obstacle" else None)
                for c, lab, name in zip(STRATEGY_COLOURS, STRATEGY_LABELS, STRATEGIES, strict=True)]
     handles.append(Line2D([], [], marker="o", color=EVADER_COLOUR, linestyle="", label="evader"))
     ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=8, borderaxespad=0)

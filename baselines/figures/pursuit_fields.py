@@ -24,12 +24,15 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
+from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 from matplotlib.patches import Polygon
 
 from vistrack.envs.state import TrackingMap
+from vistrack.policies.base import Policy
 from vistrack.policies.evaders import WaypointEvader
 from vistrack.policies.fields import FieldPursuer, field_headings, solve_local
 from vistrack.policies.geometry import MapCorners, edge_clearance, inside_obstacle, vertices_visible
@@ -71,7 +74,7 @@ class FieldScene:
         return load_map(self.map_name)
 
 
-def _axes(tmap: TrackingMap, title: str) -> tuple[Figure, object]:
+def _axes(tmap: TrackingMap, title: str) -> tuple[Figure, Axes]:
     fig = Figure(figsize=(6.0, 6.0), layout="constrained")
     ax = fig.add_subplot()
     for poly in tmap.obstacles:
@@ -103,7 +106,7 @@ def field_figure(scene: FieldScene, weighting: str) -> Figure:
     label = {"distance": "distance-based (argmin d_p + d_e)", "time": "time-based (w_i = 1/T_i)"}[weighting]
     fig, ax = _axes(tmap, f"pursuit field, {label}; evader at {scene.evader}")
     _shadow(ax, tmap, e)
-    kw = {"angles": "xy", "scale_units": "xy", "scale": 1.6, "width": 0.003, "pivot": "middle"}
+    kw: dict[str, Any] = {"angles": "xy", "scale_units": "xy", "scale": 1.6, "width": 0.003, "pivot": "middle"}
     ax.quiver(*pts[~fallback].T, *h[~fallback].T, color="black", **kw)
     if fallback.any():
         ax.quiver(*pts[fallback].T, *h[fallback].T, color="#bdbdbd", **kw)
@@ -125,7 +128,7 @@ def field_figure(scene: FieldScene, weighting: str) -> Figure:
     return fig
 
 
-def _shadow(ax, tmap: TrackingMap, evader: np.ndarray, cells: int = 200) -> None:
+def _shadow(ax: Axes, tmap: TrackingMap, evader: np.ndarray, cells: int = 200) -> None:
     """Shade the free space hidden from the evader (there the game is already over)."""
     from vistrack.envs.visibility import line_of_sight_many
 
@@ -144,7 +147,7 @@ def trajectory_runs(scene: FieldScene) -> dict[str, EpisodeResult]:
     kw = {"map": scene.map_name, "v_p": scene.v_p, "v_e": scene.v_e, "dt": scene.dt, "max_cycles": scene.max_steps}
     runs = {}
     for weighting in ("time", "distance"):
-        lineup = {"pursuer_0": FieldPursuer("pursuer_0", weighting=weighting),
+        lineup: dict[str, str | Policy] = {"pursuer_0": FieldPursuer("pursuer_0", weighting=weighting),
                   "evader_0": WaypointEvader("evader_0", waypoints=scene.waypoints)}
         runs[weighting] = next(play(lineup, [0], env_kwargs=kw, starts=start, record=True))
     return runs
@@ -155,11 +158,13 @@ def trajectory_figure(scene: FieldScene, runs: dict[str, EpisodeResult] | None =
     tmap = scene.tracking_map()
     fig, ax = _axes(tmap, "evader on a scripted path vs the two pursuit-field pursuers")
     longest = max(runs.values(), key=lambda r: r.steps)
+    assert longest.trajectory is not None  # played with record=True
     ev = longest.trajectory["evader_0"]
     ax.plot(*ev.T, color="#c62828", lw=1.6, label="evader (scripted path)")
     wp = np.asarray(scene.waypoints)
     ax.plot(*wp.T, "o", mfc="none", color="#c62828", ms=5, lw=0)
     for weighting, r in runs.items():
+        assert r.trajectory is not None
         tr = r.trajectory["pursuer_0"]
         end = "tracked to the end" if r.winner == "pursuer" else "lost it"
         ax.plot(*tr.T, color=PURSUER_COLOURS[weighting], lw=1.6,

@@ -239,7 +239,7 @@ def cross_play_sentences(cells: Mapping[tuple[str, str], Mapping[str, Any]], cfg
     scripted = [e for e in cfg.evaders if not is_learned(e, "evader")]
     for e in (e for e in cfg.evaders if is_learned(e, "evader")):
         rates = {p: cells[(p, e)]["escape_rate"] for p in cfg.pursuers}
-        hi, lo = max(rates, key=rates.get), min(rates, key=rates.get)
+        hi, lo = max(rates, key=lambda p: rates[p]), min(rates, key=lambda p: rates[p])
         best_s = max(scripted, key=lambda s: cells[(hi, s)]["escape_rate"]) if scripted else None
         text = (f"- `{e}` escapes most against `{hi}` ({_pct(rates[hi])}%) and least against `{lo}` "
                 f"({_pct(rates[lo])}%)")
@@ -250,7 +250,7 @@ def cross_play_sentences(cells: Mapping[tuple[str, str], Mapping[str, Any]], cfg
         worst = max(cfg.evaders, key=lambda e: cells[(p, e)]["escape_rate"])
         out.append(f"- `{p}`'s worst case is `{worst}` ({_pct(cells[(p, worst)]['escape_rate'])}% escapes).")
     worst_case = {p: max(cells[(p, e)]["escape_rate"] for e in cfg.evaders) for p in cfg.pursuers}
-    best = min(worst_case, key=worst_case.get)
+    best = min(worst_case, key=lambda p: worst_case[p])
     out.append(f"- Ranked by their worst case over these evaders, the best pursuer is `{best}` "
                f"({_pct(worst_case[best])}% escapes at worst).")
     return out

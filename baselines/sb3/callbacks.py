@@ -91,8 +91,9 @@ class Checkpoint(BaseCallback):
         path = checkpoint_path(self.directory, self.model.num_timesteps)
         tmp = path.with_name("tmp_" + path.name)
         self.model.save(str(tmp))  # then rename: an interrupted save never looks like a checkpoint
-        if hasattr(self.model, "replay_buffer") and self.model.replay_buffer is not None:
-            self.model.save_replay_buffer(str(replay_buffer_path(path)))
+        model: Any = self.model  # off-policy algorithms (SAC) have a replay buffer to keep
+        if getattr(model, "replay_buffer", None) is not None:
+            model.save_replay_buffer(str(replay_buffer_path(path)))
         tmp.replace(path)
         ckpts = sorted((int(m.group(1)), p) for p in self.directory.glob("ckpt_*_steps.zip")
                        if (m := CHECKPOINT_RE.match(p.name)))

@@ -45,7 +45,7 @@ class ScaledObs(BaseFeaturesExtractor):
         self.directions = [int(i) for i in directions]
 
     def forward(self, observations: torch.Tensor) -> torch.Tensor:
-        features = [observations * self.scale]
+        features = [observations * self.get_buffer("scale")]
         for i in self.directions:
             rel = observations[..., i:i + 2]
             norm = torch.linalg.vector_norm(rel, dim=-1, keepdim=True)

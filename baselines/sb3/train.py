@@ -37,7 +37,7 @@ from __future__ import annotations
 import importlib.metadata
 import json
 import time
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -124,9 +124,10 @@ def make_vec_env(config: TrainConfig) -> Any:
     from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
 
     factory = EnvFactory(config.role, config.against, env_kwargs(config), config.action_repeat, config.starts,
-                         config.horizon, config.shaping, float(hyperparameters(config)["gamma"]),
-                         config.action_gain, config.shaping_distance, config.shaping_terminal)
-    fns = [factory] * config.n_envs  # frozen and stateless: one factory builds every env
+                         config.horizon, float(config.shaping or 0.0), float(hyperparameters(config)["gamma"]),
+                         config.action_gain, float(config.shaping_distance or 0.0),
+                         str(config.shaping_terminal))
+    fns: list[Callable[[], Any]] = [factory] * config.n_envs  # frozen and stateless: one factory builds every env
     if config.vec == "subproc":  # forkserver/spawn, as every pool of vistrack (never fork)
         from vistrack.baselines.tournament.workers import pool_context
 
@@ -264,7 +265,7 @@ def model_kwargs(config: TrainConfig, signature: Mapping[str, Any]) -> dict[str,
     if config.obs_scale and signature.get("layout"):
         from vistrack.baselines.sb3.features import ScaledObs, direction_indices, observation_scale
 
-        extractor = {"scale": observation_scale(signature["layout"])}
+        extractor: dict[str, list[Any]] = {"scale": observation_scale(signature["layout"])}
         if config.obs_directions:
             extractor["directions"] = direction_indices(signature["layout"])
         kwargs["policy_kwargs"] = {**kwargs.get("policy_kwargs", {}), "features_extractor_class": ScaledObs,

@@ -21,10 +21,13 @@ Both are picklable (they run in SubprocVecEnv workers) and keep the wrapped view
 from __future__ import annotations
 
 import math
-from typing import Any
+from typing import TYPE_CHECKING, Any, SupportsFloat
 
 import gymnasium as gym
 import numpy as np
+
+if TYPE_CHECKING:
+    from vistrack.envs.state import WorldState
 
 MAX_REDRAWS = 10_000
 SHAPING_TERMINALS = ("zero", "keep")
@@ -84,7 +87,7 @@ class OcclusionShaping(gym.Wrapper):
 
     def potential(self) -> float:
         """Phi of the current state."""
-        state = self.env.unwrapped.world_state()
+        state = _world_state(self.env)
         p = np.asarray(state.positions["pursuer_0"])
         d = np.asarray(state.positions["evader_0"]) - p
         phi = -self.distance_weight * float(np.hypot(d[0], d[1]))
@@ -131,7 +134,7 @@ class ActionGain(gym.Wrapper):
         super().__init__(env)
         self.gain = float(gain)
 
-    def step(self, action: Any) -> tuple[Any, float, bool, bool, dict[str, Any]]:
+    def step(self, action: Any) -> tuple[Any, SupportsFloat, bool, bool, dict[str, Any]]:
         return self.env.step(gain_action(action, self.gain))
 
 
@@ -165,7 +168,7 @@ class FiniteStarts(gym.Wrapper):
         """T*(p0, e0) of the current positions (`vistrack.policies.starts.corner_t_star`)."""
         from vistrack.policies.starts import corner_t_star
 
-        state = self.env.unwrapped.world_state()
+        state = _world_state(self.env)
         return corner_t_star(state.positions, self.wedge_angle, self.v_p, self.v_e)
 
 
@@ -181,3 +184,9 @@ def finite_starts(env_kwargs: dict[str, Any], seeds: list[int]) -> dict[int, dic
     if wedge is None:
         raise ValueError(f"starts='finite' needs a corner map, got {cfg.map!r}")
     return draw(env_kwargs, seeds, wedge, cfg.v_p, cfg.v_e, max_draws=MAX_REDRAWS)[0]
+
+
+def _world_state(env: gym.Env) -> WorldState:
+    """The exact world of the single-agent view under `env` (its `world_state()` accessor)."""
+    view: Any = env.unwrapped
+    return view.world_state()

@@ -389,7 +389,8 @@ def _explain(exc: ValidationError) -> str:
     if err["type"] != "extra_forbidden":
         return msg
     parent = [p for p in err["loc"][:-1] if isinstance(p, str)]
-    model: type[BaseModel] = {(): RawTournament, ("policies",): RawPolicies}.get(tuple(parent), RawPolicy)
+    models: dict[tuple[str, ...], type[BaseModel]] = {(): RawTournament, ("policies",): RawPolicies}
+    model = models.get(tuple(parent), RawPolicy)
     valid = sorted({*model.model_fields, *(GAME_FIELDS if model is RawTournament else ())} - {"game"})
     return f"{msg}; valid fields: {', '.join(valid)}"
 

@@ -25,8 +25,12 @@ The pursuer keeps the disc visible iff psi_p(t) >= c(t) := min(psi_e + alpha, 2 
 from __future__ import annotations
 
 import math
+from typing import cast
 
 import numpy as np
+
+Floats = np.ndarray | float
+"""A float array or a scalar (numpy float64 included): the helpers here are vectorised."""
 
 STRATEGIES = ("star", "to_star", "class1", "class2", "hidden", "obstacle")
 """The six categories of the paper's strategy partition, in the paper's order."""
@@ -57,30 +61,30 @@ def mirror_matrix(wedge_angle: float) -> np.ndarray:
     return np.array([[c, -s], [-s, -c]])
 
 
-def in_star(r: np.ndarray, psi: np.ndarray, wedge_angle: float) -> np.ndarray:
-    return (r == 0.0) | ((psi >= np.pi - wedge_angle - 1e-12) & (psi <= np.pi + 1e-12))
+def in_star(r: Floats, psi: Floats, wedge_angle: float) -> np.ndarray:
+    return cast(np.ndarray, (r == 0.0) | ((psi >= np.pi - wedge_angle - 1e-12) & (psi <= np.pi + 1e-12)))
 
 
-def sweep_angle(alpha: np.ndarray, psi_e: np.ndarray, wedge_angle: float) -> np.ndarray:
+def sweep_angle(alpha: Floats, psi_e: Floats, wedge_angle: float) -> np.ndarray:
     """c(alpha): the polar angle the canonical pursuer must stay at or above."""
     return np.minimum(psi_e + alpha, TWO_PI - wedge_angle) - np.pi
 
 
-def unit(angle: np.ndarray) -> np.ndarray:
+def unit(angle: Floats) -> np.ndarray:
     return np.stack([np.cos(angle), np.sin(angle)], axis=-1)
 
 
-def star_target(r_p: np.ndarray, psi_p: np.ndarray, wedge_angle: float) -> tuple[np.ndarray, np.ndarray]:
+def star_target(r_p: Floats, psi_p: Floats, wedge_angle: float) -> tuple[np.ndarray, np.ndarray]:
     """Closest point of S* to a canonical pursuer and its distance."""
     delta = np.pi - wedge_angle - psi_p
     foot = (r_p * np.cos(delta))[..., None] * unit(np.full_like(psi_p, np.pi - wedge_angle))
-    near = delta <= HALF_PI
+    near = np.asarray(delta <= HALF_PI)
     point = np.where(near[..., None], foot, 0.0)
     dist = np.where(near, r_p * np.sin(delta), r_p)
     return point, dist
 
 
-def class1_alpha(r_p: np.ndarray, alpha_p: np.ndarray, k: np.ndarray) -> np.ndarray:
+def class1_alpha(r_p: Floats, alpha_p: Floats, k: Floats) -> np.ndarray:
     """Upper bound on survival ignoring the path constraint (the paper's class 1 terminal time).
 
     The pursuer at time t lies in the disc of radius v_p t around p0; the ray at angle c(t)
@@ -96,7 +100,7 @@ def class1_alpha(r_p: np.ndarray, alpha_p: np.ndarray, k: np.ndarray) -> np.ndar
     return np.where((a < 0.0) & (root < HALF_PI), root, np.nan)
 
 
-def junction_residual(alpha: np.ndarray, alpha_p: np.ndarray, lam: np.ndarray) -> np.ndarray:
+def junction_residual(alpha: Floats, alpha_p: Floats, lam: Floats) -> np.ndarray:
     """G(alpha) = 0 <=> a straight run at full speed meets the ray c(t) with equal angular speed.
 
     Stage 1 of the paper's class 2. With delta = alpha - alpha_p, the meeting point A on the ray
@@ -108,7 +112,7 @@ def junction_residual(alpha: np.ndarray, alpha_p: np.ndarray, lam: np.ndarray) -
     return (lam * s) ** 2 - np.sin(alpha - alpha_p) ** 2 - (np.sin(alpha_p) / s) ** 2
 
 
-def junction_point(r_p: np.ndarray, psi_p: np.ndarray, alpha: np.ndarray, alpha_p: np.ndarray) -> np.ndarray:
+def junction_point(r_p: Floats, psi_p: Floats, alpha: Floats, alpha_p: Floats) -> np.ndarray:
     """The meeting point A of stage 1 (see `junction_residual`)."""
     delta = alpha - alpha_p
     with np.errstate(invalid="ignore", divide="ignore"):
@@ -117,7 +121,7 @@ def junction_point(r_p: np.ndarray, psi_p: np.ndarray, alpha: np.ndarray, alpha_
     return rho[..., None] * unit(psi_p + delta)
 
 
-def sweep_at(t: np.ndarray, psi_e: np.ndarray, r_e: np.ndarray, v_e: np.ndarray,
+def sweep_at(t: Floats, psi_e: Floats, r_e: Floats, v_e: Floats,
              wedge_angle: float) -> np.ndarray:
     """c(t) in absolute time, including the jump to S*'s ray when the disc reaches O at T_e."""
     s = np.clip(v_e * t / r_e, 0.0, 1.0)

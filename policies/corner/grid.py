@@ -51,10 +51,11 @@ class GridSolution:
 
 def _points(value: object, name: str) -> np.ndarray:
     arr = np.asarray(value, dtype=np.float64)
+    given = arr.shape
     if arr.ndim == 1:
         arr = arr[None, :]
     if arr.ndim != 2 or arr.shape[1] != 2:
-        raise ValueError(f"{name} must have shape (N, 2) or (2,), got {np.shape(value)}")
+        raise ValueError(f"{name} must have shape (N, 2) or (2,), got {given}")
     bad = ~np.all(np.isfinite(arr), axis=1)
     if bad.any():
         i = int(np.argmax(bad))
