@@ -28,7 +28,7 @@ class Args:
     """X Y of the evader of the quiver plots (default: the scene's)"""
     pursuer: tuple[float, float] | None = None
     """X Y of the example pursuer and trajectory start (default: the scene's)"""
-    ve: float = _SCENE["v_e"]
+    ve: float = _SCENE["game"].v_e
     """evader speed in m/s (the scene's v_p is 1)"""
     arrows: int = _SCENE["arrows"]
     """quiver arrows per side"""
@@ -50,7 +50,7 @@ def run(args: Args) -> int:
     unknown = [n for n in names if n not in FIGURES]
     if unknown or not names:
         raise ValueError(f"--only: unknown figure name(s) {unknown or [args.only]}; choose from {', '.join(FIGURES)}")
-    scene = FieldScene(map_name=args.map, v_e=args.ve, arrows=args.arrows)
+    scene = FieldScene(map_name=args.map, game=dataclasses.replace(_SCENE["game"], v_e=args.ve), arrows=args.arrows)
     if args.evader is not None:
         scene = dataclasses.replace(scene, evader=args.evader)
     if args.pursuer is not None:

@@ -15,7 +15,7 @@ HELP = ("play a tournament (default: the main job: built-in maps, analytic, fiel
 
 def _schema() -> str:
     """The config file's keys with their defaults, for --help (from the pydantic schema)."""
-    from vistrack.baselines.tournament.config import DEFAULT_EPISODES, RawTournament
+    from vistrack.baselines.tournament.schema import DEFAULT_EPISODES, RawTournament
     from vistrack.envs.params import GAME_FIELDS, GameParams
 
     game = GameParams()

@@ -31,6 +31,7 @@ from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 from matplotlib.patches import Polygon
 
+from vistrack.envs.params import GameParams
 from vistrack.envs.state import TrackingMap
 from vistrack.policies.base import Policy
 from vistrack.policies.evaders import WaypointEvader
@@ -52,7 +53,8 @@ class FieldScene:
         pursuer: the example pursuer of the distance figure (and the trajectories' start).
         waypoints: the evader's scripted path in the trajectory comparison.
         evader_start: where that path starts.
-        v_p, v_e: speeds in m/s; dt: control period in s; max_steps: episode length.
+        game: the game of the trajectory comparison (`GameParams`; a 0.1 s step, coarser than the
+            env's default, keeps the figure quick); its v_p, v_e also set the quiver plots.
         arrows: quiver arrows per side.
     """
 
@@ -62,11 +64,24 @@ class FieldScene:
     waypoints: tuple[tuple[float, float], ...] = ((10.0, 11.5), (9.5, 18.5), (18.5, 18.5), (18.5, 11.5),
                                                   (11.0, 11.0), (10.5, 2.0))
     evader_start: tuple[float, float] = (6.0, 10.0)
-    v_p: float = 1.0
-    v_e: float = 0.8
-    dt: float = 0.1
-    max_steps: int = 600
+    game: GameParams = GameParams(dt=0.1)
     arrows: int = 28
+
+    @property
+    def v_p(self) -> float:
+        return self.game.v_p
+
+    @property
+    def v_e(self) -> float:
+        return self.game.v_e
+
+    @property
+    def dt(self) -> float:
+        return self.game.dt
+
+    @property
+    def max_steps(self) -> int:
+        return self.game.max_cycles
 
     def tracking_map(self) -> TrackingMap:
         from vistrack.envs.maps import load_map
@@ -144,7 +159,7 @@ def _shadow(ax: Axes, tmap: TrackingMap, evader: np.ndarray, cells: int = 200) -
 def trajectory_runs(scene: FieldScene) -> dict[str, EpisodeResult]:
     """The waypoint evader against each field pursuer from the same start (recorded)."""
     start = {0: {"pursuer_0": scene.pursuer, "evader_0": scene.evader_start}}
-    kw = {"map": scene.map_name, "v_p": scene.v_p, "v_e": scene.v_e, "dt": scene.dt, "max_cycles": scene.max_steps}
+    kw = {"map": scene.map_name, **scene.game.as_dict()}
     runs = {}
     for weighting in ("time", "distance"):
         lineup: dict[str, str | Policy] = {"pursuer_0": FieldPursuer("pursuer_0", weighting=weighting),

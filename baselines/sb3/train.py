@@ -187,13 +187,7 @@ def train(config: TrainConfig, out: str | Path, *, resume: bool = False, progres
     Raises:
         ValueError: bad config, an occupied output folder, or a resume with other settings.
     """
-    from vistrack.baselines.sb3.callbacks import (
-        Checkpoint,
-        PlayEval,
-        ProgressBar,
-        latest_checkpoint,
-        replay_buffer_path,
-    )
+    from vistrack.baselines.sb3.callbacks import Checkpoint, PlayEval, ProgressBar, latest_checkpoint
     from vistrack.policies.registry import make
 
     out = Path(out)
@@ -216,14 +210,7 @@ def train(config: TrainConfig, out: str | Path, *, resume: bool = False, progres
     t0 = time.perf_counter()
     try:
         found = latest_checkpoint(ckpt_dir) if resume else None
-        if found is not None:
-            model = cls.load(str(found[0]), env=venv, device="cpu", tensorboard_log=str(out / "tb"))
-            if config.algo == "sac" and replay_buffer_path(found[0]).is_file():
-                model.load_replay_buffer(str(replay_buffer_path(found[0])))
-            model.set_random_seed(config.seed + found[1])  # fresh, reproducible streams after a resume
-        else:
-            model = cls("MlpPolicy", venv, seed=config.seed, device="cpu", verbose=0,
-                        tensorboard_log=str(out / "tb"), **model_kwargs(config, signature))
+        model = _model(cls, venv, config, signature, out, found)
         bar = ProgressBar(config.steps, enabled=progress)
 
         def show(result: dict[str, Any]) -> None:
@@ -249,6 +236,21 @@ def train(config: TrainConfig, out: str | Path, *, resume: bool = False, progres
     write_sidecar(model_path, meta)
     return TrainResult(model_path, meta, int(model.num_timesteps), seconds,
                        None if found is None else found[1])
+
+
+def _model(cls: Any, venv: Any, config: TrainConfig, signature: Mapping[str, Any], out: Path,
+           found: tuple[Path, int] | None) -> Any:
+    """A new model, or the checkpoint `found` (path, steps) loaded onto `venv` with fresh seeds."""
+    from vistrack.baselines.sb3.callbacks import replay_buffer_path
+
+    if found is None:
+        return cls("MlpPolicy", venv, seed=config.seed, device="cpu", verbose=0,
+                   tensorboard_log=str(out / "tb"), **model_kwargs(config, signature))
+    model = cls.load(str(found[0]), env=venv, device="cpu", tensorboard_log=str(out / "tb"))
+    if config.algo == "sac" and replay_buffer_path(found[0]).is_file():
+        model.load_replay_buffer(str(replay_buffer_path(found[0])))
+    model.set_random_seed(config.seed + found[1])  # fresh, reproducible streams after a resume
+    return model
 
 
 def learner_policy(model: Any, config: TrainConfig, name: str) -> Any:

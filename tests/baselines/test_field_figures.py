@@ -8,10 +8,11 @@ from PIL import Image
 
 from vistrack.baselines.cli import main
 from vistrack.baselines.figures.pursuit_fields import FIGURES, FieldScene, trajectory_runs, write_figures
+from vistrack.envs.params import GameParams
 
 
 def test_figures_written(tmp_path):
-    scene = FieldScene(arrows=8, max_steps=60)
+    scene = FieldScene(arrows=8, game=GameParams(dt=0.1, max_cycles=60))
     paths = write_figures(scene, tmp_path)
     assert [p.name for p in paths] == [f"{n}.png" for n in FIGURES]
     for p in paths:
@@ -21,7 +22,7 @@ def test_figures_written(tmp_path):
 
 
 def test_trajectory_runs_share_the_start_and_the_path():
-    runs = trajectory_runs(FieldScene(max_steps=40))
+    runs = trajectory_runs(FieldScene(game=GameParams(dt=0.1, max_cycles=40)))
     assert set(runs) == {"time", "distance"}
     a, b = runs["time"], runs["distance"]
     assert a.start == b.start

@@ -22,7 +22,7 @@ SWEEP = [(90.0, 0.8, "finite", 150), (45.0, 0.5, "finite", 125), (135.0, 1.2, "f
 
 
 def summary(**kw) -> dict:
-    return summarise(StressConfig(**{"dt": 0.25, "horizon_factor": 1.2, **kw})).to_dict()
+    return summarise(StressConfig(**{"game": GameParams(dt=0.25), "horizon_factor": 1.2, **kw})).to_dict()
 
 
 @pytest.mark.slow

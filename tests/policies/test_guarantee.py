@@ -75,7 +75,7 @@ def test_plans_through_walls_are_not_realisable():
 
 
 def test_elsewhere_it_is_the_distance_field_without_evader_term():
-    from policy_helpers import free_visible_pairs, state
+    from tests.policies.policy_helpers import free_visible_pairs, state
 
     tmap = load_map("pillars")
     a, b = CornerPursuer("pursuer_0"), FieldPursuer("pursuer_0", weighting="distance", evader_weight=0.0)
