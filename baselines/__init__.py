@@ -3,10 +3,10 @@
 Sub-packages: `sb3` (single-agent views, wrappers, adapters, training, shipped models),
 `evaluation` (statistics, scoring, stress test, learned-policy report), `tournament`,
 `figures` (all matplotlib code), `cli` (the `vistrack` command). Importing it registers what
-it provides with the layers below (`registration`: Gymnasium ids, learned policies); torch and
+it provides with the layers below (`plugins`: Gymnasium ids, learned policies); torch and
 SB3 are imported only where a learned policy is built, loaded or trained.
 """
 
-from vistrack.baselines.registration import register as _register
+from vistrack.baselines.plugins import register as _register
 
 _register()

@@ -7,7 +7,7 @@ Public API: `Policy` (the protocol), `make` (a policy by registry name or model 
 `names` (the registered names of a role), `play` (seeded episodes of a line-up),
 `EpisodeResult`. Modules: `base` (protocol, registry entries), `registry`, `builtin` (the
 built-in entries), `play`, `starts` (shared starts, the one T* helper), `scripted`,
-`pursuers`, `evaders`, `geometry` (map corners), `fields` (pursuit fields, paper §IV),
+`pursuers`, `evaders`, `map_corners` (map corners, shared-corner geometry), `fields` (pursuit fields, paper §IV),
 `corner_pursuer` (the receding-horizon corner pursuer), `corner/` (the corner game, §III).
 Learned policies are registered by `vistrack.baselines`; nothing here imports it.
 """

@@ -38,7 +38,7 @@ import numpy as np
 from vistrack.envs.state import TrackingMap, WorldState
 from vistrack.policies.corner import Corner, CornerSolution, solve
 from vistrack.policies.fields import FieldPursuer
-from vistrack.policies.geometry import MapCorners, edge_clearance, inside_obstacle
+from vistrack.policies.map_corners import MapCorners, edge_clearance, inside_obstacle
 
 _EXACT: dict[float, Corner] = {}
 

@@ -41,7 +41,7 @@ from vistrack.policies.corner import Corner
 from vistrack.policies.corner.table import table
 from vistrack.policies.corner_pursuer import exact_corner, solve_memo
 from vistrack.policies.fields import solve_local
-from vistrack.policies.geometry import (
+from vistrack.policies.map_corners import (
     MapCorners,
     edge_clearance,
     inside_obstacle,

@@ -3,7 +3,7 @@
 World frame and units as in `vistrack.envs.state`. For a pursuer at p and an evader at e:
 
 * V* = the convex (non-reflex) obstacle vertices that both p and e see
-  (`vistrack.policies.geometry.vertices_visible`); reflex vertices are never in V*.
+  (`vistrack.policies.map_corners.vertices_visible`); reflex vertices are never in V*.
 * Each vertex i of V* is a local semi-infinite corner (`Corner.from_polygon`: the vertex and
   its two edges). Both players are mapped into its solver frame and the corner game is solved
   there; the solver's heading is mapped back to the world (`MapCorners.vec_to_world`), giving
@@ -40,7 +40,7 @@ from vistrack.envs.state import WorldState
 from vistrack.policies.base import heading_to_action
 from vistrack.policies.corner import STRATEGIES, solve_grid
 from vistrack.policies.corner.table import stack
-from vistrack.policies.geometry import MapCorners, vertices_visible
+from vistrack.policies.map_corners import MapCorners, vertices_visible
 
 WEIGHTINGS = ("distance", "time")
 HIDDEN, OBSTACLE = STRATEGIES.index("hidden"), STRATEGIES.index("obstacle")

@@ -26,7 +26,7 @@ import numpy as np
 
 from vistrack.envs.state import WorldState
 from vistrack.policies.base import heading_to_action
-from vistrack.policies.geometry import (
+from vistrack.policies.map_corners import (
     MapCorners,
     cross2,
     edge_clearance,

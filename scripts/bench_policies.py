@@ -23,7 +23,7 @@ import numpy as np
 
 from vistrack.envs.state import WorldState
 from vistrack.envs.visibility import line_of_sight
-from vistrack.policies.geometry import MapCorners
+from vistrack.policies.map_corners import MapCorners
 from vistrack.policies.registry import entries, make
 
 

@@ -22,7 +22,7 @@ def _schema() -> str:
     keys = [f"{k} = {DEFAULT_EPISODES if k == 'episodes' else f.default!r}"
             for k, f in RawTournament.model_fields.items() if k not in ("game", "policies", "maps")]
     keys += [f"{k} = {getattr(game, k)!r}" for k in GAME_FIELDS]
-    return ("CONFIG keys (TOML; see vistrack.baselines.tournament.config): " + ", ".join(keys)
+    return ("CONFIG keys (TOML; see vistrack.baselines.tournament.tournament_config): " + ", ".join(keys)
             + ", [policies] learned/pursuers/evaders, [[maps]] name/label/starts/map parameters")
 
 
@@ -56,7 +56,7 @@ DESCRIPTION = _schema
 
 def run(args: Args) -> int:
     from vistrack.baselines.reports.tournament_report import write_report
-    from vistrack.baselines.tournament import config as tconfig
+    from vistrack.baselines.tournament import tournament_config as tconfig
     from vistrack.baselines.tournament.runner import run_tournament
 
     if args.workers is not None and args.workers < 0:

@@ -36,7 +36,7 @@ from vistrack.envs.state import TrackingMap
 from vistrack.policies.base import Policy
 from vistrack.policies.evaders import WaypointEvader
 from vistrack.policies.fields import FieldPursuer, field_headings, solve_local
-from vistrack.policies.geometry import MapCorners, edge_clearance, inside_obstacle, vertices_visible
+from vistrack.policies.map_corners import MapCorners, edge_clearance, inside_obstacle, vertices_visible
 from vistrack.policies.play import EpisodeResult, play
 
 FIGURES = ("field_distance", "field_time", "field_trajectories")

@@ -28,7 +28,7 @@ import numpy as np
 from vistrack.baselines.evaluation.stats import wilson
 
 if TYPE_CHECKING:
-    from vistrack.baselines.tournament.config import TournamentConfig
+    from vistrack.baselines.tournament.tournament_config import TournamentConfig
 
 
 @dataclass(frozen=True)
@@ -95,7 +95,7 @@ def ratio_stats(ratios: Sequence[float]) -> dict[str, Any]:
 def cross_play_config(cfg: ReportConfig) -> TournamentConfig:
     """Part 2 as a tournament config: every pursuer x evader on `cfg.map`, `cfg.episodes` seeds
     from 3,000,000 + `cfg.seed` (disjoint from training and evaluation seeds), no GIFs."""
-    from vistrack.baselines.tournament import config as tconfig
+    from vistrack.baselines.tournament import tournament_config as tconfig
 
     return tconfig.from_dict({"seed": cfg.seed + 3_000_000, "episodes": cfg.episodes, "workers": cfg.workers,
                               "gifs": 0, "policies": {"pursuers": list(cfg.pursuers), "evaders": list(cfg.evaders)},

@@ -19,8 +19,8 @@ from typing import Any
 
 from vistrack.baselines.figures import tournament_plots as figures
 from vistrack.baselines.tournament import leaderboard
-from vistrack.baselines.tournament.config import TournamentConfig
 from vistrack.baselines.tournament.store import RESULTS, read_rows
+from vistrack.baselines.tournament.tournament_config import TournamentConfig
 
 
 @dataclass

@@ -31,8 +31,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from vistrack.baselines.tournament.config import TournamentConfig, TournamentMap
 from vistrack.baselines.tournament.store import Key, ResultsStore
+from vistrack.baselines.tournament.tournament_config import TournamentConfig, TournamentMap
 from vistrack.baselines.tournament.workers import EVADER, PURSUER, Done, Starts, Task, execute_local
 from vistrack.envs.maps import load_map
 

@@ -1,7 +1,7 @@
 """The tournament config file's schema: every key, its type and default, checked by pydantic.
 
 Structure only (types, ranges, unknown keys); names and files (policies in the registry,
-built-in maps, model and map files) are checked by `vistrack.baselines.tournament.config`.
+built-in maps, model and map files) are checked by `vistrack.baselines.tournament.tournament_config`.
 A plain name in a policy or map list stands for a ``{name = ...}`` table.
 """
 

@@ -5,14 +5,14 @@ Frame and units as in `vistrack.envs.state` (metres, radians counter-clockwise f
 Modules: `validation` (`validate_map`,
 shapely checks with errors naming the source, the obstacle index and the problem), `io` (the
 JSON format), `builtins` (corner, pillars, office, random; each a function of its map
-parameters), `registry` (`BUILTIN_MAPS`, `load_map`). A map's parameters travel with it:
+parameters), `catalog` (`BUILTIN_MAPS`, `load_map`). A map's parameters travel with it:
 ``load_map("corner", wedge_angle=1.2)`` and ``TrackingMap.params``; the env takes them as
 ``EnvConfig.map_params``.
 """
 
 from vistrack.envs.maps.builtins import CORNER_HALF, corner_map, office_map, pillars_map, random_map
+from vistrack.envs.maps.catalog import BUILTIN_MAPS, MapSource, builtin_names, load_map, map_defaults
 from vistrack.envs.maps.io import load_map_file, map_from_dict, map_to_dict, save_map
-from vistrack.envs.maps.registry import BUILTIN_MAPS, MapSource, builtin_names, load_map, map_defaults
 from vistrack.envs.maps.validation import ROLES, validate_map, view_box
 from vistrack.envs.polygons import convex_pieces, convex_vertex_mask, is_convex, signed_area
 

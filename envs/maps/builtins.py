@@ -13,7 +13,7 @@
   (possibly concave) polygons in a 20 m x 20 m room, at least 0.8 m apart.
 
 A new built-in map is one function here returning `validate_map(...)` (its keyword arguments
-are its map parameters, with defaults) and one line in `vistrack.envs.maps.registry.BUILTIN_MAPS`.
+are its map parameters, with defaults) and one line in `vistrack.envs.maps.catalog.BUILTIN_MAPS`.
 """
 
 from __future__ import annotations

@@ -17,7 +17,7 @@ import pytest
 from scipy import stats as sstats
 
 from vistrack.baselines.reports.tournament_report import write_report
-from vistrack.baselines.tournament import config as tconfig
+from vistrack.baselines.tournament import tournament_config as tconfig
 from vistrack.baselines.tournament.runner import run_tournament
 from vistrack.baselines.tournament.store import RESULTS, read_rows
 

@@ -8,7 +8,7 @@ import json
 import pytest
 
 from vistrack.baselines.cli import main
-from vistrack.baselines.tournament import config as tconfig
+from vistrack.baselines.tournament import tournament_config as tconfig
 from vistrack.baselines.tournament.runner import run_tournament
 from vistrack.policies import registry
 

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import pytest
 
-from vistrack.baselines.tournament import config as tconfig
+from vistrack.baselines.tournament import tournament_config as tconfig
 from vistrack.baselines.tournament.runner import run_tournament
 from vistrack.baselines.tournament.store import RESULTS, read_rows
 

@@ -6,7 +6,7 @@ import numpy as np
 
 from vistrack.envs.state import TrackingMap, WorldState
 from vistrack.envs.visibility import line_of_sight
-from vistrack.policies.geometry import MapCorners, edge_clearance, inside_obstacle
+from vistrack.policies.map_corners import MapCorners, edge_clearance, inside_obstacle
 
 
 def state(tmap: TrackingMap, p, e, *, dt: float = 0.1, v_e: float = 0.8, radius: float = 0.1) -> WorldState:

@@ -9,7 +9,7 @@ from vistrack.envs.maps import load_map, validate_map
 from vistrack.envs.visibility import line_of_sight_many
 from vistrack.policies.corner import solve_grid
 from vistrack.policies.fields import FieldPursuer, field_headings, solve_local
-from vistrack.policies.geometry import MapCorners, edge_clearance, inside_obstacle, vertices_visible
+from vistrack.policies.map_corners import MapCorners, edge_clearance, inside_obstacle, vertices_visible
 
 V = {"v_p": 1.0, "v_e": 0.8}
 

@@ -11,7 +11,7 @@ from tests.policies.policy_helpers import free_visible_pairs, state  # tests/pol
 from vistrack.envs.maps import load_map
 from vistrack.policies.base import Policy
 from vistrack.policies.evaders import WaypointEvader, random_path
-from vistrack.policies.geometry import MapCorners, edge_clearance, inside_obstacle, segments_clear
+from vistrack.policies.map_corners import MapCorners, edge_clearance, inside_obstacle, segments_clear
 from vistrack.policies.play import play
 from vistrack.policies.pursuers import MaxMinEscapePursuer, shadow_escape_times
 from vistrack.policies.registry import entries, make
