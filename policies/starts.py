@@ -5,8 +5,8 @@ stress test, the learned-policy report) draws them here, so that paired comparis
 from identical positions and the finite-T* rule is written once:
 
 * `sample_starts(env_kwargs, seeds)`: the env's own seeded random valid starts;
-* `draw_starts(env_kwargs, seeds, accept)`: per seed, the first start over the seed's
-  deterministic redraws (`redraw_seed(seed, 0)`, `redraw_seed(seed, 1)`, ...) that `accept`
+* `draw_starts(env_kwargs, seeds, accept)` (`draw_start` for one seed on a given env): per
+  seed, the first start over the seed's deterministic redraws (`redraw_seed(seed, 0)`, `redraw_seed(seed, 1)`, ...) that `accept`
   takes; draw 0 is the env's own start of that seed;
 * `corner_t_star(...)`: T* of the corner game (paper §III) from a start on a corner map, the
   one T* helper; `finite_starts` is `draw_starts` with "T* is finite" as the predicate.
@@ -60,28 +60,30 @@ def sample_starts(env_kwargs: Mapping[str, Any] | None, seeds: Iterable[int]) ->
         env.close()
 
 
-def draw_starts(env_kwargs: Mapping[str, Any] | None, seeds: Iterable[int], accept: Callable[[Start], bool],
-                max_draws: int = 1000, what: str = "an accepted start") -> Starts:
-    """Per seed, the first env start over `redraw_seed(seed, 0, 1, ...)` that `accept` takes.
+def draw_start(env: Any, seed: int, accept: Callable[[Start], bool], max_draws: int = 1000,
+               what: str = "an accepted start") -> Start:
+    """The first start of `env` over `redraw_seed(seed, 0, 1, ...)` that `accept` takes (draw 0
+    is the env's own start of `seed`); `env` is a `TrackingEnv`, left open.
 
     Raises:
         ValueError: "no {what} in {max_draws} draws of seed {seed}" when none is accepted.
     """
+    for k in range(max_draws):
+        env.reset(seed=redraw_seed(int(seed), k))
+        pos = _positions(env)
+        if accept(pos):
+            return pos
+    raise ValueError(f"no {what} in {max_draws} draws of seed {seed}")
+
+
+def draw_starts(env_kwargs: Mapping[str, Any] | None, seeds: Iterable[int], accept: Callable[[Start], bool],
+                max_draws: int = 1000, what: str = "an accepted start") -> Starts:
+    """`draw_start` for every seed, on one env built from `env_kwargs`: seed -> start."""
     env = _make_env(env_kwargs)
-    out: Starts = {}
     try:
-        for seed in seeds:
-            for k in range(max_draws):
-                env.reset(seed=redraw_seed(int(seed), k))
-                pos = _positions(env)
-                if accept(pos):
-                    out[int(seed)] = pos
-                    break
-            else:
-                raise ValueError(f"no {what} in {max_draws} draws of seed {seed}")
+        return {int(seed): draw_start(env, int(seed), accept, max_draws, what) for seed in seeds}
     finally:
         env.close()
-    return out
 
 
 def corner_wedge(tmap: TrackingMap) -> float | None:

@@ -2,7 +2,8 @@
 
 Setting: the `corner` map (solver frame: wedge vertex at O, edges along polar angles 0 and
 -theta_o; bounds [-10, 10]^2), pursuer speed v_p, evader speed v_e = speed_ratio * v_p, the
-env's own seeded random mutually visible starts (`vistrack.policies.play.sample_starts`).
+env's own seeded random mutually visible starts, drawn by `vistrack.policies.starts.draw_start`
+with the acceptance rule below.
 For every start, T* = T*(p0, e0) is the corner solver's guaranteed tracking time; then the
 analytic "corner" pursuer plays the named evader with `vistrack.policies.play.play`.
 
@@ -52,11 +53,11 @@ from tyro.conf import arg as tyro_arg
 
 from vistrack.envs.params import STRICT, Count, GameParams, PositiveCount, PositiveFloat, _real
 from vistrack.envs.tracking import TrackingEnv
+from vistrack.policies import starts as shared_starts
 from vistrack.policies.corner import CornerSolution, solve
 from vistrack.policies.corner_pursuer import exact_corner, plan_realisable
 from vistrack.policies.play import play
 from vistrack.policies.registry import make
-from vistrack.policies.starts import redraw_seed
 
 MAX_REDRAWS = 10_000
 
@@ -170,28 +171,34 @@ def draw_start(env: TrackingEnv, seed: int, cfg: StressConfig
     See `starts` in the module docstring.
     """
     theta = math.radians(cfg.wedge_deg)
-    unrealisable = failed = 0
-    for k in range(MAX_REDRAWS):
-        env.reset(seed=redraw_seed(seed, k))
-        state = env.world_state()
-        start = {a: (float(q[0]), float(q[1])) for a, q in state.positions.items()}
+    tmap = env.world_state().map
+    corner = exact_corner(tmap)
+    assert corner is not None  # the stress test's map is the corner map
+    count = {"unrealisable": 0, "failed": 0}
+    found: dict[str, Any] = {}
+
+    def accept(start: dict[str, tuple[float, float]]) -> bool:
         try:
             sol = solve(start["pursuer_0"], start["evader_0"], wedge_angle=theta, v_p=cfg.v_p, v_e=cfg.v_e)
         except RuntimeError as exc:  # the solver found no strategy (its bug): no T* to test against
-            warnings.warn(f"stress: start of seed {seed} skipped: {exc}", RuntimeWarning, stacklevel=2)
-            failed += 1
-            continue
+            warnings.warn(f"stress: start of seed {seed} skipped: {exc}", RuntimeWarning, stacklevel=4)
+            count["failed"] += 1
+            return False
         if cfg.starts == "finite" and not math.isfinite(sol.time):
-            continue
-        corner = exact_corner(state.map)
-        assert corner is not None  # the stress test's map is the corner map
-        ok = sol.strategy == "star" or plan_realisable(sol, corner, state.map, cfg.radius)
+            return False
+        ok = sol.strategy == "star" or plan_realisable(sol, corner, tmap, cfg.radius)
         if cfg.realisable_only and not ok:
-            unrealisable += 1
-            continue
-        return start, sol, unrealisable if cfg.realisable_only else int(not ok), failed
-    raise ValueError(f"no start with finite T* in {MAX_REDRAWS} draws (seed {seed}): the pursuer wins "
-                     f"everywhere at wedge {cfg.wedge_deg} deg, speed ratio {cfg.ratio}; use starts='env'")
+            count["unrealisable"] += 1
+            return False
+        found.update(sol=sol, ok=ok)
+        return True
+
+    start = shared_starts.draw_start(env, seed, accept, MAX_REDRAWS,
+                       what=f"start with finite T* (the pursuer wins everywhere at wedge {cfg.wedge_deg} deg, "
+                            f"speed ratio {cfg.ratio}; use starts='env')" if cfg.starts == "finite" else
+                       "start the solver can solve")
+    skipped = count["unrealisable"] if cfg.realisable_only else int(not found["ok"])
+    return start, found["sol"], skipped, count["failed"]
 
 
 def summarise(cfg: StressConfig) -> StressSummary:
