@@ -14,6 +14,7 @@ from typing import Annotated, Any
 import tyro
 
 from vistrack.baselines.figures.corner_partition import CornerScene
+from vistrack.envs.maps import CORNER_WEDGE_DEG
 from vistrack.envs.params import GameParams
 
 HELP = "draw the corner-game figures (partitions, vector field, class 1/2 trajectories) as PNGs"
@@ -28,7 +29,7 @@ class Args:
 
     out: str = "docs/figures"
     """output folder"""
-    wedge_deg: float = 90.0
+    wedge_deg: float = CORNER_WEDGE_DEG
     """obstacle angle theta_o in degrees, in (0, 180)"""
     vp: Annotated[float, tyro.conf.arg(aliases=("--v-p",))] = _GAME.v_p
     """pursuer speed bound in m/s"""

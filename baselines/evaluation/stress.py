@@ -51,6 +51,7 @@ from pydantic import BeforeValidator, Field
 from pydantic.dataclasses import dataclass as pydantic_dataclass
 from tyro.conf import arg as tyro_arg
 
+from vistrack.envs.maps import CORNER_WEDGE_DEG
 from vistrack.envs.params import STRICT, Count, GameParams, PositiveCount, PositiveFloat, _real
 from vistrack.envs.tracking import TrackingEnv
 from vistrack.policies import starts as shared_starts
@@ -84,7 +85,7 @@ class StressConfig:
     """
 
     game: Annotated[GameParams, tyro_arg(name="")] = GameParams()
-    wedge_deg: Annotated[float, BeforeValidator(_real), Field(gt=0, lt=180, allow_inf_nan=False)] = 90.0
+    wedge_deg: Annotated[float, BeforeValidator(_real), Field(gt=0, lt=180, allow_inf_nan=False)] = CORNER_WEDGE_DEG
     speed_ratio: PositiveFloat | None = None
     evader: str = "tangent"
     episodes: PositiveCount = 500

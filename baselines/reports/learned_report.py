@@ -26,6 +26,8 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from vistrack.baselines.evaluation.stats import wilson
+from vistrack.envs.maps import CORNER_WEDGE_DEG
+from vistrack.envs.params import GameParams
 
 if TYPE_CHECKING:
     from vistrack.baselines.tournament.tournament_config import TournamentConfig
@@ -37,8 +39,8 @@ class ReportConfig:
 
     stress_evaders: tuple[str, ...] = ("ppo-evader-corner", "tangent", "to-corner", "random")
     stress_episodes: int = 300
-    wedge_deg: float = 90.0
-    speed_ratio: float = 0.8
+    wedge_deg: float = CORNER_WEDGE_DEG
+    speed_ratio: float = GameParams().speed_ratio
     map: str = "pillars"
     pursuers: tuple[str, ...] = ("greedy", "field-distance", "field-time", "max-min-escape", "keep-distance",
                                  "ppo-pursuer-scripted")

@@ -10,13 +10,20 @@ parameters), `catalog` (`BUILTIN_MAPS`, `load_map`). A map's parameters travel w
 ``EnvConfig.map_params``.
 """
 
-from vistrack.envs.maps.builtins import CORNER_HALF, corner_map, office_map, pillars_map, random_map
+from vistrack.envs.maps.builtins import (
+           CORNER_HALF,
+           CORNER_WEDGE_DEG,
+           corner_map,
+           office_map,
+           pillars_map,
+           random_map,
+)
 from vistrack.envs.maps.catalog import BUILTIN_MAPS, MapSource, builtin_names, load_map, map_defaults
 from vistrack.envs.maps.io import load_map_file, map_from_dict, map_to_dict, save_map
 from vistrack.envs.maps.validation import ROLES, validate_map, view_box
 from vistrack.envs.polygons import convex_pieces, convex_vertex_mask, is_convex, signed_area
 
-__all__ = ["BUILTIN_MAPS", "CORNER_HALF", "ROLES", "MapSource", "builtin_names", "convex_pieces",
+__all__ = ["BUILTIN_MAPS", "CORNER_HALF", "CORNER_WEDGE_DEG", "ROLES", "MapSource", "builtin_names", "convex_pieces",
            "convex_vertex_mask", "corner_map", "is_convex", "load_map", "load_map_file", "map_defaults",
            "map_from_dict", "map_to_dict", "office_map", "pillars_map", "random_map", "save_map",
            "signed_area", "validate_map", "view_box"]

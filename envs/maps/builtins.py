@@ -30,11 +30,16 @@ CORNER_HALF = 10.0  # m: the corner map's bounds are [-10, 10]^2
 _CORNER_CUT = 12.0  # m: the wedge is cut by [-12, 12]^2, beyond the bounds
 
 
-def corner_map(wedge_angle: float = math.pi / 2, wedge_deg: float | None = None) -> TrackingMap:
+CORNER_WEDGE_DEG = 90.0
+"""The corner map's default obstacle angle in degrees (a right angle, as in the paper's figures)."""
+_CORNER_WEDGE = math.radians(CORNER_WEDGE_DEG)  # rad: pi / 2
+
+
+def corner_map(wedge_angle: float = _CORNER_WEDGE, wedge_deg: float | None = None) -> TrackingMap:
     """One convex wedge in the corner solver's frame (see the module docstring); `wedge_deg`
     gives the angle in degrees instead (the map's params hold it in rad either way)."""
     if wedge_deg is not None:
-        if wedge_angle != math.pi / 2:
+        if wedge_angle != _CORNER_WEDGE:
             raise ValueError("give wedge_deg or wedge_angle, not both")
         if isinstance(wedge_deg, bool) or not isinstance(wedge_deg, int | float) or not 0 < wedge_deg < 180:
             raise ValueError(f"wedge_deg must be a number of degrees in (0, 180), got {wedge_deg!r}")
