@@ -35,11 +35,16 @@ from __future__ import annotations
 
 import math
 import sys
+from typing import Any
 
 import numpy as np
 import pymunk
 
 from vistrack.envs.state import TrackingMap
+
+Arrays = Any
+"""The shape tables: numpy arrays, or the same as nested lists (`World` passes lists: faster
+interpreted queries)."""
 
 DBL_MIN = sys.float_info.min  # Chipmunk's CPFLOAT_MIN: cpvnormalize divides by (length + this)
 MAGIC_EPSILON = 1e-5  # Chipmunk: below this distance the gradient is the face normal
@@ -59,7 +64,7 @@ class ContactGeometry:
             for piece in pieces:
                 # pymunk's convex hull fixes the vertex order (and drops collinear vertices);
                 # the hull code is the same in every pymunk 7 release
-                hull = pymunk.Poly(None, [tuple(map(float, v)) for v in piece]).get_vertices()
+                hull = pymunk.Poly(None, [(float(v[0]), float(v[1])) for v in piece]).get_vertices()
                 polys.append(np.array([(v.x, v.y) for v in hull], dtype=np.float64))
         self.n_polys = len(polys)
         counts = [len(p) for p in polys]
@@ -178,7 +183,7 @@ def wall_point_query(walls: np.ndarray, w: int, px: float,
     return d, cx, cy, walls[w][4], walls[w][5]
 
 
-def point_query(verts: np.ndarray, normals: np.ndarray, start: np.ndarray, walls: np.ndarray,
+def point_query(verts: Arrays, normals: Arrays, start: Arrays, walls: Arrays,
                 k: int, px: float, py: float) -> tuple[float, float, float, float, float]:
     """Point query of shape k (a polygon or a wall): (distance, closest point, gradient)."""
     n_polys = len(start) - 1
@@ -248,8 +253,8 @@ def wall_segment_query(walls: np.ndarray, w: int, ax: float, ay: float, bx: floa
     return 1.0, 0.0, 0.0
 
 
-def shape_segment_query(verts: np.ndarray, normals: np.ndarray, start: np.ndarray,
-                        walls: np.ndarray, k: int, ax: float, ay: float, bx: float, by: float,
+def shape_segment_query(verts: Arrays, normals: Arrays, start: Arrays,
+                        walls: Arrays, k: int, ax: float, ay: float, bx: float, by: float,
                         r: float) -> tuple[float, float, float]:
     """cpShapeSegmentQuery of shape k: a start within r of the shape is a hit at alpha 0 with
     the normal from the nearest point; otherwise the shape's own query. (alpha, normal)."""

@@ -5,10 +5,11 @@ obstacles (Zou, Emadi, Bhattacharya, "On the Optimal Policies for Visibility-Bas
 Tracking"). Both sides are holonomic discs; the episode ends the step the evader is hidden
 from every pursuer (the evader wins) or is truncated after `max_cycles` steps (the pursuers win).
 
-| Import            | `from vistrack.envs import tracking_v0`                                   |
+| Import            | `pettingzoo.make("parallel", "vistrack/tracking-v0")`, `vistrack.envs`    |
 |-------------------|---------------------------------------------------------------------------|
 | Registry ids      | PettingZoo "vistrack/tracking-v0"; Gymnasium "vistrack/Evader-v0",        |
-|                   | "vistrack/Pursuer-v0" (single-agent views, `vistrack.baselines`)          |
+|                   | "vistrack/Pursuer-v0" (single-agent views, registered by                  |
+|                   | `vistrack.baselines`)                                                     |
 | Agents            | `["pursuer_0", ..., "pursuer_{n-1}", "evader_0"]`, n = `n_pursuers` (1)   |
 | Action shape      | (2,) float32 in [-1, 1]^2                                                 |
 | Observation shape | (5 + 5 (A - 1) + n_rays + 2 n_corners,) float32, A = n + 1 (34 default)   |
@@ -91,9 +92,12 @@ leaves the bounds, or if the given positions are not mutually visible.
 ## Arguments
 `TrackingEnv(config: EnvConfig | None = None, *, render_mode=None, **overrides)`, overrides
 being `EnvConfig` fields (a mistyped name raises `ConfigError`, a ValueError and TypeError):
-map ("corner"), v_p (1.0 m/s), v_e (0.8 m/s), dt (0.05 s), max_cycles (600 steps), radius
-(0.1 m), n_rays (16), n_corners (4), n_pursuers (1), reward ("zero_sum"), wedge_angle
-(pi/2 rad, "corner" only), map_seed (0, "random" only). render_mode: "human" or "rgb_array".
+map ("corner"), map_params (the map's own parameters: wedge_angle (pi/2 rad) or wedge_deg for
+"corner", map_seed (0) and n_obstacles (6) for "random"), game (`GameParams`: v_p (1.0 m/s),
+v_e (0.8 m/s), dt (0.05 s), radius (0.1 m), max_cycles (600 steps)), n_rays (16), n_corners
+(4), n_pursuers (1), reward ("zero_sum"). The game fields and the map parameters wedge_angle,
+map_seed, n_obstacles are also accepted as flat keywords (`v_e=0.5`, `wedge_angle=1.0`).
+render_mode: "human" or "rgb_array".
 
 ## Batched
 `vistrack.envs.BatchTrackingEnv(num_envs, **same arguments)` steps B worlds of this env at once

@@ -56,7 +56,7 @@ and the (B,) flags) and the exact fallback of sight for rows whose float signs a
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 from gymnasium import spaces
@@ -157,7 +157,7 @@ class BatchTrackingEnv:
             if seed < 0:
                 raise ValueError(f"seed must be >= 0, got {seed}")
             return [int(seed) + i for i in range(b)]
-        seeds = list(seed)
+        seeds = list(cast(Sequence[int], seed))
         if len(seeds) != b or not all(isinstance(s, int | np.integer) and not isinstance(s, bool)
                                       and s >= 0 for s in seeds):
             raise ValueError(f"seed must be an int >= 0 or {b} of them, got {seed!r}")
@@ -326,12 +326,12 @@ class BatchTrackingEnv:
         out = {a: np.zeros(self.num_envs) for a in ids}
         state = self.world_state()
         if getattr(reward, "batched", False):
-            got = reward(state, terminated, truncated)  # type: ignore[operator]
+            got = reward(state, terminated, truncated)
             for a in ids:
                 out[a][:] = np.where(active, np.asarray(got.get(a, 0.0), dtype=np.float64), 0.0)
             return out
         for i in np.flatnonzero(active):  # a scalar callable: once per world (the slow path)
-            got = reward(state.world(int(i)), bool(terminated[i]), bool(truncated[i]))  # type: ignore[operator]
+            got = reward(state.world(int(i)), bool(terminated[i]), bool(truncated[i]))
             for a in ids:
                 out[a][i] = float(got.get(a, 0.0))
         return out
