@@ -1,6 +1,6 @@
 """Retrain every shipped learned model with `vistrack train` and copy it into the package.
 
-    .venv/bin/python scripts/train_shipped.py                  # all of them, into baselines/models/
+    .venv/bin/python scripts/train_shipped.py                  # all of them, into baselines/sb3/models/
     .venv/bin/python scripts/train_shipped.py --only ppo-evader-corner --no-export
 
 Each model is trained by exactly the `vistrack train` command that `ShippedSpec.argv`

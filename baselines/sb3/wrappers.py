@@ -80,7 +80,8 @@ class OcclusionShaping(gym.Wrapper):
         self.terminal = terminal
         from vistrack.envs.maps import convex_vertex_mask
 
-        tmap = env.unwrapped.map  # static: there is no world_state() before the first reset()
+        view: Any = env.unwrapped
+        tmap = view.map  # static: there is no world_state() before the first reset()
         parts = [p[convex_vertex_mask(p)] for p in tmap.obstacles]
         self._vertices = np.concatenate(parts) if parts else np.zeros((0, 2))
         self._phi = 0.0

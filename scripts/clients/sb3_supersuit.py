@@ -4,7 +4,7 @@ The parallel env becomes a vector env with one slot per agent (`pettingzoo_env_t
 copied with `concat_vec_envs_v1`, and one PPO policy plays every agent (parameter sharing).
 Pursuer and evader share one observation layout but opposite goals, so `agent_indicator_v0`
 appends the role one-hot ([1, 0] pursuer, [0, 1] evader). Evaluation runs the AEC env as the
-tutorial does. For one learner against fixed opponents use `vistrack.baselines.single_agent`.
+tutorial does. For one learner against fixed opponents use `vistrack.baselines.sb3.single_agent`.
 
     python scripts/clients/sb3_supersuit.py --steps 20000
 """
