@@ -7,6 +7,6 @@ primitives compiled). Imports numba (the kernels compile once per machine and ar
 """
 
 from vistrack.envs.batch.env import WINNER_EVADER, WINNER_NONE, WINNER_PURSUER, BatchTrackingEnv
-from vistrack.envs.batch.state import BatchWorldState
+from vistrack.envs.batch.snapshot import BatchWorldState
 
 __all__ = ["BatchTrackingEnv", "BatchWorldState", "WINNER_EVADER", "WINNER_NONE", "WINNER_PURSUER"]

@@ -66,7 +66,7 @@ from vistrack.envs.batch.observe import BatchObserver
 from vistrack.envs.batch.placement import Placer
 from vistrack.envs.batch.rng import PCG64Streams
 from vistrack.envs.batch.sight import SightKernel
-from vistrack.envs.batch.state import BatchWorldState
+from vistrack.envs.batch.snapshot import BatchWorldState
 from vistrack.envs.config import ConfigError, EnvConfig
 from vistrack.envs.infos import WINNER_EVADER, WINNER_NONE, WINNER_PURSUER
 from vistrack.envs.tracking import TrackingEnv
