@@ -172,7 +172,7 @@ def draw_start(env: TrackingEnv, seed: int, cfg: StressConfig
     See `starts` in the module docstring.
     """
     theta = math.radians(cfg.wedge_deg)
-    tmap = env.world_state().map
+    tmap = env.map  # static: readable before the first reset()
     corner = exact_corner(tmap)
     assert corner is not None  # the stress test's map is the corner map
     count = {"unrealisable": 0, "failed": 0}

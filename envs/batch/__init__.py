@@ -1,6 +1,6 @@
 """vistrack.envs.batch: B worlds of one map stepped at once, with the scalar env's semantics.
 
-Modules: `env` (BatchTrackingEnv, its doc page), `state` (BatchWorldState), `motion`
+Modules: `env` (BatchTrackingEnv, its doc page), `snapshot` (BatchWorldState), `motion`
 (collide-and-slide kernels), `sight` (exact line of sight), `observe` (observations, range
 scans), `placement` (start sampling), `rng` (per-world PCG64 streams), `jit` (the contact
 primitives compiled). Imports numba (the kernels compile once per machine and are cached).
