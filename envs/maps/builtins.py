@@ -9,8 +9,11 @@
 * ``pillars``: a 20 m x 20 m room with five convex obstacles (19 vertices), in the spirit of the
   paper's general-environment figures (§IV).
 * ``office``: a 20 m x 14 m floor with concave walls (an L, a T and a C-shaped room) and a desk.
-* ``random`` (``map_seed``: int, default 0; ``n_obstacles``: default 6): seeded random star-shaped
-  (possibly concave) polygons in a 20 m x 20 m room, at least 0.8 m apart.
+* ``random`` (``map_seed``: int, default 0; ``n_obstacles``: default 6; ``size``: room side in m):
+  seeded random star-shaped (possibly concave) polygons, 3-8 vertices each, at least 0.8 m apart, in
+  a square room of side 20 m up to 20 obstacles, growing as 20 sqrt(n / 20) m beyond (the same
+  density: 500 obstacles, 3,111 vertices for seed 0, in 100 m). Every map is validated like a JSON
+  one (simple, pairwise disjoint polygons, checked with shapely); a count that does not fit raises.
 
 A new built-in map is one function here returning `validate_map(...)` (its keyword arguments
 are its map parameters, with defaults) and one line in `vistrack.envs.maps.catalog.BUILTIN_MAPS`.
@@ -19,6 +22,7 @@ are its map parameters, with defaults) and one line in `vistrack.envs.maps.catal
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 from shapely.geometry import Polygon, box
@@ -90,34 +94,76 @@ def office_map() -> TrackingMap:
 
 
 
-def random_map(map_seed: int = 0, n_obstacles: int = 6) -> TrackingMap:
-    """Seeded random star-shaped polygons (3-8 vertices, possibly concave) in a 20 m room."""
+RANDOM_ROOM = 20.0  # m: the random map's room side up to RANDOM_DENSE obstacles
+RANDOM_DENSE = 20  # obstacles that fit a 20 m room at the generator's spacing; beyond, the room grows
+RANDOM_GAP = 0.8  # m: least distance between two random obstacles
+_RANDOM_REACH = 2.5  # m: largest distance from an obstacle's centre to its vertices
+
+
+def random_room(n_obstacles: int) -> float:
+    """Side in m of the random map's square room: 20 m up to 20 obstacles, then growing with
+    sqrt(n) so that the density (one obstacle per 20 m^2) stays that of 20 in 20 m."""
+    return RANDOM_ROOM * max(1.0, math.sqrt(n_obstacles / RANDOM_DENSE))
+
+
+def random_map(map_seed: int = 0, n_obstacles: int = 6, size: float | None = None) -> TrackingMap:
+    """Seeded random star-shaped polygons (3-8 vertices, possibly concave) in a square room.
+
+    Args:
+        map_seed: generator seed (non-negative int).
+        n_obstacles: how many obstacles (non-negative int); each is at most 2.5 m from its
+            centre and at least 0.8 m from every other.
+        size: room side in m (default `random_room(n_obstacles)`: 20 m up to 20 obstacles).
+
+    Raises:
+        ValueError: bad arguments, or `n_obstacles` that do not fit the room (naming both).
+    """
     if isinstance(map_seed, bool) or not isinstance(map_seed, int | np.integer) or map_seed < 0:
         raise ValueError(f"map_seed must be a non-negative int, got {map_seed!r}")
     if isinstance(n_obstacles, bool) or not isinstance(n_obstacles, int | np.integer) or n_obstacles < 0:
         raise ValueError(f"n_obstacles must be a non-negative int, got {n_obstacles!r}")
-    rng = np.random.default_rng(int(map_seed))
-    bounds = (0.0, 0.0, 20.0, 20.0)
-    room = box(1.0, 1.0, 19.0, 19.0)
+    side = random_room(int(n_obstacles)) if size is None else size
+    if isinstance(side, bool) or not isinstance(side, int | float | np.floating) or not (
+            math.isfinite(side) and side >= 8.0):
+        raise ValueError(f"size must be a room side in m >= 8, got {size!r}")
+    side = float(side)
+    polys = _random_polygons(np.random.default_rng(int(map_seed)), int(n_obstacles), side)
+    if len(polys) < n_obstacles:
+        raise ValueError(f"random map (map_seed={int(map_seed)}): only {len(polys)} of {int(n_obstacles)} "
+                         f"obstacles fit a {side:g} m room; give a larger size")
+    params: dict[str, Any] = {"map_seed": int(map_seed), "n_obstacles": int(n_obstacles)}
+    if size is not None:
+        params["size"] = side
+    return validate_map(f"random-{int(map_seed)}", [p.tolist() for p in polys], (0.0, 0.0, side, side),
+                        params=params, source="random map")
+
+
+def _random_polygons(rng: np.random.Generator, n_obstacles: int, side: float) -> list[np.ndarray]:
+    """Rejection sampling of the random map's obstacles. Placed ones are bucketed by centre in
+    cells wider than two reaches plus the gap, so a candidate is compared with those of the 3 x 3
+    cells around it only: every obstacle closer than the gap is among them, so the draws and the
+    map are those of comparing it with every placed obstacle (as this generator first did)."""
+    room = box(1.0, 1.0, side - 1.0, side - 1.0)
+    cell = 2 * _RANDOM_REACH + RANDOM_GAP + 0.2
+    buckets: dict[tuple[int, int], list[Polygon]] = {}
     polys: list[np.ndarray] = []
-    shapes: list[Polygon] = []
     for _ in range(200 * max(1, n_obstacles)):
         if len(polys) == n_obstacles:
             break
         n = int(rng.integers(3, 9))
-        centre = rng.uniform(2.5, 17.5, size=2)
+        centre = rng.uniform(2.5, side - 2.5, size=2)
         ang = np.sort(rng.uniform(0.0, 2 * np.pi, size=n))
         if np.max(np.diff(np.r_[ang, ang[0] + 2 * np.pi])) > 0.9 * np.pi:
             continue  # keep the star shape around its centre
-        rad = rng.uniform(0.8, 2.5) * rng.uniform(0.55, 1.0, size=n)
+        rad = rng.uniform(0.8, _RANDOM_REACH) * rng.uniform(0.55, 1.0, size=n)
         poly = (centre + np.stack([rad * np.cos(ang), rad * np.sin(ang)], axis=1)).round(4)
         shape = Polygon(poly)
         if not shape.is_valid or not room.contains(shape):
             continue
-        if any(shape.distance(o) < 0.8 for o in shapes):
+        cx, cy = int(centre[0] // cell), int(centre[1] // cell)
+        near = [o for i in (-1, 0, 1) for j in (-1, 0, 1) for o in buckets.get((cx + i, cy + j), ())]
+        if any(shape.distance(o) < RANDOM_GAP for o in near):
             continue
         polys.append(poly)
-        shapes.append(shape)
-    return validate_map(f"random-{int(map_seed)}", [p.tolist() for p in polys], bounds,
-                        params={"map_seed": int(map_seed), "n_obstacles": int(n_obstacles)},
-                        source="random map")
+        buckets.setdefault((cx, cy), []).append(shape)
+    return polys
