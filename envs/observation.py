@@ -4,6 +4,12 @@ Frame: world coordinates in m; every length is divided by the map size L (the la
 the view box), positions are taken relative to the box centre, velocities are divided by each
 agent's max speed. Ranges hold by construction on a bounded map (so no clipping is paid there);
 on an open map agents can leave the view box, and the vectors are clipped to their Box.
+
+Costs that stay flat as maps grow: on maps of `spatial.INDEX_MIN_ITEMS` segments or corners or
+more (or as `spatial.index_mode` says), the range scan walks a grid of the segments
+(`RayCaster`) and the nearest corners come from a ring search in a grid of the corners
+(`grid_kernels.nearest_grid`), both compiled; they return exactly the brute force's scan and
+corner list (the same float64 operations per pair; equidistant corners in index order).
 """
 
 from __future__ import annotations
@@ -11,6 +17,7 @@ from __future__ import annotations
 import numpy as np
 from gymnasium import spaces
 
+from vistrack.envs import spatial
 from vistrack.envs.maps import convex_vertex_mask
 from vistrack.envs.state import TrackingMap
 from vistrack.envs.visibility import RayCaster, ray_directions
@@ -49,8 +56,11 @@ class Observer:
         allc = np.concatenate(corners) if corners else np.zeros((0, 2))
         if tmap.bounds is not None and len(allc):
             allc = allc[(allc[:, 0] > x0) & (allc[:, 0] < x1) & (allc[:, 1] > y0) & (allc[:, 1] < y1)]
-        self._corners_n = allc * inv
+        self._corners_n = np.ascontiguousarray(allc * inv).reshape(-1, 2)
         self._corner_cols = np.minimum(np.arange(n_corners), max(len(allc) - 1, 0))
+        self._need = min(n_corners, len(allc))  # corners to rank; the columns repeat the last
+        self.corner_index = bool(n_corners) and spatial.use_index(len(allc))
+        self.corner_grid = spatial.point_grid(self._corners_n) if self.corner_index else spatial.empty_grid()
         # the other agents of each agent, in observation order: a pursuer sees the evader first
         others = [[n] + [j for j in range(n) if j != i] if i < n else list(range(n)) for i in range(a_count)]
         self._others = np.array(others, dtype=np.intp).reshape(a_count, a_count - 1)
@@ -97,10 +107,8 @@ class Observer:
             obs[:, self.o_rays:self.o_corners] = self._rays(pn)
         if len(self._corner_cols):
             if len(self._corners_n):
-                rel = self._corners_n[None, :, :] - pn[:, None, :]          # (A, C, 2)
-                # stable: equidistant corners in index order (the batched env selects them the same way)
-                order = np.argsort(np.einsum("acx,acx->ac", rel, rel), axis=1, kind="stable")[:, self._corner_cols]
-                obs[:, self.o_corners:] = rel[self._rows, order].reshape(a_count, -1)
+                order = self.nearest_corners(pn)[:, self._corner_cols]
+                obs[:, self.o_corners:] = (self._corners_n[order] - pn[:, None, :]).reshape(a_count, -1)
             else:
                 obs[:, self.o_corners:] = 0.0
         if self.open:
@@ -108,6 +116,23 @@ class Observer:
         # bounded: every entry is in range by construction (float64 roundoff is far below
         # float32 resolution, so the cast cannot leave the Box)
         return obs.astype(np.float32)
+
+    def nearest_corners(self, pn: np.ndarray) -> np.ndarray:
+        """(A, min(K, C)) indices of the corners nearest to each position (map-size units),
+        nearest first, equidistant ones in index order (the batched env selects them so too)."""
+        if self.corner_index:
+            from vistrack.envs.grid_kernels import nearest_grid_many
+
+            out = np.empty((len(pn), self._need), dtype=np.int64)
+            nearest_grid_many(np.ascontiguousarray(pn), self._corners_n, self.corner_grid.arrays, self._need, out)
+            return out
+        return self.nearest_corners_brute(pn)
+
+    def nearest_corners_brute(self, pn: np.ndarray) -> np.ndarray:
+        """`nearest_corners` by a stable sort of every corner's squared distance (the reference)."""
+        rel = self._corners_n[None, :, :] - pn[:, None, :]                  # (A, C, 2)
+        d2 = rel[:, :, 0] * rel[:, :, 0] + rel[:, :, 1] * rel[:, :, 1]
+        return np.argsort(d2, axis=1, kind="stable")[:, :self._need]
 
     def state(self, world: World, vis: np.ndarray, elapsed: float) -> np.ndarray:
         """The global state: own position and velocity of each agent, elapsed fraction, LOS flags."""

@@ -113,6 +113,12 @@ with the same semantics (world i seeded s + i is this env seeded s + i; `vistrac
   dynamics and rewards unchanged): the fixed info schema above (before: a string "winner" and
   "broke_at" only at the end); `state()`, `world_state()`, `render()` raise before `reset()`;
   `render(mode)` accepted; PettingZoo ids registered only where PettingZoo has a registry.
+  Also without a bump: a spatial index for sight, range scans and nearest corners on maps of 200
+  edges or corners or more (the same answers as the brute force, `vistrack.envs.spatial`), and
+  the scan's per-pair arithmetic as plain float64 left to right instead of a BLAS product (whose
+  fused multiply-adds depended on the machine): 7.7% of 3.2 M float64 scan values moved in the
+  last bit, none of the float32 observations (pillars, office, corner, random 0 and 3, 20,000
+  steps each); the batched env's scans now equal the scalar env's bit for bit.
 """
 
 from __future__ import annotations
@@ -177,6 +183,7 @@ class TrackingEnv(ParallelEnv[str, np.ndarray, np.ndarray]):
         self._max_speeds = np.array([cfg.v_p] * n + [cfg.v_e], dtype=np.float64)
         self._speed_list = [float(v) for v in self._max_speeds]
         self._world = World(self.map, cfg.radius, self._max_speeds, cfg.dt)
+        self._indexed = self.map.occluders.index  # built now: `spatial.index_mode` is read here
         self._observer = Observer(self.map, self._world, n, cfg.n_rays, cfg.n_corners)
         self.observation_spaces = {a: self._observer.observation_space() for a in self.possible_agents}
         self.action_spaces = {a: spaces.Box(-1.0, 1.0, (2,), dtype=np.float32)

@@ -15,6 +15,14 @@ segment (~2 us); only a near miss runs the vectorised test.
 
 Use an `Occluders` built once per obstacle set (or pass a `TrackingMap`, which caches one);
 passing a plain list of polygons rebuilds it on every call.
+
+Spatial index (maps of `spatial.INDEX_MIN_ITEMS` edges or more, or as `spatial.index_mode` says):
+the float test runs only on the edges of the grid cells along the segment and on the polygons
+whose box holds its start (`grid_kernels.blocked_grid`, compiled), and the exact fallback only on
+the polygons whose box meets the segment's; the answers are those of the brute force over every
+edge (the decision is exact in both). Range scans likewise (`RayCaster`): every (ray, segment)
+pair that either form evaluates is evaluated with the same float64 operations in the same
+order, so both return the same distances, bit for bit.
 """
 
 from __future__ import annotations
@@ -27,6 +35,8 @@ from typing import Any
 import numpy as np
 import pymunk
 
+from vistrack.envs import spatial
+
 _ERR = 1e-15  # relative orientation error bound: > Shewchuk's ccwerrboundA = (3 + 16 eps) eps
 QUICK_MARGIN = 1e-5  # pymunk quick-accept margin, relative to the obstacles' extent (>= 1 m)
 
@@ -36,9 +46,10 @@ class Occluders:
 
     Args:
         polygons: simple polygons, (n, 2) arrays in either orientation, pairwise disjoint.
+        index: use the spatial index (default: `spatial.use_index` of the edge count).
     """
 
-    def __init__(self, polygons: Sequence[np.ndarray]) -> None:
+    def __init__(self, polygons: Sequence[np.ndarray], index: bool | None = None) -> None:
         polys = []
         for i, p in enumerate(polygons):
             arr = np.ascontiguousarray(p, dtype=np.float64)
@@ -57,6 +68,12 @@ class Occluders:
                                                                                  q[:, 0], q[:, 1]))
         self.lo = np.minimum(p, q)
         self.hi = np.maximum(p, q)
+        # per polygon: its edges' range and its box (the exact fallback's and the index's filter)
+        self.poly_start = np.concatenate([self.starts, [len(p)]]).astype(np.int64)
+        self.plo = np.array([x.min(axis=0) for x in polys]).reshape(-1, 2)
+        self.phi = np.array([x.max(axis=0) for x in polys]).reshape(-1, 2)
+        self.index = spatial.use_index(len(p)) if index is None else bool(index)
+        self._grids: tuple[spatial.Grid, spatial.Grid] | None = None
         extent = float(np.ptp(p, axis=0).max()) if len(p) else 1.0
         # chipmunk's swept-circle test loses ~sqrt(eps) * extent**2 / r: keep r well above that
         self.margin = QUICK_MARGIN * max(1.0, extent)
@@ -70,6 +87,23 @@ class Occluders:
     @property
     def n_edges(self) -> int:
         return len(self.px)
+
+    def grids(self) -> tuple[spatial.Grid, spatial.Grid]:
+        """(edge grid, polygon-box grid), built on first use (whether or not `index` is set)."""
+        if self._grids is None:
+            p = np.stack([self.px, self.py], axis=1)
+            q = np.stack([self.qx, self.qy], axis=1)
+            mag = float(np.abs(p).max()) if len(p) else 1.0
+            self._grids = (spatial.segment_grid(p, q), spatial.box_grid(self.plo, self.phi, magnitude=mag))
+        return self._grids
+
+    @property
+    def nbytes(self) -> int:
+        """Bytes of the arrays kept (the edges, boxes and, once built, the grids)."""
+        arrays = (self.px, self.py, self.qx, self.qy, self.lo, self.hi, self.starts, self.edge_poly,
+                  self.poly_start, self.plo, self.phi)
+        grids = sum(g.nbytes for g in self._grids) if self._grids is not None else 0
+        return int(sum(a.nbytes for a in arrays)) + grids
 
     def space(self) -> pymunk.Space:
         """A static pymunk space of the obstacles (convex pieces), built on first use."""
@@ -137,7 +171,28 @@ def _orient(ax: np.ndarray, ay: np.ndarray, bx: np.ndarray, by: np.ndarray,
 
 
 def blocked(a: np.ndarray, b: np.ndarray, occ: Occluders) -> np.ndarray:
-    """(N,) bool: whether segment a[i]-b[i] meets an obstacle interior. `a`, `b`: (N, 2)."""
+    """(N,) bool: whether segment a[i]-b[i] meets an obstacle interior. `a`, `b`: (N, 2).
+    Through the spatial index where `occ.index` is set (the same answers, see the module)."""
+    if occ.index and occ.n_edges and len(a):
+        return _blocked_grid(a, b, occ)
+    return blocked_brute(a, b, occ)
+
+
+def _blocked_grid(a: np.ndarray, b: np.ndarray, occ: Occluders) -> np.ndarray:
+    from vistrack.envs.grid_kernels import blocked_grid
+
+    a = np.ascontiguousarray(a, dtype=np.float64)
+    b = np.ascontiguousarray(b, dtype=np.float64)
+    egrid, pgrid = occ.grids()
+    out, unsure = blocked_grid(a, b, occ.px, occ.py, occ.qx, occ.qy, occ.lo, occ.hi, occ.poly_start,
+                               occ.plo, occ.phi, _ERR, egrid.arrays, pgrid.arrays)
+    for r in np.flatnonzero(unsure):
+        out[r] = _exact_blocked(a[r], b[r], occ)
+    return out
+
+
+def blocked_brute(a: np.ndarray, b: np.ndarray, occ: Occluders) -> np.ndarray:
+    """`blocked` by the vectorised test of every segment against every edge (the reference)."""
     n = len(a)
     out = np.zeros(n, dtype=bool)
     if occ.n_edges == 0 or n == 0:
@@ -230,10 +285,10 @@ def _exact_blocked_poly(a: Pt, b: Pt, poly: list[Pt]) -> bool:
 def _exact_blocked(a: np.ndarray, b: np.ndarray, occ: Occluders) -> bool:
     lo = np.minimum(a, b)
     hi = np.maximum(a, b)
-    for poly in occ.polygons:
-        plo, phi = poly.min(axis=0), poly.max(axis=0)
-        if np.any(hi < plo) or np.any(lo > phi):
-            continue  # bounding boxes apart: neither touching nor inside
+    # only polygons whose box meets the segment's can touch or hold it
+    meets = np.flatnonzero(np.all(hi >= occ.plo, axis=1) & np.all(lo <= occ.phi, axis=1))
+    for k in meets:
+        poly = occ.polygons[k]
         ratios = [float(v).as_integer_ratio() for v in (*a, *b, *poly.ravel())]
         scale = max(d for _, d in ratios)  # all powers of two: the max is their lcm
         ints = [n * (scale // d) for n, d in ratios]
@@ -253,57 +308,93 @@ def ray_directions(n_rays: int) -> np.ndarray:
     return d
 
 
+def ray_coefficients(directions: np.ndarray, p: np.ndarray, q: np.ndarray) -> tuple[np.ndarray, ...]:
+    """(t0, ta, tb, u0, ua, ub), each (E, R): ray o + t d meets segment p + u (q - p) at
+    t = t0 + ta o_x + tb o_y, u = u0 + ua o_x + ub o_y (a ray within 1e-6 rad of parallel to a
+    segment ignores it: t0 = inf there)."""
+    d = np.asarray(directions, dtype=np.float64).reshape(-1, 2)
+    p = np.asarray(p, dtype=np.float64).reshape(-1, 2)
+    q = np.asarray(q, dtype=np.float64).reshape(-1, 2)
+    ex, ey = (q[:, 0] - p[:, 0])[:, None], (q[:, 1] - p[:, 1])[:, None]
+    dx, dy = d[None, :, 0], d[None, :, 1]
+    den = dx * ey - dy * ex                                   # (E, R): cross(d, e)
+    ok = np.abs(den) > 1e-6 * np.hypot(ex, ey)
+    inv = np.zeros(den.shape)
+    np.divide(1.0, den, out=inv, where=ok)
+    px, py = p[:, 0:1], p[:, 1:2]
+    t0 = np.where(ok, (px * ey - py * ex) * inv, np.inf)      # parallel: never the nearest
+    u0 = np.where(ok, (px * dy - py * dx) * inv, 0.5)
+    ta, tb = -ey * inv * ok, ex * inv * ok
+    ua, ub = -dy * inv * ok, dx * inv * ok
+    return tuple(np.ascontiguousarray(np.broadcast_to(c, den.shape)) for c in (t0, ta, tb, u0, ua, ub))
+
+
 class RayCaster:
     """Range scans from any origins along fixed directions against fixed segments.
 
     For ray o + t d and segment p + u e, both t and u are affine in the origin o:
     t = (cross(p, e) - cross(o, e)) / den and u = (cross(p, d) - cross(o, d)) / den with
-    den = cross(d, e). The coefficients of every (ray, segment) pair are precomputed, so a scan of
-    A origins is one (2 E R, 2) @ (2, A) product plus a few masks. A ray within 1e-6 rad of
-    parallel to a segment ignores it: segments come from closed polygons and boxes, so such a
-    ray still meets the neighbouring segment at the shared end point.
+    den = cross(d, e). The coefficients of every (ray, segment) pair are precomputed
+    (`ray_coefficients`), and a pair is evaluated as ``t = t0 + ta * ox + tb * oy`` (and u alike)
+    in plain float64, left to right, by every form: the brute force over all pairs (numpy), the
+    spatial index (`grid_kernels.scan_grid_one`, compiled: rays walk the grid cells and stop at
+    the first hit) and the batched env's kernels, which therefore return the same distances bit
+    for bit. A ray within 1e-6 rad of parallel to a segment ignores it: segments come from closed
+    polygons and boxes, so such a ray still meets the neighbouring segment at the shared end point.
 
     Args:
         directions: (R, 2) unit directions.
         p, q: (E, 2) segment end points (obstacle edges, walls).
         max_range: the value returned where a ray hits nothing.
+        index: use the spatial index (default: `spatial.use_index` of the segment count).
     """
 
-    def __init__(self, directions: np.ndarray, p: np.ndarray, q: np.ndarray, max_range: float) -> None:
-        d = np.asarray(directions, dtype=np.float64).reshape(-1, 2)
+    def __init__(self, directions: np.ndarray, p: np.ndarray, q: np.ndarray, max_range: float,
+                 index: bool | None = None) -> None:
+        self.directions = np.ascontiguousarray(directions, dtype=np.float64).reshape(-1, 2)
         p = np.asarray(p, dtype=np.float64).reshape(-1, 2)
         q = np.asarray(q, dtype=np.float64).reshape(-1, 2)
-        ex, ey = q[:, 0] - p[:, 0], q[:, 1] - p[:, 1]
-        dx, dy = d[:, 0, None], d[:, 1, None]
-        den = dx * ey - dy * ex                                  # (R, E): cross(d, e)
-        ok = np.abs(den) > 1e-6 * np.hypot(ex, ey)
-        inv = np.zeros(den.shape)
-        np.divide(1.0, den, out=inv, where=ok)
-        t0 = np.where(ok, (p[:, 0] * ey - p[:, 1] * ex) * inv, np.inf)  # parallel: never the nearest
-        u0 = np.where(ok, (p[:, 0] * dy - p[:, 1] * dx) * inv, 0.5)
-        # rows ordered (t or u, segment, ray) so that the nearest hit is a first-axis reduction
-        ex_b, ey_b = np.broadcast_to(ex, den.shape), np.broadcast_to(ey, den.shape)
-        dx_b, dy_b = np.broadcast_to(dx, den.shape), np.broadcast_to(dy, den.shape)
-        t_rows = np.stack([t0, -ey_b * inv, ex_b * inv], axis=-1).transpose(1, 0, 2)   # (E, R, 3)
-        u_rows = np.stack([u0, -dy_b * inv, dx_b * inv], axis=-1).transpose(1, 0, 2)
-        coef = np.concatenate([t_rows, u_rows]).reshape(-1, 3)
-        self._lin = np.ascontiguousarray(coef[:, 1:])              # (2 E R, 2)
-        self._const = np.ascontiguousarray(coef[:, :1])            # (2 E R, 1)
+        self.p, self.q = p, q
+        # (E, R, 6): a pair's six coefficients side by side (one cache line per pair)
+        self.table = np.ascontiguousarray(np.stack(ray_coefficients(self.directions, p, q), axis=-1))
+        self.coef = tuple(self.table[..., k] for k in range(6))
         self.max_range = float(max_range)
-        self.n_rays = len(d)
+        self.n_rays = len(self.directions)
         self.n_segments = len(p)
+        self.index = (spatial.use_index(len(p)) if index is None else bool(index)) and len(p) > 0
+        self.grid = spatial.segment_grid(p, q) if self.index else spatial.empty_grid()
+
+    @property
+    def nbytes(self) -> int:
+        """Bytes of the coefficient tables and the grid."""
+        return int(self.table.nbytes) + self.grid.nbytes
 
     def __call__(self, origins: np.ndarray) -> np.ndarray:
         """(A, R) distance from each origin (A, 2) along each direction to the first segment."""
+        o = np.ascontiguousarray(origins, dtype=np.float64).reshape(-1, 2)
+        if self.n_segments == 0 or self.n_rays == 0:
+            return np.full((len(o), self.n_rays), self.max_range)
+        if self.index:
+            from vistrack.envs.grid_kernels import scan_grid
+
+            out = np.empty((len(o), self.n_rays))
+            scan_grid(o, self.directions, self.table, self.grid.arrays, self.max_range, out)
+            return out
+        return self.brute(o)
+
+    def brute(self, origins: np.ndarray) -> np.ndarray:
+        """`__call__` by evaluating every (origin, segment, ray) triple (the reference)."""
         o = np.asarray(origins, dtype=np.float64).reshape(-1, 2)
-        a_count, re = len(o), self.n_rays * self.n_segments
-        if re == 0:
-            return np.full((a_count, self.n_rays), self.max_range)
-        tu = self._lin @ o.T + self._const                        # (2 E R, A)
-        t, u = tu[:re], tu[re:]
-        np.putmask(t, (t < 0.0) | (u < 0.0) | (u > 1.0), np.inf)
-        nearest = t.reshape(self.n_segments, self.n_rays * a_count).min(axis=0)
-        return np.minimum(nearest.reshape(self.n_rays, a_count).T, self.max_range)
+        t0, ta, tb, u0, ua, ub = self.coef
+        out = np.empty((len(o), self.n_rays))
+        chunk = max(1, 2_000_000 // max(1, t0.size))  # bounded memory for many origins
+        for k in range(0, len(o), chunk):
+            ox, oy = o[k:k + chunk, 0, None, None], o[k:k + chunk, 1, None, None]
+            t = t0 + ta * ox + tb * oy                              # (A, E, R)
+            u = u0 + ua * ox + ub * oy
+            np.putmask(t, (t < 0.0) | (u < 0.0) | (u > 1.0), np.inf)
+            out[k:k + chunk] = np.minimum(t.min(axis=1), self.max_range)
+        return out
 
 
 def cast_rays(origins: np.ndarray, directions: np.ndarray, p: np.ndarray, q: np.ndarray,

@@ -104,7 +104,7 @@ class BatchTrackingEnv:
         self._max_speeds = world.max_speeds.copy()
         self._motion = MotionKernel(world)
         self._sight = SightKernel(self.map.occluders)
-        self._observer = BatchObserver(self._scalar._observer, self.map, world.box, self.config.n_rays)
+        self._observer = BatchObserver(self._scalar._observer, self.config.n_rays)
         self._placer = Placer(world, self.map, n, self._motion, self._sight)
         self._pairs = [(i, j) for i in range(a_count) for j in range(i + 1, a_count)]
         self.pos = np.zeros((b, a_count, 2))

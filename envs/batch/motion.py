@@ -3,9 +3,12 @@
 Frame and units as in `vistrack.envs.state`. Positions are flat (N, 2) float64 arrays (N = worlds
 x agents, world-major); the geometry is a `vistrack.envs.contact.ContactGeometry` in its flat
 array form. The algorithm is `vistrack.envs.world.World`'s, step for step, on the same compiled
-contact primitives (`vistrack.envs.batch.jit`); only the broad phase differs: a scan of every
-shape's box instead of pymunk's tree (the same boxes and the same pad, so the same candidates).
-The scalar world stays the reference; the differential tests compare the two.
+contact primitives (`vistrack.envs.batch.jit`); only the broad phase differs: instead of
+pymunk's tree, a uniform grid of the shapes' boxes (`vistrack.envs.grid_kernels.boxes_meeting`:
+the boxes of the cells the query box meets), or on small maps a scan of every box; both apply
+the same box test with the same pad to their candidates and list them ascending, so the
+candidates are the same. The scalar world stays the reference; the differential tests compare
+the two.
 
 A torch or JAX port would run the `MAX_SLIDES` sweeps as a fixed loop over [N, shapes, features]
 tensors with masks for rows that are done (every branch below becomes a `where`), at the cost of
@@ -17,8 +20,12 @@ from __future__ import annotations
 import numba
 import numpy as np
 
+from vistrack.envs import spatial
 from vistrack.envs.batch.jit import point_query, shape_segment_query
+from vistrack.envs.grid_kernels import boxes_meeting
 from vistrack.envs.world import MAX_SLIDES
+
+BATCH_INDEX_MIN = 96  # shapes from which the broad phase uses the grid ("auto" mode; measured crossover)
 
 
 @numba.njit(cache=True)
@@ -34,6 +41,18 @@ def near_shapes(x0, y0, x1, y1, reach, pad, bbs, out):  # pragma: no cover - com
             out[m] = k
             m += 1
     return m
+
+
+@numba.njit(cache=True)
+def _near(x0, y0, x1, y1, reach, pad, bbs, broad, out):  # pragma: no cover - compiled
+    """`near_shapes` through the grid when broad = (use_grid, grid, stamp, counter) says so."""
+    use_grid, grid, stamp, counter = broad
+    if not use_grid:
+        return near_shapes(x0, y0, x1, y1, reach, pad, bbs, out)
+    g = reach + pad
+    counter[0] += 1
+    return boxes_meeting(min(x0, x1) - g, min(y0, y1) - g, max(x0, x1) + g, max(y0, y1) + g, bbs,
+                         grid, stamp, counter[0], out)
 
 
 @numba.njit(cache=True)
@@ -67,14 +86,14 @@ def _away(x, y, reach, near, m, geo, bounds):  # pragma: no cover - compiled
 
 
 @numba.njit(cache=True)
-def _slide(x, y, dx, dy, geo, bbs, radius, skin, pad, free, bounds, near):  # pragma: no cover
+def _slide(x, y, dx, dy, geo, bbs, radius, skin, pad, free, bounds, near, broad):  # pragma: no cover
     verts, normals, start, walls = geo
     sweep = radius + skin
     for _ in range(MAX_SLIDES):
         length = np.sqrt(dx * dx + dy * dy)
         if length <= 1e-12:
             break
-        m = near_shapes(x, y, x + dx, y + dy, sweep + skin, pad, bbs, near)
+        m = _near(x, y, x + dx, y + dy, sweep + skin, pad, bbs, broad, near)
         alpha, hx, hy = 1.0, 0.0, 0.0
         hit = False
         for j in range(m):
@@ -101,26 +120,29 @@ def _slide(x, y, dx, dy, geo, bbs, radius, skin, pad, free, bounds, near):  # pr
 
 
 @numba.njit(cache=True)
-def move(pos, cmd, dt, rows, geo, bbs, radius, skin, pad, free, bounds, vel):  # pragma: no cover
+def move(pos, cmd, dt, rows, geo, bbs, radius, skin, pad, free, bounds, vel, use_grid, grid
+         ):  # pragma: no cover - compiled
     """Moves discs `rows` of `pos` (N, 2) in place by velocity commands `cmd` (N, 2) in m/s for
     `dt` s, sliding along the shapes; writes their realised velocities into `vel`."""
     near = np.empty(len(bbs), dtype=np.int64)
+    broad = (use_grid, grid, np.zeros(len(bbs), dtype=np.int64), np.zeros(1, dtype=np.int64))
     for i in rows:
         x0, y0 = pos[i, 0], pos[i, 1]
         x, y = _slide(x0, y0, cmd[i, 0] * dt, cmd[i, 1] * dt, geo, bbs, radius, skin, pad, free,
-                      bounds, near)
+                      bounds, near, broad)
         pos[i, 0], pos[i, 1] = x, y
         vel[i, 0], vel[i, 1] = (x - x0) / dt, (y - y0) / dt
 
 
 @numba.njit(cache=True)
-def free_mask(pts, geo, bbs, radius, pad, free):  # pragma: no cover - compiled
+def free_mask(pts, geo, bbs, radius, pad, free, use_grid, grid):  # pragma: no cover - compiled
     """(M,) bool: whether a disc of `radius` at each point of `pts` (M, 2) overlaps nothing."""
     near = np.empty(len(bbs), dtype=np.int64)
+    broad = (use_grid, grid, np.zeros(len(bbs), dtype=np.int64), np.zeros(1, dtype=np.int64))
     out = np.empty(len(pts), dtype=np.bool_)
     for i in range(len(pts)):
         x, y = pts[i, 0], pts[i, 1]
-        m = near_shapes(x, y, x, y, radius, pad, bbs, near)
+        m = _near(x, y, x, y, radius, pad, bbs, broad, near)
         out[i] = _is_free(x, y, near, m, geo, radius, free)
     return out
 
@@ -131,12 +153,18 @@ class MotionKernel:
     Args:
         world: a scalar `vistrack.envs.world.World` of the same map, radius and dt (its skin,
             pad and free box are the batch's).
+        index: broad phase through the grid (default: `spatial.use_index` of the shape count,
+            with the threshold `BATCH_INDEX_MIN`).
     """
 
-    def __init__(self, world) -> None:
+    def __init__(self, world, index: bool | None = None) -> None:
         geo = world.geometry
         self.geo = tuple(np.ascontiguousarray(a) for a in geo.arrays())
         self.bbs = np.ascontiguousarray(geo.bbs)
+        self.index = (spatial.use_index(len(self.bbs), BATCH_INDEX_MIN) if index is None else bool(index)
+                      ) and len(self.bbs) > 0
+        self.grid = (spatial.box_grid(self.bbs[:, :2], self.bbs[:, 2:], per_cell=1.0) if self.index
+                     else spatial.empty_grid())
         self.radius, self.skin, self.pad, self.dt = world.radius, world.skin, world.pad, world.dt
         # (xmin, ymin, xmax, ymax, flag): flag 0 for an open map
         f = world._free
@@ -148,9 +176,9 @@ class MotionKernel:
         """In place: rows `rows` of `pos` (N, 2) move by `cmd` (N, 2) m/s; `vel` gets the
         realised velocities."""
         move(pos, cmd, self.dt, rows, self.geo, self.bbs, self.radius, self.skin, self.pad,
-             self.free, self.bounds, vel)
+             self.free, self.bounds, vel, self.index, self.grid.arrays)
 
     def free_mask(self, pts: np.ndarray) -> np.ndarray:
         """(M,) bool: which points (M, 2) are free for an agent disc."""
         return free_mask(np.ascontiguousarray(pts, dtype=np.float64), self.geo, self.bbs,
-                         self.radius, self.pad, self.free)
+                         self.radius, self.pad, self.free, self.index, self.grid.arrays)

@@ -9,6 +9,10 @@ with any uncertain sign (grazing a vertex, running along an edge, an end point o
 in play) is decided again in exact rational arithmetic by `visibility._exact_blocked`, so the
 answer is the exact one, as in the scalar env.
 
+On maps with a spatial index (`Occluders.index`, or as `vistrack.envs.spatial.index_mode` says)
+the same tests run only on the grid cells along each segment (`grid_kernels.blocked_grid`, the
+scalar env's kernel): the answers are the same, exactly.
+
 A torch or JAX port: the float part is the [N, E] orientation arrays of `visibility.blocked`
 (already array-shaped); the exact fallback stays on the host for the few uncertain rows.
 """
@@ -18,7 +22,10 @@ from __future__ import annotations
 import numba
 import numpy as np
 
+from vistrack.envs import spatial
 from vistrack.envs.visibility import _ERR, Occluders, _exact_blocked
+
+BATCH_INDEX_MIN = 256  # edges from which the batch's sight uses the index ("auto" mode; measured crossover)
 
 
 @numba.njit(cache=True, inline="always")
@@ -84,13 +91,21 @@ class SightKernel:
 
     Args:
         occ: the map's `Occluders` (`TrackingMap.occluders`).
+        index: use the spatial index (default: `spatial.use_index` of the edge count, with the
+            batch's threshold `BATCH_INDEX_MIN`).
     """
 
-    def __init__(self, occ: Occluders) -> None:
+    def __init__(self, occ: Occluders, index: bool | None = None) -> None:
         self.occ = occ
+        self.index = (spatial.use_index(occ.n_edges, BATCH_INDEX_MIN) if index is None else bool(index)
+                      ) and occ.n_edges > 0
         self.args = (occ.px, occ.py, occ.qx, occ.qy, np.ascontiguousarray(occ.lo),
                      np.ascontiguousarray(occ.hi), np.ascontiguousarray(occ.edge_poly, dtype=np.int64),
                      len(occ.polygons))
+        if self.index:
+            egrid, pgrid = occ.grids()
+            self.grid_args = (occ.px, occ.py, occ.qx, occ.qy, occ.lo, occ.hi, occ.poly_start, occ.plo,
+                              occ.phi, _ERR, egrid.arrays, pgrid.arrays)
         self.exact_rows = 0  # rows decided by the exact fallback so far (diagnostics)
 
     def sees(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -99,7 +114,12 @@ class SightKernel:
         b = np.ascontiguousarray(b, dtype=np.float64)
         if self.occ.n_edges == 0 or len(a) == 0:
             return np.ones(len(a), dtype=bool)
-        out, unsure = blocked_float(a, b, *self.args)
+        if self.index:
+            from vistrack.envs.grid_kernels import blocked_grid
+
+            out, unsure = blocked_grid(a, b, *self.grid_args)
+        else:
+            out, unsure = blocked_float(a, b, *self.args)
         rows = np.flatnonzero(unsure)
         self.exact_rows += len(rows)
         for r in rows:  # rare: only rows whose float signs are uncertain

@@ -1,0 +1,410 @@
+"""Compiled queries of the grids of `vistrack.envs.spatial`: sight, range scans, nearest corners,
+broad phase. Each returns exactly what its brute force returns (the argument is in each docstring).
+
+Frame: the grid's (see `vistrack.envs.spatial`). Every query first gathers candidates from the
+cells its geometry comes within ``tol`` of, then evaluates the brute force's own per-item
+arithmetic on them. Queries farther than `FAR` grid magnitudes from the origin (where the float
+error bounds below no longer sit far under ``tol``) run the brute force over every item.
+Imported only where an index is in use (it loads numba; kernels compile once per machine).
+
+Error bounds used below (unit directions, |den| > 1e-6 |e| as `RayCaster` requires, coordinates
+and origins at most M in magnitude): a computed ray-edge parameter t or u |e| is within
+1.1e-9 M of the exact one; a cell index is off by at most float rounding of (x - x0) / h, far
+below ``tol`` = 1e-6 M.
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+
+from vistrack.envs.spatial import TOL
+
+FAR = 100.0  # query coordinates beyond FAR x the grid's magnitude use the brute force
+
+
+@numba.njit(cache=True, inline="always")
+def _cell_range(lo, hi, origin, h, n):  # pragma: no cover - compiled
+    """Cells [i0, i1] that the interval [lo, hi] meets (i0 > i1: none)."""
+    a = (lo - origin) / h
+    b = (hi - origin) / h
+    if b < 0.0 or a >= n:
+        return 1, 0
+    i0 = 0 if a < 0.0 else int(np.floor(a))
+    i1 = n - 1 if b >= n else int(np.floor(b))
+    return i0, min(i1, n - 1)
+
+
+@numba.njit(cache=True, inline="always")
+def _slab_rows(va, vb, tol, vo, h, nv):  # pragma: no cover - compiled
+    """Cells across a slab that a path from minor coordinate va to vb, widened by tol, meets
+    (shared by segments and rays, so the segment coverage test checks both)."""
+    return _cell_range(min(va, vb) - tol, max(va, vb) + tol, vo, h, nv)
+
+
+@numba.njit(cache=True, inline="always")
+def _cell_of(x, origin, h, n):  # pragma: no cover - compiled
+    """The cell index holding coordinate x, -1 outside the grid."""
+    a = (x - origin) / h
+    if a < 0.0 or a >= n:
+        return -1
+    return min(int(np.floor(a)), n - 1)
+
+
+@numba.njit(cache=True, inline="always")
+def _is_far(x, y, meta):  # pragma: no cover - compiled
+    m = FAR * meta[3] / TOL
+    return abs(x) > m or abs(y) > m
+
+
+@numba.njit(cache=True)
+def segment_cells(ax, ay, bx, by, meta, dims, out):  # pragma: no cover - compiled
+    """Writes into `out` the cells within tol of segment a-b; returns how many.
+
+    Slabs along the segment's major axis: in each, the minor coordinate's range over the slab's
+    window widened by tol (parameters clipped to [0, 1]), widened by tol again; at most 3 cells
+    per slab (`out` needs 3 (nx + ny) + 8 entries).
+    """
+    x0, y0, h, tol = meta[0], meta[1], meta[2], meta[3]
+    nx, ny = dims[0], dims[1]
+    xmajor = abs(bx - ax) >= abs(by - ay)
+    if xmajor:
+        au, av, bu, bv, uo, vo, nu, nv = ax, ay, bx, by, x0, y0, nx, ny
+    else:
+        au, av, bu, bv, uo, vo, nu, nv = ay, ax, by, bx, y0, x0, ny, nx
+    ulo, uhi = min(au, bu), max(au, bu)
+    du, dv = bu - au, bv - av
+    c0, c1 = _cell_range(ulo - tol, uhi + tol, uo, h, nu)
+    m = 0
+    for c in range(c0, c1 + 1):
+        w0 = max(uo + c * h - tol, ulo)
+        w1 = min(uo + (c + 1) * h + tol, uhi)
+        if du != 0.0:
+            ta = min(max((w0 - au) / du, 0.0), 1.0)
+            tb = min(max((w1 - au) / du, 0.0), 1.0)
+        else:
+            ta, tb = 0.0, 1.0
+        va, vb = av + ta * dv, av + tb * dv
+        r0, r1 = _slab_rows(va, vb, tol, vo, h, nv)
+        for r in range(r0, r1 + 1):
+            out[m] = r * nx + c if xmajor else c * nx + r
+            m += 1
+    return m
+
+
+# ---------------------------------------------------------------- line of sight
+
+@numba.njit(cache=True, inline="always")
+def _orient(ax, ay, bx, by, cx, cy, err):  # pragma: no cover - compiled
+    left = (ax - cx) * (by - cy)
+    right = (ay - cy) * (bx - cx)
+    det = left - right
+    return det, abs(det) > err * (abs(left) + abs(right))
+
+
+@numba.njit(cache=True, inline="always")
+def _edge_test(e, ax, ay, bx, by, px, py, qx, qy, lo, hi, err):  # pragma: no cover - compiled
+    """0: edge e neither crosses nor (maybe) touches segment a-b; 1: a certain proper crossing;
+    2: an uncertain sign (the exact test decides). As `visibility.blocked`, edge by edge."""
+    if not (min(ax, bx) <= hi[e, 0] and max(ax, bx) >= lo[e, 0] and min(ay, by) <= hi[e, 1]
+            and max(ay, by) >= lo[e, 1]):
+        return 0
+    o1, c1 = _orient(ax, ay, bx, by, px[e], py[e], err)
+    o2, c2 = _orient(ax, ay, bx, by, qx[e], qy[e], err)
+    o3, c3 = _orient(px[e], py[e], qx[e], qy[e], ax, ay, err)
+    o4, c4 = _orient(px[e], py[e], qx[e], qy[e], bx, by, err)
+    if not (c1 and c2 and c3 and c4):
+        return 2
+    if ((o1 > 0) != (o2 > 0)) and ((o3 > 0) != (o4 > 0)):
+        return 1
+    return 0
+
+
+@numba.njit(cache=True, inline="always")
+def _winding(ax, ay, e0, e1, px, py, qx, qy, err):  # pragma: no cover - compiled
+    """(winding number of edges e0..e1-1 around a, certain): the horizontal-ray count of
+    `visibility.blocked`."""
+    wind = 0
+    for e in range(e0, e1):
+        if (py[e] > ay) != (qy[e] > ay):
+            o3, c3 = _orient(px[e], py[e], qx[e], qy[e], ax, ay, err)
+            if not c3:
+                return 0, False
+            if qy[e] > ay:
+                if o3 > 0:
+                    wind += 1
+            elif o3 < 0:
+                wind -= 1
+    return wind, True
+
+
+@numba.njit(cache=True)
+def blocked_grid(a, b, px, py, qx, qy, lo, hi, poly_start, plo, phi, err, egrid, pgrid
+                 ):  # pragma: no cover - compiled
+    """(blocked, unsure), (N,) bool each, for segments a[i]-b[i]: the decision of
+    `visibility.blocked` (unsure rows need the exact test; `blocked` is exact elsewhere).
+
+    Candidates: the edges of the cells within tol of the segment (every edge that touches the
+    closed segment is among them, see the module docstring), then, if none crosses or touches
+    it, the polygons whose box holds a (`pgrid`: polygon boxes). Without a touch the segment is
+    inside an obstacle iff `a` is, and only a polygon whose box holds `a` can hold it, so the
+    answer is the brute force's; rows with an uncertain sign go to the exact test in both.
+    """
+    e_meta, e_dims, e_start, e_items = egrid
+    p_meta, p_dims, p_start, p_items = pgrid
+    n = len(a)
+    n_edges, n_polys = len(px), len(poly_start) - 1
+    out = np.zeros(n, dtype=np.bool_)
+    unsure = np.zeros(n, dtype=np.bool_)
+    cells = np.empty(3 * (e_dims[0] + e_dims[1]) + 8, dtype=np.int64)
+    for i in range(n):
+        ax, ay, bx, by = a[i, 0], a[i, 1], b[i, 0], b[i, 1]
+        far = _is_far(ax, ay, e_meta) or _is_far(bx, by, e_meta)
+        state = 0
+        if far:
+            for e in range(n_edges):
+                state = _edge_test(e, ax, ay, bx, by, px, py, qx, qy, lo, hi, err)
+                if state:
+                    break
+        else:
+            m = segment_cells(ax, ay, bx, by, e_meta, e_dims, cells)
+            for k in range(m):
+                c = cells[k]
+                for s in range(e_start[c], e_start[c + 1]):
+                    state = _edge_test(e_items[s], ax, ay, bx, by, px, py, qx, qy, lo, hi, err)
+                    if state:
+                        break
+                if state:
+                    break
+        if state == 1:
+            out[i] = True
+            continue
+        if state == 2:
+            unsure[i] = True
+            continue
+        if far:
+            first, last = 0, n_polys
+        else:
+            ci = _cell_of(ax, p_meta[0], p_meta[2], p_dims[0])
+            cj = _cell_of(ay, p_meta[1], p_meta[2], p_dims[1])
+            if ci < 0 or cj < 0:
+                continue  # outside every obstacle's box
+            c = cj * p_dims[0] + ci
+            first, last = p_start[c], p_start[c + 1]
+        for s in range(first, last):
+            poly = s if far else p_items[s]
+            if not (plo[poly, 0] <= ax <= phi[poly, 0] and plo[poly, 1] <= ay <= phi[poly, 1]):
+                continue
+            wind, sure = _winding(ax, ay, poly_start[poly], poly_start[poly + 1], px, py, qx, qy, err)
+            if not sure:
+                unsure[i] = True
+                break
+            if wind != 0:
+                out[i] = True
+                break
+    return out, unsure
+
+
+# ---------------------------------------------------------------- range scans
+
+@numba.njit(cache=True, inline="always")
+def _ray_pair(e, r, ox, oy, table, best):  # pragma: no cover - compiled
+    """The brute force's per-pair step: the smaller of best and ray r's hit on segment e."""
+    c = table[e, r]
+    t = c[0] + c[1] * ox + c[2] * oy
+    u = c[3] + c[4] * ox + c[5] * oy
+    if t >= 0.0 and u >= 0.0 and u <= 1.0 and t < best:
+        return t
+    return best
+
+
+@numba.njit(cache=True)
+def scan_brute_one(ox, oy, table, max_range, best):  # pragma: no cover - compiled
+    """best[r]: distance from (ox, oy) along ray r to the first segment (all of them), at most
+    max_range. `table` (E, R, 6): (t0, ta, tb, u0, ua, ub) of `visibility.ray_coefficients`,
+    t = t0 + ta x + tb y and u = u0 + ua x + ub y, evaluated left to right."""
+    n_seg, n_rays = table.shape[0], table.shape[1]
+    for r in range(n_rays):
+        best[r] = np.inf
+    for e in range(n_seg):
+        for r in range(n_rays):
+            best[r] = _ray_pair(e, r, ox, oy, table, best[r])
+    for r in range(n_rays):
+        best[r] = min(best[r], max_range)
+
+
+@numba.njit(cache=True)
+def scan_grid_one(ox, oy, dirs, table, grid, max_range, best):  # pragma: no cover - compiled
+    """`scan_brute_one` through the segment grid: each ray walks the slabs of its major axis from
+    the origin and stops after the slab in which its best hit lies at least tol before the slab's
+    far side. Exact: an unvisited segment's exact hit lies beyond that side, so its computed t
+    (within 1.1e-9 M < tol of the exact one, and found in a visited cell whenever its exact hit
+    is) exceeds the best; the per-pair arithmetic is the brute force's, so the minimum is too."""
+    meta, dims, start, items = grid
+    if _is_far(ox, oy, meta):
+        scan_brute_one(ox, oy, table, max_range, best)
+        return
+    x0, y0, h, tol = meta[0], meta[1], meta[2], meta[3]
+    nx, ny = dims[0], dims[1]
+    for r in range(len(dirs)):
+        dx, dy = dirs[r, 0], dirs[r, 1]
+        xmajor = abs(dx) >= abs(dy)
+        if xmajor:
+            ou, ov, du, dv, uo, vo, nu, nv = ox, oy, dx, dy, x0, y0, nx, ny
+        else:
+            ou, ov, du, dv, uo, vo, nu, nv = oy, ox, dy, dx, y0, x0, ny, nx
+        b = np.inf
+        step = 1 if du > 0.0 else -1
+        a = (ou - uo) / h
+        if a < 0.0:
+            c = 0 if step > 0 else -1
+        elif a >= nu:
+            c = nu - 1 if step < 0 else nu
+        else:
+            c = min(int(np.floor(a)), nu - 1)
+        while 0 <= c < nu:
+            lo_u, hi_u = uo + c * h, uo + (c + 1) * h
+            t_lo, t_hi = (lo_u - tol - ou) / du, (hi_u + tol - ou) / du
+            if t_lo > t_hi:
+                t_lo, t_hi = t_hi, t_lo
+            t_lo = max(t_lo, 0.0)
+            if t_lo > max_range + tol:
+                break  # nothing nearer than the range is left
+            va, vb = ov + t_lo * dv, ov + t_hi * dv
+            r0, r1 = _slab_rows(va, vb, tol, vo, h, nv)
+            for rr in range(r0, r1 + 1):
+                cell = rr * nx + c if xmajor else c * nx + rr
+                for s in range(start[cell], start[cell + 1]):
+                    b = _ray_pair(items[s], r, ox, oy, table, b)
+            covered = ((hi_u if step > 0 else lo_u) - ou) / du
+            if b <= covered - tol:
+                break
+            c += step
+        best[r] = min(b, max_range)
+
+
+@numba.njit(cache=True)
+def scan_grid(origins, dirs, table, grid, max_range, out):  # pragma: no cover - compiled
+    """out[i]: `scan_grid_one` of origins[i] (N, 2)."""
+    for i in range(len(origins)):
+        scan_grid_one(origins[i, 0], origins[i, 1], dirs, table, grid, max_range, out[i])
+
+
+# ---------------------------------------------------------------- nearest corners
+
+@numba.njit(cache=True, inline="always")
+def _insert(d2, k, top_d, top_i, count, need):  # pragma: no cover - compiled
+    """Insert (d2, k) into the (d2, index)-sorted top list; returns the new count."""
+    if count == need:
+        if d2 > top_d[need - 1] or (d2 == top_d[need - 1] and k > top_i[need - 1]):
+            return count
+        pos = need - 1
+    else:
+        pos = count
+        count += 1
+    while pos > 0 and (top_d[pos - 1] > d2 or (top_d[pos - 1] == d2 and top_i[pos - 1] > k)):
+        top_d[pos] = top_d[pos - 1]
+        top_i[pos] = top_i[pos - 1]
+        pos -= 1
+    top_d[pos] = d2
+    top_i[pos] = k
+    return count
+
+
+@numba.njit(cache=True)
+def nearest_brute(px, py, pts, need, top_d, top_i):  # pragma: no cover - compiled
+    """top_i[:need]: the `need` points nearest to (px, py), by d2 = rx rx + ry ry (r = point - p),
+    equal d2 in index order (numpy's stable argsort of d2)."""
+    count = 0
+    for k in range(len(pts)):
+        rx, ry = pts[k, 0] - px, pts[k, 1] - py
+        count = _insert(rx * rx + ry * ry, k, top_d, top_i, count, need)
+
+
+@numba.njit(cache=True)
+def nearest_grid(px, py, pts, grid, need, top_d, top_i):  # pragma: no cover - compiled
+    """`nearest_brute` by rings of cells around p's cell (clamped into the grid). Stops when the
+    need-th d2 is below (rho - tol)^2, rho the distance from p to the visited square's sides
+    inside the grid: every unvisited point lies beyond rho, so its d2 is larger (no tie), and
+    the list is the brute force's."""
+    meta, dims, start, items = grid
+    if _is_far(px, py, meta):
+        nearest_brute(px, py, pts, need, top_d, top_i)
+        return
+    x0, y0, h, tol = meta[0], meta[1], meta[2], meta[3]
+    nx, ny = dims[0], dims[1]
+    ci = min(max(int(np.floor(min(max((px - x0) / h, -1.0), nx + 1.0))), 0), nx - 1)
+    cj = min(max(int(np.floor(min(max((py - y0) / h, -1.0), ny + 1.0))), 0), ny - 1)
+    count = 0
+    ring = 0
+    while True:
+        for j in range(cj - ring, cj + ring + 1):
+            if j < 0 or j >= ny:
+                continue
+            edge_row = j == cj - ring or j == cj + ring
+            i = ci - ring
+            while i <= ci + ring:
+                if 0 <= i < nx:
+                    cell = j * nx + i
+                    for s in range(start[cell], start[cell + 1]):
+                        k = items[s]
+                        rx, ry = pts[k, 0] - px, pts[k, 1] - py
+                        count = _insert(rx * rx + ry * ry, k, top_d, top_i, count, need)
+                i = i + 1 if edge_row or ring == 0 else i + 2 * ring
+        rho = np.inf
+        if ci - ring > 0:
+            rho = min(rho, px - (x0 + (ci - ring) * h))
+        if ci + ring + 1 < nx:
+            rho = min(rho, x0 + (ci + ring + 1) * h - px)
+        if cj - ring > 0:
+            rho = min(rho, py - (y0 + (cj - ring) * h))
+        if cj + ring + 1 < ny:
+            rho = min(rho, y0 + (cj + ring + 1) * h - py)
+        if rho == np.inf:
+            return  # the square holds the whole grid
+        if count == need and rho > tol and top_d[need - 1] < (rho - tol) * (rho - tol):
+            return
+        ring += 1
+
+
+@numba.njit(cache=True)
+def nearest_grid_many(points, pts, grid, need, out):  # pragma: no cover - compiled
+    """out[i, :need]: `nearest_grid` of points[i] (N, 2) among `pts`."""
+    top_d = np.empty(max(need, 1))
+    for i in range(len(points)):
+        nearest_grid(points[i, 0], points[i, 1], pts, grid, need, top_d, out[i])
+
+
+# ---------------------------------------------------------------- broad phase
+
+@numba.njit(cache=True)
+def boxes_meeting(lx, ly, hx, hy, bbs, grid, stamp, qid, out):  # pragma: no cover - compiled
+    """Writes into `out`, ascending, the boxes bbs[k] (xmin, ymin, xmax, ymax) that meet the
+    closed box [lx, hx] x [ly, hy]; returns how many. The brute force's test on the items of the
+    cells the box meets (a box meeting it shares a point, whose cell both registered: floored
+    indices are monotone); `stamp` (one int per box) and the fresh `qid` skip repeats."""
+    meta, dims, start, items = grid
+    x0, y0, h = meta[0], meta[1], meta[2]
+    nx, ny = dims[0], dims[1]
+    i0, i1 = _cell_range(lx, hx, x0, h, nx)
+    j0, j1 = _cell_range(ly, hy, y0, h, ny)
+    m = 0
+    for j in range(j0, j1 + 1):
+        for i in range(i0, i1 + 1):
+            cell = j * nx + i
+            for s in range(start[cell], start[cell + 1]):
+                k = items[s]
+                if stamp[k] == qid:
+                    continue
+                stamp[k] = qid
+                if bbs[k, 0] <= hx and lx <= bbs[k, 2] and bbs[k, 1] <= hy and ly <= bbs[k, 3]:
+                    out[m] = k
+                    m += 1
+    for s in range(1, m):  # insertion sort: m is small
+        k = out[s]
+        t = s
+        while t > 0 and out[t - 1] > k:
+            out[t] = out[t - 1]
+            t -= 1
+        out[t] = k
+    return m
