@@ -10,13 +10,16 @@ share the batch and whenever the others reset.
 
 PCG64 (O'Neill's XSL-RR 128/64, numpy's default): a 128-bit LCG state s <- s * M + inc, output
 rotr64(hi(s) ^ lo(s), hi(s) >> 58) of the new state; a double is (out >> 11) * 2^-53. The
-128-bit product is computed in 32-bit limbs on uint64 arrays (numpy wraps modulo 2^64).
+128-bit product is computed in 32-bit limbs on uint64 arrays (numpy wraps modulo 2^64). `uniform`
+runs the same integer steps in a compiled loop over the rows (numba's uint64 arithmetic wraps
+modulo 2^64 too); `uniform_numpy` is the array form, kept as its reference (equal bit for bit).
 """
 
 from __future__ import annotations
 
 from collections.abc import Sequence
 
+import numba
 import numpy as np
 
 MULT = 0x2360ED051FC65DA44385DF649FCCF645  # PCG_DEFAULT_MULTIPLIER_128
@@ -35,6 +38,38 @@ def _mul64(a: np.ndarray, b: np.uint64) -> tuple[np.ndarray, np.ndarray]:
     lo = (p00 & _M32) | (mid << _S32)
     hi = p11 + (p01 >> _S32) + (p10 >> _S32) + (mid >> _S32)
     return hi, lo
+
+
+_M63 = np.uint64(63)
+_ONE, _ZERO = np.uint64(1), np.uint64(0)
+
+
+@numba.njit(cache=True, inline="always")
+def _mul64_one(a, b):  # pragma: no cover - compiled
+    """`_mul64` of one uint64 (the same limb steps)."""
+    a0, a1 = a & _M32, a >> _S32
+    b0, b1 = b & _M32, b >> _S32
+    p00, p01, p10, p11 = a0 * b0, a0 * b1, a1 * b0, a1 * b1
+    mid = (p00 >> _S32) + (p01 & _M32) + (p10 & _M32)
+    return p11 + (p01 >> _S32) + (p10 >> _S32) + (mid >> _S32), (p00 & _M32) | (mid << _S32)
+
+
+@numba.njit(cache=True)
+def _uniform(hi, lo, inc_hi, inc_lo, rows, low, span, out):  # pragma: no cover - compiled
+    """out[k, j] = low[j] + span[j] * (next double of generator rows[k]), j in order."""
+    for k in range(len(rows)):
+        i = rows[k]
+        for j in range(len(low)):
+            sh, sl = hi[i], lo[i]
+            h, lw = _mul64_one(sl, _ML)
+            h = h + sh * _ML + sl * _MH
+            new_lo = lw + inc_lo[i]
+            h = h + inc_hi[i] + (_ONE if new_lo < lw else _ZERO)
+            hi[i], lo[i] = h, new_lo
+            x = h ^ new_lo
+            rot = h >> _S58
+            u = (x >> rot) | (x << ((_S64 - rot) & _M63))
+            out[k, j] = low[j] + span[j] * (np.float64(u >> _S11) * _TO_DOUBLE)
 
 
 class PCG64Streams:
@@ -72,7 +107,16 @@ class PCG64Streams:
 
     def uniform(self, rows: np.ndarray, low: np.ndarray, high: np.ndarray) -> np.ndarray:
         """(len(rows), k): what ``Generator.uniform(low, high)`` with (k,) bounds draws from each
-        generator: low[j] + (high[j] - low[j]) * next double, j in order."""
+        generator: low[j] + (high[j] - low[j]) * next double, j in order (compiled)."""
+        low = np.ascontiguousarray(low, dtype=np.float64).reshape(-1)
+        span = np.ascontiguousarray(high, dtype=np.float64).reshape(-1) - low
+        out = np.empty((len(rows), len(low)))
+        _uniform(self.hi, self.lo, self.inc_hi, self.inc_lo, np.ascontiguousarray(rows, dtype=np.int64),
+                 low, span, out)
+        return out
+
+    def uniform_numpy(self, rows: np.ndarray, low: np.ndarray, high: np.ndarray) -> np.ndarray:
+        """`uniform` in numpy array operations (the reference)."""
         span = high - low
         cols = [low[j] + span[j] * self.random(rows) for j in range(len(low))]
         return np.stack(cols, axis=1) if cols else np.zeros((len(rows), 0))

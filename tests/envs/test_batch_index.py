@@ -109,3 +109,19 @@ def test_auto_mode_indexes_big_maps_and_stays_exact(name):
     assert env._observer.ray_index and env._observer.corner_index and env._motion.index
     got = run(name, "auto", 11, 4, 120, ["still", "vertex", "edge", "uniform"], False, 40)
     assert got["ends"] > 0
+
+
+def test_compiled_streams_equal_their_numpy_form():
+    """Start placement draws through the compiled PCG64 step; it must equal the array form (and
+    so numpy's Generator, `test_batch_env.test_streams_are_numpys_pcg64`) draw for draw."""
+    from vistrack.envs.batch.rng import PCG64Streams
+
+    a, b = PCG64Streams(list(range(40))), PCG64Streams(list(range(40)))
+    rng = np.random.default_rng(1)
+    for _ in range(300):
+        rows = np.unique(rng.integers(0, 40, rng.integers(1, 30)))
+        k = int(rng.integers(1, 4))
+        lo, hi = rng.uniform(-5, 0, k), rng.uniform(1, 5, k)
+        np.testing.assert_array_equal(a.uniform(rows, lo, hi), b.uniform_numpy(rows, lo, hi))
+    np.testing.assert_array_equal(a.hi, b.hi)
+    np.testing.assert_array_equal(a.lo, b.lo)
