@@ -36,10 +36,18 @@ def _cell_range(lo, hi, origin, h, n):  # pragma: no cover - compiled
 
 
 @numba.njit(cache=True, inline="always")
-def _slab_rows(va, vb, tol, vo, h, nv):  # pragma: no cover - compiled
+def _rows_mul(va, vb, tol, vo, inv_h, nv):  # pragma: no cover - compiled
     """Cells across a slab that a path from minor coordinate va to vb, widened by tol, meets
-    (shared by segments and rays, so the segment coverage test checks both)."""
-    return _cell_range(min(va, vb) - tol, max(va, vb) + tol, vo, h, nv)
+    (segments and rays share it, so the segment coverage test checks both). With the cell
+    side's reciprocal: the range is widened by tol, far more than the last-bit difference of
+    multiplying by 1 / h instead of dividing."""
+    a = (min(va, vb) - tol - vo) * inv_h
+    b = (max(va, vb) + tol - vo) * inv_h
+    if b < 0.0 or a >= nv:
+        return 1, 0
+    i0 = 0 if a < 0.0 else int(np.floor(a))
+    i1 = nv - 1 if b >= nv else int(np.floor(b))
+    return i0, min(i1, nv - 1)
 
 
 @numba.njit(cache=True, inline="always")
@@ -74,6 +82,7 @@ def segment_cells(ax, ay, bx, by, meta, dims, out):  # pragma: no cover - compil
         au, av, bu, bv, uo, vo, nu, nv = ay, ax, by, bx, y0, x0, ny, nx
     ulo, uhi = min(au, bu), max(au, bu)
     du, dv = bu - au, bv - av
+    inv_h = 1.0 / h
     c0, c1 = _cell_range(ulo - tol, uhi + tol, uo, h, nu)
     m = 0
     for c in range(c0, c1 + 1):
@@ -85,7 +94,7 @@ def segment_cells(ax, ay, bx, by, meta, dims, out):  # pragma: no cover - compil
         else:
             ta, tb = 0.0, 1.0
         va, vb = av + ta * dv, av + tb * dv
-        r0, r1 = _slab_rows(va, vb, tol, vo, h, nv)
+        r0, r1 = _rows_mul(va, vb, tol, vo, inv_h, nv)
         for r in range(r0, r1 + 1):
             out[m] = r * nx + c if xmajor else c * nx + r
             m += 1
@@ -239,13 +248,16 @@ def scan_grid_one(ox, oy, dirs, table, grid, max_range, best):  # pragma: no cov
     the origin and stops after the slab in which its best hit lies at least tol before the slab's
     far side. Exact: an unvisited segment's exact hit lies beyond that side, so its computed t
     (within 1.1e-9 M < tol of the exact one, and found in a visited cell whenever its exact hit
-    is) exceeds the best; the per-pair arithmetic is the brute force's, so the minimum is too."""
+    is) exceeds the best; the per-pair arithmetic is the brute force's, so the minimum is too.
+    Slab bounds and rows use reciprocals (1 / h, 1 / du): their last-bit errors sit far below
+    the tol by which every range is widened."""
     meta, dims, start, items = grid
     if _is_far(ox, oy, meta):
         scan_brute_one(ox, oy, table, max_range, best)
         return
     x0, y0, h, tol = meta[0], meta[1], meta[2], meta[3]
     nx, ny = dims[0], dims[1]
+    inv_h = 1.0 / h
     for r in range(len(dirs)):
         dx, dy = dirs[r, 0], dirs[r, 1]
         xmajor = abs(dx) >= abs(dy)
@@ -253,9 +265,10 @@ def scan_grid_one(ox, oy, dirs, table, grid, max_range, best):  # pragma: no cov
             ou, ov, du, dv, uo, vo, nu, nv = ox, oy, dx, dy, x0, y0, nx, ny
         else:
             ou, ov, du, dv, uo, vo, nu, nv = oy, ox, dy, dx, y0, x0, ny, nx
+        inv_du = 1.0 / du
         b = np.inf
         step = 1 if du > 0.0 else -1
-        a = (ou - uo) / h
+        a = (ou - uo) * inv_h
         if a < 0.0:
             c = 0 if step > 0 else -1
         elif a >= nu:
@@ -263,21 +276,20 @@ def scan_grid_one(ox, oy, dirs, table, grid, max_range, best):  # pragma: no cov
         else:
             c = min(int(np.floor(a)), nu - 1)
         while 0 <= c < nu:
-            lo_u, hi_u = uo + c * h, uo + (c + 1) * h
-            t_lo, t_hi = (lo_u - tol - ou) / du, (hi_u + tol - ou) / du
+            lo_u = uo + c * h
+            hi_u = lo_u + h
+            t_lo, t_hi = (lo_u - tol - ou) * inv_du, (hi_u + tol - ou) * inv_du
             if t_lo > t_hi:
                 t_lo, t_hi = t_hi, t_lo
             t_lo = max(t_lo, 0.0)
             if t_lo > max_range + tol:
                 break  # nothing nearer than the range is left
-            va, vb = ov + t_lo * dv, ov + t_hi * dv
-            r0, r1 = _slab_rows(va, vb, tol, vo, h, nv)
+            r0, r1 = _rows_mul(ov + t_lo * dv, ov + t_hi * dv, tol, vo, inv_h, nv)
             for rr in range(r0, r1 + 1):
                 cell = rr * nx + c if xmajor else c * nx + rr
                 for s in range(start[cell], start[cell + 1]):
                     b = _ray_pair(items[s], r, ox, oy, table, b)
-            covered = ((hi_u if step > 0 else lo_u) - ou) / du
-            if b <= covered - tol:
+            if b <= ((hi_u if step > 0 else lo_u) - ou) * inv_du - tol:
                 break
             c += step
         best[r] = min(b, max_range)

@@ -125,7 +125,7 @@ def kernels(seconds: float) -> list[tuple[str, float, str, float]]:
     caster = env._scalar._observer._rays
     out = [("sight, 1024 segments", timed(lambda k: env._sight.sees(p, e), seconds),
             "visibility.line_of_sight_many", timed(lambda k: line_of_sight_many(p, e, env.map), seconds)),
-           ("range scan, 2048 x 16 rays", timed(lambda k: obs_mod.scan(pn, *env._observer._coef, 1.0, rays), seconds),
+           ("range scan, 2048 x 16 rays", timed(lambda k: obs_mod.scan(pn, env._observer._table, 1.0, rays), seconds),
             "visibility.RayCaster", timed(lambda k: caster(pn), seconds))]
     return out
 
