@@ -19,8 +19,8 @@ from gymnasium import spaces
 
 from vistrack.envs import spatial
 from vistrack.envs.maps import convex_vertex_mask
+from vistrack.envs.rays import RayCaster, ray_directions
 from vistrack.envs.state import TrackingMap
-from vistrack.envs.visibility import RayCaster, ray_directions
 from vistrack.envs.world import World
 
 

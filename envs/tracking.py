@@ -113,12 +113,9 @@ with the same semantics (world i seeded s + i is this env seeded s + i; `vistrac
   dynamics and rewards unchanged): the fixed info schema above (before: a string "winner" and
   "broke_at" only at the end); `state()`, `world_state()`, `render()` raise before `reset()`;
   `render(mode)` accepted; PettingZoo ids registered only where PettingZoo has a registry.
-  Also without a bump: a spatial index for sight, range scans and nearest corners on maps of 200
-  edges or corners or more (the same answers as the brute force, `vistrack.envs.spatial`), and
-  the scan's per-pair arithmetic as plain float64 left to right instead of a BLAS product (whose
-  fused multiply-adds depended on the machine): 7.7% of 3.2 M float64 scan values moved in the
-  last bit, none of the float32 observations (pillars, office, corner, random 0 and 3, 20,000
-  steps each); the batched env's scans now equal the scalar env's bit for bit.
+  Also without a bump: a spatial index on big maps (the brute force's answers, `vistrack.envs.
+  spatial`), and the range scan as plain float64 per pair instead of a machine-dependent BLAS
+  product (last-bit moves in 7.7% of 3.2 M scan values, none in a float32 observation).
 """
 
 from __future__ import annotations

@@ -48,9 +48,11 @@ that do not see each other, raise a ValueError naming the world.
 ## Speed
 No Python loop runs over worlds in `step`: motion, sight and the range scan are compiled numba
 kernels over all worlds' agents (`vistrack.envs.batch.motion`, `.sight`, `.observe`), the rest
-is numpy on (B, A, ...) arrays. The exceptions are a callable `reward` (called once per world
-with its `WorldState`, unless it has ``batched = True``: then once with the `BatchWorldState`
-and the (B,) flags) and the exact fallback of sight for rows whose float signs are uncertain.
+is numpy on (B, A, ...) arrays. On big maps the kernels query uniform grids (sight, range scans,
+nearest corners, the broad phase; `vistrack.envs.spatial`), with the same answers. The exceptions
+are a callable `reward` (called once per world with its `WorldState`, unless it has
+``batched = True``: then once with the `BatchWorldState` and the (B,) flags) and the exact
+fallback of sight for rows whose float signs are uncertain.
 """
 
 from __future__ import annotations

@@ -4,7 +4,7 @@ Frame, normalisation and layout are the Observer's (see `vistrack.envs.tracking`
 takes its precomputed constants (centre, scale, speed bounds, the others' order, the corner list,
 the scan's coefficient tables) and applies the same operations with a leading world axis, so every
 entry is bit-identical to the scalar env's: the range scan evaluates each (ray, segment) pair as
-`vistrack.envs.visibility.RayCaster` does (the same float64 operations, no BLAS), and the nearest
+`vistrack.envs.rays.RayCaster` does (the same float64 operations, no BLAS), and the nearest
 corners are ranked by the same squared distances, equidistant ones in index order.
 
 Spatial index (maps of `BATCH_INDEX_MIN` segments or corners or more, or as
@@ -25,7 +25,7 @@ import numpy as np
 from vistrack.envs import spatial
 from vistrack.envs.grid_kernels import nearest_brute, nearest_grid, scan_brute_one, scan_grid_one
 from vistrack.envs.observation import Observer
-from vistrack.envs.visibility import ray_coefficients  # noqa: F401  (re-exported: its former home)
+from vistrack.envs.rays import ray_coefficients  # noqa: F401  (re-exported: its former home)
 
 BATCH_INDEX_MIN = 48  # segments (or corners) from which the batch's observations use the index (measured)
 

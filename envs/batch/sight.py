@@ -9,9 +9,9 @@ with any uncertain sign (grazing a vertex, running along an edge, an end point o
 in play) is decided again in exact rational arithmetic by `visibility._exact_blocked`, so the
 answer is the exact one, as in the scalar env.
 
-On maps with a spatial index (`Occluders.index`, or as `vistrack.envs.spatial.index_mode` says)
-the same tests run only on the grid cells along each segment (`grid_kernels.blocked_grid`, the
-scalar env's kernel): the answers are the same, exactly.
+On maps of `BATCH_INDEX_MIN` edges or more (or as `vistrack.envs.spatial.index_mode` says) the
+same tests run only on the edges of the grid cells along each segment (`grid_sight.blocked_grid`,
+the scalar env's kernel on big maps): the answers are the same, exactly.
 
 A torch or JAX port: the float part is the [N, E] orientation arrays of `visibility.blocked`
 (already array-shaped); the exact fallback stays on the host for the few uncertain rows.
@@ -115,7 +115,7 @@ class SightKernel:
         if self.occ.n_edges == 0 or len(a) == 0:
             return np.ones(len(a), dtype=bool)
         if self.index:
-            from vistrack.envs.grid_kernels import blocked_grid
+            from vistrack.envs.grid_sight import blocked_grid
 
             out, unsure = blocked_grid(a, b, *self.grid_args)
         else:
