@@ -125,3 +125,25 @@ def test_compiled_streams_equal_their_numpy_form():
         np.testing.assert_array_equal(a.uniform(rows, lo, hi), b.uniform_numpy(rows, lo, hi))
     np.testing.assert_array_equal(a.hi, b.hi)
     np.testing.assert_array_equal(a.lo, b.lo)
+
+
+def test_indexed_envs_pickle_and_continue_identically():
+    import pickle
+
+    m = tmap("random-3-500")
+    batch, scalar = BatchTrackingEnv(3, map=m), TrackingEnv(map=m)
+    batch.reset(seed=4)
+    scalar.reset(seed=4)
+    b2, s2 = pickle.loads(pickle.dumps(batch)), pickle.loads(pickle.dumps(scalar))
+    assert b2._observer.ray_index and s2.map.occluders.index and s2.map.occluders._grids is not None
+    rng = np.random.default_rng(0)
+    for _ in range(30):
+        acts = {a: rng.uniform(-1, 1, (3, 2)) for a in batch.possible_agents}
+        for x, y in zip(batch.step(acts), b2.step(acts), strict=True):
+            for a in x:
+                if isinstance(x[a], dict):
+                    continue
+                np.testing.assert_array_equal(x[a], y[a])
+        if scalar.agents:
+            one = {a: acts[a][0] for a in scalar.agents}
+            assert np.array_equal(scalar.step(one)[0]["evader_0"], s2.step(one)[0]["evader_0"])
