@@ -52,6 +52,7 @@ bench: $(STAMP)
 		&& touch .venv-bench/.installed)
 	.venv-bench/bin/python scripts/bench_env.py
 	.venv-bench/bin/python scripts/bench_batch.py
+	$(BIN)/python scripts/bench_scale.py
 
 clean:
 	rm -rf $(VENV) runs

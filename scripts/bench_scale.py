@@ -1,0 +1,232 @@
+"""Costs against map size: the scalar and batched envs, line of sight, range scans and nearest
+corners on random maps of 5, 50 and 500 obstacles, through the spatial index and through the brute
+force (the peer), measured in the same run.
+
+Maps: the built-in `random` map with `n_obstacles` = n (a 20 m room up to 20 obstacles, then
+20 sqrt(n / 20) m at the same density; the vertex count is printed). Two paths per map, built in
+`vistrack.envs.spatial.index_mode`: "index" ("auto", what the envs use: the grids on maps above
+the thresholds) and "brute" (every edge, every ray-segment pair, every corner; pymunk's broad phase
+in the scalar env, a scan of every box in the batch). Measured, rounds interleaved so that both
+paths see the same machine load, the best round counting:
+
+* scalar `TrackingEnv` steps/s and `BatchTrackingEnv` env-steps/s at B worlds (random actions from
+  a pool; finished episodes reset inside the timed loop, as training sees them);
+* the queries alone, on positions from an episode run: `line_of_sight` (the scalar env's query per
+  step), the batch's sight on B segments, the range scan of 2 origins (one scalar step) and of 2 B
+  origins (one batch step), the nearest corners of 2 B positions;
+* the bytes of every precomputed structure on each map.
+
+`--policies NAME ...` adds a decision-time column (ms per `act(None, state)` of that registered
+policy on a few env states of each map, best of the passes); none is timed by default (analytic
+decisions on big maps are slow until their own item lands).
+
+    python scripts/bench_scale.py --obstacles 5 50 500 --batch 1024 --seconds 1.5
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import platform
+import time
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+
+
+def machine() -> str:
+    cpu = platform.processor() or platform.machine()
+    try:
+        with open("/proc/cpuinfo") as f:
+            cpu = next(ln.split(":", 1)[1].strip() for ln in f if ln.startswith("model name"))
+    except (OSError, StopIteration):
+        pass
+    import numba
+
+    load = f", load average {os.getloadavg()[0]:.1f}" if hasattr(os, "getloadavg") else ""
+    return (f"{cpu}, {os.cpu_count()} cores, Python {platform.python_version()}, numpy {np.__version__}, "
+            f"numba {numba.__version__}{load}")
+
+
+def timed(step: Callable[[int], Any], seconds: float) -> float:
+    """Calls per second of step(k), run for about `seconds` after a warm-up call."""
+    step(0)
+    n, t0 = 0, time.perf_counter()
+    while True:
+        step(n)
+        n += 1
+        elapsed = time.perf_counter() - t0
+        if elapsed >= seconds:
+            return n / elapsed
+
+
+class Setup:
+    """One map on one path: a scalar env, a batched env, query inputs."""
+
+    def __init__(self, n_obstacles: int, mode: str, b: int, seed: int) -> None:
+        from vistrack.envs import spatial
+        from vistrack.envs.batch import BatchTrackingEnv
+        from vistrack.envs.tracking import TrackingEnv
+
+        kwargs = dict(map="random", map_seed=seed, n_obstacles=n_obstacles)
+        with spatial.index_mode(mode):
+            self.scalar = TrackingEnv(**kwargs)
+            self.batch = BatchTrackingEnv(b, **kwargs)
+        self.b = b
+        rng = np.random.default_rng(seed)
+        ids = self.scalar.possible_agents
+        self.pool = [{a: rng.uniform(-1, 1, 2).astype(np.float32) for a in ids} for _ in range(1024)]
+        self.bpool = [{a: rng.uniform(-1, 1, (b, 2)).astype(np.float32) for a in ids} for _ in range(8)]
+        self.scalar.reset(seed=seed)
+        self.batch.reset(seed=seed)
+        # query inputs: positions of an episode run (sight mostly clear, as in play, and its breaks)
+        pos = []
+        for k in range(max(2 * b, 2000)):
+            if not self.scalar.agents:
+                self.scalar.reset()
+            self.scalar.step(self.pool[k & 1023])
+            pos.append(self.scalar._world.positions.copy())
+        self.pos = np.array(pos)                                  # (K, 2, 2)
+        self.scalar.reset(seed=seed)
+
+    def scalar_step(self, k: int) -> None:
+        self.scalar.step(self.pool[k & 1023])
+        if not self.scalar.agents:
+            self.scalar.reset()
+
+    def batch_step(self, k: int) -> None:
+        self.batch.step(self.bpool[k & 7])
+
+    def queries(self, seconds: float) -> dict[str, float]:
+        """Microseconds per query of each kind."""
+        from vistrack.envs.visibility import line_of_sight
+
+        occ, obs = self.scalar.map.occluders, self.scalar._observer
+        p, e = self.pos[:, 0], self.pos[:, 1]
+        k_all = len(p)
+        pn = self.pos[:self.b].reshape(-1, 2) * obs._inv          # 2 B origins
+        sight = self.batch._sight
+        out = {"los": 1e6 / timed(lambda k: line_of_sight(p[k % k_all], e[k % k_all], occ), seconds),
+               "sight_b": 1e6 / timed(lambda k: sight.sees(p[:self.b], e[:self.b]), seconds),
+               "scan_2": 1e6 / timed(lambda k: obs._rays(pn[2 * (k % self.b):2 * (k % self.b) + 2]), seconds),
+               "scan_2b": 1e6 / timed(lambda k: self.batch._observer.observe(
+                   self.pos[:self.b], np.zeros_like(self.pos[:self.b]),
+                   np.ones((self.b, 2, 2), dtype=bool), np.zeros(self.b)), seconds),
+               "corners_2b": 1e6 / timed(lambda k: obs.nearest_corners(pn), seconds)}
+        return out
+
+    def indexed(self) -> tuple[bool, bool]:
+        """Whether the scalar env and the batched env use any index here."""
+        sc, obs = self.scalar, self.scalar._observer
+        ba = self.batch
+        return (sc.map.occluders.index or bool(obs._rays and obs._rays.index) or obs.corner_index,
+                ba._sight.index or ba._observer.ray_index or ba._observer.corner_index or ba._motion.index)
+
+    def nbytes(self) -> dict[str, int]:
+        occ = self.scalar.map.occluders
+        grids = sum(g.nbytes for g in occ._grids) if occ._grids is not None else 0  # built where used
+        return {"sight edges": occ.nbytes - grids, "sight grids": grids,
+                "scan table": self.scalar._observer._rays.table.nbytes,
+                "scan grid": self.batch._observer.grids[0].nbytes,
+                "corner grid": self.batch._observer.grids[1].nbytes,
+                "broad-phase grid": self.batch._motion.grid.nbytes}
+
+
+def decision_ms(name: str, setup: Setup, states: int, repeats: int) -> float:
+    """Best-of-`repeats` CPU ms per decision of registered policy `name` on env starts."""
+    from vistrack.policies.registry import entries, make
+
+    entry = next(e for e in entries() if e.name == name)
+    env = setup.scalar
+    sts = []
+    for k in range(states):
+        env.reset(seed=100 + k)
+        sts.append(env.world_state())
+    env.reset(seed=0)
+    pol = make(name, f"{entry.role}_0")
+    pol.act(None, sts[0])
+    best = float("inf")
+    for _ in range(repeats):
+        t = time.process_time()
+        for s in sts:
+            pol.act(None, s)
+        best = min(best, (time.process_time() - t) / len(sts))
+    return best * 1e3
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--obstacles", type=int, nargs="+", default=[5, 50, 500])
+    ap.add_argument("--batch", type=int, default=1024, help="worlds B of the batched env")
+    ap.add_argument("--seconds", type=float, default=1.5, help="timed seconds per measurement")
+    ap.add_argument("--rounds", type=int, default=3, help="interleaved rounds (the best counts)")
+    ap.add_argument("--seed", type=int, default=0, help="map seed")
+    ap.add_argument("--policies", nargs="*", default=[], help="registered policies to time (decision column)")
+    args = ap.parse_args()
+    if any(n < 0 for n in args.obstacles) or args.batch < 1 or args.seconds <= 0 or args.rounds < 1:
+        ap.error("--obstacles >= 0, --batch >= 1, --seconds > 0, --rounds >= 1")
+
+    modes = ("auto", "brute")
+    setups: dict[tuple[int, str], Setup] = {}
+    for n in args.obstacles:
+        for mode in modes:
+            print(f"building: {n} obstacles, {mode} ...", flush=True)
+            setups[(n, mode)] = Setup(n, mode, args.batch, args.seed)
+    best: dict[tuple[int, str, str], float] = {}
+    for r in range(args.rounds):
+        for (n, mode), s in setups.items():
+            print(f"round {r + 1}/{args.rounds}: {n} obstacles, {mode}", flush=True)
+            got = {"scalar": timed(s.scalar_step, args.seconds),
+                   "batch": timed(s.batch_step, args.seconds) * args.batch,
+                   **{k: -v for k, v in s.queries(args.seconds).items()}}  # negated: max = fastest
+            for k, v in got.items():
+                best[(n, mode, k)] = max(best.get((n, mode, k), -np.inf), v)
+    report(args, setups, best)
+
+
+def report(args: argparse.Namespace, setups: dict[tuple[int, str], Setup],
+           best: dict[tuple[int, str, str], float]) -> None:
+    b = args.batch
+    print(f"\nmachine: {machine()}")
+    print(f"best of {args.rounds} interleaved rounds of {args.seconds} s; index = the envs' default "
+          f"(spatial.index_mode('auto')), brute = every edge, pair and corner (the peer); "
+          f"'same code': no index is used on that map (below the thresholds), the ratio is noise\n")
+    head = ("| obstacles | vertices | room (m) | scalar steps/s: index | brute | gain "
+            f"| batch B={b} env-steps/s: index | brute | gain |")
+    if args.policies:
+        head += "".join(f" {p} ms |" for p in args.policies)
+    print(head)
+    print("|" + "---|" * (head.count("|") - 1))
+    for n in args.obstacles:
+        s = setups[(n, "auto")]
+        verts = sum(len(p) for p in s.scalar.map.obstacles)
+        room = s.scalar.map.bounds[2] - s.scalar.map.bounds[0]
+        sc, scb = best[(n, "auto", "scalar")], best[(n, "brute", "scalar")]
+        ba, bab = best[(n, "auto", "batch")], best[(n, "brute", "batch")]
+        on = s.indexed()
+        gain = [f"{x / y:.1f}x" + ("" if used else " (same code)") for x, y, used in ((sc, scb, on[0]), (ba, bab, on[1]))]
+        row = (f"| {n} | {verts:,} | {room:.0f} | {sc:,.0f} | {scb:,.0f} | {gain[0]} "
+               f"| {ba:,.0f} | {bab:,.0f} | {gain[1]} |")
+        for p in args.policies:
+            row += f" {decision_ms(p, s, 5, 2):.2f} |"
+        print(row)
+    print("\nqueries alone (us per call; index / brute):")
+    names = {"los": "line_of_sight, 1 segment (scalar env)", "sight_b": f"batch sight, {b} segments",
+             "scan_2": "range scan, 2 origins x 16 rays (scalar env)",
+             "scan_2b": f"batch observations, {2 * b} agents (scan + corners)",
+             "corners_2b": f"nearest 4 corners, {2 * b} positions (scalar Observer)"}
+    print("| query | " + " | ".join(f"{n} obstacles" for n in args.obstacles) + " |")
+    print("|---|" + "---|" * len(args.obstacles))
+    for key, label in names.items():
+        cells = [f"{-best[(n, 'auto', key)]:,.1f} / {-best[(n, 'brute', key)]:,.1f}" for n in args.obstacles]
+        print(f"| {label} | " + " | ".join(cells) + " |")
+    print("\nprecomputed structures (bytes; index path / brute path):")
+    for n in args.obstacles:
+        idx, bru = setups[(n, "auto")].nbytes(), setups[(n, "brute")].nbytes()
+        parts = ", ".join(f"{k} {idx[k]:,} / {bru[k]:,}" for k in idx)
+        print(f"  {n} obstacles: {parts}; total {sum(idx.values()):,} / {sum(bru.values()):,}")
+
+
+if __name__ == "__main__":
+    main()
