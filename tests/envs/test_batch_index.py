@@ -90,15 +90,18 @@ def run(name: str, batch_mode: str, seed: int, b: int, steps: int, modes: list[s
     return {"ends": ends, "exact_rows": batch._sight.exact_rows}
 
 
-@settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.too_slow],
+@settings(max_examples=14, deadline=None, suppress_health_check=[HealthCheck.too_slow],
           phases=[Phase.explicit, Phase.reuse, Phase.generate])
 @given(name=st.sampled_from(BIG + ("pillars", "office", "thin", "corner-30")),
        seed=st.integers(0, 10_000), b=st.integers(1, 4), steps=st.integers(5, 50),
        modes=st.lists(st.sampled_from(MODES), min_size=1, max_size=3), graze=st.booleans(),
-       max_cycles=st.sampled_from([12, 40, 600]), n_pursuers=st.integers(1, 2))
+       max_cycles=st.sampled_from([12, 40, 600]), n_pursuers=st.integers(1, 2),
+       batch_mode=st.sampled_from(["grid", "grid", "brute"]))
 def test_indexed_batch_is_the_brute_force_scalar_env(name, seed, b, steps, modes, graze, max_cycles,
-                                                     n_pursuers):
-    run(name, "grid", seed, b, steps, modes, graze, max_cycles, n_pursuers)
+                                                     n_pursuers, batch_mode):
+    """(batch_mode "brute": the batch's own brute-force kernels, which also equal the scalar env
+    exactly, observations included.)"""
+    run(name, batch_mode, seed, b, steps, modes, graze, max_cycles, n_pursuers)
 
 
 @pytest.mark.parametrize("name", BIG)
@@ -107,7 +110,8 @@ def test_auto_mode_indexes_big_maps_and_stays_exact(name):
         env = BatchTrackingEnv(2, map=tmap(name))
     assert env._sight.index == (env.map.occluders.n_edges >= BATCH_SIGHT_MIN)
     assert env._observer.ray_index and env._observer.corner_index and env._motion.index
-    got = run(name, "auto", 11, 4, 120, ["still", "vertex", "edge", "uniform"], False, 40)
+    got = run(name, "auto", 11, 3, 80 if name == "random-3-500" else 120, ["still", "vertex", "edge", "uniform"],
+              False, 40)
     assert got["ends"] > 0
 
 

@@ -77,8 +77,8 @@ def test_big_maps_are_valid_and_spawnable(n):
 
 
 def test_counts_that_do_not_fit_raise_naming_them():
-    with pytest.raises(ValueError, match=r"only \d+ of 200 obstacles fit a 20 m room"):
-        random_map(0, 200, size=20.0)
+    with pytest.raises(ValueError, match=r"only \d+ of 40 obstacles fit a 20 m room"):
+        random_map(0, 40, size=20.0)
     with pytest.raises(ValueError, match="size"):
         random_map(0, 5, size=3.0)
     with pytest.raises(ValueError, match="n_obstacles"):
