@@ -25,7 +25,7 @@ import numpy as np
 from vistrack.envs import spatial
 from vistrack.envs.visibility import _ERR, Occluders, _exact_blocked
 
-BATCH_INDEX_MIN = 256  # edges from which the batch's sight uses the index ("auto" mode; measured crossover)
+BATCH_INDEX_MIN = 400  # edges from which the batch's sight uses the index ("auto" mode; measured crossover ~300)
 
 
 @numba.njit(cache=True, inline="always")
