@@ -317,3 +317,17 @@ def test_segment_cells_cover_the_segment_within_tol(seed):
         m = kernel_cells(p[0], p[1], q[0], q[1], g.meta, g.dims, buf)
         assert want <= set(buf[:m].tolist())
         assert m <= 3 * max(g.dims) + 3
+
+
+def test_the_scalar_env_on_standard_maps_stays_numpy():
+    """Below the thresholds the scalar env runs the plain numpy paths: numba is never imported."""
+    import subprocess
+    import sys
+
+    code = ("import sys; from vistrack.envs.tracking import TrackingEnv\n"
+            "for m in ('corner', 'pillars', 'office', 'random'):\n"
+            "    e = TrackingEnv(map=m); e.reset(seed=0)\n"
+            "    for _ in range(30):\n"
+            "        e.step({a: e.action_space(a).sample() for a in e.agents}) if e.agents else e.reset()\n"
+            "assert 'numba' not in sys.modules")
+    subprocess.run([sys.executable, "-c", code], check=True)
