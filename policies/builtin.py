@@ -9,6 +9,7 @@ from __future__ import annotations
 from functools import partial
 
 from vistrack.policies import scripted
+from vistrack.policies.adversary import AdversaryEvader
 from vistrack.policies.base import PolicyEntry
 from vistrack.policies.corner_pursuer import CornerPursuer
 from vistrack.policies.evaders import TangentEvader, ToCornerEvader, WaypointEvader
@@ -33,4 +34,7 @@ BUILTINS: tuple[PolicyEntry, ...] = (
     PolicyEntry("tangent", "evader", TangentEvader,
                 "corner-game best response: run to where the reachable disc touches the terminal line", "analytic"),
     PolicyEntry("waypoints", "evader", WaypointEvader, "follow a fixed (seeded random) waypoint path", "scripted"),
+    PolicyEntry("adversary", "evader", AdversaryEvader,
+                "white-box probe: predicts the corner pursuer's next move, takes the heading (of 32, tangent's, "
+                "to-corner's) that minimises T* of the next state", "analytic"),
 )

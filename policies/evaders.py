@@ -16,7 +16,7 @@ evader is `vistrack.policies.scripted.RandomPolicy`.
   alpha = asin(v_e T* / R_e), which it reaches exactly at T* along the disc's radius (against
   the optimal pursuer LOS breaks there). On the corner map the game is the exact one (the
   solve is shared with the corner pursuer of the same step; where the tabulated game of
-  `corner.table` says T* = inf with all 8 surrounding nodes inf, the solve is skipped).
+  `corner.table` is sure of T* = inf (all 8 surrounding nodes inf), the solve is skipped).
   Elsewhere every convex vertex seen by both is a local corner (`Corner.from_polygon`), solved
   in the tabulated game; it escapes through the one with the least finite T* below the race
   time R_e / v_e (ties to the nearest). When no corner offers such an escape (the pursuer wins
@@ -164,11 +164,10 @@ class TangentEvader:
         exact = exact_corner(state.map)
         if exact is not None:  # the corner map: the exact game (shared with the corner pursuer)
             corners = [exact]
-            # the tabulated game answers "inf" only deep inside the pursuer's winning region
+            # the tabulated game is sure of "inf" only deep inside the pursuer's winning region
             # (all 8 surrounding nodes inf); there the exact solve is skipped: the race it is
-            quick, _ = table(exact.wedge_angle, v_e / v_p).query(p, e, v_e=v_e)
-            if math.isinf(quick[0]):
-                time, tangent = quick, np.zeros(1, dtype=bool)
+            if table(exact.wedge_angle, v_e / v_p).surely_wins(p, e)[0]:
+                time, tangent = np.array([math.inf]), np.zeros(1, dtype=bool)
             else:
                 try:
                     sol = solve_memo(p, e, wedge_angle=exact.wedge_angle, v_p=v_p, v_e=v_e)

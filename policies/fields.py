@@ -9,8 +9,9 @@ World frame and units as in `vistrack.envs.state`. For a pursuer at p and an eva
   there; the solver's heading is mapped back to the world (`MapCorners.vec_to_world`), giving
   v_i and T_i. By default the game is looked up in the tabulated solver answers of
   `vistrack.policies.corner.table` (one table per wedge angle and speed ratio, built on first
-  use in ~0.3 s); ``exact=True`` calls `solve_grid` instead (one vectorised call per wedge
-  angle: right for many points at once, e.g. quiver plots, but 0.1-70 ms per call).
+  use in ~0.3 s; cells across a jump of T* or of the strategy are solved exactly);
+  ``exact=True`` calls `solve_grid` for every corner (one vectorised call per wedge angle:
+  right for many points at once, e.g. quiver plots, ~1-2 ms per decision on `pillars`).
   Corners whose local game says "hidden" (T_i = 0) or "obstacle" are dropped from V*: the
   players do see each other (else the episode would be over), so the infinite wedge that the
   local model extends from the vertex's edges is not the real map there.
@@ -75,9 +76,9 @@ def solve_local(mc: MapCorners, pursuers: np.ndarray, evader: np.ndarray, *, v_p
         pursuers: (N, 2) pursuer positions (world).
         evader: (2,) evader position (world).
         v_p, v_e: speed bounds in m/s.
-        exact: call `solve_grid` (exact; 0.1-70 ms per call and wedge angle) instead of the
-            tabulated game of `vistrack.policies.corner.table` (~0.1 ms; T* within a few per
-            cent except within a grid cell of its jumps).
+        exact: call `solve_grid` for every corner (one call per wedge angle) instead of the
+            tabulated game of `vistrack.policies.corner.table` (T* within 1% for > 99%, the
+            finite / win verdict exact; about half the cost on `pillars`).
         mask: optional (N, M) extra filter on the (point, corner) pairs.
 
     Returns:
@@ -162,7 +163,7 @@ class FieldPursuer:
         weighting: "distance" (argmin d_p + d_e) or "time" (w_i = 1 / T_i).
         evader_weight: lam, weight of the unit vector towards the evader (0 = pure field).
         exact: solve every local corner game exactly (`solve_grid`) instead of looking it up
-            in the tabulated game (`vistrack.policies.corner.table`, the default: ~20x faster).
+            in the tabulated game (`vistrack.policies.corner.table`, the default: ~2x faster).
     """
 
     agent: str

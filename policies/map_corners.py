@@ -192,6 +192,31 @@ def edge_clearance(points: np.ndarray, mc: MapCorners) -> np.ndarray:
     return np.hypot(*(pts[:, None, :] - foot).transpose(2, 0, 1)).min(axis=1)
 
 
+def segment_clearance(a: np.ndarray, b: np.ndarray, mc: MapCorners) -> np.ndarray:
+    """(N, 2) segments a-b -> (N,) exact distance to the nearest obstacle edge (0 where one
+    crosses or touches an edge; inf without obstacles). Not sampled: the minimum over the whole
+    segment."""
+    a = np.asarray(a, dtype=np.float64).reshape(-1, 2)
+    b = np.asarray(b, dtype=np.float64).reshape(-1, 2)
+    if len(mc.edges) == 0:
+        return np.full(len(a), np.inf)
+    c, d = mc.edges[None, :, 0], mc.edges[None, :, 1]
+    p, q = a[:, None, :], b[:, None, :]
+    o1, o2 = cross2(q - p, c - p), cross2(q - p, d - p)
+    o3, o4 = cross2(d - c, p - c), cross2(d - c, q - c)
+    collinear = (o1 == 0) & (o2 == 0)
+    meet = (o1 * o2 <= 0) & (o3 * o4 <= 0) & ~collinear
+
+    def point_segment(x: np.ndarray, s0: np.ndarray, s1: np.ndarray) -> np.ndarray:
+        v = s1 - s0
+        t = np.clip(np.sum((x - s0) * v, axis=-1) / np.maximum(np.sum(v * v, axis=-1), _EPS), 0.0, 1.0)
+        return np.hypot(*(x - s0 - t[..., None] * v).transpose(2, 0, 1))
+
+    dist = np.minimum(np.minimum(point_segment(p, c, d), point_segment(q, c, d)),
+                      np.minimum(point_segment(c, p, q), point_segment(d, p, q)))
+    return np.where(meet, 0.0, dist).min(axis=1)
+
+
 def inside_obstacle(points: np.ndarray, mc: MapCorners) -> np.ndarray:
     """(N, 2) points -> (N,) whether each lies strictly inside some obstacle (even-odd rule)."""
     pts = np.asarray(points, dtype=np.float64).reshape(-1, 2)

@@ -73,6 +73,9 @@ def _text(r: dict) -> str:
         f"  finite T*       {r['finite_t_star']}",
         f"  min ratio       {f(r['min_ratio'])}   (escape time / T*)",
         f"  median ratio    {f(r['median_ratio'])}",
+        (f"  ratio p10/25/75/90  {f(r['ratio_p10'])} / {f(r['ratio_p25'])} / {f(r['ratio_p75'])} / "
+         f"{f(r['ratio_p90'])}"),
+        f"  escaped by 1.1 T*   {'-' if r['escaped_within_1.1'] is None else format(r['escaped_within_1.1'], '.1%')}",
         f"  pursuer wins    {r['pursuer_wins']}",
         f"  redrawn starts  {r['unrealisable']}   (optimal plan leaves the arena or grazes the obstacle)",
         f"  solver errors   {r['solver_errors']}   (the corner solver raised: a solver bug)",

@@ -10,8 +10,11 @@ analytic "corner" pursuer plays the named evader with `vistrack.policies.play.pl
 Starts (`starts=`): "env" takes the env's random start of each seed (uniform free, mutually
 visible positions in the bounds: at the default speeds most have T* = inf, and any escape
 from those is a violation); "finite" (the default) also requires a finite T*, which is where
-an evader can escape and the bound is tight. A start that does not qualify is redrawn from
-the seeds (seed, 1), (seed, 2), ... Either way the start must also be *realisable*: the
+an evader can escape and the bound is tight; "infinite" requires T* = inf (the pursuer must
+never lose sight; the star region itself excluded, so that it has to get there); "class2"
+requires the optimal strategy to be class 2 (finite or not: the stage-1 run, the ride on l_t
+and its exit are what is played; about 1-2% of env starts). A start that does not qualify is
+redrawn from the seeds (seed, 1), (seed, 2), ... Either way the start must also be *realisable*: the
 solver's optimal plan from it stays inside the arena's walls and at least one agent radius
 from the obstacle (`vistrack.policies.corner_pursuer.plan_realisable`). The corner game is
 played in the unbounded plane by point players; the env's arena has walls at +-10 m and disc
@@ -34,7 +37,9 @@ Per episode (times in s):
 
 `run_stress` streams `StressEpisode`s; `StressSummary` folds them into the report whose
 `to_dict()` has the keys episodes, violations, min_ratio, median_ratio, pursuer_wins (and
-more: early, finite_t_star, evader_wins, violation_seeds, worst_seed, the settings).
+more: the ratio's 10/25/75/90th percentiles ratio_p10 ... ratio_p90, escaped_within_1.1 (share
+of finite-T* starts escaped by 1.1 T*), early, finite_t_star, evader_wins, violation_seeds,
+worst_seed, the settings).
 Non-finite ratios are reported as None (JSON null) and mean "no escape".
 """
 
@@ -61,6 +66,8 @@ from vistrack.policies.play import play
 from vistrack.policies.registry import make
 
 MAX_REDRAWS = 10_000
+STARTS = ("finite", "env", "infinite", "class2")
+RATIO_QUANTILES = (10, 25, 75, 90)
 
 
 @pydantic_dataclass(frozen=True, config=STRICT)
@@ -77,7 +84,7 @@ class StressConfig:
         episodes: number of seeded random starts.
         seed: first seed (episodes use seed, seed + 1, ...).
         horizon_factor: horizon in units of R_e / v_e (>= 1).
-        starts: "finite" or "env" (see the module docstring).
+        starts: "finite", "env", "infinite" or "class2" (see the module docstring).
         pursuer: the pursuer under test; the guarantee is the analytic "corner" pursuer's, any
             other name measures how a baseline fares against the same bound T*.
         realisable_only: redraw starts whose optimal plan the arena cannot carry out (walls,
@@ -91,7 +98,7 @@ class StressConfig:
     episodes: PositiveCount = 500
     seed: Count = 0
     horizon_factor: Annotated[float, BeforeValidator(_real), Field(ge=1, allow_inf_nan=False)] = 2.0
-    starts: Literal["finite", "env"] = "finite"
+    starts: Literal["finite", "env", "infinite", "class2"] = "finite"
     pursuer: str = "corner"
     realisable_only: bool = True
 
@@ -157,9 +164,10 @@ def run_stress(cfg: StressConfig) -> Iterator[StressEpisode]:
         result = next(play(lineup, [seed], env_kwargs={**base, "max_cycles": steps}, starts={seed: start}))
         errors = getattr(lineup["pursuer_0"], "solver_errors", 0) - errors
         escape = (result.steps + 1) * cfg.dt if result.winner == "evader" else math.inf
+        t_star = float(sol.time)
         yield StressEpisode(
-            seed=seed, start=start, t_star=float(sol.time), strategy=sol.strategy, escape_time=escape,
-            horizon_steps=steps, violation=escape < sol.time - 2 * cfg.dt, early=escape < sol.time,
+            seed=seed, start=start, t_star=t_star, strategy=sol.strategy, escape_time=escape,
+            horizon_steps=steps, violation=bool(escape < t_star - 2 * cfg.dt), early=bool(escape < t_star),
             unrealisable=skipped, solver_errors=errors + failed)
 
 
@@ -185,7 +193,7 @@ def draw_start(env: TrackingEnv, seed: int, cfg: StressConfig
             warnings.warn(f"stress: start of seed {seed} skipped: {exc}", RuntimeWarning, stacklevel=4)
             count["failed"] += 1
             return False
-        if cfg.starts == "finite" and not math.isfinite(sol.time):
+        if not _qualifies(sol, cfg.starts):
             return False
         ok = sol.strategy == "star" or plan_realisable(sol, corner, tmap, cfg.radius)
         if cfg.realisable_only and not ok:
@@ -194,12 +202,24 @@ def draw_start(env: TrackingEnv, seed: int, cfg: StressConfig
         found.update(sol=sol, ok=ok)
         return True
 
+    kind = {"finite": "start with finite T*", "infinite": "start with T* = inf outside S*",
+            "class2": "class-2 start", "env": "start the solver can solve"}[cfg.starts]
     start = shared_starts.draw_start(env, seed, accept, MAX_REDRAWS,
-                       what=f"start with finite T* (the pursuer wins everywhere at wedge {cfg.wedge_deg} deg, "
-                            f"speed ratio {cfg.ratio}; use starts='env')" if cfg.starts == "finite" else
-                       "start the solver can solve")
+                                     what=f"{kind} at wedge {cfg.wedge_deg} deg, speed ratio {cfg.ratio}"
+                                          + ("" if cfg.starts == "env" else "; use starts='env'"))
     skipped = count["unrealisable"] if cfg.realisable_only else int(not found["ok"])
     return start, found["sol"], skipped, count["failed"]
+
+
+def _qualifies(sol: CornerSolution, starts: str) -> bool:
+    """Whether a start's solution is of the kind `starts` asks for (module docstring)."""
+    if starts == "finite":
+        return math.isfinite(sol.time)
+    if starts == "infinite":
+        return math.isinf(sol.time) and sol.strategy != "star"
+    if starts == "class2":
+        return sol.strategy == "class2"
+    return True
 
 
 def summarise(cfg: StressConfig) -> StressSummary:
@@ -250,11 +270,15 @@ class StressSummary:
         def num(x: float | None) -> float | None:
             return None if x is None or not math.isfinite(x) else round(float(x), 6)
 
+        quantiles = {f"ratio_p{q}": num(float(np.percentile(r, q, method="inverted_cdf"))) if len(r) else None
+                     for q in RATIO_QUANTILES}  # inverted_cdf: a sample value, no inf - inf
         return {
             "episodes": self.episodes,
             "violations": self.violations,
             "min_ratio": num(float(r.min())) if len(r) else None,
             "median_ratio": num(float(np.median(r))) if len(r) else None,
+            **quantiles,
+            "escaped_within_1.1": round(float(np.mean(r <= 1.1)), 6) if len(r) else None,
             "pursuer_wins": self.pursuer_wins,
             "evader_wins": self.episodes - self.pursuer_wins,
             "early": self.early,

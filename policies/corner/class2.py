@@ -12,9 +12,9 @@ part. Leaving l_t is allowed (the paper's Proposition 1 only shows the pursuer c
 on l_t faster than it turns), and a later straight run can outlast the ride: the ride spends
 speed on moving inward, while the straight run banks angular slack for the end of the game,
 where l_t's angular speed blows up as the evader's disc reaches the corner. Numerically the
-gain is up to a few percent of T*, and it can turn a finite ride into a pursuer win. With
-t_x = end of the ride the paper's answer is one of the candidates, so the result is never
-worse than the paper's.
+gain is up to ~9% of T*, and it can turn a finite ride into a pursuer win (scripts/class2_gain.py).
+With t_x = end of the ride the paper's answer is one of the candidates, so the result is never
+worse than the paper's; `CLASS2_MODES` "paper" skips the exit (and takes the largest T1).
 """
 
 from __future__ import annotations
@@ -24,11 +24,14 @@ from collections.abc import Callable
 
 import numpy as np
 from scipy.integrate import solve_ivp
-from scipy.optimize import brentq, minimize_scalar
+from scipy.optimize import brentq
 
 from vistrack.policies.corner import geometry as geo
+from vistrack.policies.corner import visibility as vis
+from vistrack.policies.corner.geometry import ANGLE_TOL
 
-SLACK_TOL = 1e-9  # rad: visibility slack accepted as zero (roundoff at the touching points)
+CLASS2_MODES = ("exit", "paper")
+"""Class-2 rules: "exit" (leave l_t at the best moment, the default) or "paper" (ride to the end)."""
 _EXIT_SAMPLES = 64
 _GOLDEN_ITERS = 30
 
@@ -38,51 +41,50 @@ class Game:
 
     def __init__(self, psi_e: float, r_e: float, v_p: float, v_e: float, wedge_angle: float) -> None:
         self.psi_e, self.r_e, self.v_p, self.v_e, self.wedge = psi_e, r_e, v_p, v_e, wedge_angle
-        self.t_e = r_e / v_e
+        self.t_e = geo.corner_time(r_e, v_e)
+        self.saturates = 2 * math.pi - wedge_angle - psi_e < geo.HALF_PI  # the disc meets the far edge first
         alpha_end = min(2 * math.pi - wedge_angle - psi_e, geo.HALF_PI)
         self.t_c = self.t_e * math.sin(alpha_end)  # when the sweep reaches S*'s ray (or the disc O)
 
     def sweep(self, t: float) -> float:
-        return float(geo.sweep_at(np.float64(t), np.float64(self.psi_e), np.float64(self.r_e),
-                                  np.float64(self.v_e), self.wedge))
+        """c(t) (scalar `geometry.sweep_at`)."""
+        if t > self.t_e:
+            return math.pi - self.wedge
+        alpha = math.asin(min(max(self.v_e * t / self.r_e, 0.0), 1.0))
+        return min(self.psi_e + alpha, 2 * math.pi - self.wedge) - math.pi
 
-    def min_slack(self, x: np.ndarray, target: np.ndarray, t0: float, t1: float) -> float:
-        """Smallest psi(t) - c(t) along the straight run x -> target leaving at t0, on [t0, t1]."""
-        if t1 <= t0:
-            return math.inf
-        a = (np.float64(self.v_p), np.float64(self.psi_e), np.float64(self.r_e), np.float64(self.v_e))
+    def run_loss(self, x: np.ndarray, target: np.ndarray, t0: float, t1: float) -> float:
+        """Tracking time of the full-speed run x -> target leaving at t0 (then holding there),
+        checked exactly on [t0, min(t1, t_c)]: ``inf`` if it keeps the disc visible throughout."""
+        d = np.asarray(target, dtype=np.float64) - x
+        length = float(np.hypot(*d))
+        w = d * (self.v_p / length) if length > 0 else np.zeros(2)
+        return vis.first_loss(x, w, t0, length / self.v_p, min(t1, self.t_c), self.psi_e, self.r_e, self.v_e)
 
-        def slack(t: np.ndarray) -> np.ndarray:
-            return geo.segment_slack(x, target, a[0], np.atleast_1d(t), a[1], a[2], a[3], self.wedge, t0)
+    def keeps_sight(self, x: np.ndarray, target: np.ndarray, t0: float, t1: float) -> bool:
+        """Whether the run x -> target leaving at t0 sees the disc at every time of [t0, t1]."""
+        return t1 <= t0 or math.isinf(self.run_loss(x, target, t0, t1))
 
-        ts = np.linspace(t0, t1, 513)
-        values = slack(ts)
-        i = int(np.argmin(values))
-        lo, hi = ts[max(i - 1, 0)], ts[min(i + 1, len(ts) - 1)]
-        res = minimize_scalar(lambda t: float(slack(np.array([t]))[0]), bounds=(lo, hi), method="bounded",
-                              options={"xatol": 1e-12 * max(t1, 1.0)})
-        return min(float(values[i]), float(res.fun))
+    def survival_along(self, x: np.ndarray, t_x: float, direction: np.ndarray) -> tuple[float, float]:
+        """(tracking time, stop time) of a full-speed straight run from x at t_x along `direction`.
 
-    def survival_along(self, x: np.ndarray, t_x: float, direction: np.ndarray) -> float:
-        """Tracking time of a straight full-speed run from x at t_x along `direction` (never stopping)."""
-        far = x + direction * self.v_p * (self.t_e - t_x + 1.0)
-        a = (np.float64(self.v_p), np.float64(self.psi_e), np.float64(self.r_e), np.float64(self.v_e))
-
-        def slack(t: float) -> float:
-            return float(geo.segment_slack(x, far, a[0], np.array([t]), a[1], a[2], a[3], self.wedge, t_x)[0])
-
-        t_last = min(self.t_e, self.t_c)
-        ts = np.linspace(t_x, t_last, 513)
-        values = geo.segment_slack(x, far, a[0], ts, a[1], a[2], a[3], self.wedge, t_x)
-        bad = np.nonzero(values < -SLACK_TOL)[0]
-        if not len(bad):
-            return math.inf
-        i = int(bad[0])
-        if i == 0:
-            return t_x
-        if ts[i] >= self.t_e:  # alive until the disc reaches O, not in S* then
-            return self.t_e
-        return brentq(lambda t: slack(t) + SLACK_TOL, ts[i - 1], ts[i], xtol=1e-14)
+        The run stops where it enters S* (a win: tracking time ``inf``); otherwise it runs on
+        until it loses the disc (both times the loss), or until the disc reaches O at T_e while
+        the run is still outside S* (both T_e). Decided exactly (`visibility`).
+        """
+        w = np.asarray(direction, dtype=np.float64) * self.v_p
+        t_s = t_x + vis.star_entry(x, w, self.wedge)
+        loss = vis.first_loss(x, w, t_x, math.inf, min(t_s, self.t_c), self.psi_e, self.r_e, self.v_e)
+        if math.isfinite(loss):
+            return loss, loss
+        if t_s <= self.t_c:
+            return math.inf, t_s
+        if self.saturates:  # alive when the sweep reaches S*'s ray: in S* (up to ANGLE_TOL)
+            return math.inf, self.t_c
+        end = x + w * (self.t_e - t_x)
+        if geo.in_star(*geo.polar(end, self.wedge), self.wedge):
+            return math.inf, self.t_e
+        return self.t_e, self.t_e
 
 
 def junction_roots(alpha_p: float, lam: float, alpha_end: float) -> list[float]:
@@ -93,7 +95,7 @@ def junction_roots(alpha_p: float, lam: float, alpha_end: float) -> list[float]:
     angular speed (lam >= 1, i.e. v_p / R_p >= v_e / R_e).
     """
     lo, hi = alpha_p + 1e-12, alpha_end - 1e-12
-    start = [alpha_p] if alpha_p <= SLACK_TOL and lam >= 1.0 else []
+    start = [alpha_p] if alpha_p <= ANGLE_TOL and lam >= 1.0 else []
     if hi <= lo:
         return start
     grid = np.linspace(lo, hi, 2001)
@@ -124,24 +126,34 @@ def ride(game: Game, t1: float, rho: float) -> tuple[float, bool, Callable[[floa
 
     fail.terminal, fail.direction = True, -1  # type: ignore[attr-defined]
     apex.terminal, apex.direction = True, -1  # type: ignore[attr-defined]
-    saturates = game.t_c < game.t_e
+    saturates = game.saturates
     t_stop = game.t_c if saturates else game.t_e * (1 - 1e-13)
-    if fail(t1, np.array([rho])) <= 1e-12 * v_p or t_stop <= t1:
-        return t1, False, lambda t: rho * geo.unit(np.float64(game.sweep(t1)))
-    sol = solve_ivp(rhs, (t1, t_stop), [rho], events=(fail, apex), rtol=1e-11, atol=1e-13, dense_output=True)
+    immediate = fail(t1, np.array([rho])) <= 1e-12 * v_p or t_stop <= t1  # cannot match l_t even at t1
+    if immediate:
+        def radius(t: float) -> float:
+            return rho
+    else:
+        sol = solve_ivp(rhs, (t1, t_stop), [rho], events=(fail, apex), rtol=1e-11, atol=1e-13, dense_output=True)
+
+        def radius(t: float) -> float:
+            return max(float(sol.sol(t)[0]), 0.0)
 
     def position(t: float) -> np.ndarray:
-        return max(float(sol.sol(t)[0]), 0.0) * geo.unit(np.float64(game.sweep(t)))
+        r, ang = radius(t), game.sweep(t)
+        return np.array([r * math.cos(ang), r * math.sin(ang)])
 
     def velocity(t: float) -> np.ndarray:
-        r = max(float(sol.sol(t)[0]), 0.0)
-        ang = game.sweep(t)
+        """Unit direction of the ride: tangential as fast as l_t turns, the rest inward."""
+        r, ang = radius(t), game.sweep(t)
         tangential = min(r * adot(t) / v_p, 1.0)
         radial = -math.sqrt(max(1.0 - tangential**2, 0.0))
-        return radial * geo.unit(np.float64(ang)) + tangential * geo.unit(np.float64(ang + geo.HALF_PI))
+        c, s = math.cos(ang), math.sin(ang)
+        return np.array([radial * c - tangential * s, radial * s + tangential * c])
 
     position.velocity = velocity  # type: ignore[attr-defined]
 
+    if immediate:
+        return t1, False, position
     if len(sol.t_events[0]):
         return float(sol.t_events[0][0]), False, position
     if len(sol.t_events[1]):
@@ -178,9 +190,8 @@ def best_exit(game: Game, t1: float, t_end: float,
     def value(t_x: float) -> tuple[float, np.ndarray | None]:
         """Tracking time of the straight tangent run leaving the ride at t_x, and where it stops."""
         x, v = position(t_x), velocity(t_x)
-        t_tan = game.survival_along(x, t_x, v)
-        horizon = t_tan if math.isfinite(t_tan) else game.t_c
-        return t_tan, x + v * game.v_p * max(horizon - t_x, 0.0)
+        t_tan, t_stop = game.survival_along(x, t_x, v)
+        return t_tan, x + v * game.v_p * max(t_stop - t_x, 0.0)
 
     best = (t_end, t_end, None)
     ts = np.linspace(t1, t_end, _EXIT_SAMPLES)

@@ -19,7 +19,13 @@ Reduced variables of the canonical problem (all arrays broadcast):
     alpha_s = 2 pi - theta_o - psi_e: alpha at which the disc touches the far edge; from then on
               only S* sees the whole disc ("saturation").
 The pursuer keeps the disc visible iff psi_p(t) >= c(t) := min(psi_e + alpha, 2 pi - theta_o) - pi
-(for t < T_e; afterwards it must be in S*).
+(for t <= T_e, alpha = pi/2 at T_e itself; afterwards it must be in S*).
+
+Tolerance, stated once: every decision about a boundary of the game (the terminal line l_t,
+S*'s rays, the hidden start) accepts an angular error of ANGLE_TOL: a pursuer within ANGLE_TOL
+of the line still sees the disc, one within ANGLE_TOL of S*'s ray is in S*. Times are never
+compared through a rounded ratio: "the disc has reached O" is t >= corner_time(R_e, v_e), the
+same expression every module uses for T_e (v_e T_e / R_e itself may round to 1 - 1e-16).
 """
 
 from __future__ import annotations
@@ -37,6 +43,13 @@ STRATEGIES = ("star", "to_star", "class1", "class2", "hidden", "obstacle")
 
 TWO_PI = 2.0 * np.pi
 HALF_PI = 0.5 * np.pi
+ANGLE_TOL = 1e-9
+"""rad: the one tolerance of the game's boundaries (module docstring)."""
+
+
+def corner_time(r_e: Floats, v_e: Floats) -> Floats:
+    """T_e = R_e / v_e, when the evader's reachable disc reaches O (one expression everywhere)."""
+    return r_e / v_e
 
 
 def polar(points: np.ndarray, wedge_angle: float) -> tuple[np.ndarray, np.ndarray]:
@@ -62,7 +75,8 @@ def mirror_matrix(wedge_angle: float) -> np.ndarray:
 
 
 def in_star(r: Floats, psi: Floats, wedge_angle: float) -> np.ndarray:
-    return cast(np.ndarray, (r == 0.0) | ((psi >= np.pi - wedge_angle - 1e-12) & (psi <= np.pi + 1e-12)))
+    """S* (up to ANGLE_TOL on either ray) or O."""
+    return cast(np.ndarray, (r == 0.0) | ((psi >= np.pi - wedge_angle - ANGLE_TOL) & (psi <= np.pi + ANGLE_TOL)))
 
 
 def sweep_angle(alpha: Floats, psi_e: Floats, wedge_angle: float) -> np.ndarray:
@@ -123,10 +137,10 @@ def junction_point(r_p: Floats, psi_p: Floats, alpha: Floats, alpha_p: Floats) -
 
 def sweep_at(t: Floats, psi_e: Floats, r_e: Floats, v_e: Floats,
              wedge_angle: float) -> np.ndarray:
-    """c(t) in absolute time, including the jump to S*'s ray when the disc reaches O at T_e."""
+    """c(t) in absolute time; strictly after T_e (the disc holds a neighbourhood of O) S*'s ray."""
     s = np.clip(v_e * t / r_e, 0.0, 1.0)
     c = sweep_angle(np.arcsin(s), psi_e, wedge_angle)
-    return np.where(s >= 1.0, np.pi - wedge_angle, c)
+    return np.where(t > corner_time(r_e, v_e), np.pi - wedge_angle, c)
 
 
 def canonical_angle(points: np.ndarray) -> np.ndarray:
@@ -134,34 +148,6 @@ def canonical_angle(points: np.ndarray) -> np.ndarray:
     psi = np.arctan2(points[..., 1], points[..., 0])
     psi = np.where(psi < -HALF_PI, psi + TWO_PI, psi)
     return np.where(np.hypot(points[..., 0], points[..., 1]) < 1e-12, np.pi, psi)
-
-
-def cone_distance(x: np.ndarray, c: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Distance from canonical points x (..., 2) to the cone {psi >= c} and the closest point."""
-    r = np.hypot(x[..., 0], x[..., 1])
-    d = c - canonical_angle(x)
-    foot = (r * np.cos(d))[..., None] * unit(c)
-    dist = np.where(d <= 0, 0.0, np.where(d <= HALF_PI, r * np.sin(d), r))
-    point = np.where((d <= 0)[..., None], x, np.where((d <= HALF_PI)[..., None], foot, 0.0))
-    return dist, point
-
-
-def segment_slack(p0: np.ndarray, target: np.ndarray, v_p: np.ndarray, t: np.ndarray,
-                  psi_e: np.ndarray, r_e: np.ndarray, v_e: np.ndarray, wedge_angle: float,
-                  t0: np.ndarray | float = 0.0) -> np.ndarray:
-    """psi_p(t) - c(t) for a pursuer leaving p0 at time t0 straight for `target` at full speed.
-
-    It waits at the target once there. Shapes: p0, target (..., 2); v_p, psi_e, r_e, v_e, t0
-    broadcast against the leading dimensions; t (..., M) absolute times >= t0.
-    """
-    d = target - p0
-    length = np.hypot(d[..., 0], d[..., 1])
-    elapsed = np.maximum(t - np.asarray(t0)[..., None], 0.0)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        frac = np.where(length[..., None] > 0, np.minimum(v_p[..., None] * elapsed / length[..., None], 1.0),
-                        0.0)
-    pos = p0[..., None, :] + frac[..., None] * d[..., None, :]
-    return canonical_angle(pos) - sweep_at(t, psi_e[..., None], r_e[..., None], v_e[..., None], wedge_angle)
 
 
 def validate_parameters(wedge_angle: float, v_p: float, v_e: float) -> None:

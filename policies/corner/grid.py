@@ -3,12 +3,13 @@
 Same frame, same cases and same answers as `vistrack.policies.corner.solve` (see its module
 docstring), computed with array arithmetic instead of scalar scipy calls:
 
-* visibility along straight runs: 32 samples per run, then a golden-section refinement of
-  the smallest one (scalar `solve` uses 513 samples and scipy's bounded minimiser);
+* visibility along straight runs: decided exactly, all runs at once (`visibility`:
+  the quartic's roots by batched companion eigenvalues, bisection; scalar `solve` uses the
+  same predicate with numpy's polynomial roots and Brent's method);
 * the stage-1 (switching time) equation: sign changes on a 384-point bracket grid, refined by
   bisection, every root kept (scalar: a 2001-point grid and Brent's method);
 * stage 2 and its exit: fixed-step RK4 in scale-free variables and a three-round zoom over
-  tangent exits (`corner_grid_ride`; scalar: solve_ivp on the radius in physical time and a
+  tangent exits (`grid_ride`; scalar: solve_ivp on the radius in physical time and a
   golden-section search over exits).
 
 Cells where a player is inside the obstacle get strategy "obstacle", time nan, heading nan
@@ -23,12 +24,11 @@ import numpy as np
 
 from vistrack.policies.corner import geometry as geo
 from vistrack.policies.corner import grid_ride as ride_grid
-from vistrack.policies.corner.class2 import SLACK_TOL
-from vistrack.policies.corner.geometry import STRATEGIES, validate_parameters
+from vistrack.policies.corner import visibility as vis
+from vistrack.policies.corner.class2 import CLASS2_MODES
+from vistrack.policies.corner.geometry import ANGLE_TOL, STRATEGIES, validate_parameters
 
 STAR, TO_STAR, CLASS1, CLASS2, HIDDEN, OBSTACLE = range(6)
-_SAMPLES = 32
-_GOLDEN_ITERS = 28
 _ROOT_GRID = 384
 _BISECT_ITERS = 52
 
@@ -36,12 +36,15 @@ _BISECT_ITERS = 52
 @dataclass(frozen=True)
 class GridSolution:
     """Arrays over the N cells: time (s, inf = pursuer wins), code (index into STRATEGIES),
-    heading ((N, 2) unit vectors), switch_time (class 2's T1, nan elsewhere)."""
+    heading ((N, 2) unit vectors), switch_time (class 2's T1, nan elsewhere), target ((N, 2)
+    where the first full-speed straight run ends: the end of the class-1 or race run, class 2's
+    junction on l_t reached at T1; the start itself for star and hidden cells; nan: obstacle)."""
 
     time: np.ndarray
     code: np.ndarray
     heading: np.ndarray
     switch_time: np.ndarray
+    target: np.ndarray
 
     @property
     def strategy(self) -> np.ndarray:
@@ -64,15 +67,17 @@ def _points(value: object, name: str) -> np.ndarray:
 
 
 def solve_grid(pursuers: np.ndarray, evaders: np.ndarray, *, wedge_angle: float, v_p: float = 1.0,
-               v_e: float) -> GridSolution:
+               v_e: float, class2: str = "exit") -> GridSolution:
     """Solve the corner game for N pursuer starts against N evader starts (or one evader).
 
     Args:
         pursuers: (N, 2) pursuer starts (or (2,)), solver frame.
         evaders: (N, 2) evader starts, or a single (2,) evader for all cells.
-        wedge_angle, v_p, v_e: as for `solve`.
+        wedge_angle, v_p, v_e, class2: as for `solve`.
     """
     validate_parameters(wedge_angle, v_p, v_e)
+    if class2 not in CLASS2_MODES:
+        raise ValueError(f"class2 must be one of {CLASS2_MODES}, got {class2!r}")
     p = _points(pursuers, "pursuers")
     e = _points(evaders, "evaders")
     if len(e) == 1 and len(p) > 1:
@@ -86,11 +91,12 @@ def solve_grid(pursuers: np.ndarray, evaders: np.ndarray, *, wedge_angle: float,
     code = np.full(n, OBSTACLE, dtype=np.int64)
     heading = np.full((n, 2), np.nan)
     switch = np.full(n, np.nan)
+    ends = np.full((n, 2), np.nan)
 
     free = ~(geo.in_obstacle(p, wedge_angle) | geo.in_obstacle(e, wedge_angle))
     r_p, psi_p = geo.polar(p, wedge_angle)
     star = free & geo.in_star(r_p, psi_p, wedge_angle)
-    code[star], time[star] = STAR, np.inf
+    code[star], time[star], ends[star] = STAR, np.inf, p[star]
     with np.errstate(invalid="ignore", divide="ignore"):
         heading[star] = np.where(r_p[star, None] > 0, -p[star] / r_p[star, None], 0.0)
 
@@ -99,7 +105,7 @@ def solve_grid(pursuers: np.ndarray, evaders: np.ndarray, *, wedge_angle: float,
     m = geo.mirror_matrix(wedge_angle)
     pc, ec = p[idx].copy(), e[idx].copy()
     pc[mirrored], ec[mirrored] = pc[mirrored] @ m.T, ec[mirrored] @ m.T
-    t_c, c_code, target, t1 = _solve_canonical(pc, ec, wedge_angle, float(v_p), float(v_e))
+    t_c, c_code, target, t1 = _solve_canonical(pc, ec, wedge_angle, float(v_p), float(v_e), class2)
     time[idx], code[idx], switch[idx] = t_c, c_code, t1
     d = target - pc
     norm = np.hypot(d[:, 0], d[:, 1])
@@ -107,53 +113,33 @@ def solve_grid(pursuers: np.ndarray, evaders: np.ndarray, *, wedge_angle: float,
         h = np.where((norm > 0)[:, None] & (c_code != HIDDEN)[:, None], d / norm[:, None], 0.0)
     h[mirrored] = h[mirrored] @ m.T
     heading[idx] = h
-    return GridSolution(time, code, heading, switch)
+    target[mirrored] = target[mirrored] @ m.T
+    ends[idx] = target
+    return GridSolution(time, code, heading, switch, ends)
 
 
-def _min_slack(p0, target, t_end, psi_e, r_e, v_p, v_e, wedge_angle):
-    """Vectorised smallest slack along straight runs p0 -> target on [0, t_end] (per row)."""
+def _keeps_sight(p0, target, t_end, psi_e, r_e, v_p, v_e):
+    """Per row: whether the full-speed run p0 -> target (then holding) sees the disc on [0, t_end].
+
+    t_end <= t_c. Every run here heads to a polar angle >= its start's, and a straight run's
+    polar angle is monotone: if the start itself sees the disc at t_end, so does the whole run.
+    """
     n = len(p0)
-    out = np.full(n, np.inf)
-    # Every run here heads to a polar angle >= its start's, and a straight run's polar angle is
-    # monotone: if the sweep c(t) stays below the start angle the run is feasible, no sampling.
-    psi0 = geo.polar(p0, wedge_angle)[1]
-    c_end = geo.sweep_at(t_end, psi_e, r_e, v_e, wedge_angle)
-    easy = (psi0 - c_end >= 0) | (t_end <= 0)
-    out[easy] = np.where(t_end[easy] > 0, psi0[easy] - c_end[easy], np.inf)
-    hard = np.nonzero(~easy)[0]
+    ok = (t_end <= 0) | (vis.phi_batch(p0, t_end, psi_e, r_e, v_e) >= 0)
+    hard = np.nonzero(~ok)[0]
     if len(hard):
-        out[hard] = _sampled_min_slack(p0[hard], target[hard], t_end[hard], psi_e[hard], r_e[hard], v_p, v_e,
-                                       wedge_angle)
-    return out
+        d = target[hard] - p0[hard]
+        length = np.hypot(d[:, 0], d[:, 1])
+        with np.errstate(invalid="ignore", divide="ignore"):
+            w = np.where(length[:, None] > 0, d * (v_p / length)[:, None], 0.0)
+        loss = vis.first_loss_batch(p0[hard], w, np.zeros(len(hard)), length / v_p, t_end[hard], psi_e[hard],
+                                    r_e[hard], v_e)
+        ok[hard] = np.isinf(loss)
+    assert ok.shape == (n,)
+    return ok
 
 
-def _sampled_min_slack(p0, target, t_end, psi_e, r_e, v_p, v_e, wedge_angle):
-    n = len(p0)
-    vp = np.full(n, v_p)
-    ve = np.full(n, v_e)
-
-    def slack(t):
-        return geo.segment_slack(p0, target, vp, t, psi_e, r_e, ve, wedge_angle)
-
-    ts = np.linspace(0.0, 1.0, _SAMPLES)[None, :] * t_end[:, None]
-    values = slack(ts)
-    i = np.argmin(values, axis=1)
-    best = values[np.arange(n), i]
-    lo = ts[np.arange(n), np.maximum(i - 1, 0)]
-    hi = ts[np.arange(n), np.minimum(i + 1, _SAMPLES - 1)]
-    g = (np.sqrt(5.0) - 1.0) / 2.0
-    for _ in range(_GOLDEN_ITERS):
-        a = hi - g * (hi - lo)
-        b = lo + g * (hi - lo)
-        va, vb = slack(np.stack([a, b], axis=1)).T
-        best = np.minimum(best, np.minimum(va, vb))
-        left = va < vb
-        hi = np.where(left, b, hi)
-        lo = np.where(left, lo, a)
-    return best
-
-
-def _solve_canonical(p0, e0, wedge_angle, v_p, v_e):
+def _solve_canonical(p0, e0, wedge_angle, v_p, v_e, class2="exit"):
     n = len(p0)
     time = np.zeros(n)
     code = np.full(n, HIDDEN, dtype=np.int64)
@@ -162,7 +148,7 @@ def _solve_canonical(p0, e0, wedge_angle, v_p, v_e):
     r_p, psi_p = geo.polar(p0, wedge_angle)
     r_e, psi_e = geo.polar(e0, wedge_angle)
     alpha_p = psi_p + np.pi - psi_e
-    visible = alpha_p >= -SLACK_TOL
+    visible = alpha_p >= -ANGLE_TOL
     alpha_p = np.maximum(alpha_p, 0.0)
     q_star, d_star = geo.star_target(r_p, psi_p, wedge_angle)
     at_corner = visible & (r_e == 0.0)
@@ -171,7 +157,7 @@ def _solve_canonical(p0, e0, wedge_angle, v_p, v_e):
     if len(act) == 0:
         return time, code, target, t1_out
     rp, pp, re, pe, ap = r_p[act], psi_p[act], r_e[act], psi_e[act], alpha_p[act]
-    t_e = re / v_e
+    t_e = geo.corner_time(re, v_e)
     k = v_p * t_e
     alpha_end = np.minimum(2 * np.pi - wedge_angle - pe, geo.HALF_PI)
     t_c = t_e * np.sin(alpha_end)
@@ -179,21 +165,21 @@ def _solve_canonical(p0, e0, wedge_angle, v_p, v_e):
     caught = np.isfinite(a1) & (a1 < alpha_end)
     a1s = np.where(caught, a1, 0.0)
     foot = (rp * np.cos(a1s - ap))[:, None] * geo.unit(pp + a1s - ap)
-    won = ~caught & (d_star[act] <= v_p * t_c)
-    bound = np.where(caught, t_e * np.sin(a1s), np.where(won, np.inf, t_e))
+    won = ~caught & (d_star[act] / v_p <= t_c)
+    bound = np.where(caught, t_e * np.sin(a1s), np.where(won, np.inf, t_c))
     cand = np.where(caught, CLASS1, TO_STAR)
     tgt = np.where(caught[:, None], foot, q_star[act])
-    window = np.minimum(np.where(caught, bound, np.where(won, d_star[act] / v_p, t_e)), t_e * (1 - 1e-12))
+    window = np.where(caught, bound, np.where(won, d_star[act] / v_p, t_c))
     p_act = p0[act]
-    ok = _min_slack(p_act, tgt, window, pe, re, v_p, v_e, wedge_angle) >= -SLACK_TOL
+    ok = _keeps_sight(p_act, tgt, window, pe, re, v_p, v_e)
 
-    lost = ~ok & ~caught & ~won  # race lost, straight run to S* loses sight first: try l_f's foot
+    to_o = 2 * np.pi - wedge_angle - pe >= geo.HALF_PI  # the disc reaches O before the far edge
+    lost = ~ok & ~caught & ~won & to_o  # race lost to O, the run to S* loses sight first: l_f's foot
     delta = pe - geo.HALF_PI - pp
     try_foot = np.nonzero(lost & (delta > 0) & (delta <= geo.HALF_PI))[0]
     if len(try_foot):
         f2 = (rp[try_foot] * np.cos(delta[try_foot]))[:, None] * geo.unit(pe[try_foot] - geo.HALF_PI)
-        ok2 = _min_slack(p_act[try_foot], f2, window[try_foot], pe[try_foot], re[try_foot], v_p, v_e,
-                         wedge_angle) >= -SLACK_TOL
+        ok2 = _keeps_sight(p_act[try_foot], f2, window[try_foot], pe[try_foot], re[try_foot], v_p, v_e)
         sel = try_foot[ok2]
         ok[sel], cand[sel], tgt[sel] = True, CLASS1, f2[ok2]
 
@@ -201,7 +187,7 @@ def _solve_canonical(p0, e0, wedge_angle, v_p, v_e):
     rest = np.nonzero(~ok)[0]
     if len(rest):
         tt, tg, t1 = _class2(p_act[rest], rp[rest], pp[rest], re[rest], pe[rest], ap[rest], k[rest],
-                             alpha_end[rest], v_p, v_e, wedge_angle)
+                             alpha_end[rest], v_p, v_e, wedge_angle, class2)
         cells = act[rest]
         found = np.isfinite(t1)
         if not found.all():
@@ -221,8 +207,11 @@ def _subset(records, rows: np.ndarray):
     return new[r[keep]], a[keep], b[keep]
 
 
-def _class2(p0, rp, pp, re, pe, ap, k, alpha_end, v_p, v_e, wedge_angle):
-    """Best feasible class-2 candidate per row: (total time, stage-1 target, T1; nan T1 if none)."""
+def _class2(p0, rp, pp, re, pe, ap, k, alpha_end, v_p, v_e, wedge_angle, class2="exit"):
+    """Best feasible class-2 candidate per row: (total time, stage-1 target, T1; nan T1 if none).
+
+    "exit": the best total over every root, each with its best exit; "paper": the largest
+    feasible T1, riding l_t to the end."""
     n = len(p0)
     lam = k / rp
     lo, hi = ap + 1e-12, alpha_end - 1e-12
@@ -241,27 +230,31 @@ def _class2(p0, rp, pp, re, pe, ap, k, alpha_end, v_p, v_e, wedge_angle):
     alpha1 = 0.5 * (a + b)
     # Collinear start (alpha_p = 0): the pursuer is already on l_t; its start is a junction (T1 = 0)
     # when it can match l_t's initial angular speed (see class2.junction_roots).
-    on_line = np.nonzero((ap <= SLACK_TOL) & (lam >= 1.0))[0]
+    on_line = np.nonzero((ap <= ANGLE_TOL) & (lam >= 1.0))[0]
     row, alpha1 = np.concatenate([row, on_line]), np.concatenate([alpha1, ap[on_line]])
-    t_e = re[row] / v_e
+    t_e = geo.corner_time(re[row], v_e)
     t1 = t_e * np.sin(alpha1)
     a_pt = geo.junction_point(rp[row], pp[row], alpha1, ap[row])
-    feas = _min_slack(p0[row], a_pt, t1, pe[row], re[row], v_p, v_e, wedge_angle) >= -SLACK_TOL
+    feas = _keeps_sight(p0[row], a_pt, t1, pe[row], re[row], v_p, v_e)
     rho = np.hypot(a_pt[:, 0], a_pt[:, 1])
     alpha_sat = 2 * np.pi - wedge_angle - pe[row]
     end, records = ride_grid.ride(alpha1, rho / k[row], alpha_sat)
     total = np.where(np.isnan(end), np.inf, end * t_e)
     finite = np.nonzero(feas & np.isfinite(total))[0]
-    total[finite] = ride_grid.best_exit(alpha1[finite], np.arcsin(end[finite]),
-                                        _subset(records, finite), k[row][finite], t_e[finite],
-                                        pe[row][finite], re[row][finite], alpha_sat[finite], v_p, v_e,
-                                        wedge_angle)
+    if class2 == "exit":
+        total[finite] = ride_grid.best_exit(alpha1[finite], np.arcsin(end[finite]),
+                                            _subset(records, finite), k[row][finite], t_e[finite],
+                                            pe[row][finite], re[row][finite], alpha_sat[finite], v_p, v_e,
+                                            wedge_angle)
     total = np.where(feas, total, -np.inf)
+    key = total if class2 == "exit" else np.where(feas, t1, -np.inf)
+    best_key = np.full(n, -np.inf)
+    np.maximum.at(best_key, row, key)
+    is_best = feas & (key == best_key[row])
     best_time = np.full(n, -np.inf)
-    np.maximum.at(best_time, row, total)
+    best_time[row[is_best]] = total[is_best]
     out_t1 = np.full(n, np.nan)
     out_target = np.zeros((n, 2))
-    is_best = feas & (total == best_time[row])
     out_t1[row[is_best]] = t1[is_best]
     out_target[row[is_best]] = a_pt[is_best]
     return best_time, out_target, out_t1

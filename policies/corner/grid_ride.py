@@ -12,17 +12,18 @@ on a straight tangent run (the exit) when that tracks longer.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from vistrack.policies.corner import geometry as geo
+from vistrack.policies.corner import visibility as vis
 
-SLACK_TOL = 1e-9
 _RIDE_STEP = 0.005
 _RIDE_MAX_STEPS = 6000
+_SCALAR_RIDES = 3  # rides left in the vectorised loop below which it finishes them one by one
 _EXIT_LEVELS = 24
 _EXIT_ROUNDS = 3
-_SURVIVAL_SAMPLES = 96
-_BISECT_ITERS = 40
 
 
 def ride(alpha1: np.ndarray, u1: np.ndarray, alpha_sat: np.ndarray):
@@ -42,8 +43,12 @@ def ride(alpha1: np.ndarray, u1: np.ndarray, alpha_sat: np.ndarray):
     def f(x, y):
         return np.cos(x) * np.sin(y), np.sin(y - x)
 
-    for _ in range(_RIDE_MAX_STEPS):
-        if len(live) == 0:
+    for step in range(_RIDE_MAX_STEPS):
+        if len(live) <= _SCALAR_RIDES:  # a few rides left: plain floats are ~10x faster per step
+            for j, i in enumerate(live):
+                _finish_one(int(i), float(a[j]), float(bt[j]), float(sat[j]), _RIDE_MAX_STEPS - step, out,
+                            (rec_row, rec_a, rec_b))
+            live, a = live[:0], a[:0]
             break
         k1a, k1b = f(a, bt)
         k2a, k2b = f(a + 0.5 * h * k1a, bt + 0.5 * h * k1b)
@@ -67,6 +72,41 @@ def ride(alpha1: np.ndarray, u1: np.ndarray, alpha_sat: np.ndarray):
     return out, (np.concatenate(rec_row), np.concatenate(rec_a), np.concatenate(rec_b))
 
 
+def _finish_one(i: int, a: float, bt: float, sat: float, steps: int, out: np.ndarray, records) -> None:
+    """The vectorised loop of `ride` for one ride (row i), in floats: the same RK4 steps and events."""
+    h, sin, cos = _RIDE_STEP, math.sin, math.cos
+    ra: list[float] = []
+    rb: list[float] = []
+    for _ in range(steps):
+        k1a, k1b = cos(a) * sin(bt), sin(bt - a)
+        a2, b2 = a + 0.5 * h * k1a, bt + 0.5 * h * k1b
+        k2a, k2b = cos(a2) * sin(b2), sin(b2 - a2)
+        a3, b3 = a + 0.5 * h * k2a, bt + 0.5 * h * k2b
+        k3a, k3b = cos(a3) * sin(b3), sin(b3 - a3)
+        a4, b4 = a + h * k3a, bt + h * k3b
+        k4a, k4b = cos(a4) * sin(b4), sin(b4 - a4)
+        na = a + h / 6 * (k1a + 2 * k2a + 2 * k3a + k4a)
+        nb = bt + h / 6 * (k1b + 2 * k2b + 2 * k3b + k4b)
+        if nb <= 0.0:  # fails: the pursuer can no longer match l_t
+            a_fail = a + (na - a) * bt / (bt - nb)
+            out[i] = sin(a_fail)
+            ra.append(a_fail)
+            rb.append(0.0)
+            break
+        ra.append(na)
+        rb.append(nb)
+        if nb >= geo.HALF_PI or na >= sat:  # reaches O, or l_t reaches S*: a win
+            out[i] = math.nan
+            break
+        a, bt = na, nb
+    else:
+        out[i] = sin(min(a, geo.HALF_PI))
+    rows, alphas, betas = records
+    rows.append(np.full(len(ra), i))
+    alphas.append(np.array(ra))
+    betas.append(np.array(rb))
+
+
 def _beta_at(records, rows: np.ndarray, alpha: np.ndarray) -> np.ndarray:
     """Interpolate the recorded rides: beta of ride `rows` at `alpha` (alpha grows along a ride)."""
     r, a, b = records
@@ -75,27 +115,21 @@ def _beta_at(records, rows: np.ndarray, alpha: np.ndarray) -> np.ndarray:
     return np.interp(rows * 4.0 + alpha, key, b[order])
 
 
-def _tangent_survival(x, t_x, v, psi_e, r_e, t_e, t_last, v_p, v_e, wedge_angle):
-    """First time a straight full-speed run from x at t_x along v loses the disc (inf: never)."""
-    far = x + v * (v_p * (t_e - t_x + 1.0))[:, None]
-    vp = np.full(len(x), v_p)
-    ve = np.full(len(x), v_e)
-    ts = t_x[:, None] + (t_last - t_x)[:, None] * np.linspace(0.0, 1.0, _SURVIVAL_SAMPLES)[None, :]
-    slack = geo.segment_slack(x, far, vp, ts, psi_e, r_e, ve, wedge_angle, t_x)
-    bad = slack < -SLACK_TOL
-    anybad = bad.any(axis=1)
-    i = np.argmax(bad, axis=1)
-    rows = np.arange(len(x))
-    hi = ts[rows, i]
-    lo = ts[rows, np.maximum(i - 1, 0)]
-    for _ in range(_BISECT_ITERS):
-        mid = 0.5 * (lo + hi)
-        s = geo.segment_slack(x, far, vp, mid[:, None], psi_e, r_e, ve, wedge_angle, t_x)[:, 0]
-        worse = s < -SLACK_TOL
-        hi, lo = np.where(worse, mid, hi), np.where(worse, lo, mid)
-    out = np.where(i == 0, t_x, hi)
-    out = np.where(hi >= t_e, t_e, out)  # alive until the disc reaches O, but not in S* then
-    return np.where(anybad, out, np.inf)
+def _tangent_survival(x, t_x, v, psi_e, r_e, t_e, t_last, saturates, v_p, v_e, wedge_angle):
+    """Tracking time of a straight full-speed run from x at t_x along v (inf: it reaches S*).
+
+    As `class2.Game.survival_along`, all rows at once: the run stops where it enters S*
+    (a win); otherwise it tracks until its exact first loss of sight (`visibility`), or
+    until T_e when it is still outside S* then; alive at t_last where `saturates` (the sweep has
+    reached S*'s ray before T_e) is a win.
+    """
+    w = v * v_p
+    t_s = t_x + vis.star_entry_batch(x, w, wedge_angle)
+    loss = vis.first_loss_batch(x, w, t_x, np.full(len(x), np.inf), np.minimum(t_s, t_last), psi_e, r_e, v_e)
+    alive = np.isinf(loss)
+    r, psi = geo.polar(x + w * (t_e - t_x)[:, None], wedge_angle)
+    wins = alive & ((t_s <= t_last) | saturates | geo.in_star(r, psi, wedge_angle))
+    return np.where(alive, np.where(wins, np.inf, t_e), loss)
 
 
 def best_exit(alpha1, alpha_fail, records, k, t_e, psi_e, r_e, alpha_sat, v_p, v_e, wedge_angle):
@@ -115,7 +149,8 @@ def best_exit(alpha1, alpha_fail, records, k, t_e, psi_e, r_e, alpha_sat, v_p, v
         x = (k[rows] * np.cos(alpha) * np.cos(beta))[:, None] * geo.unit(c)
         v = -np.sin(beta)[:, None] * geo.unit(c) + np.cos(beta)[:, None] * geo.unit(c + geo.HALF_PI)
         t_x = t_e[rows] * np.sin(alpha)
-        value = _tangent_survival(x, t_x, v, psi_e[rows], r_e[rows], t_e[rows], t_last[rows], v_p, v_e,
+        value = _tangent_survival(x, t_x, v, psi_e[rows], r_e[rows], t_e[rows], t_last[rows],
+                                  alpha_sat[rows] < geo.HALF_PI, v_p, v_e,
                                   wedge_angle).reshape(n, _EXIT_LEVELS)
         j = np.argmax(value, axis=1)
         best = np.maximum(best, value[np.arange(n), j])

@@ -21,18 +21,26 @@ What `solve` does (pursuer in U; L by mirroring)
    at polar angle >= c(t) (see `geometry`). The first t at which the disc of radius
    v_p t around p0 misses that cone is T_ub (closed form, `class1_alpha`); when it never
    misses it before the cone shrinks to S*, T_ub = inf (reach S*) or, if even S* is out of
-   reach when the evader gets to the corner, T_ub = R_e / v_e.
+   reach by then, T_ub = t_c: the time the cone shrinks to S* (the disc touches the far edge),
+   or T_e = R_e / v_e when the disc reaches the corner first.
 2. The straight run to the closest point of that cone attains T_ub when it keeps the disc
    visible all the way: "class1" (the paper's class 1: perpendicular to the terminal line) or
-   "to_star" (the race to S*; time inf, or R_e / v_e when the evader reaches the corner first).
-   This candidate is checked along the whole path, never returned unchecked.
+   "to_star" (the race to S*; time inf, or t_c when the evader's disc gets there first).
+   This candidate is checked along the whole path, exactly (`visibility`: the first
+   loss of sight of a straight run is a root of a quartic, found and bracketed, never
+   sampled), never returned unchecked.
 3. Otherwise class 2: stage 1 is a straight run that meets the terminal line l_t with equal
    angular speed (`junction_residual`; every root of the transcendental equation is found on
    a fine bracket grid and refined with Brent's method; each is checked for visibility along
    the segment); stage 2 rides l_t at full speed, turning inward as fast as matching the
    line's angular speed allows, until it can no longer match it (the tracking time), or until
-   it reaches O or the line reaches S* (then the pursuer wins: time inf). The best feasible
-   root is kept.
+   it reaches O or the line reaches S* (then the pursuer wins: time inf); by default
+   (class2="exit") it may leave l_t on a straight tangent run at the best moment
+   (`class2`). The best feasible root is kept.
+
+Boundaries and rounding: T_e is compared as a time (`geometry.corner_time`), never
+through v_e t / R_e, which may round to 1 - 1e-16 at T_e; every angular boundary (l_t, S*'s
+rays, the hidden start) is decided with the one tolerance `geometry.ANGLE_TOL`.
 
 Where the paper is silent or imprecise (and what this module does)
 ------------------------------------------------------------------
@@ -43,9 +51,10 @@ Where the paper is silent or imprecise (and what this module does)
 * The paper's class-2 stage 2 can also end in a pursuer win (the line l_t sweeps onto S*, or
   the pursuer reaches O, before the angular speeds part); the paper only describes the
   finite ending. Such cells are reported as "class2" with time inf.
-* The paper picks the largest feasible stage-1 time T1; here the total time of every
-  feasible root is computed and the largest total kept (the paper's Proposition 2 says they
-  coincide; computing both costs nothing and does not rely on it).
+* The paper picks the largest feasible stage-1 time T1 and rides l_t to the end; here the
+  total time of every feasible root, each with its best exit, is computed and the largest
+  total kept (the paper's Proposition 2 says the roots' choice coincides; computing both costs
+  nothing and does not rely on it). ``class2="paper"`` gives the paper's literal rule.
 * The paper's partition has an "obstacle" colour; `solve` raises ValueError for a player
   inside the obstacle, `solve_grid` (in `grid`) labels such cells "obstacle".
 """
@@ -59,8 +68,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from vistrack.policies.corner import geometry as geo
-from vistrack.policies.corner.class2 import SLACK_TOL, Class2Path, Game, best_exit, junction_roots, ride
-from vistrack.policies.corner.geometry import STRATEGIES, validate_parameters
+from vistrack.policies.corner.class2 import CLASS2_MODES, Class2Path, Game, best_exit, junction_roots, ride
+from vistrack.policies.corner.geometry import ANGLE_TOL, STRATEGIES, validate_parameters
 from vistrack.policies.corner.grid import GridSolution, solve_grid
 
 
@@ -205,7 +214,7 @@ def _finite_vector(value: object, name: str) -> np.ndarray:
 
 
 def solve(pursuer: Sequence[float] | np.ndarray, evader: Sequence[float] | np.ndarray, *,
-          wedge_angle: float, v_p: float = 1.0, v_e: float) -> CornerSolution:
+          wedge_angle: float, v_p: float = 1.0, v_e: float, class2: str = "exit") -> CornerSolution:
     """Optimal tracking around the corner for one start configuration (see module doc).
 
     Args:
@@ -214,12 +223,17 @@ def solve(pursuer: Sequence[float] | np.ndarray, evader: Sequence[float] | np.nd
         wedge_angle: obstacle angle theta_o in (0, pi), radians.
         v_p: pursuer speed bound (> 0).
         v_e: evader speed bound (> 0).
+        class2: "exit" (default: every stage-1 root, the best exit from the ride, the best total
+            time) or "paper" (the paper's literal rule: the largest feasible switching time T1,
+            then ride l_t until the angular speeds part). Classes 1 and the race are the same.
 
     Raises:
         ValueError: non-finite or mis-shaped positions, a player inside the obstacle, speeds <= 0,
-            a wedge angle outside (0, pi). The message names the argument.
+            a wedge angle outside (0, pi), an unknown class2 mode. The message names the argument.
     """
     validate_parameters(wedge_angle, v_p, v_e)
+    if class2 not in CLASS2_MODES:
+        raise ValueError(f"class2 must be one of {CLASS2_MODES}, got {class2!r}")
     p = _finite_vector(pursuer, "pursuer")
     e = _finite_vector(evader, "evader")
     for name, q in (("pursuer", p), ("evader", e)):
@@ -231,21 +245,22 @@ def solve(pursuer: Sequence[float] | np.ndarray, evader: Sequence[float] | np.nd
         return CornerSolution(math.inf, "star", heading, math.nan, p, e, p.copy(), v_p)
     mirror = geo.mirror_matrix(wedge_angle) if psi_p > math.pi else None
     pc, ec = (p, e) if mirror is None else (mirror @ p, mirror @ e)
-    time, strategy, target, switch, stage2 = _solve_canonical(pc, ec, wedge_angle, v_p, v_e)
+    time, strategy, target, switch, stage2 = _solve_canonical(pc, ec, wedge_angle, v_p, v_e, class2)
     d = target - pc
     norm = float(np.hypot(*d))
     heading = d / norm if norm > 0 and strategy != "hidden" else np.zeros(2)
     if mirror is not None:
         heading = mirror @ heading
-    return CornerSolution(time, strategy, heading, switch, p, e, target, v_p, stage2, mirror)
+    return CornerSolution(float(time), strategy, heading, float(switch), p, e, target, v_p, stage2, mirror)
 
 
-def _solve_canonical(p0: np.ndarray, e0: np.ndarray, wedge_angle: float, v_p: float, v_e: float):
+def _solve_canonical(p0: np.ndarray, e0: np.ndarray, wedge_angle: float, v_p: float, v_e: float,
+                     class2: str = "exit"):
     """Pursuer in U. Returns (time, strategy, stage-1 target, switch time, stage-2 info)."""
     r_p, psi_p = (float(x) for x in geo.polar(p0, wedge_angle))
     r_e, psi_e = (float(x) for x in geo.polar(e0, wedge_angle))
     alpha_p = psi_p + math.pi - psi_e
-    if alpha_p < -SLACK_TOL:
+    if alpha_p < -ANGLE_TOL:
         return 0.0, "hidden", p0.copy(), math.nan, None
     alpha_p = max(alpha_p, 0.0)
     q_star, d_star = (np.asarray(x) for x in geo.star_target(np.float64(r_p), np.float64(psi_p), wedge_angle))
@@ -259,35 +274,39 @@ def _solve_canonical(p0: np.ndarray, e0: np.ndarray, wedge_angle: float, v_p: fl
     if math.isfinite(a1) and a1 < alpha_end:
         bound, strategy = t_e * math.sin(a1), "class1"
         target = r_p * math.cos(a1 - alpha_p) * geo.unit(np.float64(psi_p + a1 - alpha_p))
-        window = min(bound, t_e * (1 - 1e-12))  # a catch at T_e is the limit before the disc hits O
-    elif float(d_star) <= v_p * t_c:
-        # Checked up to the arrival, but short of T_e: in a tie (arrival at T_e) the run ends in S*.
-        bound, strategy, target = math.inf, "to_star", q_star
-        window = min(float(d_star) / v_p, t_e * (1 - 1e-12))
-    else:
-        bound, strategy, target, window = t_e, "to_star", q_star, t_e * (1 - 1e-12)
-    if game.min_slack(p0, target, 0.0, window) >= -SLACK_TOL:
+        window = bound
+    elif float(d_star) / v_p <= t_c:
+        # The race is won: checked up to the arrival in S* (a tie at T_e is a win, the run ends in S*).
+        bound, strategy, target, window = math.inf, "to_star", q_star, float(d_star) / v_p
+    else:  # the race is lost: not in S* when the sweep reaches S*'s ray (t_c) or the disc O (t_c = T_e)
+        bound, strategy, target, window = t_c, "to_star", q_star, t_c
+    if game.keeps_sight(p0, target, 0.0, window):
         return bound, strategy, target, math.nan, None
-    if bound == t_e and strategy == "to_star":
+    if strategy == "to_star" and not game.saturates and math.isfinite(bound):
         # The race is lost (S* is out of reach by T_e) but the straight run to S* loses sight
         # earlier: any run that keeps the disc visible until T_e is optimal. The run
         # perpendicular to the last terminal line (polar angle psi_e - pi/2) is one when it works.
         delta = psi_e - geo.HALF_PI - psi_p
         foot = r_p * math.cos(delta) * geo.unit(np.float64(psi_e - geo.HALF_PI))
-        if 0 < delta <= geo.HALF_PI and game.min_slack(p0, foot, 0.0, window) >= -SLACK_TOL:
+        if 0 < delta <= geo.HALF_PI and game.keeps_sight(p0, foot, 0.0, window):
             return bound, "class1", foot, math.nan, None
     best: tuple | None = None
     for alpha1 in junction_roots(alpha_p, k / r_p, alpha_end):
         t1 = t_e * math.sin(alpha1)
         a_pt = geo.junction_point(np.float64(r_p), np.float64(psi_p), np.float64(alpha1), np.float64(alpha_p))
-        if game.min_slack(p0, a_pt, 0.0, t1) < -SLACK_TOL:
+        if not game.keeps_sight(p0, a_pt, 0.0, t1):
             continue
         t_ride, wins, pos = ride(game, t1, float(np.hypot(*a_pt)))
         if wins:
             total, path = math.inf, Class2Path(t1, t_ride, pos, None, v_p)
+        elif class2 == "paper":
+            total, path = t_ride, Class2Path(t1, t_ride, pos, None, v_p)
         else:
             total, t_x, exit_target = best_exit(game, t1, t_ride, pos)
             path = Class2Path(t1, t_x, pos, exit_target, v_p)
+        if class2 == "paper":  # the largest feasible T1 (roots come largest first)
+            best = (total, a_pt, t1, path)
+            break
         if best is None or total > best[0]:
             best = (total, a_pt, t1, path)
     if best is None:

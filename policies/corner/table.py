@@ -16,19 +16,32 @@ the canonical pursuer in U:
 hidden boundary is the grid face u_e = 0, so T* -> 0 there is never interpolated across)
 
 tabulated by `solve_grid` on a regular grid (`N_E` x `N_P` x `N_R` nodes,
-l in [ln(1/32), ln 32]; beyond that range l is clamped). Each node stores the inverse
-normalised time q = R_e / (v_e T*) (0 for T* = inf; capped at `Q_MAX`) and the unit heading. A query interpolates q and the heading trilinearly (the heading then
-re-normalised) and returns T = R_e / (v_e q) (inf for q <= 1e-12).
+l in [ln(1/32), ln 32]; beyond that range l is clamped). Each node stores the normalised time
+tau = v_e T* / R_e (in [0, 1] for every finite T*: a finite T* never exceeds R_e / v_e), a
+pursuer-wins flag (T* = inf), the strategy code and the unit heading.
+
+A query looks at the 8 nodes of its grid cell (those with a non-zero trilinear weight):
+* all of them finite, same strategy: T = R_e / v_e * (trilinear tau), the heading trilinear and
+  re-normalised;
+* all of them pursuer wins, same strategy: T = inf, the heading trilinear;
+* otherwise the cell straddles a boundary where T* or the heading jumps (the race won or lost,
+  class 2 turning into a win, one strategy giving way to another), and interpolating across it
+  is what made the table's headings wrong there (up to 80 deg, and T = 885 s where T* = inf);
+  such rows are solved exactly with `solve_grid` (one call per wedge angle for all of them) when
+  the query asks for it (``exact_unsure=True``, the default), else the nearest node's answer.
 
 Exact, not interpolated: a pursuer in S* (or at O) gets T = inf and the heading towards O
 (the solver's convention); a hidden evader (psi_e > psi_p + pi for the canonical pursuer)
 gets T = 0 and a zero heading; an evader at O gets T = 0.
 
-Accuracy (against `solve_grid` at random configurations, tests/policies/test_game_table.py):
-interpolation smooths the jumps of T* (the race lost or won, class 2 turning into a win)
-over one grid cell; elsewhere T is within a few per cent. Use it where an approximate T* is
-good enough (the pursuit fields' weights and headings), never for the corner pursuer's
-guarantee, which calls the exact solver.
+Accuracy (tests/policies/test_game_table.py, scripts/field_table_accuracy.py): against
+`solve_grid` at 4000 random configurations per game the finite / win verdict always agrees,
+T is within 1% for > 99.6% (at most 5% off) and the heading within 5 deg for > 99.9%; the
+pursuit fields' headings on `pillars` and `office` agree with ``exact=True`` within 5 deg in
+99.9-100% of states (before cells across jumps were solved: 94-96%, up to 87 deg off). About
+6% of local games fall in such cells; solving them costs the fields ~0.3 ms per decision
+(0.63 ms instead of 0.32). The corner pursuer's guarantee never uses the table: it calls the
+exact solver.
 """
 
 from __future__ import annotations
@@ -39,12 +52,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from vistrack.policies.corner.geometry import STRATEGIES
+from vistrack.policies.corner.geometry import ANGLE_TOL, STRATEGIES
 from vistrack.policies.corner.grid import solve_grid
 
 N_E, N_P, N_R = 49, 33, 41
 L_MIN, L_MAX = math.log(1 / 32), math.log(32.0)
-Q_MAX = 1e3  # inverse normalised time stored where the evader is hidden (T -> 0 there)
+COLUMNS = 5  # per node: tau, heading x, heading y, pursuer wins (0/1), strategy code
 _CACHE_SIZE = 128
 _U_EPS = 1e-9  # keeps grid nodes off the obstacle's edges by roundoff
 _STAR, _HIDDEN, _OBSTACLE = (STRATEGIES.index(s) for s in ("star", "hidden", "obstacle"))
@@ -57,8 +70,8 @@ class CornerTable:
     Attributes:
         wedge_angle: theta_o in rad.
         ratio: a = v_e / v_p.
-        values: (N_E * N_P * N_R, 3) per node (C order over u_e, u_p, l): q and the canonical
-            unit heading.
+        values: (N_E * N_P * N_R, COLUMNS) per node (C order over u_e, u_p, l): tau, the
+            canonical unit heading, the pursuer-wins flag and the strategy code.
         solver_failures: nodes at which `solve_grid` raised (a solver bug); they copy the
             nearest answered node along u_e.
     """
@@ -83,31 +96,49 @@ class CornerTable:
         parts = [_solve_robust(pc, ec, th, float(ratio))
                  for pc, ec in zip(np.array_split(p, 8), np.array_split(e, 8), strict=True)]
         time, code, heading = (np.concatenate(x) for x in zip(*parts, strict=True))
-        with np.errstate(divide="ignore", invalid="ignore"):
-            q = np.where(np.isinf(time), 0.0, 1.0 / (float(ratio) * time))
-        q = np.where((code == _HIDDEN) | (code == _OBSTACLE) | (q > Q_MAX), Q_MAX, q)
-        values = np.concatenate([q.reshape(-1, 1), heading], axis=1).reshape(N_E, N_P, N_R, 3)
-        failed = ~np.isfinite(values).all(axis=-1)
+        wins = np.isinf(time)
+        tau = np.where(wins | (code == _HIDDEN), 0.0, float(ratio) * time)  # |e| = 1 at every node
+        values = np.concatenate([tau[:, None], heading, wins[:, None], code[:, None]], axis=1)
+        values = values.reshape(N_E, N_P, N_R, COLUMNS)
+        failed = ~np.isfinite(values).all(axis=-1) | (code.reshape(N_E, N_P, N_R) < 0)
         if failed.any():  # nodes the solver could not answer: copy the nearest answered node in u_e
             for i, j, k in zip(*np.nonzero(failed), strict=True):
                 ok = np.nonzero(~failed[:, j, k])[0]
-                values[i, j, k] = values[ok[np.argmin(np.abs(ok - i))], j, k] if len(ok) else (1.0, 0.0, 0.0)
-        return cls(th, float(ratio), values.reshape(-1, 3), int(failed.sum()))
+                values[i, j, k] = (values[ok[np.argmin(np.abs(ok - i))], j, k] if len(ok)
+                                   else (1.0, 0.0, 0.0, 0.0, float(_HIDDEN)))
+        return cls(th, float(ratio), values.reshape(-1, COLUMNS), int(failed.sum()))
 
-    def query(self, pursuers: np.ndarray, evaders: np.ndarray, *, v_e: float) -> tuple[np.ndarray, np.ndarray]:
-        """Approximate (T*, heading) for (K, 2) pursuers against (K, 2) evaders, solver frame.
+    def query(self, pursuers: np.ndarray, evaders: np.ndarray, *, v_e: float,
+              exact_unsure: bool = True) -> tuple[np.ndarray, np.ndarray]:
+        """(T*, heading) for (K, 2) pursuers against (K, 2) evaders, solver frame.
 
         Args:
             pursuers, evaders: positions in the solver frame of this table's wedge; both
                 in free space (points inside the obstacle get T = 0).
             v_e: the evader's speed (v_p = v_e / ratio is implied).
+            exact_unsure: solve the rows whose grid cell straddles a jump of T* or of the
+                strategy exactly (module docstring); False: the nearest node's answer there.
 
         Returns:
             time (K,) in s and heading (K, 2) unit vectors (zero where T = 0).
         """
         p = np.asarray(pursuers, dtype=np.float64).reshape(-1, 2)
-        return _query(self.values, np.zeros(len(p), dtype=np.int64), np.full(len(p), self.wedge_angle),
-                      p, np.asarray(evaders, dtype=np.float64).reshape(-1, 2), v_e)
+        e = np.asarray(evaders, dtype=np.float64).reshape(-1, 2)
+        th = np.full(len(p), self.wedge_angle)
+        time, heading, unsure = _query(self.values, np.zeros(len(p), dtype=np.int64), th, p, e, v_e)
+        if exact_unsure:
+            _solve_unsure(time, heading, unsure, th, p, e, self.ratio, v_e)
+        return time, heading
+
+
+    def surely_wins(self, pursuers: np.ndarray, evaders: np.ndarray) -> np.ndarray:
+        """(K,) True where the table says T* = inf without doubt: the pursuer in S*, or every
+        node of the grid cell a pursuer win of one strategy (no exact solve)."""
+        p = np.asarray(pursuers, dtype=np.float64).reshape(-1, 2)
+        e = np.asarray(evaders, dtype=np.float64).reshape(-1, 2)
+        time, _, unsure = _query(self.values, np.zeros(len(p), dtype=np.int64), np.full(len(p), self.wedge_angle),
+                                 p, e, 1.0)
+        return np.isinf(time) & ~unsure
 
 
 class TableStack:
@@ -124,12 +155,12 @@ class TableStack:
     def __init__(self, wedges: tuple[float, ...], ratio: float) -> None:
         self.wedges = np.array(wedges, dtype=np.float64)
         self.ratio = float(ratio)
-        self.values = np.zeros((len(wedges) * N_E * N_P * N_R, 3))  # pages untouched until built
+        self.values = np.zeros((len(wedges) * N_E * N_P * N_R, COLUMNS))  # pages untouched until built
         self._built = np.zeros(len(wedges), dtype=bool)
         self._complete = False
 
     def query(self, group: np.ndarray, pursuers: np.ndarray, evaders: np.ndarray, *,
-              v_e: float) -> tuple[np.ndarray, np.ndarray]:
+              v_e: float, exact_unsure: bool = True) -> tuple[np.ndarray, np.ndarray]:
         """Like `CornerTable.query`, row k in the frame of table `group[k]`."""
         g = np.asarray(group, dtype=np.int64)
         nodes = N_E * N_P * N_R
@@ -138,14 +169,20 @@ class TableStack:
                 self.values[k * nodes:(k + 1) * nodes] = table(float(self.wedges[k]), self.ratio).values
                 self._built[k] = True
             self._complete = bool(self._built.all())
-        return _query(self.values, g * nodes, self.wedges[g],
-                      np.asarray(pursuers, dtype=np.float64).reshape(-1, 2),
-                      np.asarray(evaders, dtype=np.float64).reshape(-1, 2), v_e)
+        p = np.asarray(pursuers, dtype=np.float64).reshape(-1, 2)
+        e = np.asarray(evaders, dtype=np.float64).reshape(-1, 2)
+        th = self.wedges[g]
+        time, heading, unsure = _query(self.values, g * nodes, th, p, e, v_e)
+        if exact_unsure:
+            _solve_unsure(time, heading, unsure, th, p, e, self.ratio, v_e)
+        return time, heading
 
 
 def _query(values: np.ndarray, base: np.ndarray, th: np.ndarray, p: np.ndarray, e: np.ndarray,
-           v_e: float) -> tuple[np.ndarray, np.ndarray]:
-    """Rows k: pursuer p[k] and evader e[k] in the frame of wedge th[k], table at node base[k]."""
+           v_e: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Rows k: pursuer p[k] and evader e[k] in the frame of wedge th[k], table at node base[k].
+
+    Returns (time, heading, unsure): unsure rows carry the nearest node's answer."""
     pi, two_pi = math.pi, 2 * math.pi
     c, s = np.cos(th), np.sin(th)
     psi_p = np.mod(np.arctan2(p[:, 1], p[:, 0]), two_pi)
@@ -162,24 +199,52 @@ def _query(values: np.ndarray, base: np.ndarray, th: np.ndarray, p: np.ndarray, 
     psi_e = np.mod(np.arctan2(ec[:, 1], ec[:, 0]), two_pi)
     psi_e = np.where(two_pi - psi_e < 1e-12, 0.0, psi_e)
     top = two_pi - th
-    star = (r_p == 0.0) | ((psi_p >= pi - th - 1e-12) & (psi_p <= pi + 1e-12))
-    hidden = ~star & ((psi_e > psi_p + pi) | (r_e == 0.0) | (psi_e > top + 1e-12) | (psi_p > top + 1e-12))
+    star = (r_p == 0.0) | ((psi_p >= pi - th - ANGLE_TOL) & (psi_p <= pi + ANGLE_TOL))
+    hidden = ~star & ((psi_e > psi_p + pi + ANGLE_TOL) | (r_e == 0.0) | (psi_e > top + 1e-12)
+                      | (psi_p > top + 1e-12))
     with np.errstate(divide="ignore", invalid="ignore"):
         fe = np.clip((psi_p + pi - psi_e) / (psi_p + pi), 0.0, 1.0) * (N_E - 1)
         fp = np.clip(psi_p / (pi - th), 0.0, 1.0) * (N_P - 1)
         fr = (np.clip(np.log(r_p / r_e), L_MIN, L_MAX) - L_MIN) * ((N_R - 1) / (L_MAX - L_MIN))
     fr = np.where(np.isfinite(fr), fr, 0.0)
-    v = _trilinear(values, base, fe, fp, fr)
-    q, h = v[:, 0], v[:, 1:]
+    w, nodes = _cell(values, base, fe, fp, fr)
+    used = w > 0
+    wins, code = nodes[..., 3], nodes[..., 4]
+    all_win = np.all(~used | (wins > 0.5), axis=1)
+    no_win = np.all(~used | (wins < 0.5), axis=1)
+    code_lo = np.min(np.where(used, code, np.inf), axis=1)
+    code_hi = np.max(np.where(used, code, -np.inf), axis=1)
+    v = np.einsum("kc,kcv->kv", w, nodes[..., :3])
+    unsure = ~star & ~hidden & ~((all_win | no_win) & (code_lo == code_hi))
+    near = nodes[np.arange(len(w)), np.argmax(w, axis=1), :3]
+    near_wins = nodes[np.arange(len(w)), np.argmax(w, axis=1), 3] > 0.5
+    v = np.where(unsure[:, None], near, v)
+    wins_row = np.where(unsure, near_wins, all_win)
+    tau, h = v[:, 0], v[:, 1:]
     n = np.hypot(h[:, 0], h[:, 1])
     ok = n > 1e-12
     h = h / np.where(ok, n, 1.0)[:, None]
     with np.errstate(invalid="ignore", divide="ignore"):
         to_o = -pc / np.where(r_p > 0, r_p, np.inf)[:, None]
-        time = np.where(q <= 1e-12, np.inf, r_e / (v_e * np.maximum(q, 1e-12)))
+        time = np.where(wins_row, np.inf, tau * r_e / v_e)
     time = np.where(star, np.inf, np.where(hidden, 0.0, time))
     h = np.where(star[:, None], to_o, np.where((hidden | ~ok)[:, None], 0.0, h))
-    return time, mirror(h)
+    return time, mirror(h), unsure
+
+
+def _solve_unsure(time: np.ndarray, heading: np.ndarray, unsure: np.ndarray, th: np.ndarray, p: np.ndarray,
+                  e: np.ndarray, ratio: float, v_e: float) -> None:
+    """Overwrite the unsure rows with `solve_grid`'s answers (one call per wedge angle)."""
+    rows = np.nonzero(unsure)[0]
+    for w in np.unique(th[rows]):
+        sel = rows[th[rows] == w]
+        try:
+            sol = solve_grid(p[sel], e[sel], wedge_angle=float(w), v_p=v_e / ratio, v_e=v_e)
+        except RuntimeError:  # the solver found no strategy (its bug): keep the nearest node's answer
+            continue
+        ok = sol.code != _OBSTACLE
+        time[sel[ok]] = sol.time[ok]
+        heading[sel[ok]] = np.nan_to_num(sol.heading[ok])
 
 
 def _solve_robust(p: np.ndarray, e: np.ndarray, theta: float, ratio: float
@@ -202,16 +267,17 @@ _OFFSETS = np.array([(di * N_P + dj) * N_R + dk for di in (0, 1) for dj in (0, 1
 _BITS = np.array([(di, dj, dk) for di in (0, 1) for dj in (0, 1) for dk in (0, 1)], dtype=np.float64)
 
 
-def _trilinear(values: np.ndarray, base: np.ndarray, fe: np.ndarray, fp: np.ndarray,
-               fr: np.ndarray) -> np.ndarray:
-    """Trilinear interpolation of flat (nodes, C) node values at fractional indices (+ row offsets)."""
+def _cell(values: np.ndarray, base: np.ndarray, fe: np.ndarray, fp: np.ndarray,
+          fr: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Trilinear weights (K, 8) and the values (K, 8, C) of the 8 nodes of each row's grid cell
+    (fractional node indices fe, fp, fr; + row offsets `base` into the flat node array)."""
     i0 = np.minimum(fe.astype(np.int64), N_E - 2)
     j0 = np.minimum(fp.astype(np.int64), N_P - 2)
     k0 = np.minimum(fr.astype(np.int64), N_R - 2)
     t = np.stack([fe - i0, fp - j0, fr - k0], axis=1)
     w = np.prod(np.where(_BITS[None] > 0, t[:, None, :], 1.0 - t[:, None, :]), axis=2)  # (K, 8)
     idx = base + (i0 * N_P + j0) * N_R + k0
-    return np.einsum("kc,kcv->kv", w, values[idx[:, None] + _OFFSETS[None]])
+    return w, values[idx[:, None] + _OFFSETS[None]]
 
 
 _TABLES: OrderedDict[tuple[float, float], CornerTable] = OrderedDict()

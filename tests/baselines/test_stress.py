@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import json
 
+import numpy as np
 import pytest
 
 from vistrack.baselines.cli import main
@@ -16,9 +17,12 @@ from vistrack.envs.params import GameParams
 from vistrack.policies.registry import entries
 
 EVADERS = [e.name for e in entries("evader") if e.kind != "learned"]
-# (wedge deg, speed ratio, starts, episodes): 500 starts per evader over four corner games
-SWEEP = [(90.0, 0.8, "finite", 150), (45.0, 0.5, "finite", 125), (135.0, 1.2, "finite", 125),
-         (60.0, 1.0, "env", 100)]
+# (wedge deg, speed ratio, starts, episodes): 500 starts per evader over six corner games: finite
+# T* (where escapes happen), the env's own starts, T* = inf only (any escape is a violation), and
+# class 2 (the ride on l_t and its exit: ~1-2% of env starts, so drawn on purpose; small wedge,
+# faster evader)
+SWEEP = [(90.0, 0.8, "finite", 124), (45.0, 0.5, "finite", 104), (135.0, 1.2, "finite", 100),
+         (60.0, 1.0, "env", 80), (120.0, 1.2, "infinite", 80), (50.0, 1.3, "class2", 12)]
 
 
 def summary(**kw) -> dict:
@@ -36,6 +40,24 @@ def test_no_violation_over_500_starts(evader):
         assert r["solver_errors"] == 0, r
         total += r["episodes"]
     assert total >= 500
+
+
+def test_adversary_predicts_the_corner_pursuer_exactly():
+    """The white-box adversary's prediction of the pursuer's next position is the real one."""
+    from vistrack.policies.adversary import AdversaryEvader
+    from vistrack.policies.play import play
+
+    cfg = StressConfig(evader="adversary", wedge_deg=50.0, speed_ratio=1.3, starts="class2", episodes=1, seed=3,
+                       dt=0.1)
+    start = next(run_stress(cfg)).start
+    adv = AdversaryEvader("evader_0")
+    (r,) = play({"pursuer_0": "corner", "evader_0": adv}, [3], env_kwargs={**cfg.env_kwargs(), "max_cycles": 40},
+                starts={3: start}, record=True)
+    actual = r.trajectory["pursuer_0"][1:]
+    predicted = np.array([q for _, q in adv.predictions])[:len(actual)]
+    assert len(predicted) >= 5
+    np.testing.assert_allclose(predicted, actual, atol=1e-9)
+    assert adv.min_drop <= 1e-6  # T* never fell faster than the clock: the pursuer kept its plan's promise
 
 
 def test_tangent_evader_attains_the_bound():

@@ -17,7 +17,6 @@ import numpy as np
 import pytest
 
 from tests.policies.corner_reference import reference_bounds
-from vistrack.policies.corner import class2 as corner_class2
 from vistrack.policies.corner import geometry as geo
 from vistrack.policies.corner import solve, solve_grid
 
@@ -82,28 +81,3 @@ def test_configurations_cover_both_sides_and_all_classes():
     sides = {"U" if geo.polar(p, th)[1] < math.pi else "L" for p, _, th, _, _ in configs}
     assert sides == {"U", "L"}
     assert {c[4] for c in configs} == {"class2-finite", "class1", "to_star-finite", "inf"}
-
-
-def _paper_ride_time(p, e, theta, a):
-    """The paper's class 2: ride l_t until the angular speeds part (no exit)."""
-    s = solve(p, e, wedge_angle=theta, v_e=a)
-    m = geo.mirror_matrix(theta)
-    ec = e if geo.polar(p, theta)[1] < math.pi else m @ e
-    r_e, psi_e = (float(x) for x in geo.polar(ec, theta))
-    game = corner_class2.Game(psi_e, r_e, 1.0, a, theta)
-    junction = s.position(s.switch_time)
-    junction = junction if geo.polar(p, theta)[1] < math.pi else m @ junction
-    t_end, wins, _ = corner_class2.ride(game, s.switch_time, float(np.hypot(*junction)))
-    return math.inf if wins else t_end
-
-
-def test_paper_ride_is_beaten_by_a_feasible_path():
-    """Where the paper's stage 2 (ride until failure) is not optimal: the reference's *lower* bound,
-    achieved by an actual path, exceeds the paper's time; the solver's exit matches the reference."""
-    p, e, theta, a = np.array([3.10183267, 2.49136924]), np.array([-3.15334325, -2.08542111]), 0.83927370, 0.91347361
-    s = solve(p, e, wedge_angle=theta, v_e=a)
-    ref = reference_bounds(p, e, wedge_angle=theta, v_e=a, resolution=768)
-    paper = _paper_ride_time(p, e, theta, a)
-    assert s.strategy == "class2" and math.isfinite(s.exit_time)
-    assert paper < ref.lower * (1 - 0.01)  # at least 1% worse than a path the reference found
-    assert ref.lower * (1 - TOL) <= s.time <= ref.upper * (1 + TOL)

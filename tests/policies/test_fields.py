@@ -143,3 +143,21 @@ def test_point_geometry_matches_shapely(name):
     dist = np.array([min(pg.exterior.distance(Point(*q)) for pg in polys) for q in pts])
     assert (inside_obstacle(pts, mc) == inside).all()
     assert edge_clearance(pts, mc) == pytest.approx(dist, abs=1e-9)
+
+
+@pytest.mark.parametrize("name", ["office", "random"])
+def test_segment_clearance_matches_shapely(name):
+    from shapely.geometry import LineString, Polygon
+
+    from vistrack.policies.geometry import segment_clearance
+
+    tmap = load_map(name)
+    mc = MapCorners.of(tmap)
+    rng = np.random.default_rng(6)
+    a = rng.uniform(tmap.bounds[:2], tmap.bounds[2:], size=(300, 2))
+    b = a + rng.normal(0.0, 2.0, size=(300, 2))
+    polys = [Polygon(p) for p in tmap.obstacles]
+    ref = np.array([min(pg.exterior.distance(LineString([p, q])) for pg in polys) for p, q in zip(a, b, strict=True)])
+    got = segment_clearance(a, b, mc)
+    assert got == pytest.approx(ref, abs=1e-9)
+    assert (got == 0).any() and (got > 0).any()  # both crossing and clear segments were drawn

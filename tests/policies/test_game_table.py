@@ -34,13 +34,53 @@ def test_table_close_to_exact(theta, ratio):
     star = exact.code == STRATEGIES.index("star")
     assert np.isinf(t[star]).all()
     live = ~hidden & ~star
-    assert (np.isinf(t[live]) == np.isinf(exact.time[live])).mean() > 0.94
+    # finite vs pursuer win is never interpolated: cells that straddle it are solved exactly
+    assert (np.isinf(t[live]) == np.isinf(exact.time[live])).mean() >= 0.999
     fin = live & np.isfinite(t) & np.isfinite(exact.time)
     rel = np.abs(t[fin] - exact.time[fin]) / exact.time[fin]
-    assert np.median(rel) < 0.01 and (rel < 0.05).mean() > 0.8
-    cos = np.sum(h[live] * exact.heading[live], axis=1)
-    assert (cos > math.cos(math.radians(2.0))).mean() > 0.95
+    assert (rel < 0.01).mean() > 0.99 and rel.max() < 0.1
+    ang = np.degrees(np.arccos(np.clip(np.sum(h[live] * exact.heading[live], axis=1), -1, 1)))
+    assert (ang <= 5.0).mean() >= 0.995 and (ang <= 2.0).mean() >= 0.99
     assert np.hypot(*h[live].T) == pytest.approx(np.ones(live.sum()))
+
+
+def test_cells_across_a_jump_are_solved_exactly():
+    """A start whose grid cell straddles the race won / lost boundary gets solve_grid's own answer,
+    not an interpolation (which gave a finite T of hundreds of seconds where T* = inf)."""
+    theta, ratio = math.pi / 2, 0.8
+    p, e = configs(theta, 4000, seed=11)
+    tab = table(theta, ratio)
+    exact = solve_grid(p, e, wedge_angle=theta, v_p=1.0, v_e=ratio)
+    t_near, _ = tab.query(p, e, v_e=ratio, exact_unsure=False)
+    t, h = tab.query(p, e, v_e=ratio)
+    changed = ~((t == t_near) | (np.isinf(t) & np.isinf(t_near)))
+    assert changed.sum() >= 20  # the sample reaches such cells
+    assert t[changed] == pytest.approx(exact.time[changed], rel=1e-12)
+    assert h[changed] == pytest.approx(np.nan_to_num(exact.heading[changed]), abs=1e-12)
+    sure = tab.surely_wins(p, e)
+    assert np.isinf(exact.time[sure]).all()
+
+
+@pytest.mark.parametrize("name", ["pillars", "office"])
+def test_field_headings_match_the_exact_field(name):
+    """The goal: the pursuit fields' headings from the table within 5 deg of exact=True in >= 99%
+    of states (the env's seeded random starts; scripts/field_table_accuracy.py reports more)."""
+    from vistrack.envs.tracking import TrackingEnv
+    from vistrack.policies.fields import field_headings
+    from vistrack.policies.geometry import MapCorners
+
+    env = TrackingEnv(map=name)
+    errs = []
+    for seed in range(150):
+        env.reset(seed=1000 + seed)
+        st = env.world_state()
+        p, e = st.positions["pursuer_0"], st.positions["evader_0"]
+        mc = MapCorners.of(st.map)
+        for w in ("time", "distance"):
+            a, _ = field_headings(mc, p[None], e, v_p=1.0, v_e=0.8, weighting=w)
+            b, _ = field_headings(mc, p[None], e, v_p=1.0, v_e=0.8, weighting=w, exact=True)
+            errs.append(math.degrees(math.acos(float(np.clip(a[0] @ b[0], -1.0, 1.0)))))
+    assert np.mean(np.array(errs) <= 5.0) >= 0.99, sorted(errs)[-10:]
 
 
 def test_scale_invariance_and_speed():

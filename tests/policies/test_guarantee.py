@@ -92,3 +92,34 @@ def test_replans_every_step_against_a_lazy_evader():
                 env_kwargs={**KW, "v_e": 0.8, "dt": 0.1, "max_cycles": math.ceil(3 * sol.time / 0.1)},
                 starts={0: {"pursuer_0": p, "evader_0": e}})
     assert r.winner == "pursuer" and pol.solver_errors == 0
+
+
+def test_plan_realisable_is_the_whole_trajectory():
+    """plan_realisable agrees with shapely on a dense polyline of the plan (walls and clearance),
+    over random solutions of every strategy; it used to look at 33 samples only."""
+    from shapely.geometry import LineString, Polygon, box
+
+    rng = np.random.default_rng(8)
+    theta = math.radians(60)
+    tmap = load_map("corner", wedge_angle=theta)
+    corner = exact_corner(tmap)
+    obstacle = Polygon(tmap.obstacles[0])
+    arena = box(*tmap.bounds).buffer(-0.1)
+    checked = {True: 0, False: 0}
+    for _ in range(400):
+        p, e = rng.uniform(-9.5, 9.5, 2), rng.uniform(-9.5, 9.5, 2)
+        try:
+            sol = solve(p, e, wedge_angle=theta, v_p=1.0, v_e=1.1)
+        except ValueError:
+            continue
+        if sol.strategy in ("star", "hidden"):
+            continue
+        ts = np.linspace(0.0, sol.end_time(), 2001)
+        path = LineString(corner.to_world(np.array([sol.position(float(t)) for t in ts])))
+        dense = bool(arena.buffer(1e-9).contains(path) and obstacle.exterior.distance(path) >= 0.1 - 1e-6
+                     and not obstacle.intersects(path.interpolate(0.0)))
+        if abs(obstacle.exterior.distance(path) - 0.1) < 1e-4:
+            continue  # a graze within the dense polyline's own error: either verdict is right
+        assert plan_realisable(sol, corner, tmap, 0.1) == dense, (p.tolist(), e.tolist(), sol.strategy)
+        checked[dense] += 1
+    assert min(checked.values()) >= 20
