@@ -69,8 +69,8 @@ class AdversaryEvader:
     predictions: list[tuple[float, np.ndarray]] = field(default_factory=list, init=False, repr=False)
     min_drop: float = field(default=-math.inf, init=False)
     _shadow: dict[str, CornerPursuer] = field(default_factory=dict, init=False, repr=False)
-    _tangent: TangentEvader | None = field(default=None, init=False, repr=False)
-    _to_corner: ToCornerEvader | None = field(default=None, init=False, repr=False)
+    _tangent: TangentEvader = field(init=False, repr=False)
+    _to_corner: ToCornerEvader = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
         if int(self.n_headings) < 4:
@@ -94,7 +94,9 @@ class AdversaryEvader:
         pursuer = min(state.pursuers, key=lambda a: float(np.hypot(*(state.positions[a] - e))))
         p = np.asarray(state.positions[pursuer], dtype=np.float64)
         v_p, v_e, dt = float(state.max_speeds[pursuer]), float(state.max_speeds[self.agent]), float(state.dt)
-        p_next = p + v_p * dt * _clipped(self._shadow_of(pursuer).act(None, state))
+        # the corner pursuer reads only the snapshot (its observation argument is unused)
+        command = _clipped(self._shadow_of(pursuer).act(np.zeros(0, dtype=np.float32), state))
+        p_next = p + v_p * dt * command
         self.predictions.append((float(state.time), p_next))
         to_corner = self._to_corner.act(obs, state)
         if float(np.hypot(*corner.to_local(e))) <= AT_VERTEX * float(state.radius) + v_e * dt:

@@ -25,7 +25,7 @@ from tqdm import tqdm
 from vistrack.envs.state import WorldState
 from vistrack.envs.tracking import TrackingEnv
 from vistrack.policies.fields import field_headings, solve_local
-from vistrack.policies.geometry import MapCorners
+from vistrack.policies.map_corners import MapCorners
 from vistrack.policies.play import play
 from vistrack.policies.registry import make
 

@@ -41,7 +41,7 @@ class Game:
 
     def __init__(self, psi_e: float, r_e: float, v_p: float, v_e: float, wedge_angle: float) -> None:
         self.psi_e, self.r_e, self.v_p, self.v_e, self.wedge = psi_e, r_e, v_p, v_e, wedge_angle
-        self.t_e = geo.corner_time(r_e, v_e)
+        self.t_e = float(geo.corner_time(r_e, v_e))
         self.saturates = 2 * math.pi - wedge_angle - psi_e < geo.HALF_PI  # the disc meets the far edge first
         alpha_end = min(2 * math.pi - wedge_angle - psi_e, geo.HALF_PI)
         self.t_c = self.t_e * math.sin(alpha_end)  # when the sweep reaches S*'s ray (or the disc O)
@@ -105,11 +105,18 @@ def junction_roots(alpha_p: float, lam: float, alpha_end: float) -> list[float]:
     return sorted(roots + start, reverse=True)
 
 
-def ride(game: Game, t1: float, rho: float) -> tuple[float, bool, Callable[[float], np.ndarray]]:
-    """Stage 2 from radius rho on l_t at time t1: (end time, pursuer wins?, position(t)).
+class RideCurve:
+    """The ride of stage 2: ``curve(t)`` is the position, ``curve.velocity(t)`` the unit direction."""
 
-    The returned position function has an attribute `velocity(t)` (unit direction of motion).
-    """
+    def __init__(self, position: Callable[[float], np.ndarray], velocity: Callable[[float], np.ndarray]) -> None:
+        self._position, self.velocity = position, velocity
+
+    def __call__(self, t: float) -> np.ndarray:
+        return self._position(t)
+
+
+def ride(game: Game, t1: float, rho: float) -> tuple[float, bool, RideCurve]:
+    """Stage 2 from radius rho on l_t at time t1: (end time, pursuer wins?, the ride's curve)."""
     v_p, v_e, r_e = game.v_p, game.v_e, game.r_e
 
     def adot(t: float) -> float:
@@ -150,15 +157,14 @@ def ride(game: Game, t1: float, rho: float) -> tuple[float, bool, Callable[[floa
         c, s = math.cos(ang), math.sin(ang)
         return np.array([radial * c - tangential * s, radial * s + tangential * c])
 
-    position.velocity = velocity  # type: ignore[attr-defined]
-
+    curve = RideCurve(position, velocity)
     if immediate:
-        return t1, False, position
+        return t1, False, curve
     if len(sol.t_events[0]):
-        return float(sol.t_events[0][0]), False, position
+        return float(sol.t_events[0][0]), False, curve
     if len(sol.t_events[1]):
-        return float(sol.t_events[1][0]), True, position
-    return float(sol.t[-1]), saturates, position  # matched l_t until it reached S* (win) or O was reached
+        return float(sol.t_events[1][0]), True, curve
+    return float(sol.t[-1]), saturates, curve  # matched l_t until it reached S* (win) or O was reached
 
 
 class Class2Path:
@@ -182,7 +188,7 @@ class Class2Path:
 
 
 def best_exit(game: Game, t1: float, t_end: float,
-              position: Callable[[float], np.ndarray]) -> tuple[float, float, np.ndarray | None]:
+              position: RideCurve) -> tuple[float, float, np.ndarray | None]:
     """Best exit from the ride on [t1, t_end]: (tracking time, exit time, exit target or None)."""
 
     velocity = position.velocity

@@ -48,7 +48,7 @@ def test_adversary_predicts_the_corner_pursuer_exactly():
     from vistrack.policies.play import play
 
     cfg = StressConfig(evader="adversary", wedge_deg=50.0, speed_ratio=1.3, starts="class2", episodes=1, seed=3,
-                       dt=0.1)
+                       game=GameParams(dt=0.1))
     start = next(run_stress(cfg)).start
     adv = AdversaryEvader("evader_0")
     (r,) = play({"pursuer_0": "corner", "evader_0": adv}, [3], env_kwargs={**cfg.env_kwargs(), "max_cycles": 40},

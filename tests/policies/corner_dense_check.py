@@ -90,3 +90,17 @@ def in_star(p: np.ndarray, wedge_angle: float, tol: float = TOL) -> bool:
         return True
     psi = float(free_polar_angle(p, wedge_angle))
     return math.pi - wedge_angle - tol <= psi <= math.pi + tol
+
+
+def check_claim(sol, e0, wedge_angle: float, v_e: float) -> None:
+    """The returned trajectory keeps sight until the claimed time (and ends in S* for a win)."""
+    e0 = np.asarray(e0, dtype=float)
+    claimed = sol.time
+    horizon = claimed if math.isfinite(claimed) else sol.end_time()
+    lost = first_loss(sol.position, horizon, e0, wedge_angle=wedge_angle, v_e=v_e)
+    where = f"{sol.strategy}: claimed T*={claimed!r}, sight lost at {lost!r}"
+    if math.isfinite(claimed):
+        assert lost >= claimed * (1 - 1e-9), where
+    else:
+        assert math.isinf(lost), where
+        assert in_star(sol.position(sol.end_time()), wedge_angle), f"{where}; the winning path ends outside S*"

@@ -22,7 +22,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from tests.policies.corner_dense_check import first_loss, in_star
+from tests.policies.corner_dense_check import check_claim, first_loss, in_star
 from tests.policies.corner_reference import reference_bounds
 from vistrack.policies.corner import solve, solve_grid
 
@@ -53,20 +53,6 @@ AT_T_O = [
      (-3.0443949288291186, 1.11969305273296)),
 ]
 AT_T_O_IDS = [f"{math.degrees(c[0]):.1f}deg-a{c[1]:.3f}" for c in AT_T_O]
-
-
-def check_claim(sol, e0, wedge_angle: float, v_e: float) -> None:
-    """The returned trajectory keeps sight until the claimed time (and ends in S* for a win)."""
-    e0 = np.asarray(e0, dtype=float)
-    claimed = sol.time
-    horizon = claimed if math.isfinite(claimed) else sol.end_time()
-    lost = first_loss(sol.position, horizon, e0, wedge_angle=wedge_angle, v_e=v_e)
-    where = f"{sol.strategy}: claimed T*={claimed!r}, sight lost at {lost!r}"
-    if math.isfinite(claimed):
-        assert lost >= claimed * (1 - 1e-9), where
-    else:
-        assert math.isinf(lost), where
-        assert in_star(sol.position(sol.end_time()), wedge_angle), f"{where}; the winning path ends outside S*"
 
 
 @pytest.mark.parametrize(("theta", "ratio", "p", "e"), AT_T_O, ids=AT_T_O_IDS)

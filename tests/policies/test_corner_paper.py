@@ -12,9 +12,9 @@ import math
 
 import numpy as np
 import pytest
-from corner_reference import reference_bounds
-from test_corner_claims import check_claim
 
+from tests.policies.corner_dense_check import check_claim
+from tests.policies.corner_reference import reference_bounds
 from vistrack.policies.corner import solve, solve_grid
 
 

@@ -149,7 +149,7 @@ def test_point_geometry_matches_shapely(name):
 def test_segment_clearance_matches_shapely(name):
     from shapely.geometry import LineString, Polygon
 
-    from vistrack.policies.geometry import segment_clearance
+    from vistrack.policies.map_corners import segment_clearance
 
     tmap = load_map(name)
     mc = MapCorners.of(tmap)

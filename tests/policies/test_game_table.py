@@ -67,7 +67,7 @@ def test_field_headings_match_the_exact_field(name):
     of states (the env's seeded random starts; scripts/field_table_accuracy.py reports more)."""
     from vistrack.envs.tracking import TrackingEnv
     from vistrack.policies.fields import field_headings
-    from vistrack.policies.geometry import MapCorners
+    from vistrack.policies.map_corners import MapCorners
 
     env = TrackingEnv(map=name)
     errs = []
