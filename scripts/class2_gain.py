@@ -20,12 +20,12 @@ median / 90th percentile / max, and how many of them become pursuer wins.
 from __future__ import annotations
 
 import argparse
-import math
 
 import numpy as np
 from tqdm import tqdm
 
 from vistrack.policies.corner import solve
+from vistrack.policies.corner.sampling import random_game
 
 
 def class2_starts(n: int, seed: int) -> list[tuple[np.ndarray, np.ndarray, float, float]]:
@@ -34,12 +34,8 @@ def class2_starts(n: int, seed: int) -> list[tuple[np.ndarray, np.ndarray, float
     out = []
     with tqdm(total=n, desc="drawing class-2 starts", unit="start") as bar:
         while len(out) < n:
-            theta = rng.uniform(math.radians(30), math.radians(150))
-            a = rng.uniform(0.3, 1.5)
-            r = rng.uniform(0.5, 5.0, (400, 2))
-            psi = rng.uniform(0.0, 2 * math.pi - theta, (400, 2))
-            pts = np.stack([r * np.cos(psi), r * np.sin(psi)], axis=-1)
-            for p, e in pts:
+            theta, a, ps, es = random_game(rng, 400)
+            for p, e in zip(ps, es, strict=True):
                 if solve(p, e, wedge_angle=theta, v_e=a).strategy == "class2":
                     out.append((p, e, theta, a))
                     bar.update(1)

@@ -25,6 +25,7 @@ from hypothesis import strategies as st
 from tests.policies.corner_dense_check import check_claim, first_loss, in_star
 from tests.policies.corner_reference import reference_bounds
 from vistrack.policies.corner import solve, solve_grid
+from vistrack.policies.corner.sampling import random_game
 
 # (wedge angle, v_e / v_p, pursuer, evader): class 2, the exit run alive until t_O outside S*.
 AT_T_O = [
@@ -105,18 +106,14 @@ def _random_starts(seed: int, want: str, n: int):
     rng = np.random.default_rng(seed)
     out = []
     while len(out) < n:
-        theta = rng.uniform(math.radians(30), math.radians(150))
-        ratio = rng.uniform(0.3, 1.5)
-        r = rng.uniform(0.5, 5.0, (300, 2))
-        psi = rng.uniform(0.0, 2 * math.pi - theta, (300, 2))
-        pts = np.stack([r * np.cos(psi), r * np.sin(psi)], axis=-1)
-        g = solve_grid(pts[:, 0], pts[:, 1], wedge_angle=theta, v_e=ratio)
+        theta, ratio, ps, es = random_game(rng, 300)
+        g = solve_grid(ps, es, wedge_angle=theta, v_e=ratio)
         finite = np.isfinite(g.time) & (g.time > 0)
         mask = {"class2-finite": (g.strategy == "class2") & finite,
                 "class2-win": (g.strategy == "class2") & ~finite,
                 "straight": np.isin(g.strategy, ["class1", "to_star"]) & (g.time > 0)}[want]
         for i in np.nonzero(mask)[0][:2]:
-            out.append((pts[i, 0], pts[i, 1], theta, ratio, g, i))
+            out.append((ps[i], es[i], theta, ratio, g, i))
     return out[:n]
 
 

@@ -19,6 +19,7 @@ import pytest
 from tests.policies.corner_reference import reference_bounds
 from vistrack.policies.corner import geometry as geo
 from vistrack.policies.corner import solve, solve_grid
+from vistrack.policies.corner.sampling import random_game
 
 TOL = 0.01
 CHUNKS = 12
@@ -33,13 +34,8 @@ def draw_configs(seed: int, n: int) -> list[tuple[np.ndarray, np.ndarray, float,
     out = []
     while len(out) < n:
         want = wanted[len(out) % len(wanted)]
-        theta = rng.uniform(math.radians(30), math.radians(150))
-        a = rng.uniform(0.3, 1.5)
-        m = 400
-        r = rng.uniform(0.5, 5.0, (m, 2))
-        psi = rng.uniform(0.0, 2 * math.pi - theta, (m, 2))
-        pts = np.stack([r * np.cos(psi), r * np.sin(psi)], axis=-1)
-        g = solve_grid(pts[:, 0], pts[:, 1], wedge_angle=theta, v_e=a)
+        theta, a, ps, es = random_game(rng, 400)
+        g = solve_grid(ps, es, wedge_angle=theta, v_e=a)
         finite = np.isfinite(g.time) & (g.time > 0)
         masks = {
             "class2-finite": (g.strategy == "class2") & finite,
@@ -50,7 +46,7 @@ def draw_configs(seed: int, n: int) -> list[tuple[np.ndarray, np.ndarray, float,
         idx = np.nonzero(masks[want])[0]
         if len(idx):
             i = int(idx[0])
-            out.append((pts[i, 0], pts[i, 1], theta, a, want))
+            out.append((ps[i], es[i], theta, a, want))
     return out
 
 

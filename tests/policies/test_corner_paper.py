@@ -16,20 +16,17 @@ import pytest
 from tests.policies.corner_dense_check import check_claim
 from tests.policies.corner_reference import reference_bounds
 from vistrack.policies.corner import solve, solve_grid
+from vistrack.policies.corner.sampling import random_game
 
 
 def class2_sample(seed: int, n: int):
     rng = np.random.default_rng(seed)
     out = []
     while len(out) < n:
-        theta = rng.uniform(math.radians(30), math.radians(150))
-        ratio = rng.uniform(0.3, 1.5)
-        r = rng.uniform(0.5, 5.0, (200, 2))
-        psi = rng.uniform(0.0, 2 * math.pi - theta, (200, 2))
-        pts = np.stack([r * np.cos(psi), r * np.sin(psi)], axis=-1)
-        g = solve_grid(pts[:, 0], pts[:, 1], wedge_angle=theta, v_e=ratio, class2="paper")
+        theta, ratio, ps, es = random_game(rng, 200)
+        g = solve_grid(ps, es, wedge_angle=theta, v_e=ratio, class2="paper")
         idx = np.nonzero(g.strategy == "class2")[0][:3]
-        out.extend((pts[i, 0], pts[i, 1], theta, ratio, g.time[i]) for i in idx)
+        out.extend((ps[i], es[i], theta, ratio, g.time[i]) for i in idx)
     return out[:n]
 
 
