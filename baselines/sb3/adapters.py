@@ -197,6 +197,13 @@ class SB3Policy:
         self._count = 1
         return self._held.copy()
 
+    def batch_form(self) -> Any:
+        """This policy for B worlds at once (`vistrack.policies.make_batch` asks for it): one
+        forward pass of the network per step (`vistrack.baselines.sb3.batch_policy`)."""
+        from vistrack.baselines.sb3.batch_policy import batch_form
+
+        return batch_form(self)
+
 
 def algo_class(algo: str) -> Any:
     """The SB3 class for "ppo" or "sac" (imports SB3)."""

@@ -1,0 +1,72 @@
+"""A learned policy (`SB3Policy`) in B worlds at once: one forward pass of its network per step.
+
+`SB3Policy.batch_form()` returns a `SB3BatchPolicy` (this is what `vistrack.policies.make_batch`
+gives for a learned name or a ``*.zip`` path). Per world it keeps what the scalar policy keeps:
+the action held for `action_repeat` steps and the step count; the worlds that decide this step
+are predicted together. Actions equal the scalar policy's up to float32 roundoff of the batched
+matrix products (torch may sum in another order for a batch than for one row; the tests allow
+1e-6). Recurrent models (sb3-contrib's RecurrentPPO) would need a hidden state per world: they
+run in the scalar-loop fallback.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from vistrack.policies.batch import BatchPolicyBase, ScalarLoop
+
+if TYPE_CHECKING:
+    from vistrack.envs.batch.snapshot import BatchWorldState
+
+SB3Policy = Any  # `vistrack.baselines.sb3.adapters.SB3Policy` (not imported: adapters imports this module)
+
+
+class SB3BatchPolicy(BatchPolicyBase):
+    """`SB3Policy` for every world (see the module docstring)."""
+
+    def __init__(self, proto: SB3Policy) -> None:
+        super().__init__(proto.agent, proto.name)
+        self._proto = proto
+        self._held = np.zeros((0, 2), dtype=np.float32)
+        self._count = np.zeros(0, dtype=np.int64)
+
+    def _start(self, rows: np.ndarray, seeds: list[int], state: BatchWorldState) -> None:
+        b = state.num_envs
+        if len(self._count) != b:
+            self._held = np.zeros((b, 2), dtype=np.float32)
+            self._count = np.zeros(b, dtype=np.int64)
+        self._count[rows] = 0
+
+    def _act(self, obs: np.ndarray | None, state: BatchWorldState, rows: np.ndarray) -> np.ndarray:
+        p = self._proto
+        if obs is None:
+            raise ValueError(f"{p.name} is a learned policy: it needs the observations (obs is None)")
+        x = np.asarray(obs, dtype=np.float32)[rows]
+        expected = tuple(p.model.observation_space.shape)
+        if x.shape[1:] != expected:
+            p.act(x[0])  # the scalar policy's own error message (names the layouts)
+        decide = rows[self._count[rows] % p.action_repeat == 0]
+        if len(decide):
+            x = np.asarray(obs, dtype=np.float32)[decide]
+            action, _ = p.model.predict(x, state=None, episode_start=np.ones(len(decide), dtype=bool),
+                                        deterministic=p.deterministic)
+            a = np.clip(np.asarray(action, dtype=np.float32).reshape(-1, 2), -1.0, 1.0)
+            self._held[decide] = _gain(a, p.action_gain)
+        self._count[rows] += 1
+        return self._held[rows]
+
+
+def _gain(action: np.ndarray, gain: float) -> np.ndarray:
+    """`vistrack.baselines.sb3.wrappers.gain_action` row by row, with the same float operations."""
+    v = float(gain) * action.astype(np.float64)
+    n = np.hypot(v[:, 0], v[:, 1])
+    return np.where((n > 1.0)[:, None], v / np.where(n > 1.0, n, 1.0)[:, None], v).astype(np.float32)
+
+
+def batch_form(proto: SB3Policy) -> Any:
+    """The batched form of a fresh `SB3Policy`: one forward pass, or the loop for recurrent models."""
+    if getattr(proto.model.policy, "lstm_actor", None) is not None:
+        return ScalarLoop(proto, proto.name)
+    return SB3BatchPolicy(proto)

@@ -1,0 +1,104 @@
+"""vistrack.policies.batch: policies for B worlds at once, for `vistrack.envs.BatchTrackingEnv`.
+
+    from vistrack.envs import BatchTrackingEnv
+    from vistrack.policies import make_batch
+    env = BatchTrackingEnv(1024, map="pillars")
+    pursuer = make_batch("field-time", "pursuer_0")      # any registered name or model path
+    evader = make_batch("waypoints", "evader_0", n_random=4)
+    obs, infos = env.reset(seed=0)
+    pursuer.reset(seed=0); evader.reset(seed=0)           # world i = the scalar policy reset with seed 0 + i
+    state = env.world_state()
+    for _ in range(1000):
+        acts = {"pursuer_0": pursuer.act(obs["pursuer_0"], state), "evader_0": evader.act(obs["evader_0"], state)}
+        obs, rew, term, trunc, infos = env.step(acts)
+        pursuer.reset(mask=infos["pursuer_0"]["_final"])  # worlds that auto-reset start a new episode
+        evader.reset(mask=infos["evader_0"]["_final"])
+        state = env.world_state()
+
+## The interface (`BatchPolicy`)
+``act(obs, state) -> (B, 2)`` float32: `obs` is the agent's (B, d) observation rows (``obs[agent]``
+of the batch env; None is accepted by the privileged policies, which read `state`), `state` the
+env's `BatchWorldState`. Rows of frozen worlds (``state.done``, with ``autoreset=False``) are
+zeros and do not advance the policy's memory. World i's action is the scalar policy's action on
+``state.world(i)`` (tested: `tests/policies/test_batch_policies.py`).
+
+## Seeds and the reset mask
+``reset(seed=s)``: world i is the scalar policy reset with seed ``s + i`` (the batch env's
+convention: pass the same s to both); ``seed=[s_0, ..., s_{B-1}]`` sets each; ``seed=None``
+draws fresh OS entropy. B comes from the first `act` (or from a seed sequence); after an int
+seed any B works. ``reset(mask=m)`` with a (B,) bool mask starts a new episode in the worlds
+where m is True (memory cleared: waypoints' path, the corner pursuer's plan, random streams
+re-seeded); the others keep theirs. World i's k-th episode since it was seeded gets the seed
+``episode_seed(base_i, k)`` (k = 0: base_i): the same whatever B and whenever other worlds end.
+Call it after each `env.step` with ``infos[agent]["_final"]`` (auto-reset mode), or with the
+mask given to ``env.reset(options={"reset_mask": m})`` (``autoreset=False``). As a safety net
+`act` starts a new episode by itself in a world whose ``state.episode`` changed since it last
+acted there; after a mask it starts once. A new seeded run needs ``reset(seed=...)``.
+
+## Which policies are vectorised
+`make_batch` builds the scalar policy first (its keyword arguments are validated there), then:
+
+* a scalar policy with a ``batch_form()`` method (learned SB3 policies: one forward pass for all
+  worlds) is asked for its batched form;
+* built-in scalar classes with a vectorised form (`VECTORISED`: random, greedy, keep-distance,
+  waypoints, ...) get it, with the prototype's parameters;
+* everything else runs in `ScalarLoop`: one copy of the scalar policy per world
+  (``vectorised = False``).
+
+Modules: `base` (protocol, seeds, helpers), `loop` (the fallback), `scripted`, `waypoints`.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
+
+from vistrack.policies.base import Policy
+from vistrack.policies.batch.base import BatchPolicy, BatchPolicyBase, WorldEpisodes, episode_seed
+from vistrack.policies.batch.loop import ScalarLoop
+from vistrack.policies.batch.scripted import BatchGreedy, BatchKeepDistance, BatchRandom
+from vistrack.policies.batch.waypoints import BatchWaypoints
+from vistrack.policies.evaders import WaypointEvader
+from vistrack.policies.pursuers import KeepDistancePursuer
+from vistrack.policies.scripted import GreedyPursuer, RandomPolicy
+
+__all__ = ["VECTORISED", "BatchPolicy", "BatchPolicyBase", "ScalarLoop", "WorldEpisodes", "episode_seed",
+           "make_batch"]
+
+VECTORISED: dict[type, Callable[[Any, str], BatchPolicy]] = {
+    RandomPolicy: BatchRandom,
+    GreedyPursuer: BatchGreedy,
+    KeepDistancePursuer: BatchKeepDistance,
+    WaypointEvader: BatchWaypoints,
+}
+"""Scalar policy class -> its vectorised form, built as ``form(prototype, name)`` (exact class
+match: a subclass may change the behaviour, so it runs in the fallback)."""
+
+
+def make_batch(name: str | Policy, agent: str, **kwargs: Any) -> BatchPolicy:
+    """A batched policy for `agent` in every world of a batch (see the module docstring).
+
+    Args:
+        name: a registered policy name or model path (as for `vistrack.policies.make`), or a
+            fresh scalar `Policy` object (never reset or acted; it is copied per world if it
+            has no batched form).
+        agent: the agent id it drives ("pursuer_0", "evader_0", ...).
+        **kwargs: the scalar policy's keyword arguments.
+    """
+    from vistrack.policies.registry import make
+
+    if isinstance(name, str):
+        proto, label = make(name, agent, **kwargs), name
+    else:
+        if kwargs:
+            raise ValueError("make_batch: keyword arguments are for policy names, not Policy objects")
+        proto, label = name, type(name).__name__
+        if getattr(proto, "agent", agent) != agent:
+            raise ValueError(f"make_batch: the policy drives {proto.agent!r}, not {agent!r}")
+    form = getattr(proto, "batch_form", None)
+    if callable(form):
+        return form()
+    vectorised = VECTORISED.get(type(proto))
+    if vectorised is not None:
+        return vectorised(proto, label)
+    return ScalarLoop(proto, label)

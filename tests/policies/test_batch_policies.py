@@ -1,0 +1,186 @@
+"""Batched policies are the scalar policies, world by world (`vistrack.policies.batch`).
+
+* random states (hypothesis): the batched action of each world equals the scalar policy's action
+  on ``state.world(i)`` exactly, on every built-in map;
+* stateful policies from the same history: a batch env and B scalar envs played side by side
+  from the same starts, with auto-resets, the reset mask (and without it: the episode safety net);
+* every registered policy through `make_batch` (vectorised or the scalar-loop fallback, learned
+  ones through their batched network within 1e-6).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from tests.policies.batch_helpers import MAPS, play_side_by_side, random_state, scalar_actions
+from vistrack.envs import BatchTrackingEnv
+from vistrack.policies import make, make_batch, names
+from vistrack.policies.batch import ScalarLoop, WorldEpisodes, episode_seed
+
+VECTORISED = [("random", "pursuer_0"), ("random", "evader_0"), ("greedy", "pursuer_0"),
+              ("keep-distance", "pursuer_0"), ("waypoints", "evader_0")]
+
+_ENVS: dict[str, BatchTrackingEnv] = {}
+
+
+def batch_env(map_key: str, b: int = 6) -> BatchTrackingEnv:
+    key = f"{map_key}/{b}"
+    if key not in _ENVS:
+        _ENVS[key] = BatchTrackingEnv(b, **MAPS[map_key], n_rays=8)
+        _ENVS[key].reset(seed=0)
+    return _ENVS[key]
+
+
+@pytest.mark.parametrize("name,agent", VECTORISED, ids=lambda x: str(x))
+def test_vectorised_forms_are_vectorised(name: str, agent: str) -> None:
+    assert make_batch(name, agent).vectorised
+
+
+@settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(map_key=st.sampled_from(sorted(MAPS)), seed=st.integers(0, 2**31), world_seed=st.integers(0, 10**6),
+       policy=st.sampled_from(VECTORISED))
+def test_batched_equals_scalar_on_random_states(map_key: str, seed: int, world_seed: int,
+                                                policy: tuple[str, str]) -> None:
+    name, agent = policy
+    env = batch_env(map_key)
+    state = random_state(env, np.random.default_rng(seed))
+    obs = np.random.default_rng(seed).uniform(-1, 1, (env.num_envs, 20)).astype(np.float32)
+    pol = make_batch(name, agent)
+    pol.reset(seed=world_seed)
+    got = pol.act(obs, state)
+    want = scalar_actions(name, agent, obs, state, [world_seed + i for i in range(env.num_envs)])
+    assert got.dtype == np.float32 and got.shape == (env.num_envs, 2)
+    np.testing.assert_array_equal(got, want)
+
+
+@pytest.mark.parametrize("kwargs", [{"distance": 0.0}, {"distance": 3.5}])
+def test_keep_distance_parameters_and_coincident_agents(kwargs: dict) -> None:
+    env = batch_env("pillars")
+    state = random_state(env, np.random.default_rng(1))
+    pos = state.positions.copy()
+    pos[0, 0] = pos[0, 1]  # pursuer on the evader: zero heading in both
+    state = dataclasses.replace(state, positions=pos)
+    for name in ("keep-distance", "greedy"):
+        kw = kwargs if name == "keep-distance" else {}
+        got = make_batch(name, "pursuer_0", **kw).act(None, state)
+        want = scalar_actions(name, "pursuer_0", [None] * env.num_envs, state, [0] * env.num_envs, **kw)
+        np.testing.assert_array_equal(got, want)
+        assert not got[0].any()
+
+
+@pytest.mark.parametrize("map_key", sorted(MAPS))
+def test_stateful_policies_side_by_side(map_key: str) -> None:
+    counts = play_side_by_side({"pursuer_0": "random", "evader_0": "waypoints"},
+                               {**MAPS[map_key], "n_rays": 8, "max_cycles": 25}, b=4, seed=11, steps=60)
+    assert counts["episodes_ended"] >= 4  # auto-resets happened: later episodes' seeds were checked
+
+
+@pytest.mark.parametrize("lineup", [{"pursuer_0": "greedy", "evader_0": "random"},
+                                    {"pursuer_0": "keep-distance", "evader_0": "waypoints"}], ids=str)
+@pytest.mark.parametrize("use_mask", [True, False], ids=["mask", "safety-net"])
+def test_side_by_side_with_and_without_mask(lineup: dict, use_mask: bool) -> None:
+    counts = play_side_by_side(lineup, {"map": "pillars", "n_rays": 8, "max_cycles": 20}, b=3, seed=5,
+                               steps=45, use_mask=use_mask)
+    assert counts["episodes_ended"] >= 3
+
+
+def test_waypoints_given_path_and_two_pursuers() -> None:
+    play_side_by_side({"pursuer_0": "greedy", "pursuer_1": "keep-distance", "evader_0": "waypoints"},
+                      {"map": "office", "n_rays": 8, "max_cycles": 30, "n_pursuers": 2}, b=3, seed=2, steps=40,
+                      kwargs={"evader_0": {"waypoints": [(-5.0, -4.0), (5.0, 4.0), (0.0, 0.0)]}})
+
+
+def test_frozen_worlds_get_zeros_and_keep_their_memory() -> None:
+    env = BatchTrackingEnv(4, map="pillars", n_rays=8, autoreset=False)
+    obs, _ = env.reset(seed=0)
+    pol = make_batch("random", "evader_0")
+    pol.reset(seed=0)
+    state = env.world_state()
+    state = dataclasses.replace(state, done=np.array([False, True, False, False]))
+    got = pol.act(obs["evader_0"], state)
+    assert not got[1].any()
+    again = pol.act(obs["evader_0"], dataclasses.replace(state, done=np.zeros(4, dtype=bool)))
+    first = [np.random.default_rng(i).uniform(-1, 1, 2).astype(np.float32) for i in range(4)]
+    np.testing.assert_array_equal(again[1], first[1])  # world 1's stream did not advance while frozen
+
+
+def test_reset_mask_reseeds_only_masked_worlds() -> None:
+    env = batch_env("pillars", 3)
+    state = env.world_state()
+    pol = make_batch("random", "pursuer_0")
+    pol.reset(seed=7)
+    pol.act(None, state)
+    pol.reset(mask=np.array([False, True, False]))
+    got = pol.act(None, state)
+    rng0, rng2 = np.random.default_rng(7), np.random.default_rng(9)
+    rng0.uniform(-1, 1, 2), rng2.uniform(-1, 1, 2)
+    np.testing.assert_array_equal(got[0], rng0.uniform(-1, 1, 2).astype(np.float32))
+    np.testing.assert_array_equal(got[1], np.random.default_rng(episode_seed(8, 1)).uniform(-1, 1, 2).astype(np.float32))
+    np.testing.assert_array_equal(got[2], rng2.uniform(-1, 1, 2).astype(np.float32))
+
+
+def test_episode_seeds_are_independent_of_batch_size() -> None:
+    seeds = {episode_seed(s, k) for s in range(50) for k in range(4)}
+    assert len(seeds) == 200 and episode_seed(12, 0) == 12
+    small, big = WorldEpisodes(), WorldEpisodes()
+    small.reset(seed=3)
+    big.reset(seed=3)
+    s_small = dataclasses.replace(batch_env("pillars", 3).world_state())
+    s_big = batch_env("pillars", 6).world_state()
+    assert small.starts(s_small)[1] == big.starts(s_big)[1][:3]
+
+
+def test_bad_inputs_raise_one_clear_error() -> None:
+    pol = make_batch("random", "pursuer_0")
+    with pytest.raises(ValueError, match="mask must be a"):
+        pol.reset(mask=np.zeros(3))
+    with pytest.raises(ValueError, match="seed must be"):
+        pol.reset(seed=[1, -2])
+    pol.reset(seed=[1, 2])
+    with pytest.raises(ValueError, match="the state has 6 worlds, the policy plays 2"):
+        pol.act(None, batch_env("pillars").world_state())
+    with pytest.raises(ValueError, match="obs must have 6 rows"):
+        make_batch("greedy", "pursuer_0").act(np.zeros((2, 3)), batch_env("pillars").world_state())
+    with pytest.raises(ValueError, match="distance must be"):
+        make_batch("keep-distance", "pursuer_0", distance=-1.0)
+    with pytest.raises(ValueError, match="unknown pursuer policy"):
+        make_batch("nope", "pursuer_0")
+    with pytest.raises(ValueError, match="batch has agents"):
+        make_batch("greedy", "pursuer_3").act(None, batch_env("pillars").world_state())
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("role", ["pursuer", "evader"])
+def test_every_registered_policy_through_make_batch(role: str) -> None:
+    import vistrack.baselines  # noqa: F401  (registers the learned policies)
+
+    agent = f"{role}_0"
+    env = batch_env("pillars", 4)
+    env_full = BatchTrackingEnv(4, map="pillars")  # the learned models' observation layout
+    obs, _ = env_full.reset(seed=4)
+    for name in names(role):
+        pol = make_batch(name, agent)
+        pol.reset(seed=4)
+        state = env_full.world_state()
+        got = pol.act(obs[agent], state)
+        want = scalar_actions(name, agent, obs[agent], state, [4 + i for i in range(4)])
+        learned = name.startswith("ppo-")
+        np.testing.assert_allclose(got, want, rtol=0, atol=1e-6 if learned else 0, err_msg=name)
+        if learned:
+            assert pol.vectorised, name
+        assert isinstance(pol, ScalarLoop) != pol.vectorised
+    del env
+
+
+def test_make_batch_takes_a_policy_object() -> None:
+    env = batch_env("pillars")
+    proto = make("greedy", "pursuer_0")
+    np.testing.assert_array_equal(make_batch(proto, "pursuer_0").act(None, env.world_state()),
+                                  make_batch("greedy", "pursuer_0").act(None, env.world_state()))
+    with pytest.raises(ValueError, match="drives 'pursuer_0'"):
+        make_batch(proto, "pursuer_1")
