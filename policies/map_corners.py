@@ -15,19 +15,28 @@ polygons may come in either orientation; they are normalised to counter-clockwis
   only authority on who sees whom.
 
 Everything is numpy-vectorised over points, vertices and edges, so a decision on a 20-vertex
-map costs tens of microseconds.
+map costs tens of microseconds. On big maps (`MapCorners.indexed`: `vistrack.envs.spatial`'s
+threshold of edges, or as `spatial.index_mode` says) the same four queries (`vertices_visible`,
+`segments_clear`, `edge_clearance`, `inside_obstacle`) run as compiled kernels over a uniform grid
+of the edges (`vistrack.policies.map_index`), with the same answers and memory linear in the
+points and vertices instead of points x vertices x edges.
 """
 
 from __future__ import annotations
 
 import math
 import weakref
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from vistrack.envs import spatial
 from vistrack.envs.state import TrackingMap
 from vistrack.policies.corner import Corner
+
+if TYPE_CHECKING:
+    from vistrack.policies.map_index import MapIndex
 
 _EPS = 1e-12
 
@@ -48,6 +57,8 @@ class MapCorners:
         edges: (K, 2, 2) every obstacle edge (start, end).
         polygons: the obstacles, counter-clockwise.
         edge_starts: (P,) index in `edges` of each polygon's first edge.
+        indexed: answer the queries through the grid of `vistrack.policies.map_index` (decided
+            at build time by `spatial.use_index` of the edge count).
     """
 
     corners: tuple[Corner, ...]
@@ -62,6 +73,17 @@ class MapCorners:
     edges: np.ndarray
     polygons: tuple[np.ndarray, ...]
     edge_starts: np.ndarray
+    indexed: bool = False
+    _cache: dict[str, Any] = field(default_factory=dict, repr=False)
+
+    @property
+    def index(self) -> MapIndex:
+        """The grid and compiled queries of this map (built on first use)."""
+        if "index" not in self._cache:
+            from vistrack.policies.map_index import MapIndex
+
+            self._cache["index"] = MapIndex(self)
+        return self._cache["index"]  # type: ignore[no-any-return]
 
     @classmethod
     def of(cls, tracking_map: TrackingMap) -> MapCorners:
@@ -111,6 +133,7 @@ class MapCorners:
             edges=np.concatenate(edges) if edges else np.zeros((0, 2, 2)),
             polygons=polys,
             edge_starts=np.cumsum([0] + [len(p) for p in polys[:-1]]).astype(np.int64),
+            indexed=spatial.use_index(sum(len(p) for p in polys)),
         )
 
     def to_local(self, points: np.ndarray, index: np.ndarray) -> np.ndarray:
@@ -157,6 +180,8 @@ def segments_clear(a: np.ndarray, b: np.ndarray, mc: MapCorners) -> np.ndarray:
     b = np.asarray(b, dtype=np.float64)
     if len(mc.edges) == 0:
         return np.ones(np.broadcast_shapes(a.shape, b.shape)[:-1], dtype=bool)
+    if mc.indexed:
+        return mc.index.segments_clear(a, b)
     return np.asarray(~_proper_crossings(a, b, mc.edges).any(axis=-1))
 
 
@@ -166,6 +191,8 @@ def vertices_visible(points: np.ndarray, mc: MapCorners) -> np.ndarray:
     m = len(mc.vertices)
     if m == 0:
         return np.zeros((len(pts), 0), dtype=bool)
+    if mc.indexed:
+        return mc.index.vertices_visible(pts)
     a = np.broadcast_to(pts[:, None, :], (len(pts), m, 2))
     v = np.broadcast_to(mc.vertices[None], (len(pts), m, 2))
     clear = ~_proper_crossings(a, v, mc.edges).any(axis=-1)
@@ -185,11 +212,14 @@ def edge_clearance(points: np.ndarray, mc: MapCorners) -> np.ndarray:
     pts = np.asarray(points, dtype=np.float64).reshape(-1, 2)
     if len(mc.edges) == 0:
         return np.full(len(pts), np.inf)
+    if mc.indexed:
+        return mc.index.edge_clearance(pts)
     c, d = mc.edges[:, 0], mc.edges[:, 1]
     cd = d - c
-    t = np.einsum("nkj,kj->nk", pts[:, None, :] - c, cd) / np.maximum(np.einsum("kj,kj->k", cd, cd), _EPS)
-    foot = c + np.clip(t, 0.0, 1.0)[..., None] * cd
-    return np.hypot(*(pts[:, None, :] - foot).transpose(2, 0, 1)).min(axis=1)
+    rel = pts[:, None, :] - c  # plain products and sums (no einsum), as the compiled form computes them
+    t = (rel[..., 0] * cd[:, 0] + rel[..., 1] * cd[:, 1]) / np.maximum(cd[:, 0] * cd[:, 0] + cd[:, 1] * cd[:, 1], _EPS)
+    t = np.clip(t, 0.0, 1.0)
+    return np.hypot(pts[:, None, 0] - (c[:, 0] + t * cd[:, 0]), pts[:, None, 1] - (c[:, 1] + t * cd[:, 1])).min(axis=1)
 
 
 def segment_clearance(a: np.ndarray, b: np.ndarray, mc: MapCorners) -> np.ndarray:
@@ -222,6 +252,8 @@ def inside_obstacle(points: np.ndarray, mc: MapCorners) -> np.ndarray:
     pts = np.asarray(points, dtype=np.float64).reshape(-1, 2)
     if len(mc.edges) == 0:
         return np.zeros(len(pts), dtype=bool)
+    if mc.indexed:
+        return mc.index.inside_obstacle(pts)
     a, b = mc.edges[:, 0], mc.edges[:, 1]
     x, y = pts[:, 0:1], pts[:, 1:2]
     straddle = (a[:, 1] > y) != (b[:, 1] > y)

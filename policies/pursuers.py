@@ -66,8 +66,14 @@ class KeepDistancePursuer:
 
 
 def shadow_escape_times(candidates: np.ndarray, e: np.ndarray, v_e: float, mc: MapCorners) -> np.ndarray:
-    """(C, 2) pursuer positions -> (C,) evader's least time to a shadow ray (0 if e unseen)."""
+    """(C, 2) pursuer positions -> (C,) evader's least time to a shadow ray (0 if e unseen).
+
+    On indexed maps the compiled form (`MapIndex.shadow_distances`: the same arithmetic, the sight
+    of a vertex tested only for tangent vertices, nearest first)."""
     c = np.asarray(candidates, dtype=np.float64).reshape(-1, 2)
+    e = np.asarray(e, dtype=np.float64).reshape(2)
+    if mc.indexed and len(mc.vertices):
+        return mc.index.shadow_distances(c, e) / v_e
     out = np.full(len(c), np.inf)
     if len(mc.vertices):
         seen = vertices_visible(c, mc)  # (C, M)
@@ -75,10 +81,11 @@ def shadow_escape_times(candidates: np.ndarray, e: np.ndarray, v_e: float, mc: M
         side_prev = cross2(ray, (mc.prev - mc.vertices)[None])
         side_next = cross2(ray, (mc.next - mc.vertices)[None])
         occluding = seen & (side_prev * side_next >= 0)
-        n2 = np.maximum(np.einsum("cmj,cmj->cm", ray, ray), 1e-300)
-        s = np.maximum(np.einsum("cmj,mj->cm", ray, e - mc.vertices) / n2, 0.0)
-        foot = mc.vertices[None] + s[..., None] * ray
-        dist = np.hypot(*(e - foot).transpose(2, 0, 1))
+        rx, ry = ray[..., 0], ray[..., 1]  # plain products and sums, as the compiled form computes them
+        n2 = np.maximum(rx * rx + ry * ry, 1e-300)
+        rel = e - mc.vertices
+        s = np.maximum((rx * rel[:, 0] + ry * rel[:, 1]) / n2, 0.0)
+        dist = np.hypot(e[0] - (mc.vertices[:, 0] + s * rx), e[1] - (mc.vertices[:, 1] + s * ry))
         out = np.where(occluding, dist / v_e, np.inf).min(axis=1)
     sees_e = segments_clear(c, np.broadcast_to(e, c.shape), mc)
     return np.where(sees_e, out, 0.0)

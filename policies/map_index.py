@@ -1,0 +1,288 @@
+"""Compiled map queries of the privileged policies on big maps, through the env's uniform grids.
+
+The functions of `vistrack.policies.map_corners` (`vertices_visible`, `segments_clear`,
+`edge_clearance`, `inside_obstacle`) are numpy over points x vertices x edges: on a map of 2,000
+vertices one call builds (N, M, K) arrays of millions of entries (7.8 s and 0.6 GB for two points;
+max-min-escape's 17 candidates took 3.7 GB). Where `MapCorners.indexed` is set (maps of
+`vistrack.envs.spatial.INDEX_MIN_ITEMS` edges or more, or as `spatial.index_mode` says) they come
+here instead, with the same answers:
+
+* the edges are registered in a `spatial.segment_grid` (every cell within tol of an edge);
+* a segment query (sight of a vertex, a straight move) tests the edges of the cells within tol of
+  the segment with the brute force's own arithmetic (`_proper`: the four cross products of
+  `map_corners._proper_crossings`, in its order), stopping at the first crossing. An edge that
+  crosses the segment meets it, so it is registered in a cell the segment visits: the verdict is
+  the brute force's;
+* `edge_clearance` searches rings of cells around the point (as `grid_kernels.nearest_grid`)
+  until the nearest distance found lies inside the visited square: the brute force's minimum;
+* `inside_obstacle` runs the brute force's even-odd count on the polygons whose box, widened by
+  tol, holds the point. Outside a polygon's widened box the count is even in floats too (every
+  crossing counts, or none), so the parity is the brute force's.
+
+Frame: world coordinates (m). Imported only where an index is in use (it loads numba); the
+kernels compile once per machine and are cached.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numba
+import numpy as np
+
+from vistrack.envs import spatial
+from vistrack.envs.grid_kernels import _cell_range, _is_far, _rows_mul
+
+_EPS = 1e-12  # map_corners._EPS: the floor of |cd|^2 in the point-edge distance
+
+
+@numba.njit(cache=True, inline="always")
+def _proper(ax, ay, bx, by, cx, cy, dx, dy):  # pragma: no cover - compiled
+    """Segment a-b properly crosses edge c-d: `map_corners._proper_crossings`'s arithmetic."""
+    abx, aby = bx - ax, by - ay
+    cdx, cdy = dx - cx, dy - cy
+    o1 = abx * (cy - ay) - aby * (cx - ax)
+    o2 = abx * (dy - ay) - aby * (dx - ax)
+    o3 = cdx * (ay - cy) - cdy * (ax - cx)
+    o4 = cdx * (by - cy) - cdy * (bx - cx)
+    return o1 * o2 < 0 and o3 * o4 < 0
+
+
+@numba.njit(cache=True, inline="always")
+def _cell_crosses(c, ax, ay, bx, by, edges, start, items):  # pragma: no cover - compiled
+    for s in range(start[c], start[c + 1]):
+        e = items[s]
+        if _proper(ax, ay, bx, by, edges[e, 0, 0], edges[e, 0, 1], edges[e, 1, 0], edges[e, 1, 1]):
+            return True
+    return False
+
+
+@numba.njit(cache=True)
+def _crosses(ax, ay, bx, by, edges, grid):  # pragma: no cover - compiled
+    """Whether segment a-b properly crosses some edge. Candidates: the cells within tol of the
+    segment, exactly those of `grid_kernels.segment_cells` (the same slab arithmetic), walked slab
+    by slab from a's end (blockers of a vertex's sight tend to lie near the point), stopping at
+    the first crossing."""
+    meta, dims, start, items = grid
+    if _is_far(ax, ay, meta) or _is_far(bx, by, meta):
+        for e in range(len(edges)):
+            if _proper(ax, ay, bx, by, edges[e, 0, 0], edges[e, 0, 1], edges[e, 1, 0], edges[e, 1, 1]):
+                return True
+        return False
+    x0, y0, h, tol = meta[0], meta[1], meta[2], meta[3]
+    nx, ny = dims[0], dims[1]
+    xmajor = abs(bx - ax) >= abs(by - ay)
+    if xmajor:
+        au, av, bu, bv, uo, vo, nu, nv = ax, ay, bx, by, x0, y0, nx, ny
+    else:
+        au, av, bu, bv, uo, vo, nu, nv = ay, ax, by, bx, y0, x0, ny, nx
+    ulo, uhi = min(au, bu), max(au, bu)
+    du, dv = bu - au, bv - av
+    inv_h = 1.0 / h
+    c0, c1 = _cell_range(ulo - tol, uhi + tol, uo, h, nu)
+    for k in range(c1 - c0 + 1):
+        c = c0 + k if bu >= au else c1 - k
+        w0 = max(uo + c * h - tol, ulo)
+        w1 = min(uo + (c + 1) * h + tol, uhi)
+        if du != 0.0:
+            ta = min(max((w0 - au) / du, 0.0), 1.0)
+            tb = min(max((w1 - au) / du, 0.0), 1.0)
+        else:
+            ta, tb = 0.0, 1.0
+        va, vb = av + ta * dv, av + tb * dv
+        r0, r1 = _rows_mul(va, vb, tol, vo, inv_h, nv)
+        for r in range(r0, r1 + 1):
+            if _cell_crosses(r * nx + c if xmajor else c * nx + r, ax, ay, bx, by, edges, start, items):
+                return True
+    return False
+
+
+@numba.njit(cache=True)
+def _vertices_visible(points, verts, prev, nxt, edges, grid, out):  # pragma: no cover - compiled
+    """out[n, m]: `map_corners.vertices_visible` (not inside the vertex's own corner, no crossing)."""
+    for n in range(len(points)):
+        px, py = points[n, 0], points[n, 1]
+        for m in range(len(verts)):
+            vx, vy = verts[m, 0], verts[m, 1]
+            dx, dy = px - vx, py - vy
+            ux, uy = nxt[m, 0] - vx, nxt[m, 1] - vy
+            wx, wy = vx - prev[m, 0], vy - prev[m, 1]
+            if ux * dy - uy * dx > 0 and wx * dy - wy * dx > 0:
+                out[n, m] = False
+            else:
+                out[n, m] = not _crosses(px, py, vx, vy, edges, grid)
+
+
+@numba.njit(cache=True)
+def _segments_clear(a, b, edges, grid, out):  # pragma: no cover - compiled
+    for n in range(len(a)):
+        out[n] = not _crosses(a[n, 0], a[n, 1], b[n, 0], b[n, 1], edges, grid)
+
+
+@numba.njit(cache=True, inline="always")
+def _point_edge(px, py, edges, e):  # pragma: no cover - compiled
+    """Distance from p to edge e: `map_corners.edge_clearance`'s arithmetic."""
+    cx, cy = edges[e, 0, 0], edges[e, 0, 1]
+    cdx, cdy = edges[e, 1, 0] - cx, edges[e, 1, 1] - cy
+    t = ((px - cx) * cdx + (py - cy) * cdy) / max(cdx * cdx + cdy * cdy, _EPS)
+    t = min(max(t, 0.0), 1.0)
+    return np.hypot(px - (cx + t * cdx), py - (cy + t * cdy))
+
+
+@numba.njit(cache=True)
+def _clearance_one(px, py, edges, grid):  # pragma: no cover - compiled
+    meta, dims, start, items = grid
+    best = np.inf
+    if _is_far(px, py, meta):
+        for e in range(len(edges)):
+            best = min(best, _point_edge(px, py, edges, e))
+        return best
+    x0, y0, h, tol = meta[0], meta[1], meta[2], meta[3]
+    nx, ny = dims[0], dims[1]
+    ci = min(max(int(np.floor(min(max((px - x0) / h, -1.0), nx + 1.0))), 0), nx - 1)
+    cj = min(max(int(np.floor(min(max((py - y0) / h, -1.0), ny + 1.0))), 0), ny - 1)
+    ring = 0
+    while True:
+        for j in range(cj - ring, cj + ring + 1):
+            if j < 0 or j >= ny:
+                continue
+            edge_row = j == cj - ring or j == cj + ring
+            i = ci - ring
+            while i <= ci + ring:
+                if 0 <= i < nx:
+                    cell = j * nx + i
+                    for s in range(start[cell], start[cell + 1]):
+                        best = min(best, _point_edge(px, py, edges, items[s]))
+                i = i + 1 if edge_row or ring == 0 else i + 2 * ring
+        rho = np.inf  # distance from p to the visited square's sides inside the grid
+        if ci - ring > 0:
+            rho = min(rho, px - (x0 + (ci - ring) * h))
+        if ci + ring + 1 < nx:
+            rho = min(rho, x0 + (ci + ring + 1) * h - px)
+        if cj - ring > 0:
+            rho = min(rho, py - (y0 + (cj - ring) * h))
+        if cj + ring + 1 < ny:
+            rho = min(rho, y0 + (cj + ring + 1) * h - py)
+        if rho == np.inf or (rho > tol and best < rho - tol):
+            return best  # an unvisited edge's nearest point lies beyond rho - tol
+        ring += 1
+
+
+@numba.njit(cache=True)
+def _edge_clearance(points, edges, grid, out):  # pragma: no cover - compiled
+    for n in range(len(points)):
+        out[n] = _clearance_one(points[n, 0], points[n, 1], edges, grid)
+
+
+@numba.njit(cache=True)
+def _inside_obstacle(points, edges, edge_starts, plo, phi, tol, out):  # pragma: no cover - compiled
+    n_poly = len(edge_starts)
+    for n in range(len(points)):
+        x, y = points[n, 0], points[n, 1]
+        out[n] = False
+        for k in range(n_poly):
+            if not (plo[k, 0] - tol <= x <= phi[k, 0] + tol and plo[k, 1] - tol <= y <= phi[k, 1] + tol):
+                continue
+            e1 = edge_starts[k + 1] if k + 1 < n_poly else len(edges)
+            hits = 0
+            for e in range(edge_starts[k], e1):
+                ax, ay, bx, by = edges[e, 0, 0], edges[e, 0, 1], edges[e, 1, 0], edges[e, 1, 1]
+                if (ay > y) != (by > y):
+                    if x < ax + (y - ay) * (bx - ax) / (by - ay):
+                        hits += 1
+            if hits % 2 == 1:
+                out[n] = True
+                break
+
+
+@numba.njit(cache=True)
+def _shadow_distances(cands, e, verts, prev, nxt, edges, grid, out):  # pragma: no cover - compiled
+    """out[c]: `pursuers.shadow_escape_times` times v_e: the least distance from e to the shadow
+    ray of a convex vertex seen from cands[c] and tangent to its polygon (inf: none; 0: e unseen).
+
+    The brute force's per-vertex arithmetic, but the sight of a vertex (the costly part) is tested
+    only for tangent vertices, nearest first, until one is seen: its distance is the minimum."""
+    m = len(verts)
+    dist = np.empty(m)
+    for c in range(len(cands)):
+        px, py = cands[c, 0], cands[c, 1]
+        if _crosses(px, py, e[0], e[1], edges, grid):
+            out[c] = 0.0
+            continue
+        for k in range(m):
+            vx, vy = verts[k, 0], verts[k, 1]
+            rx, ry = vx - px, vy - py
+            side_prev = rx * (prev[k, 1] - vy) - ry * (prev[k, 0] - vx)
+            side_next = rx * (nxt[k, 1] - vy) - ry * (nxt[k, 0] - vx)
+            if not side_prev * side_next >= 0:
+                dist[k] = np.inf
+                continue
+            n2 = max(rx * rx + ry * ry, 1e-300)
+            t = max((rx * (e[0] - vx) + ry * (e[1] - vy)) / n2, 0.0)
+            dist[k] = np.hypot(e[0] - (vx + t * rx), e[1] - (vy + t * ry))
+        order = np.argsort(dist)
+        out[c] = np.inf
+        for j in range(m):
+            k = order[j]
+            if dist[k] == np.inf:
+                break
+            vx, vy = verts[k, 0], verts[k, 1]
+            dx, dy = px - vx, py - vy
+            ux, uy = nxt[k, 0] - vx, nxt[k, 1] - vy
+            wx, wy = vx - prev[k, 0], vy - prev[k, 1]
+            if ux * dy - uy * dx > 0 and wx * dy - wy * dx > 0:
+                continue  # the vertex's own corner hides it
+            if not _crosses(px, py, vx, vy, edges, grid):
+                out[c] = dist[k]
+                break
+
+
+class MapIndex:
+    """The grids of one `MapCorners` and the compiled queries over them (see the module docstring)."""
+
+    def __init__(self, mc: Any) -> None:  # a `map_corners.MapCorners` (not imported: it imports this)
+        self.edges = np.ascontiguousarray(mc.edges, dtype=np.float64)
+        self.grid = spatial.segment_grid(self.edges[:, 0], self.edges[:, 1]).arrays
+        self.edge_starts = np.ascontiguousarray(mc.edge_starts, dtype=np.int64)
+        self.plo = np.array([p.min(axis=0) for p in mc.polygons]).reshape(-1, 2)
+        self.phi = np.array([p.max(axis=0) for p in mc.polygons]).reshape(-1, 2)
+        self.tol = spatial.TOL * max(1.0, float(np.abs(self.edges).max()) if len(self.edges) else 1.0)
+        self._mc = (mc.vertices, mc.prev, mc.next)
+
+    @property
+    def nbytes(self) -> int:
+        return int(sum(a.nbytes for a in self.grid) + self.plo.nbytes + self.phi.nbytes)
+
+    def vertices_visible(self, points: np.ndarray) -> np.ndarray:
+        verts, prev, nxt = self._mc
+        out = np.empty((len(points), len(verts)), dtype=bool)
+        _vertices_visible(np.ascontiguousarray(points, dtype=np.float64), verts, prev, nxt, self.edges,
+                          self.grid, out)
+        return out
+
+    def shadow_distances(self, cands: np.ndarray, e: np.ndarray) -> np.ndarray:
+        """(C,) `_shadow_distances` of candidate pursuer positions (C, 2) against evader e (2,)."""
+        verts, prev, nxt = self._mc
+        out = np.empty(len(cands))
+        _shadow_distances(np.ascontiguousarray(cands, dtype=np.float64), np.ascontiguousarray(e, dtype=np.float64),
+                          verts, prev, nxt, self.edges, self.grid, out)
+        return out
+
+    def segments_clear(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        shape = np.broadcast_shapes(a.shape, b.shape)
+        aa = np.ascontiguousarray(np.broadcast_to(a, shape).reshape(-1, 2), dtype=np.float64)
+        bb = np.ascontiguousarray(np.broadcast_to(b, shape).reshape(-1, 2), dtype=np.float64)
+        out = np.empty(len(aa), dtype=bool)
+        _segments_clear(aa, bb, self.edges, self.grid, out)
+        return out.reshape(shape[:-1])
+
+    def edge_clearance(self, points: np.ndarray) -> np.ndarray:
+        out = np.empty(len(points))
+        _edge_clearance(np.ascontiguousarray(points, dtype=np.float64), self.edges, self.grid, out)
+        return out
+
+    def inside_obstacle(self, points: np.ndarray) -> np.ndarray:
+        out = np.empty(len(points), dtype=bool)
+        _inside_obstacle(np.ascontiguousarray(points, dtype=np.float64), self.edges, self.edge_starts,
+                         self.plo, self.phi, self.tol, out)
+        return out
