@@ -83,7 +83,7 @@ class MapCorners:
             from vistrack.policies.map_index import MapIndex
 
             self._cache["index"] = MapIndex(self)
-        return self._cache["index"]  # type: ignore[no-any-return]
+        return self._cache["index"]
 
     @classmethod
     def of(cls, tracking_map: TrackingMap) -> MapCorners:
