@@ -69,12 +69,12 @@ class LocalSolutions:
 
 def solve_local(mc: MapCorners, pursuers: np.ndarray, evader: np.ndarray, *, v_p: float, v_e: float,
                 exact: bool = False, mask: np.ndarray | None = None) -> LocalSolutions:
-    """Solve the corner game at every corner of V* for each pursuer point against one evader.
+    """Solve the corner game at every corner of V* for each pursuer point against its evader.
 
     Args:
         mc: the map's corners.
         pursuers: (N, 2) pursuer positions (world).
-        evader: (2,) evader position (world).
+        evader: (2,) evader position (world), or (N, 2): one per pursuer point (a batch of worlds).
         v_p, v_e: speed bounds in m/s.
         exact: call `solve_grid` for every corner (one call per wedge angle) instead of the
             tabulated game of `vistrack.policies.corner.table` (T* within 1% for > 99%, the
@@ -85,8 +85,9 @@ def solve_local(mc: MapCorners, pursuers: np.ndarray, evader: np.ndarray, *, v_p
         The non-hidden, non-obstacle triples with their times and world headings.
     """
     p = np.asarray(pursuers, dtype=np.float64).reshape(-1, 2)
-    e = np.asarray(evader, dtype=np.float64).reshape(2)
-    both = vertices_visible(p, mc) & vertices_visible(e[None], mc)
+    e = _evaders(evader, len(p))
+    e_sees = vertices_visible(e[:1], mc) if e.strides[0] == 0 else vertices_visible(e, mc)
+    both = vertices_visible(p, mc) & e_sees
     if mask is not None:
         both &= mask
     point, corner = np.nonzero(both)
@@ -95,7 +96,7 @@ def solve_local(mc: MapCorners, pursuers: np.ndarray, evader: np.ndarray, *, v_p
     code = np.empty(len(point), dtype=np.int64)
     if len(point):
         p_loc = mc.to_local(p[point], corner)
-        e_loc = mc.to_local(np.broadcast_to(e, (len(point), 2)), corner)
+        e_loc = mc.to_local(e[point], corner)
         if exact:
             wedges = mc.wedge[corner]
             for w in np.unique(wedges):
@@ -113,10 +114,21 @@ def solve_local(mc: MapCorners, pursuers: np.ndarray, evader: np.ndarray, *, v_p
     return LocalSolutions(point[keep], corner[keep], time[keep], heading[keep], code[keep])
 
 
+def _evaders(evader: np.ndarray, n: int) -> np.ndarray:
+    """(n, 2) evader rows: one (2,) evader broadcast (stride 0), or (n, 2) as given."""
+    e = np.asarray(evader, dtype=np.float64)
+    if e.shape == (2,):
+        return np.broadcast_to(e, (n, 2))
+    if e.shape != (n, 2):
+        raise ValueError(f"evader must have shape (2,) or ({n}, 2), got {e.shape}")
+    return e
+
+
 def field_headings(mc: MapCorners, pursuers: np.ndarray, evader: np.ndarray, *, v_p: float, v_e: float,
                    weighting: str = "time", evader_weight: float = 0.5,
                    exact: bool = False) -> tuple[np.ndarray, np.ndarray]:
-    """The pursuit-field heading at each pursuer position.
+    """The pursuit-field heading at each pursuer position (against one evader (2,), or one evader
+    per pursuer (N, 2): the batched policies' form, row by row the same arithmetic).
 
     Returns:
         headings: (N, 2) unit vectors h (see the module docstring; zero only where p == e).
@@ -127,7 +139,7 @@ def field_headings(mc: MapCorners, pursuers: np.ndarray, evader: np.ndarray, *, 
     if not np.isfinite(evader_weight) or evader_weight < 0:
         raise ValueError(f"evader_weight must be a finite number >= 0, got {evader_weight!r}")
     p = np.asarray(pursuers, dtype=np.float64).reshape(-1, 2)
-    e = np.asarray(evader, dtype=np.float64).reshape(2)
+    e = _evaders(evader, len(p))
     loc = solve_local(mc, p, e, v_p=v_p, v_e=v_e, exact=exact)
     total = np.zeros((len(p), 2))
     if weighting == "time":
@@ -135,7 +147,7 @@ def field_headings(mc: MapCorners, pursuers: np.ndarray, evader: np.ndarray, *, 
         np.add.at(total, loc.point, w[:, None] * loc.heading)
     elif len(loc.point):
         v = mc.vertices[loc.corner]
-        d = np.hypot(*(p[loc.point] - v).T) + np.hypot(*(e - v).T)
+        d = np.hypot(*(p[loc.point] - v).T) + np.hypot(*(e[loc.point] - v).T)
         order = np.lexsort((loc.corner, d, loc.point))  # per point: smallest d, then lowest corner
         pts = loc.point[order]
         win = order[np.r_[True, pts[1:] != pts[:-1]]]

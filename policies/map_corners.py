@@ -15,7 +15,7 @@ polygons may come in either orientation; they are normalised to counter-clockwis
   only authority on who sees whom.
 
 Everything is numpy-vectorised over points, vertices and edges, so a decision on a 20-vertex
-map costs tens of microseconds. On big maps (`MapCorners.indexed`: `vistrack.envs.spatial`'s
+map costs tens of microseconds. Many points at once (`COMPILED_MIN`) and big maps (`MapCorners.indexed`: `vistrack.envs.spatial`'s
 threshold of edges, or as `spatial.index_mode` says) the same four queries (`vertices_visible`,
 `segments_clear`, `edge_clearance`, `inside_obstacle`) run as compiled kernels over a uniform grid
 of the edges (`vistrack.policies.map_index`), with the same answers and memory linear in the
@@ -39,6 +39,9 @@ if TYPE_CHECKING:
     from vistrack.policies.map_index import MapIndex
 
 _EPS = 1e-12
+COMPILED_MIN = 1 << 17
+"""`vertices_visible` of this many (point, vertex, edge) triples or more runs compiled even on
+small maps (batched policies, quiver plots): the numpy form's arrays would cost more."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -191,8 +194,8 @@ def vertices_visible(points: np.ndarray, mc: MapCorners) -> np.ndarray:
     m = len(mc.vertices)
     if m == 0:
         return np.zeros((len(pts), 0), dtype=bool)
-    if mc.indexed:
-        return mc.index.vertices_visible(pts)
+    if mc.indexed or len(pts) * m * len(mc.edges) >= COMPILED_MIN:
+        return mc.index.vertices_visible(pts)  # the same answers (tests/policies/test_map_index.py)
     a = np.broadcast_to(pts[:, None, :], (len(pts), m, 2))
     v = np.broadcast_to(mc.vertices[None], (len(pts), m, 2))
     clear = ~_proper_crossings(a, v, mc.edges).any(axis=-1)

@@ -55,10 +55,13 @@ from typing import Any
 
 from vistrack.policies.base import Policy
 from vistrack.policies.batch.base import BatchPolicy, BatchPolicyBase, WorldEpisodes, episode_seed
+from vistrack.policies.batch.fields import BatchCorner, BatchField
 from vistrack.policies.batch.loop import ScalarLoop
 from vistrack.policies.batch.scripted import BatchGreedy, BatchKeepDistance, BatchRandom
 from vistrack.policies.batch.waypoints import BatchWaypoints
+from vistrack.policies.corner_pursuer import CornerPursuer
 from vistrack.policies.evaders import WaypointEvader
+from vistrack.policies.fields import FieldPursuer
 from vistrack.policies.pursuers import KeepDistancePursuer
 from vistrack.policies.scripted import GreedyPursuer, RandomPolicy
 
@@ -70,6 +73,8 @@ VECTORISED: dict[type, Callable[[Any, str], BatchPolicy]] = {
     GreedyPursuer: BatchGreedy,
     KeepDistancePursuer: BatchKeepDistance,
     WaypointEvader: BatchWaypoints,
+    FieldPursuer: BatchField,
+    CornerPursuer: BatchCorner,
 }
 """Scalar policy class -> its vectorised form, built as ``form(prototype, name)`` (exact class
 match: a subclass may change the behaviour, so it runs in the fallback)."""

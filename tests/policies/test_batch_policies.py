@@ -23,7 +23,8 @@ from vistrack.policies import make, make_batch, names
 from vistrack.policies.batch import ScalarLoop, WorldEpisodes, episode_seed
 
 VECTORISED = [("random", "pursuer_0"), ("random", "evader_0"), ("greedy", "pursuer_0"),
-              ("keep-distance", "pursuer_0"), ("waypoints", "evader_0")]
+              ("keep-distance", "pursuer_0"), ("waypoints", "evader_0"), ("field-time", "pursuer_0"),
+              ("field-distance", "pursuer_0"), ("corner", "pursuer_0")]
 
 _ENVS: dict[str, BatchTrackingEnv] = {}
 
@@ -41,7 +42,7 @@ def test_vectorised_forms_are_vectorised(name: str, agent: str) -> None:
     assert make_batch(name, agent).vectorised
 
 
-@settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(map_key=st.sampled_from(sorted(MAPS)), seed=st.integers(0, 2**31), world_seed=st.integers(0, 10**6),
        policy=st.sampled_from(VECTORISED))
 def test_batched_equals_scalar_on_random_states(map_key: str, seed: int, world_seed: int,
@@ -78,6 +79,36 @@ def test_stateful_policies_side_by_side(map_key: str) -> None:
     counts = play_side_by_side({"pursuer_0": "random", "evader_0": "waypoints"},
                                {**MAPS[map_key], "n_rays": 8, "max_cycles": 25}, b=4, seed=11, steps=60)
     assert counts["episodes_ended"] >= 4  # auto-resets happened: later episodes' seeds were checked
+
+
+@pytest.mark.parametrize("map_key", ["pillars", "office", "random-3"])
+@pytest.mark.parametrize("pursuer", ["field-time", "field-distance", "corner"])
+def test_field_pursuers_side_by_side(map_key: str, pursuer: str) -> None:
+    counts = play_side_by_side({"pursuer_0": pursuer, "evader_0": "waypoints"},
+                               {**MAPS[map_key], "n_rays": 8, "max_cycles": 30}, b=4, seed=3, steps=50)
+    assert counts["episodes_ended"] >= 1
+
+
+def test_corner_pursuer_on_the_corner_map_side_by_side() -> None:
+    pol = make_batch("corner", "pursuer_0")
+    play_side_by_side({"pursuer_0": "corner", "evader_0": "random"},
+                      {**MAPS["corner-90"], "n_rays": 8, "max_cycles": 30}, b=3, seed=1, steps=40)
+    pol.act(None, batch_env("corner-90", 6).world_state())
+    assert not pol.vectorised  # per-world scalar plans there (see BatchCorner)
+    pol.act(None, batch_env("pillars", 6).world_state())
+
+
+def test_batched_fields_report_their_fallback_per_world() -> None:
+    env = batch_env("pillars")
+    state = random_state(env, np.random.default_rng(3), visible_only=True)
+    pol = make_batch("field-time", "pursuer_0")
+    pol.act(None, state)
+    want = []
+    for i in range(env.num_envs):
+        p = make("field-time", "pursuer_0")
+        p.act(None, state.world(i))
+        want.append(p.last_fallback)
+    np.testing.assert_array_equal(pol.last_fallback, want)
 
 
 @pytest.mark.parametrize("lineup", [{"pursuer_0": "greedy", "evader_0": "random"},
