@@ -16,7 +16,14 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from vistrack.policies.batch.base import BatchPolicyBase, Seed, agent_index, headings_to_actions, nearest, pick
+from vistrack.policies.batch.base import (
+    BatchPolicyBase,
+    Seed,
+    agent_index,
+    headings_to_actions,
+    nearest,
+    pick,
+)
 from vistrack.policies.batch.loop import ScalarLoop
 from vistrack.policies.corner_pursuer import CornerPursuer, exact_corner
 from vistrack.policies.fields import FieldPursuer, field_headings
