@@ -51,8 +51,8 @@ bench: $(STAMP)
 		&& .venv-bench/bin/pip install --quiet --force-reinstall --no-deps pygame-ce \
 		&& touch .venv-bench/.installed)
 	.venv-bench/bin/python scripts/bench_env.py
-	.venv-bench/bin/python scripts/bench_batch.py
-	$(BIN)/python scripts/bench_scale.py
+	.venv-bench/bin/python scripts/bench_batch.py --opponent greedy field-time
+	$(BIN)/python scripts/bench_scale.py --policies greedy waypoints to-corner tangent corner field-distance field-time max-min-escape
 
 clean:
 	rm -rf $(VENV) runs

@@ -19,7 +19,8 @@ map costs tens of microseconds. Many points at once (`COMPILED_MIN`) and big map
 threshold of edges, or as `spatial.index_mode` says) the same four queries (`vertices_visible`,
 `segments_clear`, `edge_clearance`, `inside_obstacle`) run as compiled kernels over a uniform grid
 of the edges (`vistrack.policies.map_index`), with the same answers and memory linear in the
-points and vertices instead of points x vertices x edges.
+points and vertices instead of points x vertices x edges; their corner games are tabulated per
+`WEDGE_BIN` of wedge angle (the pursuit fields' and the tangent evader's lookups).
 """
 
 from __future__ import annotations
@@ -39,6 +40,11 @@ if TYPE_CHECKING:
     from vistrack.policies.map_index import MapIndex
 
 _EPS = 1e-12
+WEDGE_BIN = math.radians(2.0)
+"""On indexed (big) maps the corner games are tabulated per 2 degree bin of wedge angles, each bin
+played with the table of its centre angle (at most 1 degree off): a random map of 2,000 vertices
+has as many distinct angles, and one table each (0.3 s to build, 2.6 MB) would cost minutes and
+gigabytes; 90 bins cost at most ~30 s, built as the players meet them, and 240 MB."""
 COMPILED_MIN = 1 << 17
 """`vertices_visible` of this many (point, vertex, edge) triples or more runs compiled even on
 small maps (batched policies, quiver plots): the numpy form's arrays would cost more."""
@@ -53,7 +59,8 @@ class MapCorners:
         vertices: (M, 2) positions of the convex vertices.
         prev, next: (M, 2) the polygon neighbours of each convex vertex (CCW order).
         wedge: (M,) obstacle angle theta_o of each corner.
-        wedge_values: the distinct wedge angles (equal up to 1e-9 rad counts as one), sorted.
+        wedge_values: the distinct wedge angles (equal up to 1e-9 rad counts as one), sorted; on
+            indexed maps the centres of the `WEDGE_BIN` bins the corners fall in.
         wedge_group: (M,) index of each corner's wedge angle in `wedge_values`.
         rot: (M, 2, 2) world -> local rotations (local = (world - vertex) @ rot[m].T).
         polygon: (M,) index of the obstacle each corner belongs to.
@@ -121,8 +128,13 @@ class MapCorners:
         wedge = np.array([c.wedge_angle for c in corners], dtype=np.float64)
         # group equal angles up to roundoff (a regular pentagon's five 108 degree corners differ
         # by 1e-16): one game table per group, built for the group's first exact angle
-        _, first, group = np.unique(np.round(wedge, 9), return_index=True, return_inverse=True)
-        values = wedge[first]
+        indexed = spatial.use_index(sum(len(p) for p in polys))
+        if indexed:  # big maps: bins of WEDGE_BIN, each played with its centre's table (module docstring)
+            bins, group = np.unique(np.floor(wedge / WEDGE_BIN), return_inverse=True)
+            values = np.minimum((bins + 0.5) * WEDGE_BIN, math.pi - 1e-6)
+        else:
+            _, first, group = np.unique(np.round(wedge, 9), return_index=True, return_inverse=True)
+            values = wedge[first]
         return cls(
             corners=tuple(corners),
             vertices=np.array(verts, dtype=np.float64).reshape(-1, 2),
@@ -136,7 +148,7 @@ class MapCorners:
             edges=np.concatenate(edges) if edges else np.zeros((0, 2, 2)),
             polygons=polys,
             edge_starts=np.cumsum([0] + [len(p) for p in polys[:-1]]).astype(np.int64),
-            indexed=spatial.use_index(sum(len(p) for p in polys)),
+            indexed=indexed,
         )
 
     def to_local(self, points: np.ndarray, index: np.ndarray) -> np.ndarray:

@@ -9,11 +9,19 @@ interleaved so every peer sees the same machine load; the best round counts. The
 B = 1024 on pillars: numba against the numpy forms the scalar env uses.
 
 VMAS comes with the `bench` extra (`make bench` builds `.venv-bench`, CPU torch first); without
-it the vistrack figures still print. A column for batched opponent policies hooks in through
-`OPPONENTS` (name -> factory of a function (obs, state) -> actions), empty until batched policies
-exist; `--opponent NAME` selects one.
+it the vistrack figures still print.
 
-    python scripts/bench_batch.py --sizes 1 64 1024 4096 --seconds 1.5
+Batched policies (`vistrack.policies.make_batch`):
+
+* `--opponent NAME ...` adds a column per pursuer NAME: env-steps/s with that batched pursuer
+  choosing the pursuer's actions every step (its decision is inside the timed loop; the evader
+  plays random actions), beside the random-action figure of the same run;
+* `--policies NAME ...` (default: every built-in policy) prints decisions/s of each batched policy
+  at `--decision-b` worlds on `pillars` (and `corner` for the corner pursuer and the tangent
+  evader), on states of a running batch, beside the scalar policy's decisions/s on the same
+  states (one `act` per world on ``state.world(i)``) measured in the same run.
+
+    python scripts/bench_batch.py --sizes 1 64 1024 4096 --seconds 1.5 --opponent greedy field-time
 """
 
 from __future__ import annotations
@@ -27,10 +35,19 @@ from typing import Any
 
 import numpy as np
 
-ActFn = Callable[[dict[str, np.ndarray], Any], dict[str, np.ndarray]]
-OPPONENTS: dict[str, Callable[[Any, str], ActFn]] = {}
-"""Batched opponents for the "with batched opponents" column: name -> (env, agent) -> act(obs,
-state) giving that agent's (B, 2) actions (e.g. `vistrack.policies.make_batch` once it exists)."""
+ActFn = Callable[[dict[str, np.ndarray], Any], np.ndarray]
+BUILTIN = {"pursuer": ["random", "greedy", "keep-distance", "corner", "field-distance", "field-time",
+                       "max-min-escape"],
+           "evader": ["random", "waypoints", "to-corner", "tangent"]}
+
+
+def opponent(name: str, env: Any, agent: str) -> ActFn:
+    """A batched policy for `agent`: act(obs, state) -> (B, 2); worlds that auto-reset restart it."""
+    from vistrack.policies import make_batch
+
+    pol = make_batch(name, agent)
+    pol.reset(seed=0)
+    return lambda obs, state: pol.act(obs[agent], state)
 
 
 def machine() -> str:
@@ -68,7 +85,7 @@ class BatchRunner:
         rng = np.random.default_rng(0)
         self.pool = [{a: rng.uniform(-1, 1, (b, 2)).astype(np.float32) for a in self.env.possible_agents}
                      for _ in range(8)]
-        self.actor = OPPONENTS[opponent](self.env, "pursuer_0") if opponent else None
+        self.actor = globals()["opponent"](opponent, self.env, "pursuer_0") if opponent else None
 
     def step(self, k: int) -> None:
         acts = self.pool[k & 7]
@@ -110,6 +127,47 @@ class VmasRunner:
         self.env.step(self.pool[k & 7])
 
 
+def decisions(names: dict[str, list[str]], b: int, seconds: float) -> list[tuple[str, str, str, float, float, bool]]:
+    """(policy, agent, map, batched decisions/s, scalar decisions/s, vectorised) at B = b worlds.
+
+    Both cycle through 8 consecutive states of a batch run with random actions (distinct states,
+    so that no memo of the last solves answers a repeated question)."""
+    from vistrack.envs import BatchTrackingEnv
+    from vistrack.policies import make, make_batch
+
+    out = []
+    runs: dict[str, list[tuple[dict[str, np.ndarray], Any]]] = {}
+    for role, group in names.items():
+        agent = f"{role}_0"
+        for name in group:
+            for m in (["pillars", "corner"] if name in ("corner", "tangent", "adversary") else ["pillars"]):
+                if m not in runs:
+                    env = BatchTrackingEnv(b, map=m)
+                    obs, _ = env.reset(seed=0)
+                    rng = np.random.default_rng(0)
+                    runs[m] = []
+                    for t in range(28):
+                        obs = env.step({a: rng.uniform(-1, 1, (b, 2)) for a in env.possible_agents})[0]
+                        if t >= 20:
+                            runs[m].append((obs, env.world_state()))
+                states = runs[m]
+                pol = make_batch(name, agent)
+                pol.reset(seed=0)
+                batched = timed(lambda k: pol.act(states[k % 8][0][agent], states[k % 8][1]), seconds) * b
+                n = min(b, 64)
+                scalar = [make(name, agent) for _ in range(n)]
+                worlds = [[s.world(i) for i in range(n)] for _, s in states]
+                for i, p in enumerate(scalar):
+                    p.reset(i)
+
+                def one(k: int) -> None:
+                    i, j = k % n, (k // n) % 8
+                    scalar[i].act(states[j][0][agent][i], worlds[j][i])
+
+                out.append((name, agent, m, batched, timed(one, seconds), pol.vectorised))
+    return out
+
+
 def kernels(seconds: float) -> list[tuple[str, float, str, float]]:
     """(kernel, numba calls/s, numpy form, its calls/s) at B = 1024 on pillars."""
     from vistrack.envs import BatchTrackingEnv
@@ -136,8 +194,11 @@ def main() -> None:
     parser.add_argument("--maps", nargs="+", default=["corner", "pillars"])
     parser.add_argument("--seconds", type=float, default=1.5, help="timed seconds per run")
     parser.add_argument("--rounds", type=int, default=2, help="interleaved rounds (best counts)")
-    parser.add_argument("--opponent", choices=sorted(OPPONENTS) or None, default=None,
-                        help="batched opponent for an extra column (none registered yet)")
+    parser.add_argument("--opponent", nargs="*", default=[],
+                        help="batched pursuers for extra columns (env-steps/s with that pursuer deciding)")
+    parser.add_argument("--policies", nargs="*", default=None,
+                        help="batched policies for the decisions/s table (default: every built-in; none: skip)")
+    parser.add_argument("--decision-b", type=int, default=1024, help="worlds B of the decisions/s table")
     parser.add_argument("--no-kernels", action="store_true", help="skip the kernel comparison")
     args = parser.parse_args()
 
@@ -152,8 +213,8 @@ def main() -> None:
         runners[("scalar", m, 1)] = ScalarRunner(m)
         for b in args.sizes:
             runners[("batch", m, b)] = BatchRunner(b, m)
-            if args.opponent:
-                runners[("opponent", m, b)] = BatchRunner(b, m, args.opponent)
+            for name in args.opponent:
+                runners[(f"with {name}", m, b)] = BatchRunner(b, m, name)
     if has_vmas:
         for b in args.sizes:
             runners[("vmas", "simple_tag", b)] = VmasRunner(b)
@@ -165,8 +226,8 @@ def main() -> None:
     print(f"machine: {machine()}")
     print(f"env-steps/s (best of {args.rounds} interleaved rounds of {args.seconds} s; random actions)")
     head = f"{'map':<8} {'B':>5}  {'batch':>10}  {'vs scalar':>9}  {'VMAS simple_tag':>15}  {'vs VMAS':>7}"
-    if args.opponent:
-        head += f"  {'with ' + args.opponent:>14}"
+    for name in args.opponent:
+        head += f"  {'with ' + name:>18}"
     print(head)
     for m in args.maps:
         scalar = best[("scalar", m, 1)]
@@ -175,10 +236,21 @@ def main() -> None:
             vm = best.get(("vmas", "simple_tag", b))
             row = (f"{m:<8} {b:>5}  {rate:>10,.0f}  {rate / scalar:>8.1f}x  "
                    f"{(f'{vm:,.0f}' if vm else '-'):>15}  {(f'{rate / vm:.1f}x' if vm else '-'):>7}")
-            if args.opponent:
-                row += f"  {best[('opponent', m, b)]:>14,.0f}"
+            for name in args.opponent:
+                row += f"  {best[(f'with {name}', m, b)]:>18,.0f}"
             print(row)
         print(f"{m:<8} {'scalar':>5}  {scalar:>10,.0f}  (TrackingEnv, one world)")
+    if args.policies is None or args.policies:
+        chosen = BUILTIN if args.policies is None else {
+            "pursuer": [n for n in args.policies if n not in BUILTIN["evader"] or n == "random"],
+            "evader": [n for n in args.policies if n in BUILTIN["evader"] and n != "random"]}
+        b = args.decision_b
+        print(f"\ndecisions/s of batched policies at B = {b} (best of 1 run of {args.seconds} s) beside the "
+              "scalar policy on the same states")
+        print(f"{'policy':<16} {'agent':<10} {'map':<8} {'batched':>12} {'scalar':>10} {'gain':>7}  form")
+        for name, agent, m, bat, sca, vec in decisions(chosen, b, args.seconds):
+            form = "vectorised" if vec else "scalar loop (fallback)"
+            print(f"{name:<16} {agent:<10} {m:<8} {bat:>12,.0f} {sca:>10,.0f} {bat / sca:>6.1f}x  {form}")
     if not args.no_kernels:
         print("\nkernels at B = 1024 on pillars (calls/s): numba vs the numpy form of the scalar env")
         for name, nb, np_name, npy in kernels(args.seconds):

@@ -16,9 +16,11 @@ paths see the same machine load, the best round counting:
   origins (one batch step), the nearest corners of 2 B positions;
 * the bytes of every precomputed structure on each map.
 
-`--policies NAME ...` adds a decision-time column (ms per `act(None, state)` of that registered
-policy on a few env states of each map, best of the passes); none is timed by default (analytic
-decisions on big maps are slow until their own item lands).
+`--policies NAME ...` adds a decision-time table: ms per `act(None, state)` of each registered
+policy on 8 env starts of each map, the steady time (best of two passes after the first) and the
+first pass (which builds the corner-game tables the starts meet), beside the brute-force peer (the
+policies' numpy queries over every vertex and edge) up to `--brute-policies-up-to` obstacles, and
+the process's peak RSS.
 
     python scripts/bench_scale.py --obstacles 5 50 500 --batch 1024 --seconds 1.5
 """
@@ -74,6 +76,7 @@ class Setup:
             self.scalar = TrackingEnv(**kwargs)
             self.batch = BatchTrackingEnv(b, **kwargs)
         self.b = b
+        self.mode = mode
         rng = np.random.default_rng(seed)
         ids = self.scalar.possible_agents
         self.pool = [{a: rng.uniform(-1, 1, 2).astype(np.float32) for a in ids} for _ in range(1024)]
@@ -133,26 +136,53 @@ class Setup:
                 "broad-phase grid": self.batch._motion.grid.nbytes}
 
 
-def decision_ms(name: str, setup: Setup, states: int, repeats: int) -> float:
-    """Best-of-`repeats` CPU ms per decision of registered policy `name` on env starts."""
+def decision_ms(name: str, setup: Setup, states: int, repeats: int) -> tuple[float, float, float]:
+    """(first pass, best pass) CPU ms per decision of registered policy `name` on `states` env
+    starts, and the process's peak RSS in MB after it. The first pass includes what the policy
+    builds as it meets the map (corner-game tables of new wedge angles, the compiled kernels' load);
+    the best of `repeats` later passes is the steady decision time. The map's corners are built in
+    the setup's index mode (the brute setup: every vertex against every edge, in numpy)."""
+    import resource
+
+    from vistrack.envs import spatial
+    from vistrack.policies.map_corners import MapCorners
     from vistrack.policies.registry import entries, make
 
     entry = next(e for e in entries() if e.name == name)
     env = setup.scalar
+    with spatial.index_mode(setup.mode):
+        MapCorners.of(env.map)
     sts = []
     for k in range(states):
         env.reset(seed=100 + k)
         sts.append(env.world_state())
     env.reset(seed=0)
     pol = make(name, f"{entry.role}_0")
-    pol.act(None, sts[0])
-    best = float("inf")
-    for _ in range(repeats):
+    passes = []
+    for _ in range(repeats + 1):
         t = time.process_time()
         for s in sts:
             pol.act(None, s)
-        best = min(best, (time.process_time() - t) / len(sts))
-    return best * 1e3
+        passes.append((time.process_time() - t) / len(sts) * 1e3)
+    return passes[0], min(passes[1:]), resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+
+
+def policy_table(args: argparse.Namespace, setups: dict[tuple[int, str], Setup]) -> None:
+    """Decision times against obstacle count: index (steady, first pass) beside the brute force."""
+    print("\ndecision time (CPU ms per act on 8 env starts; steady = best of 2 later passes; first = the "
+          "first pass, with the tables and kernels it builds; brute = the numpy brute force, steady, run up "
+          f"to {args.brute_policies_up_to} obstacles) and the process's peak RSS after it:")
+    print("| policy | " + " | ".join(f"{n} obstacles: steady / first / brute" for n in args.obstacles)
+          + " | peak RSS (MB) |")
+    print("|---|" + "---|" * (len(args.obstacles) + 1))
+    for p in args.policies:
+        cells, rss = [], 0.0
+        for n in args.obstacles:
+            first, steady, rss = decision_ms(p, setups[(n, "auto")], 8, 2)
+            brute = (f"{decision_ms(p, setups[(n, 'brute')], 8, 2)[1]:.2f}"
+                     if n <= args.brute_policies_up_to else "-")
+            cells.append(f"{steady:.2f} / {first:.1f} / {brute}")
+        print(f"| {p} | " + " | ".join(cells) + f" | {rss:,.0f} |", flush=True)
 
 
 def main() -> None:
@@ -162,7 +192,11 @@ def main() -> None:
     ap.add_argument("--seconds", type=float, default=1.5, help="timed seconds per measurement")
     ap.add_argument("--rounds", type=int, default=3, help="interleaved rounds (the best counts)")
     ap.add_argument("--seed", type=int, default=0, help="map seed")
-    ap.add_argument("--policies", nargs="*", default=[], help="registered policies to time (decision column)")
+    ap.add_argument("--policies", nargs="*", default=[],
+                    help="registered policies to time (decision-time table), e.g. corner field-distance field-time "
+                         "max-min-escape tangent to-corner waypoints greedy")
+    ap.add_argument("--brute-policies-up-to", type=int, default=50,
+                    help="time the policies' brute-force peer on maps up to this many obstacles")
     args = ap.parse_args()
     if any(n < 0 for n in args.obstacles) or args.batch < 1 or args.seconds <= 0 or args.rounds < 1:
         ap.error("--obstacles >= 0, --batch >= 1, --seconds > 0, --rounds >= 1")
@@ -194,8 +228,6 @@ def report(args: argparse.Namespace, setups: dict[tuple[int, str], Setup],
           f"'same code': no index is used on that map (below the thresholds), the ratio is noise\n")
     head = ("| obstacles | vertices | room (m) | scalar steps/s: index | brute | gain "
             f"| batch B={b} env-steps/s: index | brute | gain |")
-    if args.policies:
-        head += "".join(f" {p} ms |" for p in args.policies)
     print(head)
     print("|" + "---|" * (head.count("|") - 1))
     for n in args.obstacles:
@@ -208,8 +240,6 @@ def report(args: argparse.Namespace, setups: dict[tuple[int, str], Setup],
         gain = [f"{x / y:.1f}x" + ("" if used else " (same code)") for x, y, used in ((sc, scb, on[0]), (ba, bab, on[1]))]
         row = (f"| {n} | {verts:,} | {room:.0f} | {sc:,.0f} | {scb:,.0f} | {gain[0]} "
                f"| {ba:,.0f} | {bab:,.0f} | {gain[1]} |")
-        for p in args.policies:
-            row += f" {decision_ms(p, s, 5, 2):.2f} |"
         print(row)
     print("\nqueries alone (us per call; index / brute):")
     names = {"los": "line_of_sight, 1 segment (scalar env)", "sight_b": f"batch sight, {b} segments",
@@ -221,6 +251,8 @@ def report(args: argparse.Namespace, setups: dict[tuple[int, str], Setup],
     for key, label in names.items():
         cells = [f"{-best[(n, 'auto', key)]:,.1f} / {-best[(n, 'brute', key)]:,.1f}" for n in args.obstacles]
         print(f"| {label} | " + " | ".join(cells) + " |")
+    if args.policies:
+        policy_table(args, setups)
     print("\nprecomputed structures (bytes; index path / brute path):")
     for n in args.obstacles:
         idx, bru = setups[(n, "auto")].nbytes(), setups[(n, "brute")].nbytes()

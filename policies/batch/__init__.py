@@ -39,13 +39,22 @@ acted there; after a mask it starts once. A new seeded run needs ``reset(seed=..
 `make_batch` builds the scalar policy first (its keyword arguments are validated there), then:
 
 * a scalar policy with a ``batch_form()`` method (learned SB3 policies: one forward pass for all
-  worlds) is asked for its batched form;
+  worlds, equal to the scalar actions up to float32 roundoff of the batched matrix products) is
+  asked for its batched form;
 * built-in scalar classes with a vectorised form (`VECTORISED`: random, greedy, keep-distance,
-  waypoints, ...) get it, with the prototype's parameters;
+  waypoints, field-distance, field-time, corner off the corner map) get it, with the prototype's
+  parameters; their actions equal the scalar policy's exactly;
 * everything else runs in `ScalarLoop`: one copy of the scalar policy per world
-  (``vectorised = False``).
+  (``vectorised = False``): today max-min-escape, to-corner, tangent, the adversary, and the
+  corner pursuer on the corner map (its plans are objects of the exact scalar solver).
 
-Modules: `base` (protocol, seeds, helpers), `loop` (the fallback), `scripted`, `waypoints`.
+The pursuit fields' cost is bound by the exact solves of the tabulated game's unsure cells
+(`vistrack.policies.corner.table`): all worlds' unsure rows go to `solve_grid` in one call per
+wedge angle, which answers each row as the scalar call does, but its class-2 searches cost ~50 ms
+per call of ~1,000 rows (`scripts/bench_batch.py` prints the decisions/s).
+
+Modules: `base` (protocol, seeds, helpers), `loop` (the fallback), `scripted`, `waypoints`,
+`fields` (pursuit fields, the corner pursuer).
 """
 
 from __future__ import annotations

@@ -215,3 +215,13 @@ def test_make_batch_takes_a_policy_object() -> None:
                                   make_batch("greedy", "pursuer_0").act(None, env.world_state()))
     with pytest.raises(ValueError, match="drives 'pursuer_0'"):
         make_batch(proto, "pursuer_1")
+
+
+def test_batched_fields_on_the_big_indexed_map() -> None:
+    env = BatchTrackingEnv(3, map="random", map_seed=3, n_obstacles=500, n_rays=8)
+    env.reset(seed=2)
+    state = env.world_state()
+    for name in ("field-time", "corner"):
+        got = make_batch(name, "pursuer_0").act(None, state)
+        want = scalar_actions(name, "pursuer_0", [None] * 3, state, [0, 1, 2])
+        np.testing.assert_array_equal(got, want)
