@@ -1,0 +1,56 @@
+"""Vectorised to-corner evader (`vistrack.policies.evaders.ToCornerEvader` in every world).
+
+Frame and units as in `vistrack.envs.batch.snapshot`. The costly part, which corners each evader
+and each pursuer sees (`vertices_visible` of the B evaders and B pursuers, compiled) and which of
+them the pursuer sees around (polar angles in every corner's frame), runs on (B, M) arrays; the
+last step, the heading round the chosen corner (`evaders.around_heading`, a few scalar angle
+operations), runs per world with the scalar function itself. Actions equal the scalar policy's.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from vistrack.policies.base import heading_to_action
+from vistrack.policies.batch.base import BatchPolicyBase, agent_index, headings_to_actions, nearest, pick
+from vistrack.policies.evaders import ToCornerEvader, around_heading
+from vistrack.policies.map_corners import MapCorners, polar, vertices_visible
+
+if TYPE_CHECKING:
+    from vistrack.envs.batch.snapshot import BatchWorldState
+
+
+class BatchToCorner(BatchPolicyBase):
+    """`ToCornerEvader` in every world (see the module docstring)."""
+
+    def __init__(self, proto: ToCornerEvader, name: str) -> None:
+        super().__init__(proto.agent, name)
+
+    def _act(self, obs: np.ndarray | None, state: BatchWorldState, rows: np.ndarray) -> np.ndarray:
+        k = agent_index(state, self.agent)
+        pos = state.positions[rows]
+        e = pos[:, k]
+        p = pick(pos, nearest(pos, e, state.pursuers))
+        away = headings_to_actions(e - p)
+        mc = MapCorners.of(state.map)
+        m = len(mc.vertices)
+        if m == 0:
+            return away
+        seen = vertices_visible(e, mc)
+        p_sees = vertices_visible(p, mc)
+        r = len(rows)
+        local = mc.to_local(np.repeat(p, m, axis=0), np.tile(np.arange(m), r)).reshape(r, m, 2)
+        psi = polar(local)
+        in_star = p_sees & (psi >= np.pi - mc.wedge) & (psi <= np.pi)
+        ok = seen & ~in_star
+        d = np.where(ok, np.hypot(mc.vertices[None, :, 0] - e[:, None, 0], mc.vertices[None, :, 1] - e[:, None, 1]),
+                     np.inf)
+        best = np.argmin(d, axis=1)
+        clearance = max(3.0 * float(state.radius), 0.05)
+        out = away
+        for j in np.flatnonzero(ok.any(axis=1)):
+            corner = mc.corners[int(best[j])]
+            out[j] = heading_to_action(around_heading(corner, p[j], e[j], clearance))
+        return out
