@@ -133,7 +133,6 @@ def decisions(names: dict[str, list[str]], b: int, seconds: float) -> list[tuple
     Both cycle through 8 consecutive states of a batch run with random actions (distinct states,
     so that no memo of the last solves answers a repeated question)."""
     from vistrack.envs import BatchTrackingEnv
-    from vistrack.policies import make, make_batch
 
     out = []
     runs: dict[str, list[tuple[dict[str, np.ndarray], Any]]] = {}
@@ -150,22 +149,29 @@ def decisions(names: dict[str, list[str]], b: int, seconds: float) -> list[tuple
                         obs = env.step({a: rng.uniform(-1, 1, (b, 2)) for a in env.possible_agents})[0]
                         if t >= 20:
                             runs[m].append((obs, env.world_state()))
-                states = runs[m]
-                pol = make_batch(name, agent)
-                pol.reset(seed=0)
-                batched = timed(lambda k: pol.act(states[k % 8][0][agent], states[k % 8][1]), seconds) * b
-                n = min(b, 64)
-                scalar = [make(name, agent) for _ in range(n)]
-                worlds = [[s.world(i) for i in range(n)] for _, s in states]
-                for i, p in enumerate(scalar):
-                    p.reset(i)
-
-                def one(k: int) -> None:
-                    i, j = k % n, (k // n) % 8
-                    scalar[i].act(states[j][0][agent][i], worlds[j][i])
-
-                out.append((name, agent, m, batched, timed(one, seconds), pol.vectorised))
+                out.append((name, agent, m, *measure(name, agent, runs[m], b, seconds)))
     return out
+
+
+def measure(name: str, agent: str, states: list[tuple[dict[str, np.ndarray], Any]], b: int,
+            seconds: float) -> tuple[float, float, bool]:
+    """(batched decisions/s, scalar decisions/s, vectorised) of policy `name` cycling through `states`."""
+    from vistrack.policies import make, make_batch
+
+    pol = make_batch(name, agent)
+    pol.reset(seed=0)
+    batched = timed(lambda k: pol.act(states[k % 8][0][agent], states[k % 8][1]), seconds) * b
+    n = min(b, 64)
+    scalar = [make(name, agent) for _ in range(n)]
+    worlds = [[s.world(i) for i in range(n)] for _, s in states]
+    for i, p in enumerate(scalar):
+        p.reset(i)
+
+    def one(k: int) -> None:
+        i, j = k % n, (k // n) % 8
+        scalar[i].act(states[j][0][agent][i], worlds[j][i])
+
+    return batched, timed(one, seconds), pol.vectorised
 
 
 def kernels(seconds: float) -> list[tuple[str, float, str, float]]:
