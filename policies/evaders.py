@@ -186,21 +186,28 @@ class TangentEvader:
             # class-1/2 escape through the terminal line, T* = R_e / v_e is the race to O
             r_e = np.hypot(*(e - mc.vertices[loc.corner]).T)
             tangent = np.isfinite(time) & (time < 0.999 * r_e / v_e)
-        if not corners:
-            return _away(p, e)
-        e_loc = np.array([c.to_local(e) for c in corners])
-        dist = np.hypot(*e_loc.T)
-        if tangent.any():
-            k = int(np.lexsort((dist, np.where(tangent, time, np.inf)))[0])
-            c = corners[k]
-            p_loc = c.to_local(p)
-            goal = tangent_point(p_loc, e_loc[k], float(time[k]), v_e, c.wedge_angle)
-            d = goal - e_loc[k]
-            if np.hypot(*d) <= 1e-9 * max(1.0, dist[k]):  # on the line: step across it
-                d = escape_side(p_loc, c.wedge_angle) * np.array([-e_loc[k][1], e_loc[k][0]])
-            return heading_to_action(c.vec_to_world(d))
-        k = int(np.argmin(dist))  # the race (or the pursuer in S*): round the nearest corner
-        return heading_to_action(around_heading(corners[k], p, e, _clearance(state)))
+        return escape_action(corners, time, tangent, p, e, v_e, _clearance(state))
+
+
+def escape_action(corners: list[Corner], time: np.ndarray, tangent: np.ndarray, p: np.ndarray, e: np.ndarray,
+                  v_e: float, clearance: float) -> np.ndarray:
+    """`TangentEvader`'s action from its corners' games: to the tangent point of the least finite
+    escape time (ties to the nearest corner), else round the nearest corner, else away."""
+    if not corners:
+        return _away(p, e)
+    e_loc = np.array([c.to_local(e) for c in corners])
+    dist = np.hypot(*e_loc.T)
+    if tangent.any():
+        k = int(np.lexsort((dist, np.where(tangent, time, np.inf)))[0])
+        c = corners[k]
+        p_loc = c.to_local(p)
+        goal = tangent_point(p_loc, e_loc[k], float(time[k]), v_e, c.wedge_angle)
+        d = goal - e_loc[k]
+        if np.hypot(*d) <= 1e-9 * max(1.0, dist[k]):  # on the line: step across it
+            d = escape_side(p_loc, c.wedge_angle) * np.array([-e_loc[k][1], e_loc[k][0]])
+        return heading_to_action(c.vec_to_world(d))
+    k = int(np.argmin(dist))  # the race (or the pursuer in S*): round the nearest corner
+    return heading_to_action(around_heading(corners[k], p, e, clearance))
 
 
 @dataclass

@@ -42,11 +42,12 @@ acted there; after a mask it starts once. A new seeded run needs ``reset(seed=..
   worlds, equal to the scalar actions up to float32 roundoff of the batched matrix products) is
   asked for its batched form;
 * built-in scalar classes with a vectorised form (`VECTORISED`: random, greedy, keep-distance,
-  waypoints, to-corner, field-distance, field-time, corner off the corner map) get it, with the prototype's
+  waypoints, to-corner, field-distance, field-time, and off the corner map corner and tangent) get it, with the prototype's
   parameters; their actions equal the scalar policy's exactly;
 * everything else runs in `ScalarLoop`: one copy of the scalar policy per world
-  (``vectorised = False``): today max-min-escape, tangent, the adversary, and the
-  corner pursuer on the corner map (its plans are objects of the exact scalar solver).
+  (``vectorised = False``): today max-min-escape, the adversary, and on the corner map the
+  corner pursuer and the tangent evader (per-world exact solves; the pursuer's plans are
+  objects of the exact scalar solver).
 
 The pursuit fields' cost is bound by the exact solves of the tabulated game's unsure cells
 (`vistrack.policies.corner.table`): all worlds' unsure rows go to `solve_grid` in one call per
@@ -54,7 +55,7 @@ wedge angle, which answers each row as the scalar call does, but its class-2 sea
 per call of ~1,000 rows (`scripts/bench_batch.py` prints the decisions/s).
 
 Modules: `base` (protocol, seeds, helpers), `loop` (the fallback), `scripted`, `waypoints`,
-`fields` (pursuit fields, the corner pursuer), `evaders` (to-corner).
+`fields` (pursuit fields, the corner pursuer), `evaders` (to-corner, tangent).
 """
 
 from __future__ import annotations
@@ -64,13 +65,13 @@ from typing import Any
 
 from vistrack.policies.base import Policy
 from vistrack.policies.batch.base import BatchPolicy, BatchPolicyBase, WorldEpisodes, episode_seed
-from vistrack.policies.batch.evaders import BatchToCorner
+from vistrack.policies.batch.evaders import BatchTangent, BatchToCorner
 from vistrack.policies.batch.fields import BatchCorner, BatchField
 from vistrack.policies.batch.loop import ScalarLoop
 from vistrack.policies.batch.scripted import BatchGreedy, BatchKeepDistance, BatchRandom
 from vistrack.policies.batch.waypoints import BatchWaypoints
 from vistrack.policies.corner_pursuer import CornerPursuer
-from vistrack.policies.evaders import ToCornerEvader, WaypointEvader
+from vistrack.policies.evaders import TangentEvader, ToCornerEvader, WaypointEvader
 from vistrack.policies.fields import FieldPursuer
 from vistrack.policies.pursuers import KeepDistancePursuer
 from vistrack.policies.scripted import GreedyPursuer, RandomPolicy
@@ -86,6 +87,7 @@ VECTORISED: dict[type, Callable[[Any, str], BatchPolicy]] = {
     FieldPursuer: BatchField,
     CornerPursuer: BatchCorner,
     ToCornerEvader: BatchToCorner,
+    TangentEvader: BatchTangent,
 }
 """Scalar policy class -> its vectorised form, built as ``form(prototype, name)`` (exact class
 match: a subclass may change the behaviour, so it runs in the fallback)."""

@@ -1,10 +1,16 @@
-"""Vectorised to-corner evader (`vistrack.policies.evaders.ToCornerEvader` in every world).
+"""Vectorised to-corner and tangent evaders (`vistrack.policies.evaders`) in every world.
 
 Frame and units as in `vistrack.envs.batch.snapshot`. The costly part, which corners each evader
 and each pursuer sees (`vertices_visible` of the B evaders and B pursuers, compiled) and which of
 them the pursuer sees around (polar angles in every corner's frame), runs on (B, M) arrays; the
 last step, the heading round the chosen corner (`evaders.around_heading`, a few scalar angle
 operations), runs per world with the scalar function itself. Actions equal the scalar policy's.
+
+The tangent evader off the corner map: every world's local corner games in one
+`fields.solve_local` call (one evader row per world: the compiled visibility, one table lookup,
+the unsure rows of all worlds in one `solve_grid` call per wedge angle), then per world the scalar
+`evaders.escape_action` on that world's corners. On the corner map it plays the exact game, one
+scalar solve per world (`ScalarLoop`, ``vectorised`` False there).
 """
 
 from __future__ import annotations
@@ -14,8 +20,18 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from vistrack.policies.base import heading_to_action
-from vistrack.policies.batch.base import BatchPolicyBase, agent_index, headings_to_actions, nearest, pick
-from vistrack.policies.evaders import ToCornerEvader, around_heading
+from vistrack.policies.batch.base import (
+    BatchPolicyBase,
+    Seed,
+    agent_index,
+    headings_to_actions,
+    nearest,
+    pick,
+)
+from vistrack.policies.batch.loop import ScalarLoop
+from vistrack.policies.corner_pursuer import exact_corner
+from vistrack.policies.evaders import TangentEvader, ToCornerEvader, around_heading, escape_action
+from vistrack.policies.fields import solve_local
 from vistrack.policies.map_corners import MapCorners, polar, vertices_visible
 
 if TYPE_CHECKING:
@@ -53,4 +69,44 @@ class BatchToCorner(BatchPolicyBase):
         for j in np.flatnonzero(ok.any(axis=1)):
             corner = mc.corners[int(best[j])]
             out[j] = heading_to_action(around_heading(corner, p[j], e[j], clearance))
+        return out
+
+
+class BatchTangent(BatchPolicyBase):
+    """`TangentEvader` in every world (see the module docstring)."""
+
+    def __init__(self, proto: TangentEvader, name: str) -> None:
+        super().__init__(proto.agent, name)
+        self._loop = ScalarLoop(proto, name)
+
+    def reset(self, seed: Seed = None, mask: np.ndarray | None = None) -> None:
+        super().reset(seed, mask)
+        self._loop.reset(seed, mask)
+
+    def act(self, obs: np.ndarray | None, state: BatchWorldState) -> np.ndarray:
+        if exact_corner(state.map) is not None:
+            self.vectorised = False
+            return self._loop.act(obs, state)
+        return super().act(obs, state)
+
+    def _act(self, obs: np.ndarray | None, state: BatchWorldState, rows: np.ndarray) -> np.ndarray:
+        k = agent_index(state, self.agent)
+        pos = state.positions[rows]
+        e = pos[:, k]
+        near = nearest(pos, e, state.pursuers)
+        p = pick(pos, near)
+        mc = MapCorners.of(state.map)
+        v_e = float(state.max_speeds[k])
+        clearance = max(3.0 * float(state.radius), 0.05)
+        out = np.empty((len(rows), 2), dtype=np.float32)
+        for j in np.unique(near):  # one call per pursuer speed (a group of worlds)
+            sel = np.flatnonzero(near == j)
+            loc = solve_local(mc, p[sel], e[sel], v_p=float(state.max_speeds[j]), v_e=v_e)
+            r_e = np.hypot(*(e[sel][loc.point] - mc.vertices[loc.corner]).T)
+            tangent = np.isfinite(loc.time) & (loc.time < 0.999 * r_e / v_e)
+            bounds = np.searchsorted(loc.point, np.arange(len(sel) + 1))
+            for w, i in enumerate(sel):
+                a, b = bounds[w], bounds[w + 1]
+                corners = [mc.corners[c] for c in loc.corner[a:b]]
+                out[i] = escape_action(corners, loc.time[a:b], tangent[a:b], p[i], e[i], v_e, clearance)
         return out

@@ -24,7 +24,8 @@ from vistrack.policies.batch import ScalarLoop, WorldEpisodes, episode_seed
 
 VECTORISED = [("random", "pursuer_0"), ("random", "evader_0"), ("greedy", "pursuer_0"),
               ("keep-distance", "pursuer_0"), ("waypoints", "evader_0"), ("field-time", "pursuer_0"),
-              ("field-distance", "pursuer_0"), ("corner", "pursuer_0"), ("to-corner", "evader_0")]
+              ("field-distance", "pursuer_0"), ("corner", "pursuer_0"), ("to-corner", "evader_0"),
+              ("tangent", "evader_0")]
 
 _ENVS: dict[str, BatchTrackingEnv] = {}
 
@@ -84,15 +85,17 @@ def test_stateful_policies_side_by_side(map_key: str) -> None:
 @pytest.mark.parametrize("map_key", ["pillars", "office", "random-3"])
 @pytest.mark.parametrize("pursuer", ["field-time", "field-distance", "corner"])
 def test_field_pursuers_side_by_side(map_key: str, pursuer: str) -> None:
-    counts = play_side_by_side({"pursuer_0": pursuer, "evader_0": "to-corner" if map_key == "office" else "waypoints"},
+    evader = {"office": "to-corner", "random-3": "tangent"}.get(map_key, "waypoints")
+    counts = play_side_by_side({"pursuer_0": pursuer, "evader_0": evader},
                                {**MAPS[map_key], "n_rays": 8, "max_cycles": 30}, b=4, seed=3, steps=50)
     assert counts["episodes_ended"] >= 1
 
 
 def test_corner_pursuer_on_the_corner_map_side_by_side() -> None:
     pol = make_batch("corner", "pursuer_0")
-    play_side_by_side({"pursuer_0": "corner", "evader_0": "to-corner"},
-                      {**MAPS["corner-90"], "n_rays": 8, "max_cycles": 30}, b=3, seed=1, steps=40)
+    for evader in ("to-corner", "tangent"):
+        play_side_by_side({"pursuer_0": "corner", "evader_0": evader},
+                          {**MAPS["corner-90"], "n_rays": 8, "max_cycles": 30}, b=3, seed=1, steps=40)
     pol.act(None, batch_env("corner-90", 6).world_state())
     assert not pol.vectorised  # per-world scalar plans there (see BatchCorner)
     pol.act(None, batch_env("pillars", 6).world_state())
