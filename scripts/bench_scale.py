@@ -20,7 +20,7 @@ paths see the same machine load, the best round counting:
 policy on 8 env starts of each map, the steady time (best of two passes after the first) and the
 first pass (which builds the corner-game tables the starts meet), beside the brute-force peer (the
 policies' numpy queries over every vertex and edge) up to `--brute-policies-up-to` obstacles, and
-the process's peak RSS.
+the peak memory each policy adds in a fresh process on the biggest map.
 
     python scripts/bench_scale.py --obstacles 5 50 500 --batch 1024 --seconds 1.5
 """
@@ -167,22 +167,55 @@ def decision_ms(name: str, setup: Setup, states: int, repeats: int) -> tuple[flo
     return passes[0], min(passes[1:]), resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
 
 
+_MEMORY_PROBE = """
+import resource, sys
+from vistrack.envs.tracking import TrackingEnv
+from vistrack.policies.registry import entries, make
+env = TrackingEnv(map="random", map_seed=int(sys.argv[2]), n_obstacles=int(sys.argv[1]))
+sts = []
+for k in range(8):
+    env.reset(seed=100 + k)
+    sts.append(env.world_state())
+base = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+if sys.argv[3] != "-":
+    entry = next(e for e in entries() if e.name == sys.argv[3])
+    pol = make(sys.argv[3], entry.role + "_0")
+    for _ in range(3):
+        for s in sts:
+            pol.act(None, s)
+print(base, resource.getrusage(resource.RUSAGE_SELF).ru_maxrss)
+"""
+
+
+def policy_memory(name: str, n: int, seed: int) -> float:
+    """MB of peak RSS that policy `name` adds, in a fresh process, to a scalar env on the map of `n`
+    obstacles (8 starts, 3 passes; the tables it builds included)."""
+    import subprocess
+    import sys
+
+    out = subprocess.run([sys.executable, "-c", _MEMORY_PROBE, str(n), str(seed), name], check=True,
+                         capture_output=True, text=True).stdout.split()
+    return (int(out[1]) - int(out[0])) / 1024
+
+
 def policy_table(args: argparse.Namespace, setups: dict[tuple[int, str], Setup]) -> None:
     """Decision times against obstacle count: index (steady, first pass) beside the brute force."""
     print("\ndecision time (CPU ms per act on 8 env starts; steady = best of 2 later passes; first = the "
           "first pass, with the tables and kernels it builds; brute = the numpy brute force, steady, run up "
-          f"to {args.brute_policies_up_to} obstacles) and the process's peak RSS after it:")
+          f"to {args.brute_policies_up_to} obstacles) and the peak memory each policy adds, in a fresh "
+          f"process, to a scalar env on the {max(args.obstacles)}-obstacle map:")
+    big = max(args.obstacles)
     print("| policy | " + " | ".join(f"{n} obstacles: steady / first / brute" for n in args.obstacles)
-          + " | peak RSS (MB) |")
+          + f" | memory at {big} obstacles (MB) |")
     print("|---|" + "---|" * (len(args.obstacles) + 1))
     for p in args.policies:
-        cells, rss = [], 0.0
+        cells = []
         for n in args.obstacles:
-            first, steady, rss = decision_ms(p, setups[(n, "auto")], 8, 2)
+            first, steady, _ = decision_ms(p, setups[(n, "auto")], 8, 2)
             brute = (f"{decision_ms(p, setups[(n, 'brute')], 8, 2)[1]:.2f}"
                      if n <= args.brute_policies_up_to else "-")
             cells.append(f"{steady:.2f} / {first:.1f} / {brute}")
-        print(f"| {p} | " + " | ".join(cells) + f" | {rss:,.0f} |", flush=True)
+        print(f"| {p} | " + " | ".join(cells) + f" | {policy_memory(p, big, args.seed):,.0f} |", flush=True)
 
 
 def main() -> None:
