@@ -194,6 +194,20 @@ def kernels(seconds: float) -> list[tuple[str, float, str, float]]:
     return out
 
 
+def print_decisions(args: argparse.Namespace) -> None:
+    """The decisions/s table of the batched policies (`--policies`, `--decision-b`)."""
+    chosen = BUILTIN if args.policies is None else {
+        "pursuer": [n for n in args.policies if n not in BUILTIN["evader"] or n == "random"],
+        "evader": [n for n in args.policies if n in BUILTIN["evader"] and n != "random"]}
+    b = args.decision_b
+    print(f"\ndecisions/s of batched policies at B = {b} (best of 1 run of {args.seconds} s) beside the "
+          "scalar policy on the same states")
+    print(f"{'policy':<16} {'agent':<10} {'map':<8} {'batched':>12} {'scalar':>10} {'gain':>7}  form")
+    for name, agent, m, bat, sca, vec in decisions(chosen, b, args.seconds):
+        form = "vectorised" if vec else "scalar loop (fallback)"
+        print(f"{name:<16} {agent:<10} {m:<8} {bat:>12,.0f} {sca:>10,.0f} {bat / sca:>6.1f}x  {form}")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--sizes", type=int, nargs="+", default=[1, 64, 1024, 4096])
@@ -247,16 +261,7 @@ def main() -> None:
             print(row)
         print(f"{m:<8} {'scalar':>5}  {scalar:>10,.0f}  (TrackingEnv, one world)")
     if args.policies is None or args.policies:
-        chosen = BUILTIN if args.policies is None else {
-            "pursuer": [n for n in args.policies if n not in BUILTIN["evader"] or n == "random"],
-            "evader": [n for n in args.policies if n in BUILTIN["evader"] and n != "random"]}
-        b = args.decision_b
-        print(f"\ndecisions/s of batched policies at B = {b} (best of 1 run of {args.seconds} s) beside the "
-              "scalar policy on the same states")
-        print(f"{'policy':<16} {'agent':<10} {'map':<8} {'batched':>12} {'scalar':>10} {'gain':>7}  form")
-        for name, agent, m, bat, sca, vec in decisions(chosen, b, args.seconds):
-            form = "vectorised" if vec else "scalar loop (fallback)"
-            print(f"{name:<16} {agent:<10} {m:<8} {bat:>12,.0f} {sca:>10,.0f} {bat / sca:>6.1f}x  {form}")
+        print_decisions(args)
     if not args.no_kernels:
         print("\nkernels at B = 1024 on pillars (calls/s): numba vs the numpy form of the scalar env")
         for name, nb, np_name, npy in kernels(args.seconds):

@@ -228,3 +228,29 @@ def test_batched_fields_on_the_big_indexed_map() -> None:
         got = make_batch(name, "pursuer_0").act(None, state)
         want = scalar_actions(name, "pursuer_0", [None] * 3, state, [0, 1, 2])
         np.testing.assert_array_equal(got, want)
+
+
+@pytest.mark.slow
+def test_learned_policy_batches_through_one_forward_pass_over_steps() -> None:
+    """A shipped model with its action repeat and gain: per world the scalar SB3Policy's actions over
+    a run with auto-resets (both fed the batch's own states), within float32 roundoff."""
+    import vistrack.baselines  # noqa: F401  (registers the learned policies)
+
+    env = BatchTrackingEnv(4, map="pillars", max_cycles=12)
+    obs, _ = env.reset(seed=1)
+    name, agent = "ppo-pursuer-scripted", "pursuer_0"
+    pol = make_batch(name, agent)
+    pol.reset(seed=1)
+    scalar = [make(name, agent) for _ in range(4)]
+    for i, p in enumerate(scalar):
+        p.reset(1 + i)
+    assert pol.vectorised and getattr(scalar[0], "action_repeat", 1) >= 1
+    for _ in range(30):
+        state = env.world_state()
+        got = pol.act(obs[agent], state)
+        want = np.array([p.act(obs[agent][i], state.world(i)) for i, p in enumerate(scalar)])
+        np.testing.assert_allclose(got, want, rtol=0, atol=1e-6)
+        obs, _, _, _, infos = env.step({agent: got, "evader_0": np.full((4, 2), 0.3)})
+        pol.reset(mask=infos[agent]["_final"])
+        for i in np.flatnonzero(infos[agent]["_final"]):
+            scalar[i].reset(0)
