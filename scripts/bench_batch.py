@@ -41,8 +41,9 @@ BUILTIN = {"pursuer": ["random", "greedy", "keep-distance", "corner", "field-dis
            "evader": ["random", "waypoints", "to-corner", "tangent"]}
 
 
-def opponent(name: str, env: Any, agent: str) -> ActFn:
-    """A batched policy for `agent`: act(obs, state) -> (B, 2); worlds that auto-reset restart it."""
+def batched_policy(name: str, agent: str) -> ActFn:
+    """A batched policy for `agent`: act(obs, state) -> (B, 2) (worlds that auto-reset restart it
+    through the policy's own episode check, `vistrack.policies.batch`)."""
     from vistrack.policies import make_batch
 
     pol = make_batch(name, agent)
@@ -85,7 +86,7 @@ class BatchRunner:
         rng = np.random.default_rng(0)
         self.pool = [{a: rng.uniform(-1, 1, (b, 2)).astype(np.float32) for a in self.env.possible_agents}
                      for _ in range(8)]
-        self.actor = globals()["opponent"](opponent, self.env, "pursuer_0") if opponent else None
+        self.actor = batched_policy(opponent, "pursuer_0") if opponent else None
 
     def step(self, k: int) -> None:
         acts = self.pool[k & 7]
