@@ -84,8 +84,8 @@ class BatchTangent(BatchPolicyBase):
         self._loop.reset(seed, mask)
 
     def act(self, obs: np.ndarray | None, state: BatchWorldState) -> np.ndarray:
-        if exact_corner(state.map) is not None:
-            self.vectorised = False
+        self.vectorised = exact_corner(state.map) is None
+        if not self.vectorised:
             return self._loop.act(obs, state)
         return super().act(obs, state)
 

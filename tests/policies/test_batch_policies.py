@@ -99,6 +99,7 @@ def test_corner_pursuer_on_the_corner_map_side_by_side() -> None:
     pol.act(None, batch_env("corner-90", 6).world_state())
     assert not pol.vectorised  # per-world scalar plans there (see BatchCorner)
     pol.act(None, batch_env("pillars", 6).world_state())
+    assert pol.vectorised
 
 
 def test_batched_fields_report_their_fallback_per_world() -> None:
