@@ -10,3 +10,13 @@ SB3 are imported only where a learned policy is built, loaded or trained.
 from vistrack.baselines.plugins import register as _register
 
 _register()
+
+
+def make_vec_env(role: str, against: str | list[str] | tuple[str, ...], num_envs: int, **env_kwargs: object) -> object:
+    """An SB3 VecEnv of `num_envs` batched worlds, the learner `role` against the pool `against`.
+
+    See `vistrack.baselines.sb3.batch_vec_env` (imports SB3 when called).
+    """
+    from vistrack.baselines.sb3.batch_vec_env import make_vec_env as make
+
+    return make(role, against, num_envs, **env_kwargs)
