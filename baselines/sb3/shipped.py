@@ -48,10 +48,11 @@ class ShippedSpec:
         """Command-line arguments of `vistrack train` for this spec, writing into `out`."""
         return ["--role", self.role, "--against", *self.against, "--map", self.map, "--steps", str(self.steps),
                 "--seed", str(self.seed), "--out", str(out), "--name", self.name, "--no-progress",
-                "--final-eval-episodes", "200", *self.extra]
+                "--final-eval-episodes", "200", "--vec", "dummy", *self.extra]
 
 
-# Each trains in at most about 5 minutes on a 2-core machine (`vistrack train` defaults: PPO, 8
+# Each trains in at most about 5 minutes on a 2-core machine (they were trained on SB3's
+# DummyVecEnv, so `--vec dummy` keeps their retraining exact; `vistrack train` defaults then: PPO, 8
 # envs, action repeat 4, observation scaling, shaping; the sidecars hold the measured times and
 # scores). The pursuer (pursuer defaults: the unit vector toward the evader among the features,
 # the shaping potential kept after LOS breaks) is paid 3 per m of closing in and nothing for

@@ -5,13 +5,17 @@ The learner plays one side of the tracking game through the Gymnasium single-age
 policies, ``PursuerEnv`` the pursuer against evader policies); a pool of several opponents
 is sampled per episode by the view. Everything else is the `vistrack train` command:
 
-* vectorised envs (`vec`): SB3's own ``DummyVecEnv`` (default: all envs in the learner's
-  process) or ``SubprocVecEnv`` (one process per env); `scripts/bench_train.py` compares them
-  (a hand-written sharded VecEnv gained at most 3% and was removed). torch runs with one thread
-  in the learner and in every worker (its default thread pool stalls a 2-core machine);
+* vectorised envs (`vec`): ``"batch"`` (default: `vistrack.baselines.make_vec_env`, the worlds
+  of one `BatchTrackingEnv` with batched opponents, used when every opponent has a vectorised
+  batched form), SB3's own ``DummyVecEnv`` (all scalar envs in the learner's process; also the
+  fallback of "batch") or ``SubprocVecEnv`` (one process per env); `scripts/bench_train.py`
+  compares them. torch runs with one thread in the learner and in every worker (its default
+  thread pool stalls a 2-core machine);
 * seeds: the model seed seeds python, numpy, torch, the action space and env ``i`` with
-  ``seed + i``; the same config and seed give the same model with any `vec` (same machine
-  type and library versions);
+  ``seed + i``; the same config and seed give the same model (same machine type and library
+  versions), with "dummy" and "subproc" alike; "batch" draws its worlds' starts and opponents
+  from the same per-world seeds through the batched engine's streams, so it learns from other
+  episodes than "dummy";
 * the learner's wrappers (`vistrack.baselines.sb3.wrappers`): `action_repeat` env steps per
   decision, `shaping` (potential-based, toward or away from occlusion: the optimal policies
   are the env reward's), `starts="finite"` (corner map: starts with finite T*), `horizon`
@@ -119,15 +123,30 @@ class EnvFactory:
         return view
 
 
-def make_vec_env(config: TrainConfig) -> Any:
-    """The run's vectorised training envs (not yet seeded: the model seeds them)."""
+def training_vec_env(config: TrainConfig) -> Any:
+    """The run's vectorised training envs (not yet seeded: the model seeds them).
+
+    ``vec="batch"``: a `BatchVecEnv` (`vistrack.baselines.make_vec_env`) when every opponent has a
+    vectorised batched form, else (e.g. a learned opponent without one) SB3's DummyVecEnv.
+    """
     from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
 
+    gamma = float(hyperparameters(config)["gamma"])
+    if config.vec == "batch":
+        from vistrack.baselines.sb3.batch_vec_env import BatchVecEnv
+
+        venv = BatchVecEnv(config.role, config.against, int(config.n_envs or 1), action_repeat=config.action_repeat,
+                           action_gain=config.action_gain, horizon=config.horizon, starts=config.starts,
+                           shaping=float(config.shaping or 0.0), shaping_distance=float(config.shaping_distance or 0.0),
+                           gamma=gamma, shaping_terminal=str(config.shaping_terminal),
+                           **live_env_kwargs(env_kwargs(config)))
+        if venv.vectorised:
+            return venv
+        venv.close()
     factory = EnvFactory(config.role, config.against, env_kwargs(config), config.action_repeat, config.starts,
-                         config.horizon, float(config.shaping or 0.0), float(hyperparameters(config)["gamma"]),
-                         config.action_gain, float(config.shaping_distance or 0.0),
-                         str(config.shaping_terminal))
-    fns: list[Callable[[], Any]] = [factory] * config.n_envs  # frozen and stateless: one factory builds every env
+                         config.horizon, float(config.shaping or 0.0), gamma, config.action_gain,
+                         float(config.shaping_distance or 0.0), str(config.shaping_terminal))
+    fns: list[Callable[[], Any]] = [factory] * int(config.n_envs or 1)  # frozen and stateless: one factory builds every env
     if config.vec == "subproc":  # forkserver/spawn, as every pool of vistrack (never fork)
         from vistrack.baselines.tournament.workers import pool_context
 
@@ -205,7 +224,7 @@ def train(config: TrainConfig, out: str | Path, *, resume: bool = False, progres
 
     use_one_torch_thread()
     cls = algo_class(config.algo)
-    venv = make_vec_env(config)
+    venv = training_vec_env(config)
     vec_env = type(venv).__name__
     t0 = time.perf_counter()
     try:

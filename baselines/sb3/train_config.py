@@ -47,11 +47,16 @@ class TrainConfig:
         env: more `TrackingEnv` arguments as KEY=VALUE (n_rays, n_corners, map_params, ...; game
             fields given here are moved into `game`).
         hyper: algorithm constructor arguments overriding `DEFAULT_HYPER`.
-        n_envs: number of vectorised envs.
-        vec: "dummy" (SB3's DummyVecEnv: every env in the learner's process; the fastest on 2
-            cores, `scripts/bench_train.py`) or "subproc" (SB3's SubprocVecEnv, one process per
-            env). Both give bit-identical runs; only the speed differs. Configs saved with the
-            removed "auto" or "sharded" read as "dummy".
+        n_envs: number of vectorised envs (worlds); the flag is ``--num-envs`` (or ``--n-envs``).
+            None (default): `DEFAULT_NUM_ENVS` of the `vec` (batch: 64, dummy and subproc: 8;
+            `scripts/bench_train.py` measured them).
+        vec: "batch" (default: `vistrack.baselines.make_vec_env`, every world in one
+            `BatchTrackingEnv` with batched opponents; an opponent without a vectorised batched
+            form sends the run to "dummy", which the sidecar's ``vec`` records), "dummy" (SB3's
+            DummyVecEnv of scalar single-agent views in the learner's process) or "subproc"
+            (SB3's SubprocVecEnv, one process per env). "dummy" and "subproc" give bit-identical
+            runs; "batch" plays the same game (tested world by world) from other random
+            starts. Configs saved with the removed "auto" or "sharded" read as "dummy".
         eval_every: steps between evaluations (0: only the final one).
         eval_episodes: episodes per opponent in a periodic evaluation.
         final_eval_episodes: episodes per opponent in the final evaluation (the sidecar's score).
@@ -91,8 +96,8 @@ class TrainConfig:
     game: Annotated[GameParams, tyro_arg(name="")] = GameParams()
     env: KeyValues = field(default_factory=dict)
     hyper: KeyValues = field(default_factory=dict)
-    n_envs: PositiveCount = 8
-    vec: Annotated[Literal["dummy", "subproc"], BeforeValidator(_legacy_vec)] = "dummy"
+    n_envs: Annotated[PositiveCount | None, tyro_arg(aliases=("--num-envs",))] = None
+    vec: Annotated[Literal["batch", "dummy", "subproc"], BeforeValidator(_legacy_vec)] = "batch"
     eval_every: Count = 20_000
     eval_episodes: PositiveCount = 20
     final_eval_episodes: PositiveCount = 100
@@ -117,6 +122,8 @@ class TrainConfig:
         if game:  # game fields given as env arguments (older configs): they belong to `game`
             object.__setattr__(self, "game", dataclasses.replace(self.game, **game))
             object.__setattr__(self, "env", {k: v for k, v in self.env.items() if k not in game})
+        if self.n_envs is None:
+            object.__setattr__(self, "n_envs", DEFAULT_NUM_ENVS[self.vec])
         for name, evader, pursuer in (("shaping", 1.0, -1.0), ("shaping_distance", 0.0, 1.0),
                                       ("obs_directions", False, True), ("shaping_terminal", "zero", "keep")):
             if getattr(self, name) is None:  # the role's default
@@ -146,6 +153,9 @@ class TrainConfig:
         return cls(**{**data, "against": tuple(data["against"]),
                       "game": game if isinstance(game, GameParams) else GameParams(**game)})
 
+
+DEFAULT_NUM_ENVS = {"batch": 64, "dummy": 8, "subproc": 8}
+"""The number of envs per VecEnv kind when `TrainConfig.n_envs` is not given (`scripts/bench_train.py`)."""
 
 # Small networks (a few hundred KB saved) and settings that learn this game in minutes on 2 cores.
 DEFAULT_HYPER: dict[str, dict[str, Any]] = {

@@ -55,9 +55,9 @@ def test_training_beats_the_untrained_model_and_a_random_evader(trained, tmp_pat
     after = read_sidecar(path)["eval"]["opponents"]["random"]
     # the same run with zero steps of learning: the model as initialised by the seed
     from vistrack.baselines.sb3.adapters import algo_class
-    from vistrack.baselines.sb3.train import hyperparameters, make_vec_env
+    from vistrack.baselines.sb3.train import hyperparameters, training_vec_env
 
-    venv = make_vec_env(config)
+    venv = training_vec_env(config)
     try:
         fresh = algo_class("ppo")("MlpPolicy", venv, seed=config.seed, device="cpu", **hyperparameters(config))
     finally:
