@@ -123,11 +123,11 @@ class EnvFactory:
         return view
 
 
-def training_vec_env(config: TrainConfig) -> Any:
+def training_vec_env(config: TrainConfig, *, fallback: bool = True) -> Any:
     """The run's vectorised training envs (not yet seeded: the model seeds them).
 
     ``vec="batch"``: a `BatchVecEnv` (`vistrack.baselines.make_vec_env`) when every opponent has a
-    vectorised batched form, else (e.g. a learned opponent without one) SB3's DummyVecEnv.
+    vectorised batched form, else (with `fallback`) SB3's DummyVecEnv of scalar views.
     """
     from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
 
@@ -140,7 +140,7 @@ def training_vec_env(config: TrainConfig) -> Any:
                            shaping=float(config.shaping or 0.0), shaping_distance=float(config.shaping_distance or 0.0),
                            gamma=gamma, shaping_terminal=str(config.shaping_terminal),
                            **live_env_kwargs(env_kwargs(config)))
-        if venv.vectorised:
+        if venv.vectorised or not fallback:
             return venv
         venv.close()
     factory = EnvFactory(config.role, config.against, env_kwargs(config), config.action_repeat, config.starts,
