@@ -48,6 +48,8 @@ class Args:
     """show a progress bar"""
     check: bool = False
     """validate the config, print the plan and exit without playing"""
+    batch: bool = True
+    """play each matchup whose policies all have exact vectorised batched forms as one batch of worlds (the same rows; --no-batch: every episode in the scalar env)"""
 
 
 DESCRIPTION = _schema
@@ -77,7 +79,7 @@ def run(args: Args) -> int:
 
         discard(args.out)
     try:
-        summary = run_tournament(cfg, args.out, backend=args.backend, progress=args.progress)
+        summary = run_tournament(cfg, args.out, backend=args.backend, progress=args.progress, batch=args.batch)
     except KeyboardInterrupt:
         from vistrack.baselines.tournament.store import RESULTS, read_rows
 

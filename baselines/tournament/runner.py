@@ -119,23 +119,48 @@ def preflight(cfg: TournamentConfig, runs: Iterable[MapRun], needed: set[tuple[s
     return sorted(warnings.values())
 
 
+BATCH_CHUNK = 256
+"""Most seeds of one matchup in one batch task (a batch of that many worlds)."""
+
+
 def plan(cfg: TournamentConfig, runs: dict[str, MapRun], done: Callable[[Key], bool], *,
-         workers: int) -> list[Task]:
-    """Tasks for every episode not yet done, shuffled (fixed seed) for an even ETA."""
+         workers: int, batch: bool = True) -> list[Task]:
+    """Tasks for every episode not yet done, shuffled (fixed seed) for an even ETA.
+
+    With `batch`, a matchup whose policies all have an exact vectorised batched form
+    (`vistrack.policies.play_batch.exact_batch`) plays its seeds as batch tasks (the same rows).
+    """
     todo = [(m.label, p, e) for m in cfg.maps for p, e in cfg.matchups(m)]
     missing = {k: [s for s in cfg.seeds if not done((k[1], k[2], k[0], s))] for k in todo}
     total = sum(map(len, missing.values()))
     sources = cfg.sources()
     chunk = max(1, min(8, math.ceil(total / max(1, 4 * workers))))
+    exact: dict[tuple[str, str], bool] = {}
     tasks = []
     for (label, p, e), seeds in missing.items():
         run = runs[label]
-        for i in range(0, len(seeds), chunk):
-            part = tuple(seeds[i:i + chunk])
-            lineup = {PURSUER: sources[("pursuer", p)], EVADER: sources[("evader", e)]}
-            tasks.append(Task(label, p, e, part, run.env_kwargs, {s: run.starts[s] for s in part}, lineup))
+        lineup = {PURSUER: sources[("pursuer", p)], EVADER: sources[("evader", e)]}
+        batched = batch and all(_exact(exact, agent, name) for agent, name in lineup.items())
+        size = BATCH_CHUNK if batched else chunk
+        for i in range(0, len(seeds), size):
+            part = tuple(seeds[i:i + size])
+            tasks.append(Task(label, p, e, part, run.env_kwargs, {s: run.starts[s] for s in part}, lineup,
+                              batched))
     random.Random(0).shuffle(tasks)
     return tasks
+
+
+def _exact(cache: dict[tuple[str, str], bool], agent: str, name: str) -> bool:
+    """Whether policy `name` for `agent` has an exact vectorised batched form (learned ones: no)."""
+    key = (agent, name)
+    if key not in cache:
+        from vistrack.policies import make_batch, registry
+        from vistrack.policies.play_batch import exact_batch
+
+        learned = name.endswith(".zip") or any(
+            e.name == name and e.kind == "learned" for e in registry.entries(registry.role_of(agent)))
+        cache[key] = not learned and exact_batch(make_batch(name, agent))
+    return cache[key]
 
 
 @dataclass(frozen=True)
@@ -152,7 +177,7 @@ class RunSummary:
 
 def run_tournament(cfg: TournamentConfig, out: str | os.PathLike[str], *, workers: int | None = None,
                    backend: str = "local", progress: bool = True,
-                   on_row: Callable[[dict[str, Any]], None] | None = None) -> RunSummary:
+                   on_row: Callable[[dict[str, Any]], None] | None = None, batch: bool = True) -> RunSummary:
     """Play every missing episode of `cfg` into `out`/results.jsonl.
 
     Args:
@@ -162,6 +187,8 @@ def run_tournament(cfg: TournamentConfig, out: str | os.PathLike[str], *, worker
         backend: "local" (process pool) or "ray" (vistrack.baselines.tournament.ray_backend).
         progress: show a tqdm bar with ETA on stderr.
         on_row: called with each row after it is written (tests use it to interrupt a run).
+        batch: play the matchups whose policies all have exact batched forms as batches (the
+            same rows as the scalar path; False plays every episode in the scalar env).
 
     Raises:
         ValueError: results of another config in `out`, a policy that cannot play a map.
@@ -177,7 +204,7 @@ def run_tournament(cfg: TournamentConfig, out: str | os.PathLike[str], *, worker
         runs = {m.label: prepare_map(cfg, m) for m in cfg.maps}
         total = sum(len(cfg.matchups(m)) for m in cfg.maps) * len(cfg.seeds)
         resumed = len(store)
-        tasks = plan(cfg, runs, store.__contains__, workers=n_workers)
+        tasks = plan(cfg, runs, store.__contains__, workers=n_workers, batch=batch)
         needed = {(t.map_label, a, n) for t in tasks for a, n in t.lineup.items()}
         for warning in preflight(cfg, runs.values(), needed):
             print(f"warning: {warning}", file=sys.stderr)

@@ -2,8 +2,9 @@
 and the local process pool that runs tasks ("forkserver" where the platform has it, else
 "spawn"; never "fork", unsafe in a process that may hold threads, e.g. torch's).
 
-A task builds its own env and fresh policies (`play()` does), so a result depends only on
-(matchup, map, seed). Used by `runner` (local) and `ray_backend` (Ray).
+A task builds its own env and fresh policies (`play()` does, or `play_batch()` for a batch task:
+the same rows), so a result depends only on (matchup, map, seed). Used by `runner` (local) and
+`ray_backend` (Ray).
 """
 
 from __future__ import annotations
@@ -32,6 +33,7 @@ class Task:
     env_kwargs: dict[str, Any]
     starts: Starts
     lineup: dict[str, str]  # agent id -> registry name or resolved model path
+    batch: bool = False     # play the seeds as one batch (`vistrack.policies.play_batch`): same rows
 
 
 _THREAD_VARS = ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS")
@@ -56,10 +58,12 @@ def _limit_torch_threads() -> None:
 def iter_task(task: Task) -> Iterator[dict[str, Any]]:
     """Play a task's episodes, yielding one row (without config hash and T*) per episode."""
     from vistrack.policies.play import play
+    from vistrack.policies.play_batch import play_batch
 
     try:
-        for res in play(task.lineup, task.seeds,
-                        env_kwargs=task.env_kwargs, starts=task.starts):
+        results = play_batch(task.lineup, task.seeds, env_kwargs=task.env_kwargs, starts=task.starts) \
+            if task.batch else play(task.lineup, task.seeds, env_kwargs=task.env_kwargs, starts=task.starts)
+        for res in results:
             _limit_torch_threads()
             row = res.to_row()
             row.pop("trajectory", None)

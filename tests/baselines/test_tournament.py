@@ -179,3 +179,24 @@ def test_killed_cli_run_resumes_to_the_same_rows(reference, tmp_path):
     rows = read_rows(results)
     assert len(rows) == TOTAL and by_key(rows) == reference[2]
     assert results.read_text().count("\n") == TOTAL  # the torn line is gone, no duplicates
+
+
+def test_batched_matchups_give_the_scalar_rows(tmp_path):
+    """Matchups whose policies all have exact batched forms play as batches: the same rows."""
+    from vistrack.baselines.tournament.runner import plan, prepare_map
+
+    cfg = tconfig.from_dict({**TINY, "episodes": 5, "gifs": 0, "policies": {
+        "pursuers": ["greedy", "keep-distance", "corner"], "evaders": ["random", "waypoints"]}})
+    runs = {m.label: prepare_map(cfg, m) for m in cfg.maps}
+    tasks = plan(cfg, runs, lambda key: False, workers=1)
+    from vistrack.policies import make_batch
+    from vistrack.policies.play_batch import exact_batch
+
+    corner = exact_batch(make_batch("corner", "pursuer_0"))  # batched once its vectorised form exists
+    assert {(t.pursuer, t.batch) for t in tasks} == {("greedy", True), ("keep-distance", True), ("corner", corner)}
+    assert all(len(t.seeds) == 5 for t in tasks if t.batch)
+    rows = {}
+    for batch in (True, False):
+        run_tournament(cfg, tmp_path / str(batch), progress=False, batch=batch)
+        rows[batch] = by_key(read_rows(tmp_path / str(batch) / RESULTS))
+    assert len(rows[True]) == 2 * 3 * 2 * 5 and rows[True] == rows[False]
