@@ -226,3 +226,32 @@ def test_vistrack_train_command(tmp_path, capsys):
     assert "n_rayz" in capsys.readouterr().err
     assert main([*base, "--out", str(tmp_path / "run")]) == 2
     assert "--resume" in capsys.readouterr().err
+
+
+def test_batch_vec_env_is_the_default_and_learns(tmp_path):
+    """vec="batch" (the default): the run learns on make_vec_env as it does on DummyVecEnv."""
+    assert (TrainConfig(role="evader", against=("random",)).vec, TrainConfig(role="evader", against=("random",)).n_envs) \
+        == ("batch", 64)
+    config = tiny_config(tmp_path, vec="batch", n_envs=16, eval_every=0, checkpoint_every=4096)
+    result = train(config, tmp_path / "batch", progress=False)
+    assert result.sidecar["vec"] == "BatchVecEnv" and result.sidecar["n_envs"] == 16
+    after = result.sidecar["eval"]["opponents"]["random"]
+    live = live_env_kwargs(result.sidecar["env_kwargs"])
+    seeds = list(range(2_000_000, 2_000_000 + EVAL_EPISODES))
+    rand = evaluate(make("random", "evader_0"), ["random"], live, seeds, eval_starts(config, live, seeds))
+    # the DummyVecEnv run of the same config reaches 0.65; the random evader 0.075
+    assert after["win_rate"] >= rand["opponents"]["random"]["win_rate"] + 0.3, after
+    resumed = train(tiny_config(tmp_path, vec="batch", n_envs=16, eval_every=0, checkpoint_every=4096,
+                                steps=8192 + 2048), tmp_path / "batch", resume=True, progress=False)
+    assert resumed.resumed_from == 8192 and resumed.steps >= 8192 + 2048
+
+
+def test_batch_falls_back_to_dummy_without_a_vectorised_opponent(tmp_path):
+    from vistrack.policies import make_batch
+
+    name = "max-min-escape"
+    config = tiny_config(tmp_path, against=(name,), vec="batch", n_envs=2, steps=64, eval_every=0,
+                         checkpoint_every=0, final_eval_episodes=1, hyper={"n_steps": 32, "batch_size": 64})
+    result = train(config, tmp_path / "fallback", progress=False)
+    vectorised = make_batch(name, "pursuer_0").vectorised
+    assert result.sidecar["vec"] == ("BatchVecEnv" if vectorised else "DummyVecEnv")
