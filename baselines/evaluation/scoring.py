@@ -21,6 +21,7 @@ import numpy as np
 from vistrack.baselines.evaluation.stats import mean_ci, wilson
 from vistrack.policies.base import Policy
 from vistrack.policies.play import play
+from vistrack.policies.play_batch import batch_lineup, play_batch
 from vistrack.policies.registry import role_of
 from vistrack.policies.starts import sample_starts
 
@@ -84,7 +85,10 @@ def evaluate(policy: Policy, opponents: Sequence[str], env_kwargs: Mapping[str, 
     starts = sample_starts(env_kwargs, seeds) if starts is None else starts
     per: dict[str, Score] = {}
     for name in opponents:
-        results = list(play({policy.agent: policy, other: name}, seeds, env_kwargs=env_kwargs, starts=starts))
+        lineup = {policy.agent: policy, other: name}
+        batch = batch_lineup(lineup)  # exact batched forms: the same episodes as one batch
+        results = play_batch(batch, seeds, env_kwargs=env_kwargs, starts=starts, batched=True) if batch else \
+            list(play(lineup, seeds, env_kwargs=env_kwargs, starts=starts))
         per[name] = score_results(name, (r.winner for r in results), (r.tracking_time for r in results), role)
     return {"win_rate": float(np.mean([s.win_rate for s in per.values()])),
             "tracking_time": float(np.mean([s.tracking_time for s in per.values()])),

@@ -144,3 +144,20 @@ class PlayEval(BaseCallback):
         if self.on_result is not None:
             self.on_result(result)
         return result
+
+
+class Deadline(BaseCallback):
+    """Stops learning at the first step after `seconds` of wall time since learning started."""
+
+    def __init__(self, seconds: float) -> None:
+        super().__init__()
+        if not seconds > 0:
+            raise ValueError(f"the time budget must be > 0 s, got {seconds!r}")
+        self.seconds = float(seconds)
+        self._t0 = 0.0
+
+    def _on_training_start(self) -> None:
+        self._t0 = time.perf_counter()
+
+    def _on_step(self) -> bool:
+        return time.perf_counter() - self._t0 < self.seconds

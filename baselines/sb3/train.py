@@ -194,7 +194,8 @@ def eval_starts(config: TrainConfig, live: Mapping[str, Any], seeds: Sequence[in
     return sample_starts(live, seeds)
 
 
-def train(config: TrainConfig, out: str | Path, *, resume: bool = False, progress: bool = True) -> TrainResult:
+def train(config: TrainConfig, out: str | Path, *, resume: bool = False, progress: bool = True,
+          max_seconds: float | None = None) -> TrainResult:
     """Run (or resume) training and save the final model with its sidecar.
 
     Args:
@@ -202,11 +203,13 @@ def train(config: TrainConfig, out: str | Path, *, resume: bool = False, progres
         out: the run folder (created; a folder with another run in it is refused).
         resume: continue from the newest checkpoint in `out` (starts fresh if there is none).
         progress: show the progress bar.
+        max_seconds: a wall-time budget of the learning loop: learning stops at the first step
+            after it, even if `config.steps` is not reached (the model keeps the steps it took).
 
     Raises:
         ValueError: bad config, an occupied output folder, or a resume with other settings.
     """
-    from vistrack.baselines.sb3.callbacks import Checkpoint, PlayEval, ProgressBar, latest_checkpoint
+    from vistrack.baselines.sb3.callbacks import Checkpoint, Deadline, PlayEval, ProgressBar, latest_checkpoint
     from vistrack.policies.registry import make
 
     out = Path(out)
@@ -240,7 +243,8 @@ def train(config: TrainConfig, out: str | Path, *, resume: bool = False, progres
                               seeds, starts, config.eval_every, out / "eval.jsonl", on_result=show)
         remaining = config.steps - model.num_timesteps
         if remaining > 0:
-            model.learn(total_timesteps=remaining, callback=[bar, checkpoint, evaluation],
+            callbacks = [bar, checkpoint, evaluation] + ([Deadline(max_seconds)] if max_seconds else [])
+            model.learn(total_timesteps=remaining, callback=callbacks,
                         reset_num_timesteps=found is None, tb_log_name=config.model_name, progress_bar=False)
             checkpoint.save()
     finally:
