@@ -15,6 +15,10 @@ trivial batched SB3 VecEnv of the same observation and action spaces whose step 
 nothing (random observations, episodes of `max_cycles / action_repeat` decisions): SB3's own
 learner ceiling on this machine. The ratio of the two is the figure of merit (issue #12's goals:
 >= 30% against greedy, >= 15% against corner and field-time). torch runs on one thread.
+
+The machine is shared, so each row interleaves `--rounds` measurements of the VecEnv and of the
+peer and prints the best wall-clock rate of each, and the median rate per CPU second of this
+process (the work each takes, which other jobs' load does not inflate).
 """
 
 from __future__ import annotations
@@ -76,46 +80,65 @@ def trivial_vec_env(num_envs: int, like: Any, episode: int) -> Any:
     return TrivialVecEnv()
 
 
-def learn_rate(venv: Any, config: TrainConfig, steps: int) -> float:
-    """Learner steps/s of PPO with `config`'s model on `venv` (model.learn only)."""
+def learn_rate(make_venv: Any, config: TrainConfig, steps: int) -> tuple[float, float]:
+    """(learner steps per wall s, per CPU s of this process) of PPO with `config`'s model (model.learn only)."""
+    venv = make_venv()
     signature = observation_signature(env_kwargs(config), config.agent)
     model = algo_class(config.algo)("MlpPolicy", venv, seed=config.seed, device="cpu", verbose=0,
                                     **model_kwargs(config, signature))
-    model.learn(total_timesteps=min(steps // 10, 4096))   # warm-up: numba caches, first rollout
-    t0 = time.perf_counter()
-    model.learn(total_timesteps=steps, reset_num_timesteps=False)
-    rate = (model.num_timesteps - min(steps // 10, 4096)) / (time.perf_counter() - t0)
+    venv.reset()
+    for _ in range(4):  # warm-up: compiled kernels loaded, opponents' first decisions
+        venv.step(np.zeros((venv.num_envs, 2), dtype=np.float32))
+    t0, c0 = time.perf_counter(), time.process_time()
+    model.learn(total_timesteps=steps)
+    wall, cpu = time.perf_counter() - t0, time.process_time() - c0
     venv.close()
-    return rate
+    return model.num_timesteps / wall, model.num_timesteps / cpu
+
+
+def measure(against: str, vec: str, n: int, args: argparse.Namespace) -> dict[str, Any]:
+    """The run's VecEnv and the trivial peer, `args.rounds` interleaved rounds each."""
+    config = TrainConfig(role="evader", against=(against,), map=args.map, steps=args.steps, n_envs=n, vec=vec,
+                         eval_every=0, checkpoint_every=0, action_repeat=args.action_repeat)
+    kind = type(probe := training_vec_env(config, fallback=False)).__name__  # the batch even for scalar-loop opponents
+    episode = max(1, GameParams().max_cycles // args.action_repeat)
+    rollout = n * int(model_kwargs(config, {}).get("n_steps", 128))
+    steps = max(args.steps, 2 * rollout)  # whole rollouts and updates in every measurement
+    real, peer = [], []
+    for _ in range(args.rounds):
+        peer.append(learn_rate(lambda: trivial_vec_env(n, probe, episode), config, steps))
+        real.append(learn_rate(lambda: training_vec_env(config, fallback=False), config, steps))
+    probe.close()
+    best = max(r[0] for r in real), max(p[0] for p in peer)
+    cpu = float(np.median([r[1] for r in real])), float(np.median([p[1] for p in peer]))
+    return {"kind": kind, "wall": best, "cpu": cpu, "steps": steps}
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--steps", type=int, default=30_000, help="learner steps per measurement")
+    parser.add_argument("--steps", type=int, default=16_384, help="learner steps per measurement (at least 2 rollouts)")
+    parser.add_argument("--rounds", type=int, default=3, help="interleaved rounds (VecEnv, peer) per row")
     parser.add_argument("--map", default="pillars")
     parser.add_argument("--against", nargs="+", default=["greedy", "corner", "field-time"])
     parser.add_argument("--vecs", nargs="+", default=["batch"], choices=["batch", "dummy", "subproc"])
-    parser.add_argument("--num-envs", type=int, nargs="+", default=[64, 256])
+    parser.add_argument("--num-envs", type=int, nargs="+", default=[64])
     parser.add_argument("--action-repeat", type=int, default=4)
     args = parser.parse_args()
     use_one_torch_thread()
     load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
-    print(f"cores: {os.cpu_count()}, load average {load:.1f}, map {args.map}, evader learner, PPO, "
-          f"{args.steps} learner steps per row, action repeat {args.action_repeat}, torch 1 thread\n")
-    print("| opponent | VecEnv | envs | learner steps/s | env steps/s | SB3 ceiling (trivial VecEnv) | ratio |")
-    print("|---|---|---:|---:|---:|---:|---:|")
-    ceilings: dict[int, float] = {}
+    print(f"cores: {os.cpu_count()}, load average {load:.1f}, map {args.map}, evader learner, PPO "
+          f"(vistrack train defaults), action repeat {args.action_repeat}, torch 1 thread, best of "
+          f"{args.rounds} interleaved rounds (wall) / median (CPU)\n")
+    print("| opponent | VecEnv | envs | learner steps/s (wall) | SB3 ceiling (wall) | ratio (wall) "
+          "| learner steps per CPU s | ceiling per CPU s | ratio (CPU) |")
+    print("|---|---|---:|---:|---:|---:|---:|---:|---:|")
     for against, vec, n in itertools.product(args.against, args.vecs, args.num_envs):
-        config = TrainConfig(role="evader", against=(against,), map=args.map, steps=args.steps, n_envs=n, vec=vec,
-                             eval_every=0, checkpoint_every=0, action_repeat=args.action_repeat)
-        venv = training_vec_env(config, fallback=False)  # the batch even for scalar-loop opponents
-        kind = type(venv).__name__
-        if n not in ceilings:  # the peer: the same model on a trivial VecEnv of the same spaces
-            episode = max(1, GameParams().max_cycles // args.action_repeat)
-            ceilings[n] = learn_rate(trivial_vec_env(n, venv, episode), config, args.steps)
-        rate = learn_rate(venv, config, args.steps)
-        print(f"| {against} | {kind} | {n} | {rate:,.0f} | {rate * args.action_repeat:,.0f} | {ceilings[n]:,.0f} "
-              f"| {100 * rate / ceilings[n]:.0f}% |", flush=True)
+        m = measure(against, vec, n, args)
+        (w, wp), (c, cp) = m["wall"], m["cpu"]
+        print(f"| {against} | {m['kind']} | {n} | {w:,.0f} | {wp:,.0f} | {100 * w / wp:.0f}% "
+              f"| {c:,.0f} | {cp:,.0f} | {100 * c / cp:.0f}% |", flush=True)
+    load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
+    print(f"\nload average at the end: {load:.1f}")
 
 
 if __name__ == "__main__":
