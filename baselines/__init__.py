@@ -4,7 +4,8 @@ Sub-packages: `sb3` (single-agent views, wrappers, adapters, training, shipped m
 `evaluation` (statistics, scoring, stress test, learned-policy report), `tournament`,
 `figures` (all matplotlib code), `cli` (the `vistrack` command). Importing it registers what
 it provides with the layers below (`plugins`: Gymnasium ids, learned policies); torch and
-SB3 are imported only where a learned policy is built, loaded or trained.
+SB3 are imported only where a learned policy is built, loaded or trained. `make_vec_env` (an
+SB3 VecEnv over the batched engine) imports SB3 when it is called.
 """
 
 from vistrack.baselines.plugins import register as _register
