@@ -85,7 +85,7 @@ def evaluate(policy: Policy, opponents: Sequence[str], env_kwargs: Mapping[str, 
     starts = sample_starts(env_kwargs, seeds) if starts is None else starts
     per: dict[str, Score] = {}
     for name in opponents:
-        lineup = {policy.agent: policy, other: name}
+        lineup: dict[str, Any] = {policy.agent: policy, other: name}
         batch = batch_lineup(lineup)  # exact batched forms: the same episodes as one batch
         results = play_batch(batch, seeds, env_kwargs=env_kwargs, starts=starts, batched=True) if batch else \
             list(play(lineup, seeds, env_kwargs=env_kwargs, starts=starts))

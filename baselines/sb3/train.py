@@ -209,7 +209,13 @@ def train(config: TrainConfig, out: str | Path, *, resume: bool = False, progres
     Raises:
         ValueError: bad config, an occupied output folder, or a resume with other settings.
     """
-    from vistrack.baselines.sb3.callbacks import Checkpoint, Deadline, PlayEval, ProgressBar, latest_checkpoint
+    from vistrack.baselines.sb3.callbacks import (
+        Checkpoint,
+        Deadline,
+        PlayEval,
+        ProgressBar,
+        latest_checkpoint,
+    )
     from vistrack.policies.registry import make
 
     out = Path(out)

@@ -77,7 +77,7 @@ def test_each_world_is_the_scalar_view(name):
     rng = np.random.default_rng(0)
     ends = {"terminated": 0, "truncated": 0}
     escape = [make("to-corner" if case["role"] == "evader" else "greedy", f"{case['role']}_0") for _ in range(b)]
-    for t in range(decisions):
+    for _ in range(decisions):
         state = venv.world_state()  # the learner plays a scripted policy with noise: both ends happen
         act = np.stack([escape[i].act(obs[i], state.world(i)) for i in range(b)])
         act = (act + rng.normal(0.0, 0.3, size=(b, 2))).astype(np.float32)
