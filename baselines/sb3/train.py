@@ -209,22 +209,14 @@ def train(config: TrainConfig, out: str | Path, *, resume: bool = False, progres
     Raises:
         ValueError: bad config, an occupied output folder, or a resume with other settings.
     """
-    from vistrack.baselines.sb3.callbacks import (
-        Checkpoint,
-        Deadline,
-        PlayEval,
-        ProgressBar,
-        latest_checkpoint,
-    )
-    from vistrack.policies.registry import make
+    from vistrack.baselines.sb3.callbacks import Checkpoint, PlayEval, ProgressBar, latest_checkpoint
 
     out = Path(out)
     _check_run_dir(out, config, resume)
     kwargs = env_kwargs(config)
     live = live_env_kwargs(kwargs)
     signature = observation_signature(live, config.agent)
-    for name in config.against:  # fail before any worker starts on a bad opponent name
-        make(name, "pursuer_0" if config.role == "evader" else "evader_0")
+    _check_opponents(config)
     seeds = eval_seeds(config.eval_episodes)
     starts = eval_starts(config, live, seeds) if config.eval_every else {}  # periodic evaluation only
     out.mkdir(parents=True, exist_ok=True)
@@ -249,8 +241,7 @@ def train(config: TrainConfig, out: str | Path, *, resume: bool = False, progres
                               seeds, starts, config.eval_every, out / "eval.jsonl", on_result=show)
         remaining = config.steps - model.num_timesteps
         if remaining > 0:
-            callbacks = [bar, checkpoint, evaluation] + ([Deadline(max_seconds)] if max_seconds else [])
-            model.learn(total_timesteps=remaining, callback=callbacks,
+            model.learn(total_timesteps=remaining, callback=[bar, checkpoint, evaluation, *_deadline(max_seconds)],
                         reset_num_timesteps=found is None, tb_log_name=config.model_name, progress_bar=False)
             checkpoint.save()
     finally:
@@ -265,6 +256,21 @@ def train(config: TrainConfig, out: str | Path, *, resume: bool = False, progres
     write_sidecar(model_path, meta)
     return TrainResult(model_path, meta, int(model.num_timesteps), seconds,
                        None if found is None else found[1])
+
+
+def _deadline(seconds: float | None) -> list[Any]:
+    """The `Deadline` callback of a time budget (none without one)."""
+    from vistrack.baselines.sb3.callbacks import Deadline
+
+    return [Deadline(seconds)] if seconds else []
+
+
+def _check_opponents(config: TrainConfig) -> None:
+    """Build every opponent once: a bad name fails before any env or worker starts."""
+    from vistrack.policies.registry import make
+
+    for name in config.against:
+        make(name, "pursuer_0" if config.role == "evader" else "evader_0")
 
 
 def _model(cls: Any, venv: Any, config: TrainConfig, signature: Mapping[str, Any], out: Path,
