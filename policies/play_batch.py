@@ -24,8 +24,12 @@ from vistrack.policies.play import EpisodeResult, Start
 
 
 def exact_batch(policy: Any) -> bool:
-    """Whether a batched policy is vectorised and gives its scalar policy's actions bit for bit."""
-    return bool(getattr(policy, "vectorised", False)) and bool(getattr(policy, "exact", True)) and \
+    """Whether a batched policy is vectorised and gives its scalar policy's actions bit for bit.
+
+    Every vectorised form of `make_batch` does (its tests check batched == scalar exactly) except
+    learned policies (`SB3BatchPolicy`); a form may also say ``matches_scalar = False``.
+    """
+    return bool(getattr(policy, "vectorised", False)) and bool(getattr(policy, "matches_scalar", True)) and \
         type(policy).__name__ != "SB3BatchPolicy"
 
 
