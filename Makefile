@@ -43,6 +43,7 @@ lint: $(STAMP)
 
 bench: $(STAMP)
 	$(BIN)/python scripts/bench_corner.py
+	$(BIN)/python scripts/bench_train.py
 	# env steps/s beside mpe2 simple_tag and VMAS: mpe2 pulls pygame-ce, which clashes with pygame,
 	# so own venv; CPU torch first, so that vmas never pulls a CUDA build
 	test -f .venv-bench/.installed || ($(PY) -m venv .venv-bench \
