@@ -78,15 +78,20 @@ def test_big_map_is_indexed_and_memory_stays_linear() -> None:
     mc = MapCorners._build(tmap("random-3-500"))
     assert mc.indexed and len(mc.vertices) > 1000
     pts = np.random.default_rng(0).uniform(mc.edges.min(axis=(0, 1)), mc.edges.max(axis=(0, 1)), (17, 2))
-    for fn in (vertices_visible, edge_clearance, inside_obstacle):  # compile outside the measurement
-        fn(pts[:1], mc)
-    segments_clear(pts[:1], pts[1:2], mc)
+
+    def queries() -> None:
+        vertices_visible(pts, mc)
+        edge_clearance(pts, mc)
+        inside_obstacle(pts, mc)
+        segments_clear(pts, pts[::-1], mc)
+
+    queries()  # compile every specialisation (the reversed view too) outside the measurement
     tracemalloc.start()
-    vertices_visible(pts, mc)
-    edge_clearance(pts, mc)
-    inside_obstacle(pts, mc)
-    segments_clear(pts, pts[::-1], mc)
+    queries()
     peak = tracemalloc.get_traced_memory()[1]
     tracemalloc.stop()
-    assert peak < 20 * len(pts) * len(mc.vertices) + 1_000_000  # (N, M) outputs, not (N, M, K) arrays
+    n, m = len(pts), len(mc.vertices)
+    # (N, M) outputs and a few MB of slack for whatever else the process allocates meanwhile; one
+    # (N, M, K) array over the K ~ M edges would be >= N * M * M bytes (68 MB here as bools)
+    assert peak < 64 * n * m + 8_000_000 < n * m * m // 4
     assert mc.index.nbytes < 1_000_000
