@@ -53,7 +53,9 @@ class EnvConfig(BaseModel):
         game: speeds, control period, radius and episode length (`GameParams`).
         n_rays: range-scan rays per observation (0 disables the scan).
         n_corners: nearest convex obstacle corners per observation.
-        n_pursuers: number of pursuers (the evader escapes when no pursuer sees it).
+        n_pursuers: number of pursuers (an evader escapes when no pursuer sees it).
+        n_evaders: number of evaders; each leaves the episode the step it escapes, the
+            episode ends when all have escaped or at max_cycles.
         reward: "zero_sum" (pursuers +dt per tracked step, evader -dt), "sparse" (+-1 at the
             end only) or a `RewardFn`.
     """
@@ -66,6 +68,7 @@ class EnvConfig(BaseModel):
     n_rays: Count = 16
     n_corners: Count = 4
     n_pursuers: PositiveCount = 1
+    n_evaders: PositiveCount = 1
     reward: Any = "zero_sum"
 
     def __init__(self, **data: Any) -> None:
@@ -159,5 +162,6 @@ class EnvConfig(BaseModel):
         return EnvConfig(**{**current, **overrides})
 
     def agent_ids(self) -> list[str]:
-        """["pursuer_0", ..., "pursuer_{n-1}", "evader_0"]."""
-        return [f"pursuer_{i}" for i in range(self.n_pursuers)] + ["evader_0"]
+        """["pursuer_0", ..., "pursuer_{n-1}", "evader_0", ..., "evader_{m-1}"]."""
+        return ([f"pursuer_{i}" for i in range(self.n_pursuers)]
+                + [f"evader_{k}" for k in range(self.n_evaders)])

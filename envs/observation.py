@@ -30,15 +30,17 @@ class Observer:
     Args:
         tmap: the map.
         world: the env's world (its view box and max speeds fix the normalisation).
-        n_pursuers: agents 0..n-1 are pursuers, agent n the evader.
+        n_pursuers: agents 0..n-1 are pursuers, agents n..n+m-1 the evaders.
         n_rays: range-scan rays (0: none).
         n_corners: nearest convex obstacle corners per observation.
+        n_evaders: m, the number of evaders.
     """
 
-    def __init__(self, tmap: TrackingMap, world: World, n_pursuers: int, n_rays: int, n_corners: int) -> None:
-        n = n_pursuers
-        a_count = n + 1
-        self.n, self.a_count, self.open = n, a_count, tmap.bounds is None
+    def __init__(self, tmap: TrackingMap, world: World, n_pursuers: int, n_rays: int, n_corners: int,
+                 n_evaders: int = 1) -> None:
+        n, m = n_pursuers, n_evaders
+        a_count = n + m
+        self.n, self.m, self.a_count, self.open = n, m, a_count, tmap.bounds is None
         x0, y0, x1, y1 = world.box
         inv = 1.0 / world.scale
         self._inv = inv
@@ -61,8 +63,11 @@ class Observer:
         self._need = min(n_corners, len(allc))  # corners to rank; the columns repeat the last
         self.corner_index = bool(n_corners) and spatial.use_index(len(allc))
         self.corner_grid = spatial.point_grid(self._corners_n) if self.corner_index else spatial.empty_grid()
-        # the other agents of each agent, in observation order: a pursuer sees the evader first
-        others = [[n] + [j for j in range(n) if j != i] if i < n else list(range(n)) for i in range(a_count)]
+        # the other agents of each agent, in observation order: a pursuer sees the evaders first,
+        # then the other pursuers; an evader the pursuers, then the other evaders (all by index)
+        evs = list(range(n, a_count))
+        others = [evs + [j for j in range(n) if j != i] if i < n
+                  else list(range(n)) + [j for j in evs if j != i] for i in range(a_count)]
         self._others = np.array(others, dtype=np.intp).reshape(a_count, a_count - 1)
         self._rows = np.arange(a_count)[:, None]
         self.o_rays = 5 + 5 * (a_count - 1)
@@ -73,7 +78,7 @@ class Observer:
         low[9:self.o_rays:5] = 0.0
         low[self.o_rays:self.o_corners] = 0.0
         self.low, self.high = low, np.ones(dim, dtype=np.float32)
-        s_low = np.full(4 * a_count + 1 + n, -1.0, dtype=np.float32)
+        s_low = np.full(4 * a_count + 1 + n * m, -1.0, dtype=np.float32)
         s_low[4 * a_count:] = 0.0
         self.state_low, self.state_high = s_low, np.ones_like(s_low)
 
@@ -135,8 +140,9 @@ class Observer:
         return np.argsort(d2, axis=1, kind="stable")[:, :self._need]
 
     def state(self, world: World, vis: np.ndarray, elapsed: float) -> np.ndarray:
-        """The global state: own position and velocity of each agent, elapsed fraction, LOS flags."""
+        """The global state: own position and velocity of each agent, elapsed fraction, LOS flags
+        of every (pursuer, evader) pair, pursuer-major (pursuer i, evader k at i * m + k)."""
         own = np.concatenate([world.positions * (2.0 * self._inv) - self._centre_n,
                               world.velocities * self._inv_speed], axis=1)
-        out = np.concatenate([own.ravel(), [elapsed], vis[:self.n, self.n]])
+        out = np.concatenate([own.ravel(), [elapsed], vis[:self.n, self.n:].ravel()])
         return np.clip(out, self.state_low, self.state_high).astype(np.float32)

@@ -57,7 +57,19 @@ class Renderer:
         return (round((x - self._x0) * self._s), round((self._y1 - y) * self._s))
 
     def draw(self, positions: np.ndarray, n_pursuers: int, radius: float, seen: np.ndarray,
-             trail: list[np.ndarray], broke_at: np.ndarray | None) -> np.ndarray | None:
+             trail: list[np.ndarray], broke: list[np.ndarray | None],
+             lines: np.ndarray) -> np.ndarray | None:
+        """Draw one frame.
+
+        Args:
+            positions: (n + m, 2) every body, pursuers first.
+            n_pursuers: n.
+            radius: agent radius in m.
+            seen: (n, m) bool, pursuer i sees evader k.
+            trail: past position arrays, oldest first.
+            broke: per evader, where it escaped (a cross is drawn there) or None.
+            lines: (m,) bool, draw sight lines to evader k (in the episode when the step began).
+        """
         pg = self._pg
         canvas = self._canvas
         canvas.fill(BACKGROUND)
@@ -72,24 +84,26 @@ class Renderer:
             x0, y0, x1, y1 = self.map.bounds
             a, b = self._px(x0, y1), self._px(x1, y0)
             pg.draw.rect(canvas, WALL, pg.Rect(a[0], a[1], b[0] - a[0], b[1] - a[1]), 2)
-        colours = [PURSUER] * n_pursuers + [EVADER]
+        colours = [PURSUER] * n_pursuers + [EVADER] * (len(positions) - n_pursuers)
         if len(trail) > 1:
             hist = np.stack(trail)
             for i, colour in enumerate(colours):
                 pts = [self._px(x, y) for x, y in hist[:, i]]
                 faded = tuple(int(c + 0.55 * (255 - c)) for c in colour)
                 pg.draw.lines(canvas, faded, False, pts, 2)
-        ev = self._px(*positions[n_pursuers])
-        for i in range(n_pursuers):
-            pg.draw.line(canvas, SEEN if seen[i] else BROKEN, self._px(*positions[i]), ev, 2)
+        for k in np.flatnonzero(lines):
+            ev = self._px(*positions[n_pursuers + k])
+            for i in range(n_pursuers):
+                pg.draw.line(canvas, SEEN if seen[i, k] else BROKEN, self._px(*positions[i]), ev, 2)
         r_px = max(5, round(radius * self._s))  # px: visible even when the disc is tiny
         for i, colour in enumerate(colours):
             pg.draw.circle(canvas, colour, self._px(*positions[i]), r_px)
-        if broke_at is not None:
-            cx, cy = self._px(*broke_at)
-            k = r_px + 4
-            pg.draw.line(canvas, BROKEN, (cx - k, cy - k), (cx + k, cy + k), 3)
-            pg.draw.line(canvas, BROKEN, (cx - k, cy + k), (cx + k, cy - k), 3)
+        for at in broke:
+            if at is not None:
+                cx, cy = self._px(*at)
+                k = r_px + 4
+                pg.draw.line(canvas, BROKEN, (cx - k, cy - k), (cx + k, cy + k), 3)
+                pg.draw.line(canvas, BROKEN, (cx - k, cy + k), (cx + k, cy - k), 3)
         if self.human:
             if self._window is None:
                 pg.display.init()

@@ -67,7 +67,12 @@ class WorldState:
         velocities: agent id -> (2,) velocity in m/s.
         max_speeds: agent id -> speed bound in m/s.
         radius: agents' collision radius in m (line of sight runs between centres).
-        visible: agent id of each pursuer -> whether it sees the evader now.
+        visible: agent id of each pursuer -> whether it sees the evader now (with several
+            evaders: whether it sees at least one evader still in the episode).
+        sees: (pursuer id, evader id) -> whether that pursuer sees that evader now, for every
+            evader still in the episode (empty in snapshots that do not fill it).
+        escaped: the evaders that have left the episode (hidden from every pursuer); their
+            bodies stay where they escaped, in `positions`, with zero velocity.
     """
 
     map: TrackingMap
@@ -78,6 +83,8 @@ class WorldState:
     max_speeds: dict[str, float]
     radius: float
     visible: dict[str, bool]
+    sees: dict[tuple[str, str], bool] = field(default_factory=dict)
+    escaped: frozenset[str] = frozenset()
 
     @property
     def pursuers(self) -> list[str]:
@@ -85,4 +92,5 @@ class WorldState:
 
     @property
     def evaders(self) -> list[str]:
-        return [a for a in self.positions if a.startswith("evader")]
+        """The evaders still in the episode, in index order (escaped ones left out)."""
+        return [a for a in self.positions if a.startswith("evader") and a not in self.escaped]

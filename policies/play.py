@@ -19,6 +19,12 @@ Time bookkeeping: `tracking_time = steps * dt`, where `steps` counts the steps a
 LOS still held; the step at which LOS broke is not counted. So an evader first hidden at
 time k * dt yields tracking_time (k - 1) * dt.
 
+With several evaders (``n_evaders > 1``) the episode runs until every evader has escaped or
+the step limit; each evader's own tracked time is in `EpisodeResult.evader_times`,
+`tracking_time` is their mean (the mean tracked time per evader), `steps` counts the steps
+after which at least one evader was still tracked, `winner` is the team's ("evader" only when
+all escaped) and `broke_at` is where the first one escaped.
+
 Start positions shared by several line-ups (paired comparisons) come from
 `vistrack.policies.starts`.
 """
@@ -52,6 +58,9 @@ class EpisodeResult:
         trajectory: agent id -> (steps + 1, 2) positions at times 0, dt, ..., steps * dt when
             played with record=True (the positions where LOS broke are not in it: see
             `broke_at`), else None.
+        evader_times: evader id -> its tracked time in s (with one evader: {"evader_0":
+            tracking_time}); None for results not made by `play`.
+        escaped: evader id -> whether it escaped before the step limit; None likewise.
     """
 
     seed: int
@@ -61,6 +70,25 @@ class EpisodeResult:
     broke_at: tuple[float, float] | None
     start: dict[str, tuple[float, float]]
     trajectory: dict[str, np.ndarray] | None = None
+    evader_times: dict[str, float] | None = None
+    escaped: dict[str, bool] | None = None
+
+    @property
+    def first_loss(self) -> float:
+        """Time (s) until the first evader escaped: the smallest tracked time among the escaped
+        ones; the whole tracked episode when none escaped (a censored value)."""
+        times, gone = self.evader_times, self.escaped
+        if not times or not gone:
+            return self.tracking_time
+        lost = [t for e, t in times.items() if gone.get(e)]
+        return min(lost) if lost else max(times.values())
+
+    @property
+    def tracked_fraction(self) -> float:
+        """Fraction of the evaders still tracked at the end (0 or 1 with one evader)."""
+        if not self.escaped:
+            return 0.0 if self.winner == "evader" else 1.0
+        return sum(not g for g in self.escaped.values()) / len(self.escaped)
 
     def to_row(self, include_trajectory: bool = False) -> dict[str, Any]:
         """A JSON-safe dict (non-finite floats become None; trajectories only on request)."""
@@ -72,6 +100,9 @@ class EpisodeResult:
             "broke_at": None if self.broke_at is None else [_json_float(v) for v in self.broke_at],
             "start": {a: [_json_float(v) for v in p] for a, p in self.start.items()},
         }
+        if self.evader_times is not None and len(self.evader_times) > 1:
+            row["evader_times"] = {e: _json_float(t) for e, t in self.evader_times.items()}
+            row["escaped"] = {e: bool(g) for e, g in (self.escaped or {}).items()}
         if include_trajectory and self.trajectory is not None:
             row["trajectory"] = {a: np.asarray(t, dtype=float).round(6).tolist()
                                  for a, t in self.trajectory.items()}
@@ -147,6 +178,9 @@ def _episode(env: Any, policies: Mapping[str, Policy], seed: int, start: Start |
              record: bool) -> EpisodeResult:
     from vistrack.envs.infos import WINNER_EVADER, WINNER_NAMES, WINNER_NONE
 
+    evaders = [a for a in env.possible_agents if a.startswith("evader")]
+    if len(evaders) > 1:
+        return _team_episode(env, policies, seed, start, record, evaders)
     for policy in policies.values():
         policy.reset(seed=seed)
     options = None if start is None else {k: tuple(map(float, v)) for k, v in start.items()}
@@ -165,13 +199,47 @@ def _episode(env: Any, policies: Mapping[str, Policy], seed: int, start: Start |
         if winner == WINNER_EVADER:
             e = next(iter(infos.values()))["broke_at"]
             return EpisodeResult(seed, steps, steps * dt, WINNER_NAMES[winner], (float(e[0]), float(e[1])),
-                                 first, _stack(track))
+                                 first, _stack(track), {"evader_0": steps * dt}, {"evader_0": True})
         steps += 1
         if track is not None:
             for a, p in state.positions.items():
                 track[a].append(np.array(p, dtype=float))
         if winner != WINNER_NONE:
-            return EpisodeResult(seed, steps, steps * dt, WINNER_NAMES[winner], None, first, _stack(track))
+            return EpisodeResult(seed, steps, steps * dt, WINNER_NAMES[winner], None, first, _stack(track),
+                                 {"evader_0": steps * dt}, {"evader_0": False})
+
+
+def _team_episode(env: Any, policies: Mapping[str, Policy], seed: int, start: Start | None,
+                  record: bool, evaders: list[str]) -> EpisodeResult:
+    """`_episode` with several evaders: runs until no agent is left (see the module docstring)."""
+    from vistrack.envs.infos import WINNER_EVADER, WINNER_NAMES
+
+    for policy in policies.values():
+        policy.reset(seed=seed)
+    options = None if start is None else {k: tuple(map(float, v)) for k, v in start.items()}
+    obs, infos = env.reset(seed=seed, options=options)
+    state = env.world_state()
+    first = {a: (float(p[0]), float(p[1])) for a, p in state.positions.items()}
+    track: dict[str, list[np.ndarray]] | None = (
+        {a: [np.array(p, dtype=float)] for a, p in state.positions.items()} if record else None)
+    steps = 0
+    team = env.possible_agents[0]  # pursuer_0: in the episode until it ends
+    while env.agents:
+        actions = {a: policies[a].act(obs[a], state) for a in env.agents}
+        obs, _, _, _, infos = env.step(actions)
+        state = env.world_state()
+        if infos[team]["winner"] != WINNER_EVADER:
+            steps += 1
+            if track is not None:
+                for a, p in state.positions.items():
+                    track[a].append(np.array(p, dtype=float))
+    info = infos[team]
+    times = {e: float(t) for e, t in zip(evaders, info["tracked_times"], strict=True)}
+    gone = {e: bool(g) for e, g in zip(evaders, info["escaped"], strict=True)}
+    b = info["broke_at"]
+    broke = (float(b[0]), float(b[1])) if any(gone.values()) else None
+    return EpisodeResult(seed, steps, float(np.mean(list(times.values()))), WINNER_NAMES[info["winner"]],
+                         broke, first, _stack(track), times, gone)
 
 
 def _stack(track: dict[str, list[np.ndarray]] | None) -> dict[str, np.ndarray] | None:

@@ -93,7 +93,7 @@ class _SingleAgentView(gym.Env):
         if not self.env.agents:
             raise RuntimeError("step() on a finished episode: call reset() first")
         state = self.env.world_state()
-        actions = {a: p.act(self._obs[a], state) for a, p in self._active.items()}
+        actions = {a: p.act(self._obs[a], state) for a, p in self._active.items() if a in self.env.agents}
         actions[self.learner] = action
         obs, rewards, terms, truncs, infos = self.env.step(actions)
         self._obs = obs
@@ -122,14 +122,21 @@ class EvaderEnv(_SingleAgentView):
                  **env_kwargs: Any) -> None:
         pool = _pool(pursuer, "pursuer")
         n = int(env_kwargs.get("n_pursuers", 1))
+        if env_kwargs.get("n_evaders", 1) != 1:
+            raise ValueError(f"EvaderEnv: n_evaders={env_kwargs['n_evaders']!r} is not supported (the learner "
+                             "is the one evader_0); PursuerEnv takes n_evaders")
         super().__init__("evader_0", {f"pursuer_{i}": pool for i in range(n)}, render_mode, **env_kwargs)
 
 
 class PursuerEnv(_SingleAgentView):
     """The learner is pursuer_0; the evader plays `evader`, other pursuers `teammates`.
 
+    With ``n_evaders=m > 1`` every evader plays `evader` (each drawn from the pool on its
+    own); the learner's reward is the team's (+dt per evader still tracked after the step, see
+    `vistrack.envs.tracking`) and its episode ends when every evader has escaped or at the limit.
+
     Args:
-        evader: registry name(s) of the evader's policy.
+        evader: registry name(s) of the evaders' policy.
         teammates: registry name(s) for pursuer_1.. (only with n_pursuers > 1).
         render_mode: "human", "rgb_array" or None.
         **env_kwargs: `TrackingEnv` arguments (map, v_p, v_e, dt, max_cycles, ...).
@@ -140,5 +147,8 @@ class PursuerEnv(_SingleAgentView):
         n = int(env_kwargs.get("n_pursuers", 1))
         mates = _pool(teammates, "teammates")
         pools = {f"pursuer_{i}": mates for i in range(1, n)}
-        pools["evader_0"] = _pool(evader, "evader")
+        evs = _pool(evader, "evader")
+        m = env_kwargs.get("n_evaders", 1)
+        for k in range(m if isinstance(m, int) and m > 0 else 1):
+            pools[f"evader_{k}"] = evs
         super().__init__("pursuer_0", pools, render_mode, **env_kwargs)

@@ -92,6 +92,9 @@ class BatchTrackingEnv:
             raise ConfigError(f"num_envs must be an int >= 1, got {num_envs!r}")
         self._scalar = TrackingEnv(config, **overrides)   # the reference: config, map, spaces
         self.config = self._scalar.config
+        if self.config.n_evaders > 1:
+            raise ConfigError(f"BatchTrackingEnv: n_evaders={self.config.n_evaders} is not supported by the batched "
+                              "engine yet (one evader per world); use TrackingEnv for several evaders")
         self.map = self._scalar.map
         self.num_envs = b = int(num_envs)
         self.autoreset = bool(autoreset)

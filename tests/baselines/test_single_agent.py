@@ -17,8 +17,10 @@ from vistrack.envs.infos import WINNER_PURSUER
 @pytest.mark.parametrize("make", [lambda: EvaderEnv(pursuer="greedy", map="pillars", n_rays=8),
                                   lambda: PursuerEnv(evader=["random"], map="office"),
                                   lambda: EvaderEnv(pursuer=["greedy", "random"], map="corner",
-                                                    n_pursuers=2)],
-                         ids=["evader", "pursuer", "evader-2-pursuers"])
+                                                    n_pursuers=2),
+                                  lambda: PursuerEnv(evader=["to-corner", "random"], map="office",
+                                                     n_pursuers=3, n_evaders=2)],
+                         ids=["evader", "pursuer", "evader-2-pursuers", "pursuer-3x2"])
 def test_gymnasium_and_sb3_checkers(make):
     check_env(make(), skip_render_check=True)
     sb3_checker = pytest.importorskip("stable_baselines3.common.env_checker")
@@ -84,3 +86,21 @@ def test_bad_opponents():
         EvaderEnv(pursuer=[])
     with pytest.raises(ValueError, match="unknown env argument"):
         PursuerEnv(evader="random", mapp="corner")
+
+
+def test_pursuer_view_with_several_evaders_plays_until_all_escaped():
+    env = PursuerEnv(evader="to-corner", map="office", n_pursuers=1, n_evaders=3, v_e=2.0, max_cycles=400)
+    _, info = env.reset(seed=4)
+    assert set(info["opponent"]) == {"evader_0", "evader_1", "evader_2"}
+    total, done = 0.0, False
+    while not done:
+        _, r, term, trunc, info = env.step(np.zeros(2, dtype=np.float32))  # the learner stands still
+        total += r
+        done = term or trunc
+    assert total == pytest.approx(float(info["tracked_times"].sum()))  # the team reward, per evader
+    assert term == bool(info["escaped"].all())
+
+
+def test_evader_view_refuses_several_evaders():
+    with pytest.raises(ValueError, match="n_evaders=2"):
+        EvaderEnv(pursuer="greedy", map="pillars", n_evaders=2)

@@ -129,3 +129,38 @@ def test_non_finite_row_values_become_null():
 def test_bad_lineups(lineup, match):
     with pytest.raises(ValueError, match=match):
         build_lineup(lineup, ["pursuer_0", "evader_0"])
+
+
+def test_play_with_several_evaders_reports_each_evaders_time():
+    env_kwargs = {"map": "office", "n_pursuers": 2, "n_evaders": 3, "v_e": 1.5, "max_cycles": 300}
+    lineup = {"pursuer_0": "field-time", "pursuer_1": "field-time",
+              "evader_0": "to-corner", "evader_1": "tangent", "evader_2": "random"}
+    results = list(play(lineup, range(4), env_kwargs=env_kwargs, record=True))
+    env = TrackingEnv(**env_kwargs)
+    pols = {a: make(n, a) for a, n in lineup.items()}
+    for r in results:  # replayed by hand: each evader's tracked time is its own count of seen steps
+        obs, _ = env.reset(seed=r.seed)
+        for p in pols.values():
+            p.reset(seed=r.seed)
+        seen = dict.fromkeys(r.evader_times, 0)
+        while env.agents:
+            state = env.world_state()
+            obs, _, term, trunc, _ = env.step({a: pols[a].act(obs[a], state) for a in env.agents})
+            for e in seen:
+                if e in term and not term[e]:
+                    seen[e] += 1
+        assert r.evader_times == pytest.approx({e: k * 0.05 for e, k in seen.items()})
+        assert r.tracking_time == pytest.approx(np.mean(list(r.evader_times.values())))
+        gone = [e for e, g in r.escaped.items() if g]
+        assert r.first_loss == pytest.approx(min(r.evader_times[e] for e in gone) if gone else 15.0)
+        assert r.tracked_fraction == pytest.approx(1 - len(gone) / 3)
+        assert (r.winner == "evader") == (len(gone) == 3)
+        row = r.to_row()
+        assert row["evader_times"] == pytest.approx(r.evader_times) and row["escaped"] == r.escaped
+        assert len(r.trajectory["pursuer_0"]) == r.steps + 1
+    assert any(0 < r.tracked_fraction < 1 for r in results)  # some evaders left, some stayed
+
+
+def test_one_evader_rows_are_unchanged():
+    (r,) = play({"pursuer_0": "greedy", "evader_0": "to-corner"}, [0], env_kwargs={"map": "pillars"})
+    assert "evader_times" not in r.to_row() and r.evader_times == {"evader_0": r.tracking_time}
