@@ -15,6 +15,7 @@ from vistrack.policies.corner_pursuer import CornerPursuer
 from vistrack.policies.evaders import TangentEvader, ToCornerEvader, WaypointEvader
 from vistrack.policies.fields import FieldPursuer
 from vistrack.policies.pursuers import KeepDistancePursuer, MaxMinEscapePursuer
+from vistrack.policies.team_pursuers import TeamPursuer
 
 BUILTINS: tuple[PolicyEntry, ...] = (
     PolicyEntry("random", "pursuer", scripted.RandomPolicy, "uniform random velocity commands", "scripted"),
@@ -26,6 +27,12 @@ BUILTINS: tuple[PolicyEntry, ...] = (
                 "pursuit field, distance weighting: the corner with least d_p + d_e (paper §IV-A)", "analytic"),
     PolicyEntry("field-time", "pursuer", partial(FieldPursuer, weighting="time"),
                 "pursuit field, time weighting w_i = 1/T_i (paper §IV-B)", "analytic"),
+    PolicyEntry("team-field-time", "pursuer", partial(TeamPursuer, mode="field-time"),
+                "coordinated team: pursuers assigned to (evader, escape corner) pairs by the corner game's "
+                "times, then the time-weighted field over its corner and the uncovered ones", "analytic"),
+    PolicyEntry("team-corner", "pursuer", partial(TeamPursuer, mode="corner"),
+                "coordinated team: the same assignment, then the corner game's optimal heading at its corner",
+                "analytic"),
     PolicyEntry("keep-distance", "pursuer", KeepDistancePursuer, "hold a fixed distance to the evader", "scripted"),
     PolicyEntry("max-min-escape", "pursuer", MaxMinEscapePursuer,
                 "LaValle et al.'s one-step max-min escape-time heuristic", "scripted"),

@@ -126,9 +126,10 @@ def _evaders(evader: np.ndarray, n: int) -> np.ndarray:
 
 def field_headings(mc: MapCorners, pursuers: np.ndarray, evader: np.ndarray, *, v_p: float, v_e: float,
                    weighting: str = "time", evader_weight: float = 0.5,
-                   exact: bool = False) -> tuple[np.ndarray, np.ndarray]:
+                   exact: bool = False, mask: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
     """The pursuit-field heading at each pursuer position (against one evader (2,), or one evader
-    per pursuer (N, 2): the batched policies' form, row by row the same arithmetic).
+    per pursuer (N, 2): the batched policies' form, row by row the same arithmetic; `mask`: an
+    optional (N, M) filter on the corners each point's field may use, as in `solve_local`).
 
     Returns:
         headings: (N, 2) unit vectors h (see the module docstring; zero only where p == e).
@@ -140,7 +141,7 @@ def field_headings(mc: MapCorners, pursuers: np.ndarray, evader: np.ndarray, *, 
         raise ValueError(f"evader_weight must be a finite number >= 0, got {evader_weight!r}")
     p = np.asarray(pursuers, dtype=np.float64).reshape(-1, 2)
     e = _evaders(evader, len(p))
-    loc = solve_local(mc, p, e, v_p=v_p, v_e=v_e, exact=exact)
+    loc = solve_local(mc, p, e, v_p=v_p, v_e=v_e, exact=exact, mask=mask)
     total = np.zeros((len(p), 2))
     if weighting == "time":
         w = np.where(np.isfinite(loc.time), 1.0 / loc.time, 0.0)

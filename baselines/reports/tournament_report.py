@@ -31,6 +31,7 @@ class Report:
     leaderboard_csv: Path
     heatmaps: list[Path] = field(default_factory=list)
     gifs: list[Path] = field(default_factory=list)
+    team_leaderboard: Path | None = None  # team_leaderboard.md, when the config has team settings
 
 
 def _slug(name: str) -> str:
@@ -102,7 +103,7 @@ def write_report(cfg: TournamentConfig, out: str | os.PathLike[str], *, gifs: in
                 path = out / f"episode_{_slug(m.label)}_{_slug(s.pursuer)}_vs_{_slug(s.evader)}.gif"
                 caption = (f"{m.label}: {leaderboard.short(s.pursuer)} vs {leaderboard.short(s.evader)}, seed {row['seed']}, "
                            f"{row['tracking_time']:.1f} s ({row['winner']} wins)")
-                lineup = {"pursuer_0": sources[("pursuer", s.pursuer)], "evader_0": sources[("evader", s.evader)]}
+                lineup = m.lineup(sources[("pursuer", s.pursuer)], sources[("evader", s.evader)])
                 jobs.append((dict(row), env_kwargs, lineup, str(path), caption))
                 rep.gifs.append(path)
                 extra[m.label].append(f"[{leaderboard.short(s.pursuer)} vs {leaderboard.short(s.evader)}, "
@@ -121,5 +122,13 @@ def write_report(cfg: TournamentConfig, out: str | os.PathLike[str], *, gifs: in
     for label, links in extra.items():
         if links:
             md = md.replace(f"## Map `{label}`\n", f"## Map `{label}`\n\n" + "  \n".join(links) + "\n", 1)
+    teams = [m.label for m in cfg.maps if m.team]
+    if teams:
+        from vistrack.baselines.tournament import team_stats
+
+        rep.team_leaderboard, _ = team_stats.write(team_stats.team_stats(rows, cfg.horizon, teams), out,
+                                                   notes=notes)
+        md = md.replace("\n## ", f"\nTeam settings ({', '.join(teams)}): per-evader statistics in "
+                        f"[{rep.team_leaderboard.name}]({rep.team_leaderboard.name}).\n\n## ", 1)
     rep.leaderboard_md.write_text(md, encoding="utf-8")
     return rep

@@ -33,7 +33,7 @@ from typing import Any
 
 from vistrack.baselines.tournament.store import Key, ResultsStore
 from vistrack.baselines.tournament.tournament_config import TournamentConfig, TournamentMap
-from vistrack.baselines.tournament.workers import EVADER, PURSUER, Done, Starts, Task, execute_local
+from vistrack.baselines.tournament.workers import Done, Starts, Task, execute_local
 from vistrack.envs.maps import load_map
 
 
@@ -49,7 +49,8 @@ class MapRun:
 
 def map_env_kwargs(cfg: TournamentConfig, spec: TournamentMap) -> dict[str, Any]:
     """TrackingEnv kwargs of one map of the tournament (the built map object included)."""
-    return {**cfg.env_kwargs(), "map": load_map(spec.source, **spec.params)}
+    return {**cfg.env_kwargs(), "map": load_map(spec.source, **spec.params),
+            **({"n_pursuers": spec.n_pursuers, "n_evaders": spec.n_evaders} if spec.team else {})}
 
 
 def prepare_map(cfg: TournamentConfig, spec: TournamentMap) -> MapRun:
@@ -58,7 +59,7 @@ def prepare_map(cfg: TournamentConfig, spec: TournamentMap) -> MapRun:
 
     env_kwargs = map_env_kwargs(cfg, spec)
     wedge = corner_wedge(env_kwargs["map"])
-    if wedge is None:
+    if wedge is None or spec.team:  # T* is the one-on-one corner game's
         return MapRun(spec, env_kwargs, sample_starts(env_kwargs, cfg.seeds), None)
     if spec.starts == "finite":
         starts, times = finite_starts(env_kwargs, cfg.seeds, wedge, cfg.v_p, cfg.v_e)
@@ -139,8 +140,8 @@ def plan(cfg: TournamentConfig, runs: dict[str, MapRun], done: Callable[[Key], b
     tasks = []
     for (label, p, e), seeds in missing.items():
         run = runs[label]
-        lineup = {PURSUER: sources[("pursuer", p)], EVADER: sources[("evader", e)]}
-        batched = batch and all(_exact(exact, agent, name) for agent, name in lineup.items())
+        lineup = run.spec.lineup(sources[("pursuer", p)], sources[("evader", e)])
+        batched = batch and not run.spec.team and all(_exact(exact, agent, name) for agent, name in lineup.items())
         size = BATCH_CHUNK if batched else chunk
         for i in range(0, len(seeds), size):
             part = tuple(seeds[i:i + size])

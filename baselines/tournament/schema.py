@@ -36,6 +36,8 @@ class RawMap(BaseModel):
     name: str
     label: str | None = Field(default=None, min_length=1)
     starts: Literal["env", "finite"] = "env"
+    n_pursuers: PositiveCount = 1
+    n_evaders: PositiveCount = 1
 
     @property
     def params(self) -> dict[str, Any]:

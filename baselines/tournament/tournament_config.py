@@ -110,6 +110,8 @@ class TournamentMap:
         path: the map file, resolved against the config's folder ("" for built-in names).
         starts: "env" (the env's seeded random starts) or "finite" (corner maps only: the
             first of the seed's draws whose T* is finite, `vistrack.policies.starts.finite_starts`).
+        n_pursuers, n_evaders: the team setting: every pursuer of a line-up plays the matchup's
+            pursuer policy, every evader its evader policy (1 x 1: the paper's game).
     """
 
     label: str
@@ -118,11 +120,23 @@ class TournamentMap:
     digest: str = ""
     path: str = ""
     starts: str = "env"
+    n_pursuers: int = 1
+    n_evaders: int = 1
 
     @property
     def source(self) -> str:
         """What `vistrack.envs.maps.load_map` builds this map from."""
         return self.path or self.name
+
+    @property
+    def team(self) -> bool:
+        """A team setting (more than one pursuer or evader)."""
+        return (self.n_pursuers, self.n_evaders) != (1, 1)
+
+    def lineup(self, pursuer: str, evader: str) -> dict[str, str]:
+        """Agent id -> policy source for one matchup: every pursuer `pursuer`, every evader `evader`."""
+        return {**{f"pursuer_{i}": pursuer for i in range(self.n_pursuers)},
+                **{f"evader_{k}": evader for k in range(self.n_evaders)}}
 
 
 @dataclass(frozen=True)
@@ -173,7 +187,8 @@ class TournamentConfig:
             "pursuers": [pol(p) for p in self.pursuers],
             "evaders": [pol(p) for p in self.evaders],
             "maps": [{"label": m.label, "name": m.name, "params": m.params, "digest": m.digest,
-                      "starts": m.starts}
+                      "starts": m.starts,
+                      **({"n_pursuers": m.n_pursuers, "n_evaders": m.n_evaders} if m.team else {})}
                      for m in self.maps],
             "seeds": list(self.seeds),
             **self.game.as_dict(),
@@ -288,17 +303,22 @@ def _resolve_map(raw: RawMap, where: str, base: Path) -> TournamentMap:
 
     name, params = raw.name, raw.params
     path = None
+    team = f"-{raw.n_pursuers}x{raw.n_evaders}" if (raw.n_pursuers, raw.n_evaders) != (1, 1) else ""
     if name in builtin_names():
-        label, digest = raw.label or name, ""
+        label, digest = raw.label or name + team, ""
     elif name.endswith(".json"):
         path = Path(name) if Path(name).is_absolute() else base / name
         if not path.is_file():
             raise ValueError(f"config field {where}.name: map file {name!r} does not exist")
-        label, digest = raw.label or path.stem, _sha256(path)
+        label, digest = raw.label or path.stem + team, _sha256(path)
     else:
         raise ValueError(f"config field {where}.name: unknown map {name!r}; built-in maps: "
                          f"{', '.join(builtin_names())} (or a path to a JSON map file)")
-    spec = TournamentMap(label, name, params, digest, "" if path is None else str(path.resolve()), raw.starts)
+    spec = TournamentMap(label, name, params, digest, "" if path is None else str(path.resolve()), raw.starts,
+                         raw.n_pursuers, raw.n_evaders)
+    if spec.team and raw.starts == "finite":
+        raise ValueError(f"config field {where}.starts: 'finite' (T* of the one-on-one corner game) needs "
+                         f"n_pursuers = n_evaders = 1, not {raw.n_pursuers} x {raw.n_evaders}")
     try:
         tmap = load_map(spec.source, **params)
     except (ValueError, TypeError) as exc:

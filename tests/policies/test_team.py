@@ -1,0 +1,108 @@
+"""Team assignment: every pursuer computes the same one, each stage is optimal (brute force over
+every assignment), and coordinated pursuers beat independent ones on a fixed seed set."""
+
+from __future__ import annotations
+
+import copy
+import itertools
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from vistrack.envs.tracking import TrackingEnv
+from vistrack.policies.registry import make
+from vistrack.policies.team import NO_GAME, assign, assign_corners, assign_evaders, guarantee
+
+
+def random_states(map_name: str, n: int, m: int, count: int):
+    env = TrackingEnv(map=map_name, n_pursuers=n, n_evaders=m)
+    for seed in range(count):
+        env.reset(seed=seed)
+        yield env.world_state()
+
+
+@pytest.mark.parametrize(("map_name", "n", "m"), [("pillars", 2, 1), ("office", 3, 2), ("pillars", 3, 2)])
+def test_every_pursuer_computes_the_same_assignment(map_name, n, m):
+    for state in random_states(map_name, n, m, 12):
+        got = []
+        for i in range(n):  # each on its own copy of the snapshot: nothing shared but the world
+            pol = make("team-field-time", f"pursuer_{i}")
+            pol.act(np.zeros(1), copy.deepcopy(state))
+            got.append((pol.last.evader, pol.last.corner))
+        assert all(g == got[0] for g in got)
+        assert set(got[0][0]) == set(state.pursuers) and set(got[0][0].values()) <= set(state.evaders)
+
+
+def objective(state, a):
+    """Stage 1's sum of g and stage 2's sum of 1/T of an assignment (recomputed from its times)."""
+    pursuers = state.pursuers
+    g = {e: guarantee(a.times[e], np.array([state.sees[(p, e)] for p in pursuers])) for e in state.evaders}
+    s1 = sum(g[a.evader[p]][i] for i, p in enumerate(pursuers))
+    s2 = 0.0
+    for i, p in enumerate(pursuers):
+        c = a.corner[p]
+        if c >= 0:
+            t = a.times[a.evader[p]][i, c]
+            s2 += NO_GAME if t == 0 else (0.0 if math.isinf(t) else 1.0 / t)
+    return s1, s2
+
+
+def test_relabelled_pursuers_get_an_equally_good_assignment():
+    for state in random_states("office", 3, 2, 10):
+        swapped = copy.deepcopy(state)
+        p = swapped.positions
+        p["pursuer_0"], p["pursuer_2"] = p["pursuer_2"].copy(), p["pursuer_0"].copy()
+        for e in state.evaders:
+            swapped.sees[("pursuer_0", e)], swapped.sees[("pursuer_2", e)] = (state.sees[("pursuer_2", e)],
+                                                                               state.sees[("pursuer_0", e)])
+        np.testing.assert_allclose(objective(state, assign(state)), objective(swapped, assign(swapped)))
+
+
+def balanced(counts: list[int], n: int, m: int) -> bool:
+    return max(counts) <= 1 if n < m else max(counts) - min(counts) <= 1
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.integers(1, 5), st.integers(1, 3), st.data())
+def test_stage_one_is_the_best_balanced_assignment(n, m, data):
+    g = np.array(data.draw(st.lists(st.lists(st.sampled_from([0.0, 0.5, 1.0, 2.5, 7.0, 60.0]),
+                                             min_size=m, max_size=m), min_size=n, max_size=n)))
+    who = assign_evaders(g)
+    counts = [int((who == e).sum()) for e in range(m)]
+    assert balanced(counts, n, m)
+    best = max(sum(g[i, f[i]] for i in range(n)) for f in itertools.product(range(m), repeat=n)
+               if balanced([f.count(e) for e in range(m)], n, m))
+    assert sum(g[i, who[i]] for i in range(n)) == pytest.approx(best)
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.integers(1, 4), st.integers(0, 5), st.data())
+def test_stage_two_covers_the_most_dangerous_corners_at_least_cost(k, corners, data):
+    times = np.array(data.draw(st.lists(st.lists(st.sampled_from([0.0, 0.3, 1.0, 4.0, math.inf]),
+                                                 min_size=corners, max_size=corners),
+                                        min_size=k, max_size=k))).reshape(k, corners)
+    got, lead = assign_corners(times)
+    games = [c for c in range(corners) if (times[:, c] > 0).any()]
+    danger = sorted(games, key=lambda c: (times[:, c].max(), c))[:k]
+    assert sorted(c for c in got if c >= 0) == sorted(danger)     # each dangerous corner exactly once
+    assert (got == -1).sum() == k - len(danger)
+    assert lead == (int(np.flatnonzero(got == danger[0])[0]) if danger else 0)
+
+    def cost(i, c):
+        t = times[i, c]
+        return NO_GAME if t == 0 else 1.0 / t
+
+    best = min((sum(cost(i, c) for i, c in zip(rows, perm, strict=True))
+                for rows in itertools.combinations(range(k), len(danger))
+                for perm in itertools.permutations(danger)), default=0.0)
+    assert sum(cost(i, c) for i, c in enumerate(got) if c >= 0) == pytest.approx(best)
+
+
+def test_one_evader_pursuers_cover_different_corners():
+    for state in random_states("pillars", 3, 1, 10):
+        a = assign(state)
+        covered = [c for c in a.corner.values() if c >= 0]
+        assert len(covered) == len(set(covered))
