@@ -101,9 +101,9 @@ class Renderer:
         for at in broke:
             if at is not None:
                 cx, cy = self._px(*at)
-                k = r_px + 4
-                pg.draw.line(canvas, BROKEN, (cx - k, cy - k), (cx + k, cy + k), 3)
-                pg.draw.line(canvas, BROKEN, (cx - k, cy + k), (cx + k, cy - k), 3)
+                d = r_px + 4
+                pg.draw.line(canvas, BROKEN, (cx - d, cy - d), (cx + d, cy + d), 3)
+                pg.draw.line(canvas, BROKEN, (cx - d, cy + d), (cx + d, cy - d), 3)
         if self.human:
             if self._window is None:
                 pg.display.init()
