@@ -122,13 +122,19 @@ def write_report(cfg: TournamentConfig, out: str | os.PathLike[str], *, gifs: in
     for label, links in extra.items():
         if links:
             md = md.replace(f"## Map `{label}`\n", f"## Map `{label}`\n\n" + "  \n".join(links) + "\n", 1)
-    teams = [m.label for m in cfg.maps if m.team]
-    if teams:
-        from vistrack.baselines.tournament import team_stats
-
-        rep.team_leaderboard, _ = team_stats.write(team_stats.team_stats(rows, cfg.horizon, teams), out,
-                                                   notes=notes)
-        md = md.replace("\n## ", f"\nTeam settings ({', '.join(teams)}): per-evader statistics in "
-                        f"[{rep.team_leaderboard.name}]({rep.team_leaderboard.name}).\n\n## ", 1)
+    md = _team_report(cfg, rows, out, notes, md, rep)
     rep.leaderboard_md.write_text(md, encoding="utf-8")
     return rep
+
+
+def _team_report(cfg: TournamentConfig, rows: list[dict[str, Any]], out: Path, notes: list[str], md: str,
+                 rep: Report) -> str:
+    """Write team_leaderboard.md/.csv when the config has team settings; `md` with a link to it."""
+    teams = [m.label for m in cfg.maps if m.team]
+    if not teams:
+        return md
+    from vistrack.baselines.tournament import team_stats
+
+    rep.team_leaderboard, _ = team_stats.write(team_stats.team_stats(rows, cfg.horizon, teams), out, notes=notes)
+    return md.replace("\n## ", f"\nTeam settings ({', '.join(teams)}): per-evader statistics in "
+                      f"[{rep.team_leaderboard.name}]({rep.team_leaderboard.name}).\n\n## ", 1)
