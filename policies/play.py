@@ -58,8 +58,8 @@ class EpisodeResult:
         trajectory: agent id -> (steps + 1, 2) positions at times 0, dt, ..., steps * dt when
             played with record=True (the positions where LOS broke are not in it: see
             `broke_at`), else None.
-        evader_times: evader id -> its tracked time in s (with one evader: {"evader_0":
-            tracking_time}); None for results not made by `play`.
+        evader_times: evader id -> its tracked time in s, with several evaders; None with one
+            (then `tracking_time` is that evader's).
         escaped: evader id -> whether it escaped before the step limit; None likewise.
     """
 
@@ -199,14 +199,13 @@ def _episode(env: Any, policies: Mapping[str, Policy], seed: int, start: Start |
         if winner == WINNER_EVADER:
             e = next(iter(infos.values()))["broke_at"]
             return EpisodeResult(seed, steps, steps * dt, WINNER_NAMES[winner], (float(e[0]), float(e[1])),
-                                 first, _stack(track), {"evader_0": steps * dt}, {"evader_0": True})
+                                 first, _stack(track))
         steps += 1
         if track is not None:
             for a, p in state.positions.items():
                 track[a].append(np.array(p, dtype=float))
         if winner != WINNER_NONE:
-            return EpisodeResult(seed, steps, steps * dt, WINNER_NAMES[winner], None, first, _stack(track),
-                                 {"evader_0": steps * dt}, {"evader_0": False})
+            return EpisodeResult(seed, steps, steps * dt, WINNER_NAMES[winner], None, first, _stack(track))
 
 
 def _team_episode(env: Any, policies: Mapping[str, Policy], seed: int, start: Start | None,

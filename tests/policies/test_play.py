@@ -163,4 +163,5 @@ def test_play_with_several_evaders_reports_each_evaders_time():
 
 def test_one_evader_rows_are_unchanged():
     (r,) = play({"pursuer_0": "greedy", "evader_0": "to-corner"}, [0], env_kwargs={"map": "pillars"})
-    assert "evader_times" not in r.to_row() and r.evader_times == {"evader_0": r.tracking_time}
+    assert "evader_times" not in r.to_row() and r.evader_times is None
+    assert r.first_loss == r.tracking_time and r.tracked_fraction == (0.0 if r.winner == "evader" else 1.0)
