@@ -10,7 +10,7 @@ from typing import Literal
 import tyro
 
 HELP = ("play a tournament (default: the main job: built-in maps, analytic, field, scripted and "
-        "learned policies) and write its leaderboard, heatmaps and GIFs")
+        "learned policies) and write its report (report.html, leaderboard, heatmaps, GIFs)")
 
 
 def _schema() -> str:
@@ -28,22 +28,24 @@ def _schema() -> str:
 
 @dataclass(frozen=True)
 class Args:
-    """Play every pursuer x evader x map x N seeded episodes; write the leaderboard, heatmaps and GIFs."""
+    """Play every pursuer x evader x map x N seeded episodes; write report.html, the leaderboard, heatmaps and GIFs."""
 
     config: tyro.conf.Positional[str | None] = None
     """TOML config file (default: the built-in default job, vistrack/baselines/tournament/default.toml)"""
     out: str = "runs/tournament"
-    """output folder: results.jsonl, leaderboard.md/.csv, PNGs, GIFs (an interrupted run resumes here)"""
+    """output folder: results.jsonl, report.html, leaderboard.md/.csv, PNGs, GIFs (an interrupted run resumes here)"""
     workers: int | None = None
     """worker processes (default: the config's; 0 = every core)"""
     episodes: int | None = None
     """episodes per matchup per map (overrides the config's episodes/seeds)"""
     gifs: int | None = None
     """GIFs of interesting matchups per map (default: the config's; 0 = none)"""
+    matchup_gifs: int | None = None
+    """GIFs of each matchup's most telling episodes in report.html (default: the last report's in --out, else 1; 0 = none)"""
     backend: Literal["local", "ray"] = "local"
     """local process pool, or a Ray cluster (RAY_ADDRESS, else a local Ray instance; needs the 'ray' extra)"""
     fresh: bool = False
-    """discard the results already in --out (needed after a config or code change: results of another config are never mixed)"""
+    """discard the results already in --out, and the last report's settings (needed after a config or code change: results of another config are never mixed)"""
     progress: bool = True
     """show a progress bar"""
     check: bool = False
@@ -65,6 +67,8 @@ def run(args: Args) -> int:
         raise ValueError(f"--workers must be >= 0, got {args.workers}")
     if args.episodes is not None and args.episodes < 1:
         raise ValueError(f"--episodes must be >= 1, got {args.episodes}")
+    if args.matchup_gifs is not None and args.matchup_gifs < 0:
+        raise ValueError(f"--matchup-gifs must be >= 0, got {args.matchup_gifs}")
     cfg = tconfig.load(args.config, episodes=args.episodes, workers=args.workers, gifs=args.gifs)
     n = sum(len(cfg.matchups(m)) for m in cfg.maps)
     print(f"tournament {cfg.hash}: {len(cfg.pursuers)} pursuers x {len(cfg.evaders)} evaders, "
@@ -75,9 +79,11 @@ def run(args: Args) -> int:
             print(f"  map {m.label}: {len(cfg.matchups(m))} matchups", file=sys.stderr)
         return 0
     if args.fresh:
+        from vistrack.baselines.reports.tournament_report import SETTINGS
         from vistrack.baselines.tournament.store import discard
 
         discard(args.out)
+        (Path(args.out) / SETTINGS).unlink(missing_ok=True)
     try:
         summary = run_tournament(cfg, args.out, backend=args.backend, progress=args.progress, batch=args.batch)
     except KeyboardInterrupt:
@@ -85,7 +91,8 @@ def run(args: Args) -> int:
 
         path = Path(args.out) / RESULTS
         done = len(read_rows(path)) if path.exists() else 0
-        print(f"\ninterrupted: {done} episodes are saved in {path}; run the same command to resume",
+        shown = f" (`vistrack report {args.out}` shows what is in)" if done else ""
+        print(f"\ninterrupted: {done} episodes are saved in {path}; run the same command to resume{shown}",
               file=sys.stderr)
         return 130
     if summary.resumed:
@@ -94,8 +101,8 @@ def run(args: Args) -> int:
     if summary.played:
         print(f"played {summary.played} episodes in {summary.wall_s:.0f} s "
               f"({summary.cpu_s:.0f} CPU s in the workers)", file=sys.stderr)
-    rep = write_report(cfg, args.out)
-    print(f"wrote {rep.leaderboard_md}, {rep.leaderboard_csv}, {len(rep.heatmaps)} heatmaps, "
-          f"{len(rep.gifs)} GIFs", file=sys.stderr)
+    rep = write_report(args.out, config=cfg, matchup_gifs=args.matchup_gifs, progress=args.progress)
+    print(f"wrote {rep.page} (open it in a browser), {rep.leaderboard_md}, {rep.leaderboard_csv}, "
+          f"{len(rep.heatmaps)} heatmaps, {len(rep.gifs)} GIFs", file=sys.stderr)
     print(rep.leaderboard_md.read_text().split("\n## Map", 1)[0].rstrip())
     return 0

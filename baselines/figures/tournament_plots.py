@@ -1,23 +1,20 @@
-"""Tournament figures: a pursuer x evader heatmap per map and GIFs of interesting episodes.
+"""Tournament figures: a pursuer x evader heatmap per map, and which matchups are interesting.
 
 Heatmap cells show the mean tracking time (s; colour from 0 to the horizon) and the
-escape rate; matchups not played on a map (a policy restricted to other maps) are grey.
+escape rate; matchups not played on a map (a policy restricted to other maps) are grey,
+and so are those an unfinished run has not played yet ("pending").
 
 "Interesting" matchups of a map, in order: the champions' matchup (the best pursuer by
 worst case against the best evader by best case), then the most contested ones (escape
-rate closest to 1/2, ties by the wider confidence interval). Each GIF replays, with the env's "rgb_array" rendering, the
-episode of the matchup whose tracking time is the median of its episodes, from the
-stored start positions: episodes are deterministic given (matchup, map, seed), so the
-replay is the recorded episode. Frames are subsampled to at most `max_frames` and
-downscaled until the file is under `max_bytes`.
+rate closest to 1/2, ties by the wider confidence interval). Their median episodes are
+the GIFs leaderboard.md links; the GIFs themselves are drawn by `episode_gif`.
 """
 
 from __future__ import annotations
 
 import math
 import os
-from collections.abc import Mapping, Sequence
-from pathlib import Path
+from collections.abc import Collection, Mapping, Sequence
 from typing import Any
 
 import numpy as np
@@ -26,16 +23,23 @@ from vistrack.baselines.tournament.leaderboard import MatchupStats, rank_evaders
 
 
 def heatmap(stats: Sequence[MatchupStats], map_label: str, path: str | os.PathLike[str], *,
-            pursuers: Sequence[str], evaders: Sequence[str], horizon: float) -> None:
-    """Write the pursuer x evader heatmap PNG of one map."""
+            pursuers: Sequence[str], evaders: Sequence[str], horizon: float,
+            pending: Collection[tuple[str, str]] = ()) -> None:
+    """Write the pursuer x evader heatmap PNG of one map.
+
+    Args:
+        pending: (pursuer, evader) matchups planned but without episodes yet (an unfinished
+            run): drawn grey and marked "pending" (other empty cells: "—", not played).
+    """
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     by_key = {(s.pursuer, s.evader): s for s in stats if s.map == map_label}
-    ps = [p for p in pursuers if any(k[0] == p for k in by_key)]
-    es = [e for e in evaders if any(k[1] == e for k in by_key)]
+    shown = set(by_key) | set(pending)
+    ps = [p for p in pursuers if any(k[0] == p for k in shown)]
+    es = [e for e in evaders if any(k[1] == e for k in shown)]
     grid = np.full((len(ps), len(es)), np.nan)
     for i, p in enumerate(ps):
         for j, e in enumerate(es):
@@ -48,7 +52,8 @@ def heatmap(stats: Sequence[MatchupStats], map_label: str, path: str | os.PathLi
         for j, e in enumerate(es):
             s = by_key.get((p, e))
             if s is None:
-                ax.text(j, i, "—", ha="center", va="center", fontsize=8, color="#555555")
+                ax.text(j, i, "pending" if (p, e) in pending else "—", ha="center", va="center", fontsize=8,
+                        color="#555555")
                 continue
             dark = s.mean < 0.6 * horizon
             ax.text(j, i, f"{s.mean:.1f}\n{s.escape_rate:.0%} esc", ha="center", va="center",
@@ -93,77 +98,3 @@ def median_row(rows: Sequence[Mapping[str, Any]], s: MatchupStats) -> Mapping[st
     if not rs:
         raise ValueError(f"no rows for {s.pursuer} vs {s.evader} on {s.map!r}")
     return rs[(len(rs) - 1) // 2]
-
-
-def render_episode(row: Mapping[str, Any], env_kwargs: Mapping[str, Any], *,
-                   lineup: Mapping[str, str] | None = None, max_frames: int = 80) -> list[np.ndarray]:
-    """Replay one stored episode with "rgb_array" rendering; at most `max_frames` frames (+ the last).
-
-    Args:
-        row: the episode's row (policies, seed, start positions, steps).
-        env_kwargs: the map's TrackingEnv kwargs.
-        lineup: agent id -> what to build each policy from (default: the row's policy names).
-        max_frames: frames kept (every k-th step).
-    """
-    from vistrack.envs.tracking import TrackingEnv
-    from vistrack.policies.play import build_lineup
-
-    env = TrackingEnv(render_mode="rgb_array", **dict(env_kwargs))
-    try:
-        lineup = lineup or {"pursuer_0": row["pursuer"], "evader_0": row["evader"]}
-        policies = build_lineup(dict(lineup), env.possible_agents)
-        seed = int(row["seed"])
-        for p in policies.values():
-            p.reset(seed=seed)
-        obs, _ = env.reset(seed=seed, options={a: tuple(v) for a, v in row["start"].items()})
-        every = max(1, math.ceil((int(row["steps"]) + 1) / max_frames))
-        frames, step = [env.render()], 0
-        while env.agents:
-            state = env.world_state()
-            obs, _, term, trunc, _ = env.step({a: policies[a].act(obs[a], state) for a in env.agents})
-            step += 1
-            done = any(term.values()) or any(trunc.values())
-            if step % every == 0 or done:
-                frames.append(env.render())
-            if done:
-                break
-        return [np.asarray(f, dtype=np.uint8) for f in frames]
-    finally:
-        env.close()
-
-
-def write_gif(frames: Sequence[np.ndarray], path: str | os.PathLike[str], *, caption: str = "",
-              fps: float = 12.0, max_bytes: int = 1_000_000, width: int = 400) -> int:
-    """Write frames as a looping GIF under `max_bytes` (downscaling as needed); returns its size.
-
-    Args:
-        frames: (H, W, 3) uint8 images.
-        path: output file.
-        caption: a line of text drawn on a strip above every frame.
-        fps: playback frames per second.
-        max_bytes: size limit; the frames are downscaled by 3/4 until the file fits.
-        width: initial width in pixels (frames are never upscaled).
-    """
-    from PIL import Image, ImageDraw
-
-    path = Path(path)
-    if not frames:
-        raise ValueError("write_gif needs at least one frame")
-    while True:
-        imgs = []
-        for f in frames:
-            im = Image.fromarray(f)
-            if im.width > width:
-                im = im.resize((width, max(1, round(im.height * width / im.width))), Image.Resampling.LANCZOS)
-            if caption:
-                framed = Image.new("RGB", (im.width, im.height + 14), "white")
-                framed.paste(im, (0, 14))
-                ImageDraw.Draw(framed).text((3, 1), caption, fill="black")
-                im = framed
-            imgs.append(im.quantize(colors=64, method=Image.Quantize.MEDIANCUT, dither=Image.Dither.NONE))
-        imgs[0].save(path, save_all=True, append_images=imgs[1:], duration=round(1000 / fps), loop=0,
-                     optimize=True, disposal=1)
-        size = path.stat().st_size
-        if size <= max_bytes or width <= 80:
-            return size
-        width = int(width * 0.75)

@@ -86,7 +86,7 @@ def test_rows_share_starts_and_carry_t_star(reference):
 
 def test_leaderboard_matches_rows(reference):
     cfg, out, rows = reference
-    rep = write_report(cfg, out)
+    rep = write_report(out, config=cfg)
     groups = defaultdict(list)
     for r in rows.values():
         groups[(r["map"], r["pursuer"], r["evader"])].append(r)
@@ -118,8 +118,11 @@ def test_leaderboard_matches_rows(reference):
         first = section.split("| 1 | `")[1].split("`")[0]
         assert worst[first] == pytest.approx(worst[best])
     assert [p.name for p in rep.heatmaps] == ["heatmap_corner.png", "heatmap_office.png"]
-    assert len(rep.gifs) == 2 and all(0 < g.stat().st_size < 1_000_000 for g in rep.gifs)
-    assert all(g.name in md and p.name in md for g, p in zip(rep.gifs, rep.heatmaps, strict=True))
+    assert all(0 < g.stat().st_size < 1_000_000 for g in rep.gifs)
+    for m, heat in zip(("corner", "office"), rep.heatmaps, strict=True):  # one featured GIF per map (gifs = 1)
+        section = md.split(f"## Map `{m}`")[1].split("## Map")[0]
+        links = [g for g in rep.gifs if f"]({g.relative_to(out).as_posix()})" in section]
+        assert heat.name in section and len(links) == 1, section[:400]
 
 
 def test_restricted_policy_plays_only_its_maps(tmp_path):
