@@ -200,7 +200,8 @@ def config_from_identity(identity: dict[str, Any], bases: list[Path]
                      for p in identity[f"{role}s"])
 
     maps = tuple(TournamentMap(m["label"], m["name"], dict(m.get("params", {})), m.get("digest", ""),
-                               path_of("map", m["name"], m.get("digest", "")), m.get("starts", "env"))
+                               path_of("map", m["name"], m.get("digest", "")), m.get("starts", "env"),
+                               int(m.get("n_pursuers", 1)), int(m.get("n_evaders", 1)))
                  for m in identity["maps"])
     game = GameParams(**{k: identity[k] for k in GAME_FIELDS if k in identity})
     cfg = TournamentConfig(pursuers=lineup("pursuer"), evaders=lineup("evader"), maps=maps,

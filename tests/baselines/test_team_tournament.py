@@ -45,7 +45,7 @@ def test_team_rows_and_leaderboard(tmp_path):
         assert set(r["start"]) == {"pursuer_0", "pursuer_1", "evader_0", "evader_1"}
         assert set(r["evader_times"]) == {"evader_0", "evader_1"} and r["t_star"] is None
         assert r["tracking_time"] == pytest.approx(statistics.fmean(r["evader_times"].values()))
-    rep = write_report(cfg, tmp_path)
+    rep = write_report(tmp_path, config=cfg, workers=1)
     assert rep.team_leaderboard is not None and rep.team_leaderboard.exists()
     assert "team_leaderboard.md" in rep.leaderboard_md.read_text()
     horizon = cfg.horizon
