@@ -24,8 +24,9 @@ import pytest
 import shapely
 from hypothesis import HealthCheck, Phase, given, settings
 from hypothesis import strategies as st
-from shapely.geometry import LineString, Point, Polygon
+from shapely.geometry import Polygon
 
+from tests.envs.exact_sight import sees as reference_sees
 from tests.envs.test_world import thin_walls_map
 from vistrack.envs.batch import BatchTrackingEnv
 from vistrack.envs.maps import corner_map, load_map, random_map
@@ -97,13 +98,6 @@ def shapely_clearance(tmap, pts: np.ndarray) -> np.ndarray:
     return d
 
 
-def shapely_sees(a: np.ndarray, b: np.ndarray, tmap) -> bool:
-    if np.array_equal(a, b):
-        return not any(Polygon(p).contains(Point(a)) for p in tmap.obstacles)
-    seg = LineString([a, b])
-    return not any(seg.relate_pattern(Polygon(p), "T********") for p in tmap.obstacles)
-
-
 def assert_same_step(i, t, scalar_out, batch_out, agents):
     """World i of a batch step equals the scalar env's step (obs: the final one at an end)."""
     so, sr, st_, su, si = scalar_out
@@ -170,7 +164,7 @@ def run_differential(map_name, n_pursuers, speeds, dt, radius, seed, b, steps, m
     assert shapely_clearance(tmap, pts).min() >= radius - 1e-9
     for p, e, seen in flags[:: max(1, len(flags) // 10)]:
         for i in range(b):
-            assert seen[i] == shapely_sees(p[i], e[i], tmap)
+            assert seen[i] == reference_sees(p[i], e[i], tmap.obstacles)
     return {**seen_ends, "exact_rows": batch._sight.exact_rows}
 
 

@@ -19,7 +19,8 @@ import pytest
 from hypothesis import HealthCheck, Phase, given, settings
 from hypothesis import strategies as st
 
-from tests.envs.test_batch_differential import MODES, grazing_starts, scripted_actions, shapely_sees
+from tests.envs.exact_sight import sees as reference_sees
+from tests.envs.test_batch_differential import MODES, grazing_starts, scripted_actions
 from tests.envs.test_world import thin_walls_map
 from vistrack.envs import spatial
 from vistrack.envs.batch import BatchTrackingEnv
@@ -85,8 +86,8 @@ def run(name: str, batch_mode: str, seed: int, b: int, steps: int, modes: list[s
                     np.testing.assert_array_equal(out[0][a][i], so[a], err_msg=f"auto-reset, {where}")
         if t % 10 == 0:  # shapely, independently of both envs
             for i in range(b):
-                assert state.los[i, 0, n_pursuers] == shapely_sees(state.positions[i, 0],
-                                                                   state.positions[i, n_pursuers], m)
+                assert state.los[i, 0, n_pursuers] == reference_sees(state.positions[i, 0],
+                                                                   state.positions[i, n_pursuers], m.obstacles)
     return {"ends": ends, "exact_rows": batch._sight.exact_rows}
 
 

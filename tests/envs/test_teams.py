@@ -8,18 +8,13 @@ import warnings
 import numpy as np
 import pytest
 from pettingzoo.test import api_test, parallel_api_test, parallel_seed_test
-from shapely.geometry import LineString, Polygon
 
+from tests.envs.exact_sight import sees as reference_sees
 from vistrack.envs import BatchTrackingEnv, ConfigError, tracking_v0
 from vistrack.envs.tracking import TrackingEnv
 
 TEAMS = [(2, 1), (1, 2), (3, 2)]
 FAST = {"map": "office", "v_e": 2.5, "v_p": 0.3}  # random evaders escape often: agents leave mid-episode
-
-
-def shapely_sees(a: np.ndarray, b: np.ndarray, polys: list[np.ndarray]) -> bool:
-    seg = LineString([a, b])
-    return not any(seg.relate_pattern(Polygon(p), "T********") for p in polys)  # interiors meet
 
 
 @pytest.mark.parametrize(("n", "m"), TEAMS)
@@ -58,7 +53,7 @@ def test_agents_spaces_and_layout():
     flags = state[4 * a_count + 1:].reshape(3, 2)
     for i in range(3):
         for k in range(2):
-            want = shapely_sees(ws.positions[f"pursuer_{i}"], ws.positions[f"evader_{k}"], polys)
+            want = reference_sees(ws.positions[f"pursuer_{i}"], ws.positions[f"evader_{k}"], polys)
             assert flags[i, k] == want and ws.sees[(f"pursuer_{i}", f"evader_{k}")] == want
 
 
@@ -87,7 +82,7 @@ def replay_check(env: TrackingEnv, seed: int, rng: np.random.Generator) -> int:
         ws = env.world_state()
         for e, p in frozen.items():  # an escaped evader's body stays where it escaped
             np.testing.assert_array_equal(ws.positions[e], p)
-        seen = {e: any(shapely_sees(ws.positions[f"pursuer_{i}"], ws.positions[e], polys) for i in range(n))
+        seen = {e: any(reference_sees(ws.positions[f"pursuer_{i}"], ws.positions[e], polys) for i in range(n))
                 for e in live}
         gone = {e for e in live if not seen[e]}
         for e in live:

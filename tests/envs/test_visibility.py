@@ -8,15 +8,9 @@ import pytest
 import shapely
 from shapely.geometry import LineString, Point, Polygon, box
 
+from tests.envs.exact_sight import sees as reference_sees
 from vistrack.envs import visibility as vis
 from vistrack.envs.maps import load_map, random_map, validate_map
-
-
-def shapely_sees(a: np.ndarray, b: np.ndarray, polys: list[np.ndarray]) -> bool:
-    if np.array_equal(a, b):
-        return not any(Polygon(p).contains(Point(a)) for p in polys)
-    seg = LineString([a, b])
-    return not any(seg.relate_pattern(Polygon(p), "T********") for p in polys)  # interiors meet
 
 
 def grid_map(seed: int):
@@ -49,7 +43,7 @@ def test_random_segments_match_shapely(tmap):
     rng = np.random.default_rng(0)
     lo, hi = np.array(tmap.bounds[:2]), np.array(tmap.bounds[2:])
     a, b = rng.uniform(lo, hi, (1500, 2)), rng.uniform(lo, hi, (1500, 2))
-    ref = np.array([shapely_sees(x, y, tmap.obstacles) for x, y in zip(a, b, strict=True)])
+    ref = np.array([reference_sees(x, y, tmap.obstacles) for x, y in zip(a, b, strict=True)])
     assert 0.1 < ref.mean() < 0.95  # both outcomes are well represented
     np.testing.assert_array_equal(vis.line_of_sight_many(a, b, tmap), ref)
     scalar = np.array([vis.line_of_sight(x, y, tmap) for x, y in zip(a, b, strict=True)])
@@ -82,7 +76,7 @@ def test_exactly_grazing_segments_match_shapely(seed):
             k = rng.integers(len(poly))
             a.append((poly[k] + poly[(k + 1) % len(poly)]) / 2), b.append(p)
     a, b = np.array(a), np.array(b)
-    ref = np.array([shapely_sees(x, y, tmap.obstacles) for x, y in zip(a, b, strict=True)])
+    ref = np.array([reference_sees(x, y, tmap.obstacles) for x, y in zip(a, b, strict=True)])
     assert 0.1 < ref.mean() < 0.95
     np.testing.assert_array_equal(vis.line_of_sight_many(a, b, tmap), ref)
     np.testing.assert_array_equal([vis.line_of_sight(x, y, tmap) for x, y in zip(a, b, strict=True)], ref)
