@@ -8,6 +8,8 @@ from typing import Annotated, Any
 
 from tyro.constructors import PrimitiveConstructorSpec
 
+from vistrack.envs.errors import InputError
+
 
 def parse_assignments(items: Sequence[str], what: str = "KEY=VALUE") -> dict[str, Any]:
     """``["key=value", ...]`` -> dict, values parsed as JSON when they parse (else strings)."""
@@ -15,7 +17,7 @@ def parse_assignments(items: Sequence[str], what: str = "KEY=VALUE") -> dict[str
     for item in items:
         key, sep, value = item.partition("=")
         if not sep or not key:
-            raise ValueError(f"{what} must look like key=value, got {item!r}")
+            raise InputError(f"{what} must look like key=value, got {item!r}")
         try:
             out[key] = json.loads(value)
         except json.JSONDecodeError:

@@ -25,6 +25,7 @@ from typing import Any
 
 from pydantic import BaseModel, ConfigDict, ValidationError, field_validator, model_validator
 
+from vistrack.envs.errors import InputError
 from vistrack.envs.params import GAME_FIELDS, Count, GameParams, PositiveCount, one_line
 from vistrack.envs.state import TrackingMap, WorldState
 
@@ -37,9 +38,9 @@ MAP_PARAM_FIELDS = {"wedge_angle": "corner", "map_seed": "random", "n_obstacles"
 """Map parameters still accepted as flat keyword arguments, and the built-in map taking each."""
 
 
-class ConfigError(TypeError, ValueError):
-    """A bad env argument: a ValueError (the project's convention) and a TypeError (Python's, for
-    an unexpected keyword)."""
+class ConfigError(InputError, TypeError):
+    """A bad env argument: an `InputError` (a ValueError, the project's convention) and a
+    TypeError (Python's, for an unexpected keyword)."""
 
 
 class EnvConfig(BaseModel):

@@ -92,9 +92,11 @@ def one_line(exc: ValidationError, prefix: str = "", *, quote: bool = True) -> s
     """The first error of a pydantic ValidationError as one line: ``prefix 'field' must be ..., got X``.
 
     The field is written as a dotted path with indices (``maps[0].starts``), quoted unless
-    `quote` is False.
+    `quote` is False. An unknown field comes first: a misspelt key (``episdes``) explains the
+    "required" error of the key it was meant to be.
     """
-    err = exc.errors(include_url=False)[0]
+    errors = exc.errors(include_url=False)
+    err = next((e for e in errors if e["type"] == "extra_forbidden"), errors[0])
     loc = ""
     for part in err["loc"]:
         loc += f"[{part}]" if isinstance(part, int) else (f".{part}" if loc else str(part))

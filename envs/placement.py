@@ -12,6 +12,7 @@ from typing import Any
 
 import numpy as np
 
+from vistrack.envs.errors import InputError
 from vistrack.envs.state import TrackingMap
 from vistrack.envs.visibility import line_of_sight
 from vistrack.envs.world import World
@@ -57,7 +58,7 @@ def place_agents(world: World, tmap: TrackingMap, agents: Sequence[str], n_pursu
 
     Raises:
         ValueError: if every agent is placed and some pursuer does not see some evader.
-        RuntimeError: if no start where every pursuer sees every evader is found.
+        InputError: if no start where every pursuer sees every evader is found.
     """
     n, a_count, occ = n_pursuers, len(agents), tmap.occluders
     spawn = tmap.spawn or {}
@@ -75,7 +76,8 @@ def place_agents(world: World, tmap: TrackingMap, agents: Sequence[str], n_pursu
             world.positions[:] = np.array(pos)
             world.velocities[:] = 0.0
             return
-    raise RuntimeError(f"map {tmap.name!r}: no mutually visible start found for {placed}")
+    raise InputError(f"map {tmap.name!r}: no mutually visible start found in 10000 draws"
+                     + (f" with {placed}" if placed else "") + " (the spawn boxes hardly see each other)")
 
 
 def _box(b: list[float] | None) -> tuple[float, float, float, float] | None:

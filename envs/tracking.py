@@ -161,7 +161,8 @@ from pettingzoo import ParallelEnv
 
 from vistrack.envs.config import ConfigError, EnvConfig
 from vistrack.envs.infos import WINNER_EVADER, WINNER_NONE, WINNER_PURSUER, info_dicts, team_info_dicts
-from vistrack.envs.maps import load_map
+from vistrack.envs.maps import load_map, map_source
+from vistrack.envs.maps.playable import check_playable
 from vistrack.envs.observation import Observer
 from vistrack.envs.placement import parse_options, place_agents
 from vistrack.envs.state import WorldState
@@ -203,6 +204,7 @@ class TrackingEnv(ParallelEnv[str, np.ndarray, np.ndarray]):
         self.render_mode = render_mode
         cfg = self.config
         self.map = load_map(cfg.map, **cfg.map_params)
+        check_playable(self.map, cfg.radius, map_source(cfg.map, self.map))
         self.possible_agents = cfg.agent_ids()
         self.agents: list[str] = []
         n, m = cfg.n_pursuers, cfg.n_evaders

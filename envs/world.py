@@ -34,6 +34,7 @@ import pymunk
 
 from vistrack.envs import contact
 from vistrack.envs.contact import ContactGeometry
+from vistrack.envs.errors import InputError
 from vistrack.envs.maps import view_box
 from vistrack.envs.state import TrackingMap
 
@@ -230,5 +231,5 @@ class World:
             p = rng.uniform(lo, hi)
             if self.is_free(float(p[0]), float(p[1])):
                 return p
-        raise RuntimeError(f"map {self.map.name!r}: no free position found in {box or self.box} "
-                           f"after {tries} tries (radius {r} m)")
+        raise InputError(f"map {self.map.name!r}: no free position found in {box or self.box} "
+                         f"after {tries} tries (radius {r} m)")

@@ -1,8 +1,9 @@
 """The analytic corner pursuer: the paper's §III solution as a receding-horizon policy.
 
-On the `corner` map (its `params["wedge_angle"]` set; world frame = solver frame) the pursuer
-re-solves the corner game from the current positions at every step and moves, for one
-control period dt, exactly along the optimal trajectory of that solution: the command is
+On a corner-game map (one convex wedge whose edges run to the bounds, recognised from its
+geometry: `vistrack.policies.starts.corner_game`; the built-in `corner` map, or any map that
+is it moved and turned) the pursuer re-solves the corner game from the current positions at
+every step and moves, for one control period dt, exactly along the optimal trajectory of that solution: the command is
 the chord from its position to ``solution.position(dt)`` divided by v_p dt (at most full
 speed, since the optimal trajectory runs at full speed). Why this keeps the guarantee: the
 remainder of the step-k plan is feasible from step k + 1 against the evader's new, smaller
@@ -21,7 +22,7 @@ line of sight holds at every step time before T*(p_0, e_0) up to one step of sam
   current plan is still realisable; the current plan stays feasible in the game, so the
   guarantee of the start is kept whenever the start's own plan was realisable.
 
-On any other map (no wedge_angle) there is no guarantee to keep, and it follows the local
+On any other map (whatever its params say) there is no guarantee to keep, and it follows the local
 corner game of one corner: the convex vertex visible to both players with the least
 d_p + d_e, i.e. exactly the distance-weighted pursuit field without the evader term
 (`FieldPursuer(weighting="distance", evader_weight=0)`, tabulated game, straight at the
@@ -40,21 +41,16 @@ from vistrack.envs.state import TrackingMap, WorldState
 from vistrack.policies.corner import Corner, CornerSolution, solve
 from vistrack.policies.fields import FieldPursuer
 from vistrack.policies.map_corners import MapCorners, edge_clearance, inside_obstacle, segment_clearance
-
-_EXACT: dict[float, Corner] = {}
+from vistrack.policies.starts import corner_game
 
 
 def exact_corner(tracking_map: TrackingMap) -> Corner | None:
-    """The solver-frame corner of a `corner` map (vertex at O, edges at 0 and -theta_o), else None."""
-    theta = tracking_map.params.get("wedge_angle")
-    if theta is None:
-        return None
-    theta = float(theta)
-    corner = _EXACT.get(theta)
-    if corner is None:
-        corner = Corner(np.zeros(2), np.array([1.0, 0.0]), np.array([math.cos(theta), -math.sin(theta)]))
-        _EXACT[theta] = corner
-    return corner
+    """The solver's `Corner` (its frame) if the map is the corner game, from its geometry, else None.
+
+    The map's params never make it one (a file may carry any ``wedge_angle``); on the built-in
+    `corner` map the corner is exactly the solver's frame (vertex at O, edges at 0 and -theta_o).
+    """
+    return corner_game(tracking_map)
 
 
 def star_heading(p_local: np.ndarray, wedge_angle: float) -> np.ndarray:

@@ -166,11 +166,12 @@ class TangentEvader:
             corners = [exact]
             # the tabulated game is sure of "inf" only deep inside the pursuer's winning region
             # (all 8 surrounding nodes inf); there the exact solve is skipped: the race it is
-            if table(exact.wedge_angle, v_e / v_p).surely_wins(p, e)[0]:
+            p_ex, e_ex = exact.to_local(p), exact.to_local(e)  # the solver's frame (the map's may be moved)
+            if table(exact.wedge_angle, v_e / v_p).surely_wins(p_ex, e_ex)[0]:
                 time, tangent = np.array([math.inf]), np.zeros(1, dtype=bool)
             else:
                 try:
-                    sol = solve_memo(p, e, wedge_angle=exact.wedge_angle, v_p=v_p, v_e=v_e)
+                    sol = solve_memo(p_ex, e_ex, wedge_angle=exact.wedge_angle, v_p=v_p, v_e=v_e)
                 except ValueError:  # a player on the obstacle's boundary up to roundoff
                     return _away(p, e)
                 except RuntimeError:  # the solver found no strategy (its bug): go round the corner

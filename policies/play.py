@@ -38,6 +38,7 @@ from typing import Any
 
 import numpy as np
 
+from vistrack.envs.errors import InputError
 from vistrack.policies.base import Policy
 from vistrack.policies.registry import make
 
@@ -131,7 +132,7 @@ def build_lineup(lineup: Mapping[str, str | Policy], agents: Iterable[str]) -> d
     missing = [a for a in agents if a not in lineup]
     extra = [a for a in lineup if a not in agents]
     if missing or extra:
-        raise ValueError(f"line-up must name exactly the env's agents {agents}; "
+        raise InputError(f"line-up must name exactly the env's agents {agents}; "
                          f"missing {missing}, unknown {extra}")
     policies: dict[str, Policy] = {}
     for agent in agents:
@@ -140,10 +141,10 @@ def build_lineup(lineup: Mapping[str, str | Policy], agents: Iterable[str]) -> d
             policies[agent] = make(spec, agent)
         elif isinstance(spec, Policy):
             if getattr(spec, "agent", agent) != agent:
-                raise ValueError(f"line-up[{agent!r}] is a policy for {spec.agent!r}")
+                raise InputError(f"line-up[{agent!r}] is a policy for {spec.agent!r}")
             policies[agent] = spec
         else:
-            raise ValueError(f"line-up[{agent!r}] must be a policy name, a model path or a Policy, "
+            raise InputError(f"line-up[{agent!r}] must be a policy name, a model path or a Policy, "
                              f"got {type(spec).__name__}")
     return policies
 

@@ -23,6 +23,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
+from vistrack.envs.errors import InputError
 from vistrack.policies.base import Policy, PolicyEntry
 
 ROLES = ("pursuer", "evader")
@@ -38,7 +39,7 @@ def register(name: str, role: str, factory: Callable[..., Policy], description: 
              kind: str = "scripted") -> None:
     """Register `factory` as policy `name` for `role` (re-registering replaces)."""
     if role not in ROLES:
-        raise ValueError(f"role must be one of {ROLES}, got {role!r}")
+        raise InputError(f"role must be one of {ROLES}, got {role!r}")
     _REGISTRY[(role, name)] = PolicyEntry(name, role, factory, description, kind)
 
 
@@ -54,7 +55,7 @@ def add_provider(provider: Callable[[], None]) -> None:
 def register_loader(suffix: str, loader: Callable[..., Policy]) -> None:
     """Build policy names that are paths ending in `suffix` with ``loader(path, agent, **kwargs)``."""
     if not suffix.startswith(".") or len(suffix) < 2:
-        raise ValueError(f"suffix must look like '.zip', got {suffix!r}")
+        raise InputError(f"suffix must look like '.zip', got {suffix!r}")
     _LOADERS[suffix] = loader
 
 
@@ -78,7 +79,7 @@ def entries(role: str | None = None) -> list[PolicyEntry]:
     """All registered policies (optionally of one role), sorted by role then name."""
     _load_plugins()
     if role is not None and role not in ROLES:
-        raise ValueError(f"role must be one of {ROLES}, got {role!r}")
+        raise InputError(f"role must be one of {ROLES}, got {role!r}")
     return sorted((e for e in _REGISTRY.values() if role is None or e.role == role),
                   key=lambda e: (e.role, e.name))
 
@@ -90,7 +91,7 @@ def names(role: str) -> list[str]:
 def role_of(agent: str) -> str:
     role = agent.split("_", 1)[0]
     if role not in ROLES:
-        raise ValueError(f"agent id must look like 'pursuer_0' or 'evader_0', got {agent!r}")
+        raise InputError(f"agent id must look like 'pursuer_0' or 'evader_0', got {agent!r}")
     return role
 
 
@@ -107,11 +108,12 @@ def make(name: str, agent: str, **kwargs: Any) -> Policy:
     suffix = Path(name).suffix
     if suffix in _LOADERS:
         if not Path(name).is_file():
-            raise ValueError(f"policy model file {name!r} does not exist")
+            what = "is a directory, not a model file" if Path(name).is_dir() else "does not exist"
+            raise InputError(f"policy model file {name!r} {what}")
         return _LOADERS[suffix](name, agent, **kwargs)
     if suffix == ".zip":
-        raise ValueError(f"policy {name!r} looks like a model file but no loader for '.zip' is "
+        raise InputError(f"policy {name!r} looks like a model file but no loader for '.zip' is "
                          "registered (import vistrack.baselines; it needs the 'rl' extra)")
     valid = ", ".join(names(role))
-    raise ValueError(f"unknown {role} policy {name!r}; valid {role} policies: {valid} "
+    raise InputError(f"unknown {role} policy {name!r}; valid {role} policies: {valid} "
                      "(or a path to a saved model .zip; learned policies: import vistrack.baselines)")

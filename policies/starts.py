@@ -8,8 +8,11 @@ from identical positions and the finite-T* rule is written once:
 * `draw_starts(env_kwargs, seeds, accept)` (`draw_start` for one seed on a given env): per
   seed, the first start over the seed's deterministic redraws (`redraw_seed(seed, 0)`, `redraw_seed(seed, 1)`, ...) that `accept`
   takes; draw 0 is the env's own start of that seed;
-* `corner_t_star(...)`: T* of the corner game (paper §III) from a start on a corner map, the
-  one T* helper; `finite_starts` is `draw_starts` with "T* is finite" as the predicate.
+* `corner_game(map)`: whether a map is the corner game, from its geometry (one convex wedge
+  whose edges run to the bounds, `vistrack.envs.maps.wedge`), as the solver's `Corner`;
+* `corner_t_star(start, corner, ...)`: T* of the corner game (paper §III) from a start on a
+  corner map, the one T* helper; `finite_starts` is `draw_starts` with "T* is finite" as the
+  predicate.
 
 A start maps agent ids to (x, y) positions in m.
 """
@@ -18,15 +21,20 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Iterable, Mapping
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from vistrack.envs.errors import InputError
 from vistrack.envs.state import TrackingMap
+
+if TYPE_CHECKING:
+    from vistrack.policies.corner import Corner
 
 Start = dict[str, tuple[float, float]]
 Starts = dict[int, Start]
 PURSUER, EVADER = "pursuer_0", "evader_0"
+_CORNERS: dict[Any, Corner] = {}  # Wedge -> its Corner (a handful of maps per process)
 
 
 def _make_env(env_kwargs: Mapping[str, Any] | None) -> Any:
@@ -73,7 +81,7 @@ def draw_start(env: Any, seed: int, accept: Callable[[Start], bool], max_draws: 
         pos = _positions(env)
         if accept(pos):
             return pos
-    raise ValueError(f"no {what} in {max_draws} draws of seed {seed}")
+    raise InputError(f"no {what} in {max_draws} draws of seed {seed}")
 
 
 def draw_starts(env_kwargs: Mapping[str, Any] | None, seeds: Iterable[int], accept: Callable[[Start], bool],
@@ -86,22 +94,34 @@ def draw_starts(env_kwargs: Mapping[str, Any] | None, seeds: Iterable[int], acce
         env.close()
 
 
-def corner_wedge(tmap: TrackingMap) -> float | None:
-    """The wedge angle (rad) of a corner map (one carrying ``wedge_angle`` in its params), else None."""
-    if "wedge_angle" in tmap.params:
-        return float(tmap.params["wedge_angle"])
-    return None
+def corner_game(tmap: TrackingMap) -> Corner | None:
+    """The corner of a map that is the corner game, as the solver's `Corner` (its frame), else None.
+
+    Decided by the map's geometry alone (`vistrack.envs.maps.wedge.find_wedge`: one convex
+    wedge whose edges run to the bounds), never by its params.
+    """
+    from vistrack.envs.maps.wedge import find_wedge
+    from vistrack.policies.corner import Corner
+
+    wedge = find_wedge(tmap)
+    if wedge is None:
+        return None
+    corner = _CORNERS.get(wedge)
+    if corner is None:
+        corner = _CORNERS[wedge] = Corner(np.array(wedge.vertex), np.array(wedge.edge0), np.array(wedge.edge1))
+    return corner
 
 
-def corner_t_star(start: Mapping[str, Any], wedge_angle: float, v_p: float, v_e: float) -> float:
-    """T* (s) of the corner game from `start` ({"pursuer_0": p, "evader_0": e}) on a corner map
-    in the solver's frame (`vistrack.policies.corner.solve`; inf: the pursuer wins)."""
+def corner_t_star(start: Mapping[str, Any], corner: Corner, v_p: float, v_e: float) -> float:
+    """T* (s) of the corner game from `start` ({"pursuer_0": p, "evader_0": e}, world frame)
+    around `corner` (`corner_game(map)`; `vistrack.policies.corner.solve`; inf: the pursuer wins)."""
     from vistrack.policies.corner import solve
 
-    return float(solve(start[PURSUER], start[EVADER], wedge_angle=wedge_angle, v_p=v_p, v_e=v_e).time)
+    p, e = corner.to_local(np.asarray(start[PURSUER])), corner.to_local(np.asarray(start[EVADER]))
+    return float(solve(p, e, wedge_angle=corner.wedge_angle, v_p=v_p, v_e=v_e).time)
 
 
-def finite_starts(env_kwargs: Mapping[str, Any], seeds: Iterable[int], wedge_angle: float, v_p: float,
+def finite_starts(env_kwargs: Mapping[str, Any], seeds: Iterable[int], corner: Corner, v_p: float,
                   v_e: float, max_draws: int = 1000) -> tuple[Starts, dict[int, float]]:
     """`draw_starts` with "T* is finite" (the evader can win) as the predicate; returns
     (seed -> start, seed -> its T*).
@@ -114,7 +134,7 @@ def finite_starts(env_kwargs: Mapping[str, Any], seeds: Iterable[int], wedge_ang
     def t_star(start: Start) -> float:
         key = (*start[PURSUER], *start[EVADER])
         if key not in solved:
-            solved[key] = corner_t_star(start, wedge_angle, v_p, v_e)
+            solved[key] = corner_t_star(start, corner, v_p, v_e)
         return solved[key]
 
     starts = draw_starts(env_kwargs, seeds, lambda st: math.isfinite(t_star(st)), max_draws,

@@ -11,6 +11,7 @@ from dataclasses import dataclass, fields
 from typing import Any
 
 from vistrack.baselines.figures.pursuit_fields import FieldScene
+from vistrack.envs.errors import InputError, check_out_dir
 
 HELP = "draw the pursuit-field quiver plots and the field-pursuer trajectory comparison as PNGs"
 _SCENE: dict[str, Any] = {f.name: f.default for f in fields(FieldScene)}
@@ -38,18 +39,19 @@ class Args:
 
 def run(args: Args) -> int:
     if not (math.isfinite(args.ve) and args.ve > 0):
-        raise ValueError(f"--ve must be a finite number > 0, got {args.ve:g}")
+        raise InputError(f"--ve must be a finite number > 0, got {args.ve:g}")
     if args.arrows < 2:
-        raise ValueError(f"--arrows must be >= 2, got {args.arrows}")
+        raise InputError(f"--arrows must be >= 2, got {args.arrows}")
+    check_out_dir(args.out)
     from vistrack.baselines.figures.pursuit_fields import FIGURES, write_figures
     from vistrack.envs.maps import builtin_names
 
     if args.map not in builtin_names():
-        raise ValueError(f"--map: unknown built-in map {args.map!r}; choose from {', '.join(builtin_names())}")
+        raise InputError(f"--map: unknown built-in map {args.map!r}; choose from {', '.join(builtin_names())}")
     names = FIGURES if args.only is None else tuple(n.strip() for n in args.only.split(",") if n.strip())
     unknown = [n for n in names if n not in FIGURES]
     if unknown or not names:
-        raise ValueError(f"--only: unknown figure name(s) {unknown or [args.only]}; choose from {', '.join(FIGURES)}")
+        raise InputError(f"--only: unknown figure name(s) {unknown or [args.only]}; choose from {', '.join(FIGURES)}")
     scene = FieldScene(map_name=args.map, game=dataclasses.replace(_SCENE["game"], v_e=args.ve), arrows=args.arrows)
     if args.evader is not None:
         scene = dataclasses.replace(scene, evader=args.evader)

@@ -14,6 +14,7 @@ from typing import Annotated, Any
 import tyro
 
 from vistrack.baselines.figures.corner_partition import CornerScene
+from vistrack.envs.errors import InputError, check_out_dir
 from vistrack.envs.maps import CORNER_WEDGE_DEG
 from vistrack.envs.params import GameParams
 
@@ -54,12 +55,13 @@ class Args:
 def _check(args: Args) -> None:
     """ValueError naming the flag, before anything is computed."""
     if not (math.isfinite(args.wedge_deg) and 0 < args.wedge_deg < 180):
-        raise ValueError(f"--wedge-deg must be in (0, 180) (a convex corner), got {args.wedge_deg:g}")
+        raise InputError(f"--wedge-deg must be in (0, 180) (a convex corner), got {args.wedge_deg:g}")
     for flag, value in (("--vp", args.vp), ("--ve", args.ve), ("--extent", args.extent)):
         if not (math.isfinite(value) and value > 0):
-            raise ValueError(f"{flag} must be a finite number > 0, got {value:g}")
+            raise InputError(f"{flag} must be a finite number > 0, got {value:g}")
     if args.resolution < 2:
-        raise ValueError(f"--resolution must be >= 2, got {args.resolution}")
+        raise InputError(f"--resolution must be >= 2, got {args.resolution}")
+    check_out_dir(args.out)
 
 
 def run(args: Args) -> int:
@@ -70,7 +72,7 @@ def run(args: Args) -> int:
     names = FIGURES if args.only is None else tuple(n.strip() for n in args.only.split(",") if n.strip())
     unknown = [n for n in names if n not in FIGURES]
     if unknown or not names:
-        raise ValueError(f"--only: unknown figure name(s) {unknown or [args.only]}; choose from {', '.join(FIGURES)}")
+        raise InputError(f"--only: unknown figure name(s) {unknown or [args.only]}; choose from {', '.join(FIGURES)}")
     try:
         wedge = math.radians(args.wedge_deg)
         evader, pursuer = default_players(wedge)
@@ -79,14 +81,14 @@ def run(args: Args) -> int:
         # Asked for by name, a missing example is an error; in the default set it is skipped.
         paths, skipped = write_figures(scene, args.out, names, class1_pursuer=args.class1_pursuer,
                                        class2_pursuer=args.class2_pursuer, skip_missing_examples=args.only is None)
-    except ValueError as exc:  # name the flag, not the library argument
+    except InputError as exc:  # name the flag, not the library argument
         msg = str(exc)
         for arg, flag in (("class1_pursuer", "--class1-pursuer"), ("class2_pursuer", "--class2-pursuer"),
                           ("evader", "--evader"), ("pursuer", "--pursuer"), ("extent", "--extent")):
             if msg.startswith(arg + " "):
                 msg = flag + msg[len(arg):]
                 break
-        raise ValueError(msg) from exc
+        raise InputError(msg) from exc
     for path in paths:
         print(path)
     for name, reason in skipped.items():

@@ -13,8 +13,8 @@ HELP = "list the registered pursuer and evader policies"
 class Args:
     """List the registered policies."""
 
-    role: Literal["pursuer", "evader"] | None = None
-    """only this role"""
+    role: Literal["pursuer", "evader", "all"] = "all"
+    """only this role (default: both)"""
     json: bool = False
     """one JSON array of {name, role, kind, description}"""
 
@@ -23,7 +23,7 @@ def run(args: Args) -> int:
     from vistrack.policies.registry import entries
 
     rows = [{"name": e.name, "role": e.role, "kind": e.kind, "description": e.description}
-            for e in entries(args.role)]
+            for e in entries(None if args.role == "all" else args.role)]
     if args.json:
         print(json.dumps(rows))
         return 0

@@ -9,6 +9,7 @@ from typing import Annotated, Any
 import tyro
 
 from vistrack.baselines.options import KeyValues
+from vistrack.envs.errors import InputError, check_out_dir
 from vistrack.envs.params import GameParams
 
 HELP = "play one episode (pursuer vs evader policy on a map) and write it as an animated GIF or MP4"
@@ -46,14 +47,17 @@ def run(args: Args) -> int:
 
     out = Path(args.out)
     if out.suffix.lower() not in (".gif", ".mp4"):
-        raise ValueError(f"--out must end in .gif or .mp4, got {args.out!r}")
+        raise InputError(f"--out must end in .gif or .mp4, got {args.out!r}")
+    if out.is_dir():
+        raise InputError(f"--out {args.out!r} is a folder; give a .gif or .mp4 file")
+    check_out_dir(out.parent, f"--out {args.out!r}: folder")
     if args.stride < 1 or args.fps < 1:
-        raise ValueError(f"--stride and --fps must be >= 1, got {args.stride} and {args.fps}")
+        raise InputError(f"--stride and --fps must be >= 1, got {args.stride} and {args.fps}")
     if out.suffix.lower() == ".mp4":
         try:
             import imageio_ffmpeg  # noqa: F401
         except ImportError:
-            raise ValueError("writing MP4 needs imageio-ffmpeg (pip install imageio-ffmpeg); "
+            raise InputError("writing MP4 needs imageio-ffmpeg (pip install imageio-ffmpeg); "
                              "or write a .gif") from None
     env = TrackingEnv(map=args.map, map_params=dict(args.map_params), game=args.game, render_mode="rgb_array")
     policies = {a: registry.make(args.pursuer if a.startswith("pursuer") else args.evader, a)

@@ -9,6 +9,8 @@ from typing import Annotated
 
 import tyro
 
+from vistrack.envs.errors import InputError
+
 HELP = "rebuild a tournament's report.html (and leaderboard, heatmaps, GIFs) from its results folder"
 
 
@@ -35,11 +37,11 @@ def run(args: Args) -> int:
     from vistrack.baselines.reports.tournament_report import write_report
 
     if args.workers is not None and args.workers < 0:
-        raise ValueError(f"--workers must be >= 0, got {args.workers}")
+        raise InputError(f"--workers must be >= 0, got {args.workers}")
     config_dir = None
     if args.config is not None:
         if not Path(args.config).is_file():
-            raise ValueError(f"config file {args.config!r} does not exist")
+            raise InputError(f"config file {args.config!r} does not exist")
         config_dir = Path(args.config).parent
     rep = write_report(args.run_dir, gifs=args.gifs, matchup_gifs=args.matchup_gifs, workers=args.workers,
                        progress=args.progress, config_dir=config_dir)

@@ -9,6 +9,8 @@ from typing import Literal
 
 import tyro
 
+from vistrack.envs.errors import InputError, check_out_dir
+
 HELP = ("play a tournament (default: the main job: built-in maps, analytic, field, scripted and "
         "learned policies) and write its report (report.html, leaderboard, heatmaps, GIFs)")
 
@@ -64,11 +66,12 @@ def run(args: Args) -> int:
     from vistrack.baselines.tournament.runner import run_tournament
 
     if args.workers is not None and args.workers < 0:
-        raise ValueError(f"--workers must be >= 0, got {args.workers}")
+        raise InputError(f"--workers must be >= 0, got {args.workers}")
     if args.episodes is not None and args.episodes < 1:
-        raise ValueError(f"--episodes must be >= 1, got {args.episodes}")
+        raise InputError(f"--episodes must be >= 1, got {args.episodes}")
     if args.matchup_gifs is not None and args.matchup_gifs < 0:
-        raise ValueError(f"--matchup-gifs must be >= 0, got {args.matchup_gifs}")
+        raise InputError(f"--matchup-gifs must be >= 0, got {args.matchup_gifs}")
+    check_out_dir(args.out)
     cfg = tconfig.load(args.config, episodes=args.episodes, workers=args.workers, gifs=args.gifs)
     n = sum(len(cfg.matchups(m)) for m in cfg.maps)
     print(f"tournament {cfg.hash}: {len(cfg.pursuers)} pursuers x {len(cfg.evaders)} evaders, "
@@ -78,23 +81,27 @@ def run(args: Args) -> int:
         for m in cfg.maps:
             print(f"  map {m.label}: {len(cfg.matchups(m))} matchups", file=sys.stderr)
         return 0
-    if args.fresh:
-        from vistrack.baselines.reports.tournament_report import SETTINGS
-        from vistrack.baselines.tournament.store import discard
+    from vistrack.baselines.tournament.ray_backend import ClusterError
 
-        discard(args.out)
-        (Path(args.out) / SETTINGS).unlink(missing_ok=True)
     try:
-        summary = run_tournament(cfg, args.out, backend=args.backend, progress=args.progress, batch=args.batch)
-    except KeyboardInterrupt:
+        summary = run_tournament(cfg, args.out, backend=args.backend, progress=args.progress, batch=args.batch,
+                                 fresh=args.fresh)
+    except (KeyboardInterrupt, ClusterError) as exc:
         from vistrack.baselines.tournament.store import RESULTS, read_rows
 
         path = Path(args.out) / RESULTS
         done = len(read_rows(path)) if path.exists() else 0
+        saved = f"{done} episodes are saved in {path}; run the same command to resume"
         shown = f" (`vistrack report {args.out}` shows what is in)" if done else ""
-        print(f"\ninterrupted: {done} episodes are saved in {path}; run the same command to resume{shown}",
-              file=sys.stderr)
-        return 130
+        if isinstance(exc, KeyboardInterrupt):
+            print(f"\ninterrupted: {saved}{shown}", file=sys.stderr)
+            return 130
+        print(f"vistrack tournament: error: {exc}; {saved}{shown}", file=sys.stderr)
+        return 1
+    if args.fresh:  # the last report's settings go with its results
+        from vistrack.baselines.reports.tournament_report import SETTINGS
+
+        (Path(args.out) / SETTINGS).unlink(missing_ok=True)
     if summary.resumed:
         print(f"resumed: {summary.resumed} episodes were already done, played {summary.played}",
               file=sys.stderr)

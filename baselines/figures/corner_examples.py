@@ -28,6 +28,7 @@ from vistrack.baselines.figures.corner_partition import (
     draw_corner,
     draw_dot,
 )
+from vistrack.envs.errors import InputError
 from vistrack.policies.corner import STRATEGIES, CornerSolution, GridSolution, solve
 from vistrack.policies.corner import geometry as geo
 
@@ -98,7 +99,7 @@ def pick_example(scene: CornerScene, grid: GridSolution, strategy: str, candidat
             best, best_ride = sol, ride
     if best is None:
         e = scene.evader
-        raise ValueError(f"no {strategy} start with a finite tracking time in view for the evader at "
+        raise InputError(f"no {strategy} start with a finite tracking time in view for the evader at "
                          f"({e[0]:.3g}, {e[1]:.3g}) ({describe(scene)}); choose another evader or speeds, "
                          f"or give the example's pursuer")
     return best
@@ -127,7 +128,7 @@ def trajectory_figure(scene: CornerScene, solution: CornerSolution) -> Figure:
     th, v_e = scene.wedge_angle, scene.v_e
     t_end = solution.time
     if not (math.isfinite(t_end) and t_end > 0):
-        raise ValueError(f"the example needs a finite, positive tracking time, got {t_end} ({solution.strategy})")
+        raise InputError(f"the example needs a finite, positive tracking time, got {t_end} ({solution.strategy})")
     two = solution.strategy == "class2"
     title = "Class 2: stage 1 straight, stage 2 rides l_t" if two else "Class 1: straight line perpendicular to l_f"
     fig = Figure(figsize=(8.6, 5.0), dpi=100, layout="constrained")
@@ -191,6 +192,6 @@ def example_solution(scene: CornerScene, grid: GridSolution, strategy: str,
     p = scene.check_point(pursuer, flag)
     sol = solve(p, scene.evader, wedge_angle=scene.wedge_angle, v_p=scene.v_p, v_e=scene.v_e)
     if sol.strategy != strategy or not (math.isfinite(sol.time) and sol.time > 0):
-        raise ValueError(f"{flag} {tuple(p.tolist())} against evader {scene.evader} is a {sol.strategy} start "
+        raise InputError(f"{flag} {tuple(p.tolist())} against evader {scene.evader} is a {sol.strategy} start "
                          f"with T* = {sol.time:g}, not a {strategy} start with a finite time")
     return sol

@@ -16,6 +16,7 @@ from vistrack.baselines.figures.corner_partition import (
     pursuer_partition_figure,
     strategy_figure,
 )
+from vistrack.envs.errors import InputError
 
 
 def write_figures(scene: CornerScene, out: str | Path, names: Sequence[str] = FIGURES, *,
@@ -42,7 +43,7 @@ def write_figures(scene: CornerScene, out: str | Path, names: Sequence[str] = FI
     """
     unknown = [n for n in names if n not in FIGURES]
     if unknown:
-        raise ValueError(f"unknown figure name(s) {unknown}; choose from {', '.join(FIGURES)}")
+        raise InputError(f"unknown figure name(s) {unknown}; choose from {', '.join(FIGURES)}")
     grid = scene.evader_grid() if set(names) - {"pursuer_partition"} else None
     given = {"class1": class1_pursuer, "class2": class2_pursuer}
     examples, skipped = _examples(scene, grid, names, given, skip_missing_examples)
@@ -80,6 +81,6 @@ def _examples(scene: CornerScene, grid: Any, names: Sequence[str], given: dict[s
             continue
         try:
             examples[name] = pick_example(scene, grid, name)
-        except ValueError as exc:
+        except InputError as exc:
             skipped[name] = str(exc)
     return examples, skipped

@@ -40,6 +40,7 @@ from matplotlib.image import AxesImage
 from matplotlib.lines import Line2D
 from matplotlib.patches import Patch, Polygon
 
+from vistrack.envs.errors import InputError
 from vistrack.policies.corner import STRATEGIES, GridSolution, solve_grid
 from vistrack.policies.corner import geometry as geo
 from vistrack.policies.corner.geometry import validate_parameters
@@ -96,9 +97,9 @@ class CornerScene:
     def __post_init__(self) -> None:
         validate_parameters(self.wedge_angle, self.v_p, self.v_e)
         if not (math.isfinite(self.extent) and self.extent > 0):
-            raise ValueError(f"extent must be a finite number > 0, got {self.extent!r}")
+            raise InputError(f"extent must be a finite number > 0, got {self.extent!r}")
         if int(self.resolution) != self.resolution or self.resolution < 2:
-            raise ValueError(f"resolution must be an integer >= 2, got {self.resolution!r}")
+            raise InputError(f"resolution must be an integer >= 2, got {self.resolution!r}")
         for name in ("evader", "pursuer"):
             self.check_point(getattr(self, name), name)
 
@@ -106,12 +107,12 @@ class CornerScene:
         """`point` as an array; ValueError naming `name` if it is not finite, in the obstacle or out of view."""
         q = np.asarray(point, dtype=np.float64)
         if q.shape != (2,) or not np.all(np.isfinite(q)):
-            raise ValueError(f"{name} must be two finite numbers (x, y), got {point!r}")
+            raise InputError(f"{name} must be two finite numbers (x, y), got {point!r}")
         if geo.in_obstacle(q, self.wedge_angle):
-            raise ValueError(f"{name} {tuple(q.tolist())} is inside the obstacle "
+            raise InputError(f"{name} {tuple(q.tolist())} is inside the obstacle "
                              f"(wedge of {math.degrees(self.wedge_angle):g} deg below the +x axis)")
         if np.max(np.abs(q)) > self.extent:
-            raise ValueError(f"{name} {tuple(q.tolist())} is outside the view [-{self.extent:g}, {self.extent:g}]^2")
+            raise InputError(f"{name} {tuple(q.tolist())} is outside the view [-{self.extent:g}, {self.extent:g}]^2")
         return q
 
     def cell_centres(self) -> tuple[np.ndarray, np.ndarray]:

@@ -31,6 +31,7 @@ from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 from matplotlib.patches import Polygon
 
+from vistrack.envs.errors import InputError
 from vistrack.envs.params import GameParams
 from vistrack.envs.state import TrackingMap
 from vistrack.policies.base import Policy
@@ -206,7 +207,7 @@ def write_figures(scene: FieldScene, out: str | Path, names: Sequence[str] = FIG
         elif name == "field_trajectories":
             fig = trajectory_figure(scene)
         else:
-            raise ValueError(f"unknown figure {name!r}; choose from {', '.join(FIGURES)}")
+            raise InputError(f"unknown figure {name!r}; choose from {', '.join(FIGURES)}")
         path = out / f"{name}.png"
         fig.savefig(path, dpi=80)
         paths.append(path)

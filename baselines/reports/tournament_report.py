@@ -31,6 +31,7 @@ from vistrack.baselines.reports.tournament_run import TournamentRun, load_run
 from vistrack.baselines.tournament import leaderboard
 from vistrack.baselines.tournament.schema import RawTournament
 from vistrack.baselines.tournament.tournament_config import TournamentConfig
+from vistrack.envs.errors import InputError
 
 PAGE = "report.html"
 SETTINGS = "report_settings.json"
@@ -65,7 +66,7 @@ def _settings(out: Path, config: TournamentConfig | None, gifs: int | None, matc
     config_dir = str(Path(config_dir).resolve()) if config_dir is not None else old.get("config_dir")
     for name, value in (("gifs", gifs), ("matchup_gifs", matchup_gifs)):
         if value is not None and value < 0:
-            raise ValueError(f"--{name.replace('_', '-')} must be >= 0, got {value}")
+            raise InputError(f"--{name.replace('_', '-')} must be >= 0, got {value}")
     return {"gifs": gifs if gifs is not None else config.gifs if config is not None
             else int(old.get("gifs", DEFAULT_GIFS)),
             "matchup_gifs": matchup_gifs if matchup_gifs is not None
@@ -171,7 +172,7 @@ def write_report(out: str | os.PathLike[str], *, config: TournamentConfig | None
     settings = _settings(out, config, gifs, matchup_gifs, config_dir)
     run = load_run(out, config_dir=settings["config_dir"])
     if config is not None and config.hash != run.config_hash:
-        raise ValueError(f"{str(out)!r} holds results of config {run.config_hash!r}, not of this config "
+        raise InputError(f"{str(out)!r} holds results of config {run.config_hash!r}, not of this config "
                          f"{config.hash!r}")
     cfg = run.config
     stats = leaderboard.matchup_stats(run.rows, horizon=cfg.horizon)

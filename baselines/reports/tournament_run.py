@@ -30,6 +30,7 @@ from typing import Any
 
 from vistrack.baselines.tournament.store import CONFIG, RESULTS, Key, read_rows, row_key
 from vistrack.baselines.tournament.tournament_config import LineupPolicy, TournamentConfig, TournamentMap
+from vistrack.envs.errors import InputError
 from vistrack.envs.params import GAME_FIELDS, GameParams
 
 
@@ -90,14 +91,14 @@ def load_run(out: str | os.PathLike[str], *, config_dir: str | os.PathLike[str] 
     cpath, rpath = out / CONFIG, out / RESULTS
     if not cpath.is_file():
         what = "has results.jsonl but no config.json" if rpath.is_file() else "holds no tournament results"
-        raise ValueError(f"{str(out)!r} {what} (`vistrack tournament --out {out}` writes both with its first episode)")
+        raise InputError(f"{str(out)!r} {what} (`vistrack tournament --out {out}` writes both with its first episode)")
     try:
         record = json.loads(cpath.read_text(encoding="utf-8"))
         config_hash, identity = str(record["config_hash"]), dict(record["config"])
         base = Path(config_dir) if config_dir is not None else None
         cfg, unresolved = config_from_identity(identity, [d for d in (base, Path.cwd(), out) if d is not None])
     except (ValueError, KeyError, TypeError) as exc:
-        raise ValueError(f"{str(cpath)!r} is not a tournament's config.json ({type(exc).__name__}: {exc})") from None
+        raise InputError(f"{str(cpath)!r} is not a tournament's config.json ({type(exc).__name__}: {exc})") from None
     rows: dict[Key, dict[str, Any]] = {}
     lines: dict[Key, int] = {}
     duplicates = foreign = 0
@@ -152,16 +153,16 @@ class _Plan:
         """The row's key; ValueError naming `where` and the field when the row does not fit."""
         for name, (ok, what) in self.FIELDS.items():
             if name not in row:
-                raise ValueError(f"{where}: the row has no field {name!r}; the results file is damaged")
+                raise InputError(f"{where}: the row has no field {name!r}; the results file is damaged")
             if not ok(row[name]):
-                raise ValueError(f"{where}: field {name!r} is {row[name]!r}, not {what}; the results file is damaged")
+                raise InputError(f"{where}: field {name!r} is {row[name]!r}, not {what}; the results file is damaged")
         p, e, m, seed = row["pursuer"], row["evader"], row["map"], row["seed"]
         why = (f"map {m!r} is not one of the config's ({', '.join(sorted(self.matchups))})" if m not in self.matchups
                else f"seed {seed} is not one of the config's" if seed not in self.seeds
                else f"matchup {p!r} vs {e!r} is not played on map {m!r} by the config"
                if (p, e) not in self.matchups[m] else "")
         if why:
-            raise ValueError(f"{where}: {why}, though the row carries its hash; the results file is damaged")
+            raise InputError(f"{where}: {why}, though the row carries its hash; the results file is damaged")
         return row_key(row)
 
 

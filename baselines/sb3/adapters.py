@@ -16,7 +16,7 @@ Two checks keep a model from being fed observations it was not trained on:
 * at the first `SB3Policy.act`, the observation's shape is compared with the model's
   observation space (a model used in an env with other arguments, e.g. another ray count).
 
-Both raise a ValueError that names the model and both layouts.
+Both raise an `InputError` (a ValueError) that names the model and both layouts.
 
 torch and SB3 are imported only when a model is actually loaded; reading sidecars (for the
 registry listing) costs no torch import. Loading sets torch to one thread: a small MLP runs
@@ -38,6 +38,7 @@ from typing import Any
 import numpy as np
 
 from vistrack.baselines.sb3.wrappers import gain_action
+from vistrack.envs.errors import InputError, read_json
 from vistrack.envs.state import WorldState
 from vistrack.policies.registry import role_of
 
@@ -63,21 +64,27 @@ def read_sidecar(model_path: str | Path) -> dict[str, Any]:
     """The sidecar of `model_path`.
 
     Raises:
-        ValueError: if the sidecar is missing, not JSON, or lacks a required key.
+        InputError: if the sidecar is missing, not JSON, or lacks a required key or has it of the
+            wrong type.
     """
     path = sidecar_path(model_path)
-    if not path.is_file():
-        raise ValueError(f"model {str(model_path)!r} has no metadata sidecar {path.name!r} next to it "
+    if not path.exists():
+        raise InputError(f"model {str(model_path)!r} has no metadata sidecar {path.name!r} next to it "
                          "(models are saved with one by `vistrack train`)")
-    try:
-        meta = json.loads(path.read_text())
-    except json.JSONDecodeError as exc:
-        raise ValueError(f"model sidecar {str(path)!r} is not valid JSON: {exc}") from None
+    meta = read_json(path, "model sidecar")
+    where = f"model sidecar {str(path)!r}"
+    if not isinstance(meta, dict):
+        raise InputError(f"{where} is not a JSON object")
     missing = [k for k in ("algo", "role", "env_kwargs", "observation") if k not in meta]
     if missing:
-        raise ValueError(f"model sidecar {str(path)!r} lacks the keys {missing}")
+        raise InputError(f"{where} lacks the keys {missing}")
     if meta["algo"] not in ALGOS:
-        raise ValueError(f"model sidecar {str(path)!r}: algo {meta['algo']!r} is not one of {ALGOS}")
+        raise InputError(f"{where}: algo {meta['algo']!r} is not one of {ALGOS}")
+    if meta["role"] not in ("pursuer", "evader"):
+        raise InputError(f"{where}: role {meta['role']!r} is not 'pursuer' or 'evader'")
+    obs = meta["observation"]
+    if not isinstance(meta["env_kwargs"], dict) or not isinstance(obs, dict) or not isinstance(obs.get("shape"), list):
+        raise InputError(f"{where}: env_kwargs and observation must be objects, observation.shape a list")
     return meta
 
 
@@ -115,11 +122,11 @@ def observation_signature(env_kwargs: Mapping[str, Any], agent: str) -> dict[str
 
 
 def check_signature(model_path: str | Path, trained: Mapping[str, Any], current: Mapping[str, Any]) -> None:
-    """Raise a ValueError if the trained and current observation signatures differ."""
+    """Raise an `InputError` if the trained and current observation signatures differ."""
     keys = ("shape", "layout", "env")
     if all(_norm(trained.get(k)) == _norm(current.get(k)) for k in keys):
         return
-    raise ValueError(
+    raise InputError(
         f"model {str(model_path)!r} was trained on observations {_describe(trained)}, but this env "
         f"gives {_describe(current)}: the observation layout changed; retrain the model "
         "(`vistrack train ...`) or use the env version it was trained for")
@@ -159,7 +166,7 @@ class SB3Policy:
                  meta: Mapping[str, Any] | None = None, action_repeat: int = 1, action_gain: float = 1.0) -> None:
         role_of(agent)  # validates the agent id
         if isinstance(action_repeat, bool) or not isinstance(action_repeat, int) or action_repeat < 1:
-            raise ValueError(f"action_repeat must be an int >= 1, got {action_repeat!r}")
+            raise InputError(f"action_repeat must be an int >= 1, got {action_repeat!r}")
         self.action_repeat = action_repeat
         self.action_gain = float(action_gain)
         self._held: np.ndarray | None = None
@@ -182,7 +189,7 @@ class SB3Policy:
         expected = tuple(self.model.observation_space.shape)
         if obs.shape != expected:
             layout = "" if self.meta is None else " " + _describe(self.meta["observation"])
-            raise ValueError(
+            raise InputError(
                 f"{self.name} expects observations of shape {expected}{layout}, but {self.agent} "
                 f"gets shape {obs.shape}: it was trained for another observation layout "
                 "(other env arguments or env version)")
@@ -208,7 +215,7 @@ class SB3Policy:
 def algo_class(algo: str) -> Any:
     """The SB3 class for "ppo" or "sac" (imports SB3)."""
     if algo not in ALGOS:
-        raise ValueError(f"algo must be one of {ALGOS}, got {algo!r}")
+        raise InputError(f"algo must be one of {ALGOS}, got {algo!r}")
     import stable_baselines3 as sb3
 
     return {"ppo": sb3.PPO, "sac": sb3.SAC}[algo]
@@ -237,21 +244,47 @@ def load_model(path: str | Path, *, check_env: bool = True) -> tuple[Any, dict[s
         (model, sidecar).
 
     Raises:
-        ValueError: missing file or sidecar, or an observation layout mismatch.
+        InputError: missing file or sidecar, a file that is not a saved model (e.g. truncated),
+            or an observation layout mismatch.
     """
     path = Path(path)
     if not path.is_file():
-        raise ValueError(f"model file {str(path)!r} does not exist")
+        what = "is a directory, not a model file" if path.is_dir() else "does not exist"
+        raise InputError(f"model file {str(path)!r} {what}")
     meta = read_sidecar(path)
     if check_env:
         current = observation_signature(meta["env_kwargs"], meta.get("agent", f"{meta['role']}_0"))
         check_signature(path, meta["observation"], current)
+    check_model_file(path)
     use_one_torch_thread()
-    model = algo_class(meta["algo"]).load(str(path), device="cpu", custom_objects=legacy_objects(path))
+    try:
+        model = algo_class(meta["algo"]).load(str(path), device="cpu", custom_objects=legacy_objects(path))
+    except (ValueError, KeyError, RuntimeError, EOFError, AssertionError, pickle.UnpicklingError,
+            zipfile.BadZipFile) as exc:  # a damaged archive: SB3 and torch fail in their own ways
+        raise InputError(f"model file {str(path)!r} cannot be loaded as a {meta['algo'].upper()} model "
+                         f"({type(exc).__name__}: {str(exc).splitlines()[0] if str(exc) else '-'}); "
+                         "it is damaged or not saved by `vistrack train`") from exc
     if list(model.observation_space.shape) != list(meta["observation"]["shape"]):
-        raise ValueError(f"model {str(path)!r}: its observation space {model.observation_space.shape} "
+        raise InputError(f"model {str(path)!r}: its observation space {model.observation_space.shape} "
                          f"disagrees with its sidecar {meta['observation']['shape']}")
     return model, meta
+
+
+def check_model_file(path: Path) -> None:
+    """An `InputError` naming `path` unless it is an intact zip archive with SB3's "data" entry."""
+    if not zipfile.is_zipfile(path):
+        raise InputError(f"model file {str(path)!r} is not a saved model: not a zip archive (a truncated "
+                         "or damaged file, or not saved by `vistrack train`)")
+    try:
+        with zipfile.ZipFile(path) as archive:
+            if "data" not in archive.namelist():
+                raise InputError(f"model file {str(path)!r} is not a saved model: no 'data' entry in the archive "
+                                 "(a truncated or damaged file, or not saved by `vistrack train`)")
+            bad = archive.testzip()
+    except zipfile.BadZipFile as exc:
+        raise InputError(f"model file {str(path)!r} is a damaged zip archive: {exc}") from None
+    if bad is not None:
+        raise InputError(f"model file {str(path)!r} is damaged: entry {bad!r} fails its checksum")
 
 
 LEGACY_MODULES = {"vistrack.baselines.features": "vistrack.baselines.sb3.features"}
@@ -286,14 +319,14 @@ def load_policy(path: str | Path, agent: str, **kwargs: Any) -> SB3Policy:
         **kwargs: `deterministic` (default True).
 
     Raises:
-        ValueError: see `load_model`, or a role mismatch, or an unknown keyword.
+        InputError: see `load_model`, or a role mismatch, or an unknown keyword.
     """
     deterministic = bool(kwargs.pop("deterministic", True))
     if kwargs:
-        raise ValueError(f"unknown keyword(s) for a learned policy: {sorted(kwargs)}")
+        raise InputError(f"unknown keyword(s) for a learned policy: {sorted(kwargs)}")
     meta = read_sidecar(path)
     if role_of(agent) != meta["role"]:
-        raise ValueError(f"model {str(path)!r} is a policy for the {meta['role']} role and cannot control {agent!r}")
+        raise InputError(f"model {str(path)!r} is a policy for the {meta['role']} role and cannot control {agent!r}")
     model, meta = load_model(path)
     return SB3Policy(model, agent, deterministic=deterministic, name=f"model {str(path)!r}", meta=meta,
                      action_repeat=int(meta.get("action_repeat", 1)),

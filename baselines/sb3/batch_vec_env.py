@@ -47,6 +47,7 @@ from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvIndices,
 from vistrack.baselines.sb3.batch_opponents import OpponentPool
 from vistrack.baselines.sb3.wrappers import MAX_REDRAWS, SHAPING_TERMINALS
 from vistrack.envs.batch import BatchTrackingEnv
+from vistrack.envs.errors import InputError
 
 ROLES = ("evader", "pursuer")
 
@@ -168,7 +169,7 @@ class BatchVecEnv(VecEnv):
             self._obs = self.engine.reset(options={"reset_mask": mask})[0]
             todo = np.array(bad)
         raise ValueError(f"no corner start with finite T* in {MAX_REDRAWS} draws at wedge angle "
-                         f"{self._wedge} rad, v_e/v_p = {cfg.v_e / cfg.v_p}: the pursuer wins everywhere")
+                         f"{self._wedge.wedge_angle} rad, v_e/v_p = {cfg.v_e / cfg.v_p}: the pursuer wins everywhere")
 
     def _begin(self, rows: np.ndarray) -> None:
         """Episodes start in worlds `rows` (already placed): opponents drawn, bookkeeping zeroed."""
@@ -333,13 +334,15 @@ def _check_settings(action_repeat: int, action_gain: float, horizon: int, starts
         raise ValueError(f"shaping_terminal must be one of {SHAPING_TERMINALS}, got {terminal!r}")
 
 
-def _finite_wedge(engine: BatchTrackingEnv) -> float:
-    from vistrack.policies.starts import corner_wedge
+def _finite_wedge(engine: BatchTrackingEnv) -> Any:
+    """The map's corner (`vistrack.policies.corner.Corner`) if it is the corner game, from its geometry."""
+    from vistrack.policies.starts import corner_game
 
-    wedge = corner_wedge(engine.map)
-    if wedge is None:
-        raise ValueError(f"starts='finite' needs a corner map, got {engine.config.map!r}")
-    return float(wedge)
+    corner = corner_game(engine.map)
+    if corner is None:
+        raise InputError(f"starts='finite' needs a corner-game map (one convex wedge whose edges run to the "
+                         f"bounds), got {engine.config.map!r}")
+    return corner
 
 
 def _convex_vertices(tmap: Any) -> np.ndarray:

@@ -22,6 +22,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
+from vistrack.envs.errors import InputError
 from vistrack.envs.tracking import TrackingEnv
 from vistrack.policies import registry
 from vistrack.policies.base import Policy
@@ -32,7 +33,7 @@ PolicySpec = str | Sequence[str]
 def _pool(spec: PolicySpec, what: str) -> tuple[str, ...]:
     names = (spec,) if isinstance(spec, str) else tuple(spec)
     if not names or not all(isinstance(n, str) and n for n in names):
-        raise ValueError(f"{what} must be a policy name or a non-empty list of names, got {spec!r}")
+        raise InputError(f"{what} must be a policy name or a non-empty list of names, got {spec!r}")
     return names
 
 
@@ -45,7 +46,7 @@ class _SingleAgentView(gym.Env):
                  render_mode: str | None = None, **env_kwargs: Any) -> None:
         self.env = TrackingEnv(render_mode=render_mode, **env_kwargs)
         if learner not in self.env.possible_agents:
-            raise ValueError(f"learner {learner!r} is not an agent of {self.env.possible_agents}")
+            raise InputError(f"learner {learner!r} is not an agent of {self.env.possible_agents}")
         self.learner = learner
         self.map = self.env.map  # the TrackingMap (static, so readable before reset())
         self.render_mode = render_mode

@@ -55,6 +55,7 @@ from vistrack.baselines.sb3.adapters import (
     write_sidecar,
 )
 from vistrack.baselines.sb3.train_config import DEFAULT_HYPER, TrainConfig, hyperparameters
+from vistrack.envs.errors import InputError, check_out_dir, read_json
 
 RUN_FILE = "run.json"
 __all__ = ["DEFAULT_HYPER", "TrainConfig", "hyperparameters", "train"]
@@ -62,13 +63,14 @@ __all__ = ["DEFAULT_HYPER", "TrainConfig", "hyperparameters", "train"]
 
 def env_kwargs(config: TrainConfig) -> dict[str, Any]:
     """JSON-safe `TrackingEnv` arguments of a run: a map file becomes its JSON object."""
-    from vistrack.envs.maps import BUILTIN_MAPS, load_map, map_to_dict
+    from vistrack.envs.maps import BUILTIN_MAPS, load_map, map_source, map_to_dict
+    from vistrack.envs.maps.playable import check_playable
 
     kwargs = {**config.game.as_dict(), **config.env}
-    if config.map in BUILTIN_MAPS:
-        kwargs["map"] = config.map
-    else:
-        kwargs["map"] = map_to_dict(load_map(config.map))
+    params = kwargs.get("map_params", {})
+    tmap = load_map(config.map, **(params if config.map in BUILTIN_MAPS and isinstance(params, dict) else {}))
+    check_playable(tmap, config.game.radius, map_source(config.map))  # name the file, not its JSON copy
+    kwargs["map"] = config.map if config.map in BUILTIN_MAPS else map_to_dict(tmap)
     return kwargs
 
 
@@ -102,12 +104,13 @@ class EnvFactory:
         view: Any = EvaderEnv(pursuer=opponents, **kwargs) if self.role == "evader" else \
             PursuerEnv(evader=opponents, **kwargs)
         if self.starts == "finite":
-            from vistrack.policies.starts import corner_wedge
+            from vistrack.policies.starts import corner_game
 
-            cfg, wedge = view.env.config, corner_wedge(view.env.map)
-            if wedge is None:
-                raise ValueError(f"starts='finite' needs a corner map, got {cfg.map!r}")
-            view = FiniteStarts(view, wedge, cfg.v_p, cfg.v_e)
+            cfg, corner = view.env.config, corner_game(view.env.map)
+            if corner is None:
+                raise InputError(f"starts='finite' needs a corner-game map (one convex wedge whose edges run "
+                                 f"to the bounds), got {cfg.map!r}")
+            view = FiniteStarts(view, corner, cfg.v_p, cfg.v_e)
         if self.horizon > 0:
             view = gym.wrappers.TimeLimit(view, max_episode_steps=self.horizon)
         if self.action_repeat > 1:
@@ -170,15 +173,18 @@ def _check_run_dir(out: Path, config: TrainConfig, resume: bool) -> None:
     run_file = out / RUN_FILE
     if not run_file.is_file():
         if resume and out.exists() and any(out.iterdir()):
-            raise ValueError(f"--resume: {str(out)!r} holds no {RUN_FILE}; not a training run folder")
+            raise InputError(f"--resume: {str(out)!r} holds no {RUN_FILE}; not a training run folder")
         return
     if not resume:
-        raise ValueError(f"output folder {str(out)!r} already holds a training run: pass --resume to "
+        raise InputError(f"output folder {str(out)!r} already holds a training run: pass --resume to "
                          "continue it or choose another --out")
-    old = TrainConfig.from_dict(json.loads(run_file.read_text())["config"])
+    saved = read_json(run_file, "training run file")
+    if not isinstance(saved, dict) or not isinstance(saved.get("config"), dict):
+        raise InputError(f"training run file {str(run_file)!r} holds no config object; not a training run folder")
+    old = TrainConfig.from_dict(saved["config"])
     diff = [k for k, v in config.to_dict().items() if k != "steps" and old.to_dict()[k] != v]
     if diff:
-        raise ValueError(f"--resume: the run in {str(out)!r} was started with other settings "
+        raise InputError(f"--resume: the run in {str(out)!r} was started with other settings "
                          f"({', '.join(f'{k}={old.to_dict()[k]!r}' for k in diff)}); resume with the "
                          "same settings (only --steps may change)")
 
@@ -211,16 +217,17 @@ def train(config: TrainConfig, out: str | Path, *, resume: bool = False, progres
     """
     from vistrack.baselines.sb3.callbacks import Checkpoint, PlayEval, ProgressBar, latest_checkpoint
 
-    out = Path(out)
+    out = check_out_dir(out)
     _check_run_dir(out, config, resume)
     kwargs = env_kwargs(config)
     live = live_env_kwargs(kwargs)
+    _check_finite_starts(config, live)
+    check_hyperparameters(config)
     signature = observation_signature(live, config.agent)
     _check_opponents(config)
     seeds = eval_seeds(config.eval_episodes)
     starts = eval_starts(config, live, seeds) if config.eval_every else {}  # periodic evaluation only
     out.mkdir(parents=True, exist_ok=True)
-    (out / RUN_FILE).write_text(json.dumps({"config": config.to_dict()}, indent=2) + "\n")
     ckpt_dir = out / "checkpoints"
 
     use_one_torch_thread()
@@ -231,6 +238,9 @@ def train(config: TrainConfig, out: str | Path, *, resume: bool = False, progres
     try:
         found = latest_checkpoint(ckpt_dir) if resume else None
         model = _model(cls, venv, config, signature, out, found)
+        # written once everything is validated and the model is built: a run refused before
+        # leaves no run.json, so the same folder takes a fresh run or a corrected one
+        (out / RUN_FILE).write_text(json.dumps({"config": config.to_dict()}, indent=2) + "\n")
         bar = ProgressBar(config.steps, enabled=progress)
 
         def show(result: dict[str, Any]) -> None:
@@ -279,13 +289,43 @@ def _model(cls: Any, venv: Any, config: TrainConfig, signature: Mapping[str, Any
     from vistrack.baselines.sb3.callbacks import replay_buffer_path
 
     if found is None:
-        return cls("MlpPolicy", venv, seed=config.seed, device="cpu", verbose=0,
-                   tensorboard_log=str(out / "tb"), **model_kwargs(config, signature))
+        kwargs = model_kwargs(config, signature)
+        try:
+            return cls("MlpPolicy", venv, seed=config.seed, device="cpu", verbose=0,
+                       tensorboard_log=str(out / "tb"), **kwargs)
+        except (TypeError, ValueError, AssertionError) as exc:  # SB3 (or torch) refuses a --hyper value
+            raise InputError(f"--hyper: {config.algo.upper()} refuses the hyperparameters {dict(config.hyper)}: "
+                             f"{type(exc).__name__}: {exc}") from exc
     model = cls.load(str(found[0]), env=venv, device="cpu", tensorboard_log=str(out / "tb"))
     if config.algo == "sac" and replay_buffer_path(found[0]).is_file():
         model.load_replay_buffer(str(replay_buffer_path(found[0])))
     model.set_random_seed(config.seed + found[1])  # fresh, reproducible streams after a resume
     return model
+
+
+def check_hyperparameters(config: TrainConfig) -> None:
+    """An `InputError` naming `--hyper` for a key that the algorithm's constructor does not take."""
+    import inspect
+
+    taken = {name for name in inspect.signature(algo_class(config.algo).__init__).parameters
+             if not name.startswith("_")} - {"self", "policy", "env"}
+    unknown = sorted(set(config.hyper) - taken)
+    if unknown:
+        raise InputError(f"--hyper: {config.algo.upper()} takes no argument {', '.join(map(repr, unknown))}; "
+                         f"valid: {', '.join(sorted(taken - {'seed', 'device', 'verbose', 'tensorboard_log'}))}")
+
+
+def _check_finite_starts(config: TrainConfig, live: Mapping[str, Any]) -> None:
+    if config.starts != "finite":
+        return
+    from vistrack.envs.maps import load_map
+    from vistrack.policies.starts import corner_game
+
+    env_map = live["map"]
+    tmap = env_map if not isinstance(env_map, str) else load_map(env_map, **live.get("map_params", {}))
+    if corner_game(tmap) is None:
+        raise InputError(f"--starts finite needs a corner-game map (one convex wedge whose edges run to the "
+                         f"bounds), got map {config.map!r}")
 
 
 def learner_policy(model: Any, config: TrainConfig, name: str) -> Any:

@@ -16,6 +16,7 @@ from pydantic.dataclasses import dataclass as pydantic_dataclass
 from tyro.conf import arg as tyro_arg
 
 from vistrack.baselines.options import KeyValues
+from vistrack.envs.errors import InputError
 from vistrack.envs.params import GAME_FIELDS, STRICT, Count, GameParams, PositiveCount, PositiveFloat
 
 
@@ -114,10 +115,8 @@ class TrainConfig:
     shaping_terminal: Literal["zero", "keep"] | None = None
 
     def __post_init__(self) -> None:
-        if self.starts == "finite" and self.map != "corner":
-            raise ValueError(f"starts='finite' needs the corner map, got map {self.map!r}")
         if "map" in self.env:
-            raise ValueError("env: give the map as TrainConfig.map, not env['map']")
+            raise InputError("env: give the map as TrainConfig.map, not env['map']")
         game = {k: self.env[k] for k in GAME_FIELDS if k in self.env}
         if game:  # game fields given as env arguments (older configs): they belong to `game`
             object.__setattr__(self, "game", dataclasses.replace(self.game, **game))
@@ -148,7 +147,7 @@ class TrainConfig:
         names = {f.name for f in dataclasses.fields(cls)}
         unknown = sorted(set(data) - names)
         if unknown:
-            raise ValueError(f"unknown training config keys {unknown}")
+            raise InputError(f"unknown training config keys {unknown}")
         game = data.get("game", {})
         return cls(**{**data, "against": tuple(data["against"]),
                       "game": game if isinstance(game, GameParams) else GameParams(**game)})

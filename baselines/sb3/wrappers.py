@@ -9,7 +9,7 @@
   the deterministic policy, the Gaussian's mean, reaches full speed; `SB3Policy` applies it too).
 * `OcclusionShaping(env, weight, gamma)`: potential-based reward shaping toward (or, with a
   negative weight, away from) occlusion.
-* `FiniteStarts(env, wedge_angle, v_p, v_e)`: on the corner map, redraws the env's seeded
+* `FiniteStarts(env, corner, v_p, v_e)`: on a corner-game map, redraws the env's seeded
   random start until the corner game's guaranteed tracking time T*(p0, e0) is finite. From
   the other starts the analytic pursuer wins whatever the evader does, so training on them
   teaches an evader nothing; the stress test plays the same kind of starts.
@@ -26,8 +26,11 @@ from typing import TYPE_CHECKING, Any, SupportsFloat
 import gymnasium as gym
 import numpy as np
 
+from vistrack.envs.errors import InputError
+
 if TYPE_CHECKING:
     from vistrack.envs.state import WorldState
+    from vistrack.policies.corner import Corner
 
 MAX_REDRAWS = 10_000
 SHAPING_TERMINALS = ("zero", "keep")
@@ -39,7 +42,7 @@ class ActionRepeat(gym.Wrapper):
 
     def __init__(self, env: gym.Env, repeat: int) -> None:
         if isinstance(repeat, bool) or not isinstance(repeat, int) or repeat < 1:
-            raise ValueError(f"action_repeat must be an int >= 1, got {repeat!r}")
+            raise InputError(f"action_repeat must be an int >= 1, got {repeat!r}")
         super().__init__(env)
         self.repeat = repeat
 
@@ -75,7 +78,7 @@ class OcclusionShaping(gym.Wrapper):
                  terminal: str = "zero") -> None:
         super().__init__(env)
         if terminal not in SHAPING_TERMINALS:
-            raise ValueError(f"terminal must be one of {SHAPING_TERMINALS}, got {terminal!r}")
+            raise InputError(f"terminal must be one of {SHAPING_TERMINALS}, got {terminal!r}")
         self.weight, self.gamma, self.distance_weight = float(weight), float(gamma), float(distance_weight)
         self.terminal = terminal
         from vistrack.envs.maps import convex_vertex_mask
@@ -131,7 +134,7 @@ class ActionGain(gym.Wrapper):
 
     def __init__(self, env: gym.Env, gain: float) -> None:
         if not (isinstance(gain, int | float) and math.isfinite(gain) and gain > 0):
-            raise ValueError(f"action_gain must be a finite number > 0, got {gain!r}")
+            raise InputError(f"action_gain must be a finite number > 0, got {gain!r}")
         super().__init__(env)
         self.gain = float(gain)
 
@@ -143,15 +146,15 @@ class FiniteStarts(gym.Wrapper):
     """Redraw corner-map starts until T*(p0, e0) is finite (see the module docstring).
 
     Args:
-        env: a single-agent view on the "corner" map.
-        wedge_angle: the map's obstacle angle in rad.
+        env: a single-agent view on a corner-game map.
+        corner: the map's corner (`vistrack.policies.starts.corner_game`).
         v_p: pursuer speed in m/s.
         v_e: evader speed in m/s.
     """
 
-    def __init__(self, env: gym.Env, wedge_angle: float, v_p: float, v_e: float) -> None:
+    def __init__(self, env: gym.Env, corner: Corner, v_p: float, v_e: float) -> None:
         super().__init__(env)
-        self.wedge_angle, self.v_p, self.v_e = float(wedge_angle), float(v_p), float(v_e)
+        self.corner, self.v_p, self.v_e = corner, float(v_p), float(v_e)
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None
               ) -> tuple[Any, dict[str, Any]]:
@@ -162,29 +165,30 @@ class FiniteStarts(gym.Wrapper):
             if math.isfinite(self.t_star()):
                 return obs, info
             obs, info = self.env.reset()  # the view's RNG moves on: redraws are seeded too
-        raise ValueError(f"no corner start with finite T* in {MAX_REDRAWS} draws at wedge angle "
-                         f"{self.wedge_angle} rad, v_e/v_p = {self.v_e / self.v_p}: the pursuer wins everywhere")
+        raise InputError(f"no corner start with finite T* in {MAX_REDRAWS} draws at wedge angle "
+                         f"{self.corner.wedge_angle} rad, v_e/v_p = {self.v_e / self.v_p}: the pursuer wins everywhere")
 
     def t_star(self) -> float:
         """T*(p0, e0) of the current positions (`vistrack.policies.starts.corner_t_star`)."""
         from vistrack.policies.starts import corner_t_star
 
         state = _world_state(self.env)
-        return corner_t_star(state.positions, self.wedge_angle, self.v_p, self.v_e)
+        return corner_t_star(state.positions, self.corner, self.v_p, self.v_e)
 
 
 def finite_starts(env_kwargs: dict[str, Any], seeds: list[int]) -> dict[int, dict[str, tuple[float, float]]]:
     """Seed -> corner-map start positions with finite T* (`vistrack.policies.starts.finite_starts`)."""
     from vistrack.envs.config import EnvConfig
     from vistrack.envs.maps import load_map
-    from vistrack.policies.starts import corner_wedge
+    from vistrack.policies.starts import corner_game
     from vistrack.policies.starts import finite_starts as draw
 
     cfg = EnvConfig(**env_kwargs)
-    wedge = corner_wedge(load_map(cfg.map, **cfg.map_params))
-    if wedge is None:
-        raise ValueError(f"starts='finite' needs a corner map, got {cfg.map!r}")
-    return draw(env_kwargs, seeds, wedge, cfg.v_p, cfg.v_e, max_draws=MAX_REDRAWS)[0]
+    corner = corner_game(load_map(cfg.map, **cfg.map_params))
+    if corner is None:
+        raise InputError(f"starts='finite' needs a corner-game map (one convex wedge whose edges run to the "
+                         f"bounds), got {cfg.map!r}")
+    return draw(env_kwargs, seeds, corner, cfg.v_p, cfg.v_e, max_draws=MAX_REDRAWS)[0]
 
 
 def _world_state(env: gym.Env) -> WorldState:

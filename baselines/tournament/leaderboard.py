@@ -32,6 +32,7 @@ from pathlib import Path
 from typing import Any
 
 from vistrack.baselines.evaluation.stats import t_interval
+from vistrack.envs.errors import InputError
 
 
 @dataclass(frozen=True)
@@ -59,11 +60,20 @@ def matchup_stats(rows: Iterable[dict[str, Any]], horizon: float | None = None) 
     """One `MatchupStats` per (map, pursuer, evader) present in `rows`, sorted by that key.
 
     Args:
-        rows: episode rows (tracking_time, winner, optional ratio).
+        rows: episode rows (map, pursuer, evader, seed, tracking_time, winner, optional ratio).
         horizon: if given, confidence intervals are clipped to [0, horizon].
+
+    Raises:
+        InputError: an episode (map, pursuer, evader, seed) given twice: never counted twice.
     """
     groups: dict[tuple[str, str, str], list[dict[str, Any]]] = defaultdict(list)
+    seen: set[tuple[str, str, str, int]] = set()
     for r in rows:
+        episode = (r["map"], r["pursuer"], r["evader"], int(r["seed"]))
+        if episode in seen:
+            raise InputError(f"episode {episode} (map, pursuer, evader, seed) twice in the rows: an "
+                             "episode is never counted twice")
+        seen.add(episode)
         groups[(r["map"], r["pursuer"], r["evader"])].append(r)
     out = []
     for (m, p, e), rs in sorted(groups.items()):

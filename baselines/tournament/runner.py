@@ -34,6 +34,7 @@ from typing import Any
 from vistrack.baselines.tournament.store import Key, ResultsStore
 from vistrack.baselines.tournament.tournament_config import TournamentConfig, TournamentMap
 from vistrack.baselines.tournament.workers import Done, Starts, Task, execute_local
+from vistrack.envs.errors import InputError, check_out_dir
 from vistrack.envs.maps import load_map
 
 
@@ -55,17 +56,17 @@ def map_env_kwargs(cfg: TournamentConfig, spec: TournamentMap) -> dict[str, Any]
 
 def prepare_map(cfg: TournamentConfig, spec: TournamentMap) -> MapRun:
     """Build a map, draw the shared start positions of every seed and solve T* on corner maps."""
-    from vistrack.policies.starts import corner_t_star, corner_wedge, finite_starts, sample_starts
+    from vistrack.policies.starts import corner_game, corner_t_star, finite_starts, sample_starts
 
     env_kwargs = map_env_kwargs(cfg, spec)
-    wedge = corner_wedge(env_kwargs["map"])
-    if wedge is None or spec.team:  # T* is the one-on-one corner game's
+    corner = corner_game(env_kwargs["map"])
+    if corner is None or spec.team:  # T* is the one-on-one corner game's
         return MapRun(spec, env_kwargs, sample_starts(env_kwargs, cfg.seeds), None)
     if spec.starts == "finite":
-        starts, times = finite_starts(env_kwargs, cfg.seeds, wedge, cfg.v_p, cfg.v_e)
+        starts, times = finite_starts(env_kwargs, cfg.seeds, corner, cfg.v_p, cfg.v_e)
     else:
         starts = sample_starts(env_kwargs, cfg.seeds)
-        times = {s: corner_t_star(st, wedge, cfg.v_p, cfg.v_e) for s, st in starts.items()}
+        times = {s: corner_t_star(st, corner, cfg.v_p, cfg.v_e) for s, st in starts.items()}
     return MapRun(spec, env_kwargs, starts, times)
 
 
@@ -86,7 +87,9 @@ def preflight(cfg: TournamentConfig, runs: Iterable[MapRun], needed: set[tuple[s
         other speeds than the tournament plays (they still play).
 
     Raises:
-        ValueError: naming the policy and map when a policy cannot play a map.
+        InputError: a policy that cannot be built (e.g. a model file that is not a saved model:
+            the loader's error, naming the file), or one that cannot play a map (naming the
+            policy and the map, with the hint to restrict it to some maps).
     """
     from vistrack.envs.tracking import TrackingEnv
     from vistrack.policies import registry
@@ -101,12 +104,12 @@ def preflight(cfg: TournamentConfig, runs: Iterable[MapRun], needed: set[tuple[s
         obs, _ = env.reset(seed=seed, options=run.starts[seed])
         state = env.world_state()
         for agent, name in wanted:
+            policy = registry.make(name, agent)  # a bad model file: its loader's error as it is
             try:
-                policy = registry.make(name, agent)
                 policy.reset(seed)
                 policy.act(obs[agent], state)
-            except (ValueError, NotImplementedError) as exc:
-                raise ValueError(
+            except (ValueError, NotImplementedError) as exc:  # the policy refuses this map
+                raise InputError(
                     f"{agent.split('_')[0]} policy {name!r} cannot play map {run.spec.label!r}: {exc} "
                     f"(restrict it to some maps in the config: {{name = {name!r}, maps = [...]}})") from None
             meta = getattr(policy, "meta", None) or {}
@@ -178,7 +181,8 @@ class RunSummary:
 
 def run_tournament(cfg: TournamentConfig, out: str | os.PathLike[str], *, workers: int | None = None,
                    backend: str = "local", progress: bool = True,
-                   on_row: Callable[[dict[str, Any]], None] | None = None, batch: bool = True) -> RunSummary:
+                   on_row: Callable[[dict[str, Any]], None] | None = None, batch: bool = True,
+                   fresh: bool = False) -> RunSummary:
     """Play every missing episode of `cfg` into `out`/results.jsonl.
 
     Args:
@@ -190,17 +194,19 @@ def run_tournament(cfg: TournamentConfig, out: str | os.PathLike[str], *, worker
         on_row: called with each row after it is written (tests use it to interrupt a run).
         batch: play the matchups whose policies all have exact batched forms as batches (the
             same rows as the scalar path; False plays every episode in the scalar env).
+        fresh: discard the results already in `out` first (under the folder's lock).
 
     Raises:
-        ValueError: results of another config in `out`, a policy that cannot play a map.
+        InputError: `out` held by another run or holding results of another config, a policy
+            that cannot play a map.
     """
     from tqdm import tqdm
 
     if backend not in ("local", "ray"):
-        raise ValueError(f"backend must be 'local' or 'ray', got {backend!r}")
+        raise InputError(f"backend must be 'local' or 'ray', got {backend!r}")
     n_workers = workers if workers is not None and workers > 0 else cfg.n_workers()
     t0 = time.perf_counter()
-    store = ResultsStore(out, cfg.hash, cfg.identity())
+    store = ResultsStore(check_out_dir(out), cfg.hash, cfg.identity(), fresh=fresh)
     try:
         runs = {m.label: prepare_map(cfg, m) for m in cfg.maps}
         total = sum(len(cfg.matchups(m)) for m in cfg.maps) * len(cfg.seeds)

@@ -11,6 +11,7 @@ from typing import Annotated, Any, Literal
 
 from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, model_validator
 
+from vistrack.envs.errors import InputError
 from vistrack.envs.params import GAME_FIELDS, Count, GameParams, PositiveCount
 
 DEFAULT_EPISODES = 8
@@ -77,7 +78,7 @@ class RawTournament(_Strict):
             data = dict(data)
             game = data.get("game", {})
             if not isinstance(game, dict):
-                raise ValueError(f"config field 'game' must be a table, got {game!r}")
+                raise InputError(f"'game' must be a table, got {game!r}")
             game = {**game, **{k: data.pop(k) for k in GAME_FIELDS if k in data}}
             data["game"] = GameParams(**game)  # its ValidationError names the field
         return data
@@ -85,9 +86,9 @@ class RawTournament(_Strict):
     def seed_list(self) -> tuple[int, ...]:
         if self.seeds is not None:
             if len(set(self.seeds)) != len(self.seeds):
-                raise ValueError(f"config field 'seeds' has duplicates: {self.seeds!r}")
+                raise InputError(f"config field 'seeds' has duplicates: {self.seeds!r}")
             if self.episodes is not None and self.episodes != len(self.seeds):
-                raise ValueError(f"config fields 'episodes' ({self.episodes!r}) and 'seeds' "
+                raise InputError(f"config fields 'episodes' ({self.episodes!r}) and 'seeds' "
                                  f"({len(self.seeds)} seeds) disagree; give one of them")
             return tuple(self.seeds)
         n = DEFAULT_EPISODES if self.episodes is None else self.episodes

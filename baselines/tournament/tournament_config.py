@@ -50,7 +50,6 @@ import hashlib
 import importlib.metadata
 import json
 import os
-import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -63,6 +62,7 @@ from vistrack.baselines.tournament.schema import (
     RawPolicy,
     RawTournament,
 )
+from vistrack.envs.errors import InputError, read_toml
 from vistrack.envs.params import GAME_FIELDS, GameParams, one_line
 
 DEFAULT_CONFIG = Path(__file__).with_name("default.toml")
@@ -267,10 +267,11 @@ def _resolve_policy(item: RawPolicy, role: str, where: str, base: Path) -> Lineu
     path = Path(name) if Path(name).is_absolute() else base / name
     if name.endswith(".zip"):
         if not path.is_file():
-            raise ValueError(f"config field {where}: model file {name!r} does not exist")
+            what = "is a directory, not a model file" if path.is_dir() else "does not exist"
+            raise InputError(f"config field {where}: model file {name!r} {what}")
         return LineupPolicy(name, maps, _sha256(path), str(path.resolve()))
     valid = ", ".join(registry.names(role))
-    raise ValueError(f"config field {where}: unknown {role} policy {name!r}; valid {role} policies: "
+    raise InputError(f"config field {where}: unknown {role} policy {name!r}; valid {role} policies: "
                      f"{valid} (or a path to a saved model .zip)")
 
 
@@ -285,21 +286,22 @@ def _lineup(raw: RawPolicies, role: str, maps: list[TournamentMap], base: Path) 
     names = [s.name for s in specs]
     dupes = sorted({n for n in names if names.count(n) > 1})
     if dupes:
-        raise ValueError(f"config field {where!r} lists {dupes} more than once")
+        raise InputError(f"config field {where!r} lists {dupes} more than once")
     if not specs:
-        raise ValueError(f"config field {where!r} is empty: name at least one {role}")
+        raise InputError(f"config field {where!r} is empty: name at least one {role}")
     map_names = {m.label for m in maps} | {m.name for m in maps}
     for i, s in enumerate(specs):
         bad = [m for m in s.maps if m not in map_names]
         if bad:
-            raise ValueError(f"config field {where}[{i}].maps: unknown map(s) {bad}; "
+            raise InputError(f"config field {where}[{i}].maps: unknown map(s) {bad}; "
                              f"maps of this config: {sorted(map_names)}")
     return specs
 
 
-def _resolve_map(raw: RawMap, where: str, base: Path) -> TournamentMap:
-    from vistrack.envs.maps import builtin_names, load_map
-    from vistrack.policies.starts import corner_wedge
+def _resolve_map(raw: RawMap, where: str, base: Path, radius: float) -> TournamentMap:
+    from vistrack.envs.maps import builtin_names, load_map, map_source
+    from vistrack.envs.maps.playable import check_playable
+    from vistrack.policies.starts import corner_game
 
     name, params = raw.name, raw.params
     path = None
@@ -309,10 +311,11 @@ def _resolve_map(raw: RawMap, where: str, base: Path) -> TournamentMap:
     elif name.endswith(".json"):
         path = Path(name) if Path(name).is_absolute() else base / name
         if not path.is_file():
-            raise ValueError(f"config field {where}.name: map file {name!r} does not exist")
+            what = "is a directory, not a map file" if path.is_dir() else "does not exist"
+            raise InputError(f"config field {where}.name: map file {name!r} {what}")
         label, digest = raw.label or path.stem + team, _sha256(path)
     else:
-        raise ValueError(f"config field {where}.name: unknown map {name!r}; built-in maps: "
+        raise InputError(f"config field {where}.name: unknown map {name!r}; built-in maps: "
                          f"{', '.join(builtin_names())} (or a path to a JSON map file)")
     spec = TournamentMap(label, name, params, digest, "" if path is None else str(path.resolve()), raw.starts,
                          raw.n_pursuers, raw.n_evaders)
@@ -321,11 +324,12 @@ def _resolve_map(raw: RawMap, where: str, base: Path) -> TournamentMap:
                          f"n_pursuers = n_evaders = 1, not {raw.n_pursuers} x {raw.n_evaders}")
     try:
         tmap = load_map(spec.source, **params)
-    except (ValueError, TypeError) as exc:
-        raise ValueError(f"config field {where} ({name!r}): {exc}") from None
-    if raw.starts == "finite" and corner_wedge(tmap) is None:
-        raise ValueError(f"config field {where}.starts: 'finite' (starts with finite T*) needs a corner "
-                         f"map, and {name!r} is not one")
+        check_playable(tmap, radius, map_source(spec.source, tmap))
+    except InputError as exc:
+        raise InputError(f"config field {where} ({name!r}): {exc}") from None
+    if raw.starts == "finite" and corner_game(tmap) is None:
+        raise InputError(f"config field {where}.starts: 'finite' (starts with finite T*) needs a corner-game "
+                         f"map (one convex wedge whose edges run to the bounds), and {name!r} is not one")
     return spec
 
 
@@ -346,7 +350,7 @@ def from_dict(raw: dict[str, Any], *, base: Path | None = None, source: str = "<
     """Validate a parsed config (relative paths resolve against `base`, default the cwd).
 
     Raises:
-        ValueError: one line naming the offending field (and the valid choices where there are some).
+        InputError: one line naming the offending field (and the valid choices where there are some).
     """
     from vistrack.policies import registry
 
@@ -354,12 +358,12 @@ def from_dict(raw: dict[str, Any], *, base: Path | None = None, source: str = "<
     try:
         parsed = RawTournament.model_validate(raw)
     except ValidationError as exc:
-        raise ValueError(_explain(exc)) from None
-    maps = [_resolve_map(item, f"maps[{i}]", base) for i, item in enumerate(parsed.maps)]
+        raise InputError(_explain(exc)) from None
+    maps = [_resolve_map(item, f"maps[{i}]", base, parsed.game.radius) for i, item in enumerate(parsed.maps)]
     labels = [m.label for m in maps]
     dupes = sorted({lab for lab in labels if labels.count(lab) > 1})
     if dupes:
-        raise ValueError(f"config field 'maps': duplicate map labels {dupes}; give each a distinct 'label'")
+        raise InputError(f"config field 'maps': duplicate map labels {dupes}; give each a distinct 'label'")
     lineup = {role: _lineup(parsed.policies, role, maps, base) for role in ROLES}
     learned_kinds = {(e.role, e.name) for e in registry.entries() if e.kind == "learned"}
     learned_used = any(s.digest or (role, s.name) in learned_kinds for role in ROLES for s in lineup[role])
@@ -368,7 +372,7 @@ def from_dict(raw: dict[str, Any], *, base: Path | None = None, source: str = "<
         seeds=parsed.seed_list(), game=parsed.game, workers=parsed.workers, gifs=parsed.gifs,
         source=source, code=code_digest(learned_used))
     if not any(cfg.matchups(m) for m in cfg.maps):
-        raise ValueError("config: no matchup is played on any map (check the policies' 'maps' restrictions)")
+        raise InputError("config: no matchup is played on any map (check the policies' 'maps' restrictions)")
     return cfg
 
 
@@ -378,12 +382,7 @@ def load(path: str | os.PathLike[str] | None = None, **overrides: Any) -> Tourna
     Relative policy and map paths resolve against the config file's folder.
     """
     p = Path(path) if path is not None else DEFAULT_CONFIG
-    if not p.is_file():
-        raise ValueError(f"config file {str(p)!r} does not exist")
-    try:
-        raw = tomllib.loads(p.read_text())
-    except tomllib.TOMLDecodeError as exc:
-        raise ValueError(f"config file {str(p)!r} is not valid TOML: {exc}") from None
+    raw = read_toml(p, "config file")
     overrides = {k: v for k, v in overrides.items() if v is not None}
     if "episodes" in overrides:
         raw.pop("seeds", None)
@@ -391,5 +390,5 @@ def load(path: str | os.PathLike[str] | None = None, **overrides: Any) -> Tourna
     source = "<default>" if path is None else str(p)
     try:
         return from_dict(raw, base=p.parent if path is not None else Path.cwd(), source=source)
-    except ValueError as exc:
-        raise ValueError(f"{source}: {exc}" if path is not None else str(exc)) from None
+    except InputError as exc:
+        raise InputError(f"{source}: {exc}" if path is not None else str(exc)) from None

@@ -18,6 +18,8 @@ from collections.abc import Iterator
 from dataclasses import dataclass
 from typing import Any
 
+from vistrack.envs.errors import InputError
+
 PURSUER, EVADER = "pursuer_0", "evader_0"
 Starts = dict[int, dict[str, tuple[float, float]]]
 
@@ -68,6 +70,9 @@ def iter_task(task: Task) -> Iterator[dict[str, Any]]:
             row = res.to_row()
             row.pop("trajectory", None)
             yield {"pursuer": task.pursuer, "evader": task.evader, "map": task.map_label, **row}
+    except InputError as exc:  # bad input met in a worker (e.g. a model file missing on a Ray node)
+        raise InputError(f"{task.pursuer} vs {task.evader} on {task.map_label!r}, seeds {list(task.seeds)}: "
+                         f"{exc}") from exc
     except Exception as exc:
         raise RuntimeError(f"{task.pursuer} vs {task.evader} on {task.map_label!r}, seeds "
                            f"{list(task.seeds)}: {type(exc).__name__}: {exc}") from exc

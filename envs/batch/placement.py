@@ -14,6 +14,7 @@ from __future__ import annotations
 import numpy as np
 
 from vistrack.envs.batch.rng import PCG64Streams
+from vistrack.envs.errors import InputError
 
 TRIES = 10_000  # as World.sample_free and TrackingEnv._place
 
@@ -71,7 +72,7 @@ class Placer:
             todo = todo[~ok]
             if not len(todo):
                 return pos
-        raise RuntimeError(f"map {self.map.name!r}: no mutually visible start found in world {rows[todo[0]]}")
+        raise InputError(f"map {self.map.name!r}: no mutually visible start found in world {rows[todo[0]]}")
 
     def _sample_free(self, worlds: np.ndarray, streams: PCG64Streams, agent: int) -> np.ndarray:
         """(len(worlds), 2) free positions for `agent`, each drawn until free from its stream."""
@@ -85,5 +86,5 @@ class Placer:
             todo = todo[~free]
             if not len(todo):
                 return out
-        raise RuntimeError(f"map {self.map.name!r}: no free position found in {tuple(box)} after "
+        raise InputError(f"map {self.map.name!r}: no free position found in {tuple(box)} after "
                            f"{TRIES} tries (radius {self.motion.radius} m) in world {worlds[todo[0]]}")

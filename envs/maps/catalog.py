@@ -12,6 +12,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
+from vistrack.envs.errors import InputError
 from vistrack.envs.maps.builtins import corner_map, office_map, pillars_map, random_map
 from vistrack.envs.maps.io import load_map_file
 from vistrack.envs.maps.validation import validate_map
@@ -33,20 +34,29 @@ def builtin_names() -> list[str]:
 def map_defaults(name: str) -> dict[str, Any]:
     """The parameters a built-in map takes, with their defaults (e.g. ``{"wedge_angle": pi/2}``)."""
     if name not in BUILTIN_MAPS:
-        raise ValueError(f"unknown built-in map {name!r}: use one of {builtin_names()}")
+        raise InputError(f"unknown built-in map {name!r}: use one of {builtin_names()}")
     return {p.name: p.default for p in inspect.signature(BUILTIN_MAPS[name]).parameters.values()}
 
+
+
+def map_source(spec: MapSource, tmap: TrackingMap | None = None) -> str:
+    """How errors name a map: ``map file 'path'`` for a file, else ``map 'name'``."""
+    if isinstance(spec, str) and spec in BUILTIN_MAPS:
+        return f"map {spec!r}"
+    if isinstance(spec, str | os.PathLike):
+        return f"map file {str(Path(spec))!r}"
+    return f"map {(tmap or spec).name!r}" if isinstance(tmap or spec, TrackingMap) else "map"
 
 
 def load_map(spec: MapSource, **params: Any) -> TrackingMap:
     """A map from a built-in name (with its params), a JSON file path, or a `TrackingMap`.
 
     Raises:
-        ValueError: unknown name, params a map does not take, or a bad file.
+        InputError: unknown name, params a map does not take or out of range, or a bad file.
     """
     if isinstance(spec, TrackingMap):
         if params:
-            raise ValueError(f"map params {sorted(params)} cannot apply to a ready TrackingMap")
+            raise InputError(f"map params {sorted(params)} cannot apply to a ready TrackingMap")
         return validate_map(spec.name, spec.obstacles, spec.bounds, spec.spawn, spec.params,
                             source=f"map {spec.name!r}")
     if isinstance(spec, str) and spec in BUILTIN_MAPS:
@@ -54,14 +64,19 @@ def load_map(spec: MapSource, **params: Any) -> TrackingMap:
         valid = list(inspect.signature(builder).parameters)
         unknown = sorted(set(params) - set(valid))
         if unknown:
-            raise ValueError(f"map {spec!r} takes params {valid}, got unknown {unknown}")
-        return builder(**params)
+            raise InputError(f"map {spec!r} takes params {valid}, got unknown {unknown}")
+        try:
+            return builder(**params)
+        except InputError:
+            raise
+        except (ValueError, TypeError) as exc:  # a parameter out of range or of the wrong type
+            raise InputError(f"map {spec!r}: {exc}" if isinstance(exc, TypeError) else str(exc)) from None
     if isinstance(spec, str | os.PathLike):
         path = Path(spec)
         if path.suffix == ".json" or path.exists():
             if params:
-                raise ValueError(f"map params {sorted(params)} cannot apply to map file {str(path)!r}")
+                raise InputError(f"map params {sorted(params)} cannot apply to map file {str(path)!r}")
             return load_map_file(path)
-        raise ValueError(f"unknown map {str(spec)!r}: use one of {builtin_names()} "
+        raise InputError(f"unknown map {str(spec)!r}: use one of {builtin_names()} "
                          "or a path to a .json map file")
-    raise ValueError(f"map must be a built-in name, a .json path or a TrackingMap, got {type(spec).__name__}")
+    raise InputError(f"map must be a built-in name, a .json path or a TrackingMap, got {type(spec).__name__}")

@@ -8,7 +8,7 @@ One JSON object per file::
      "spawn": {"pursuer": [xmin, ymin, xmax, ymax], "evader": [...]},   # optional spawn boxes
      "params": {...}}                            # optional: what the map was built from
 
-A bad file raises a ValueError naming the file, the obstacle index and the problem; nothing is
+A bad file raises an `InputError` (a ValueError) naming the file, the obstacle index and the problem; nothing is
 cached, so nothing half-built survives an error.
 """
 
@@ -20,6 +20,7 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
+from vistrack.envs.errors import InputError, parse_json, read_text
 from vistrack.envs.maps.validation import validate_map
 from vistrack.envs.state import TrackingMap
 
@@ -27,13 +28,13 @@ from vistrack.envs.state import TrackingMap
 def map_from_dict(data: Any, source: str = "<dict>") -> TrackingMap:
     """A validated map from the JSON object layout of the module docstring."""
     if not isinstance(data, Mapping):
-        raise ValueError(f"{source}: a map must be a JSON object, got {type(data).__name__}")
+        raise InputError(f"{source}: a map must be a JSON object, got {type(data).__name__}")
     unknown = set(data) - {"name", "bounds", "obstacles", "spawn", "params"}
     if unknown:
-        raise ValueError(f"{source}: unknown map keys {sorted(unknown)}")
+        raise InputError(f"{source}: unknown map keys {sorted(unknown)}")
     for key in ("name", "obstacles"):
         if key not in data:
-            raise ValueError(f"{source}: missing key {key!r}")
+            raise InputError(f"{source}: missing key {key!r}")
     return validate_map(data["name"], data["obstacles"], data.get("bounds"), data.get("spawn"),
                         data.get("params"), source)
 
@@ -53,17 +54,11 @@ def map_to_dict(tmap: TrackingMap) -> dict[str, Any]:
 
 
 def load_map_file(path: str | os.PathLike) -> TrackingMap:
-    """Read and validate a JSON map file (errors name the file)."""
+    """Read and validate a JSON map file (errors name the file: missing, a directory, not UTF-8,
+    invalid or too deeply nested JSON, or a bad map)."""
     p = Path(path)
-    try:
-        text = p.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise ValueError(f"map file {str(p)!r} cannot be read: {exc.strerror or exc}") from None
-    try:
-        data = json.loads(text)
-    except json.JSONDecodeError as exc:
-        raise ValueError(f"map file {str(p)!r}: invalid JSON: {exc}") from None
-    return map_from_dict(data, source=f"map file {str(p)!r}")
+    source = f"map file {str(p)!r}"
+    return map_from_dict(parse_json(read_text(p, "map file"), source), source=source)
 
 
 

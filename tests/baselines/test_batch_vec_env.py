@@ -169,7 +169,7 @@ def test_sb3_wrappers_and_ppo_learn():
     (dict(role="evader", against=[]), "against"),
     (dict(role="evader", against="nobody"), "unknown pursuer policy 'nobody'"),
     (dict(role="evader", against="greedy", action_repeat=0), "action_repeat"),
-    (dict(role="evader", against="greedy", starts="finite"), "corner map"),
+    (dict(role="evader", against="greedy", starts="finite"), "corner-game map"),
     (dict(role="evader", against="greedy", v_ee=0.8), "v_ee"),
 ])
 def test_bad_arguments(kwargs, match):

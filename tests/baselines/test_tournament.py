@@ -203,3 +203,27 @@ def test_batched_matchups_give_the_scalar_rows(tmp_path):
         run_tournament(cfg, tmp_path / str(batch), progress=False, batch=batch)
         rows[batch] = by_key(read_rows(tmp_path / str(batch) / RESULTS))
     assert len(rows[True]) == 2 * 3 * 2 * 5 and rows[True] == rows[False]
+
+
+def test_two_runs_into_one_folder_never_write_a_row_twice(reference, tmp_path):
+    """Two `vistrack tournament` processes started together into one new folder: one plays, the
+    other is refused (naming the first's pid) and writes nothing; the rows are the reference's."""
+    cfg_file = tmp_path / "tiny.toml"
+    cfg_file.write_text(TINY_TOML)
+    out = tmp_path / "out"
+    cmd = [sys.executable, "-m", "vistrack.baselines.cli", "tournament", str(cfg_file), "--out", str(out),
+           "--no-progress"]
+    env = {**os.environ, "SDL_VIDEODRIVER": "dummy", "MPLBACKEND": "Agg"}
+    procs = [subprocess.Popen(cmd, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+             for _ in range(2)]
+    errs = [p.communicate(timeout=180)[1] for p in procs]
+    codes = sorted(p.returncode for p in procs)
+    assert codes == [0, 2], errs
+    winner, loser = (0, 1) if procs[0].returncode == 0 else (1, 0)
+    line = errs[loser].strip().splitlines()[-1]
+    assert line.startswith("vistrack tournament: error: results folder") and "Traceback" not in errs[loser]
+    assert f"in use by another tournament (pid {procs[winner].pid} on " in line
+    rows = read_rows(out / RESULTS)
+    assert len(rows) == TOTAL and by_key(rows) == reference[2]
+    again = subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=120, check=False)
+    assert again.returncode == 0 and f"resumed: {TOTAL} episodes were already done, played 0" in again.stderr

@@ -81,7 +81,7 @@ def test_hash_covers_outcomes_not_workers():
     (with_("maps", [{"name": "random", "map_seed": -1}]), r"maps\[0\] \('random'\): map_seed"),
     (with_("maps", ["corner", "corner"]), r"duplicate map labels \['corner'\]"),
     (with_("maps", [{"name": "corner", "starts": "hard"}]), r"'maps\[0\]\.starts' must be one of 'env' or 'finite'"),
-    (with_("maps", [{"name": "office", "starts": "finite"}]), r"maps\[0\]\.starts: 'finite' .* needs a corner map"),
+    (with_("maps", [{"name": "office", "starts": "finite"}]), r"maps\[0\]\.starts: 'finite' .* needs a corner-game map"),
     (with_("maps", []), r"'maps' must have at least 1 item"),
     (with_("maps", [5]), r"'maps\[0\]' must be a table, got 5"),
     (with_("episodes", "3"), r"'episodes' must be an integer, got '3'"),
@@ -239,3 +239,9 @@ def test_learned_policy_trained_at_another_dt_is_warned_about(tmp_path, capsys):
     err = capsys.readouterr().err
     assert "warning: learned policy 'test-trained' was trained at dt 0.05 (here 0.1)" in err
     assert "v_e" not in err  # same speed: no warning about it
+
+
+def test_a_misspelt_key_is_named_before_the_key_it_hides(tmp_path):
+    """`episdes` and no `maps`: the unknown key is the error shown, not 'maps is required'."""
+    with pytest.raises(ValueError, match=r"config field 'episdes' is not a field, got 3"):
+        tconfig.from_dict({"episdes": 3})

@@ -11,7 +11,8 @@ from scipy import stats as sstats
 
 from vistrack.baselines.evaluation import stats
 from vistrack.baselines.tournament import leaderboard
-from vistrack.baselines.tournament.store import RESULTS, ResultsStore, read_rows
+from vistrack.baselines.tournament.store import OWNER, RESULTS, ResultsStore, discard, read_rows
+from vistrack.envs.errors import InputError
 
 IDENTITY = {"maps": ["a"], "seeds": [0, 1]}
 
@@ -158,3 +159,74 @@ def test_ranking_ties_fall_back_to_the_mean_over_opponents():
     st = leaderboard.matchup_stats(rows)
     assert [s.pursuer for s in leaderboard.rank_pursuers(st, "m")] == ["z", "b"]  # equal worst, better mean
     assert [s.evader for s in leaderboard.rank_evaders(st, "m")] == ["e1", "e2"]
+
+
+# ------------------------------------------------------------ one writer per folder, no episode twice
+
+HOLD = """
+import sys, time
+from vistrack.baselines.tournament.store import ResultsStore
+store = ResultsStore(sys.argv[1], "h1", {})
+store.append({"pursuer": "p", "evader": "e", "map": "a", "seed": 0, "tracking_time": 1.0, "winner": "evader"})
+print("holding", flush=True)
+time.sleep(60)
+"""
+
+
+def test_a_second_store_on_a_folder_is_refused_naming_the_holder(tmp_path):
+    import os
+    import subprocess
+    import sys
+
+    holder = subprocess.Popen([sys.executable, "-c", HOLD, str(tmp_path)], stdout=subprocess.PIPE, text=True)
+    try:
+        assert holder.stdout.readline().strip() == "holding"
+        with pytest.raises(InputError, match=rf"in use by another tournament \(pid {holder.pid} on .*running since "
+                                             r".*\); two runs into one folder would .* twice\. Wait until"):
+            ResultsStore(tmp_path, "h1", IDENTITY)
+        with pytest.raises(InputError, match="in use by another tournament"):
+            discard(tmp_path)  # --fresh cannot pull the rows from under a running tournament
+        assert len(read_rows(tmp_path / RESULTS)) == 1
+    finally:
+        holder.kill()
+        holder.wait()
+    # the lock dies with its process: the folder is free at once, and the holder's rows are kept
+    with ResultsStore(tmp_path, "h1", IDENTITY) as store:
+        assert len(store) == 1
+        with pytest.raises(InputError, match=rf"in use by another tournament \(pid {os.getpid()} "):
+            ResultsStore(tmp_path, "h1", IDENTITY)  # also within one process
+    with ResultsStore(tmp_path, "h1", IDENTITY, fresh=True) as store:  # released on close; fresh discards
+        assert len(store) == 0
+    assert not (tmp_path / RESULTS).exists() and not (tmp_path / OWNER).exists()
+
+
+def test_a_new_folder_is_locked_at_its_first_row(tmp_path):
+    out = tmp_path / "new"
+    first, second = ResultsStore(out, "h1", IDENTITY), ResultsStore(out, "h1", IDENTITY)
+    first.append(fake_row("p", "e", "a", 0, 1.5, "evader"))
+    with pytest.raises(InputError, match="in use by another tournament"):
+        second.append(fake_row("p", "e", "a", 0, 1.5, "evader"))
+    first.close()
+    second.append(fake_row("p", "e", "a", 0, 1.5, "evader"))  # now it locks, re-reads, skips the known key
+    second.append(fake_row("p", "e", "a", 1, 2.0, "pursuer"))
+    second.close()
+    assert [r["seed"] for r in read_rows(out / RESULTS)] == [0, 1]
+
+
+def test_an_episode_twice_is_refused_by_every_reader(tmp_path):
+    with ResultsStore(tmp_path, "h1", IDENTITY) as store:
+        for seed in range(3):
+            store.append(fake_row("p", "e", "a", seed, 1.0 + seed, "evader"))
+    lines = (tmp_path / RESULTS).read_text().splitlines(keepends=True)
+    (tmp_path / RESULTS).write_text("".join([*lines, lines[1]]))
+    msg = (rf"results file '.*{RESULTS}' line 4 repeats the episode \(pursuer, evader, map, seed\) = "
+           r"\('p', 'e', 'a', 1\) of line 2; an episode is never counted twice")
+    with pytest.raises(InputError, match=msg):
+        read_rows(tmp_path / RESULTS)
+    with pytest.raises(InputError, match=msg):
+        ResultsStore(tmp_path, "h1", IDENTITY)
+    with pytest.raises(InputError, match=r"episode \('a', 'p', 'e', 1\) \(map, pursuer, evader, seed\) twice"):
+        leaderboard.matchup_stats([fake_row("p", "e", "a", 1, 1.0, "evader")] * 2)
+    (tmp_path / RESULTS).write_text('{"pursuer": "p", "evader": "e", "map": "a"}\n' + lines[0])
+    with pytest.raises(InputError, match="line 1 is not an episode row"):
+        read_rows(tmp_path / RESULTS)

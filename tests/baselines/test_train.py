@@ -194,8 +194,11 @@ def test_bad_configs_name_the_culprit(tmp_path):
         TrainConfig(role="camera", against=("random",))
     with pytest.raises(ValueError, match="algo"):
         TrainConfig(role="evader", against=("random",), algo="dqn")
-    with pytest.raises(ValueError, match="finite"):
-        TrainConfig(role="evader", against=("corner",), map="pillars", starts="finite")
+    # finite starts need a corner-game map, decided from the map's geometry when training starts
+    # (a map file may be one), before anything is written
+    with pytest.raises(ValueError, match="--starts finite needs a corner-game map .* got map 'pillars'"):
+        train(tiny_config(tmp_path, map="pillars", starts="finite"), tmp_path / "finite", progress=False)
+    assert not (tmp_path / "finite").exists()
     with pytest.raises(ValueError, match="shaping_terminal"):
         TrainConfig(role="pursuer", against=("random",), shaping_terminal="refund")
     pursuer, evader = TrainConfig(role="pursuer", against=("random",)), TrainConfig(role="evader", against=("random",))

@@ -19,6 +19,7 @@ from vistrack.baselines.sb3.wrappers import (  # noqa: E402
     gain_action,
 )
 from vistrack.policies.corner import solve  # noqa: E402
+from vistrack.policies.starts import corner_game  # noqa: E402
 
 
 def test_gain_action_keeps_direction_inside_the_unit_disc():
@@ -87,7 +88,8 @@ def test_occlusion_shaping_is_potential_based(role, terminal):
 
 def test_finite_starts_have_finite_t_star():
     kw = {"map": "corner", "n_rays": 4}
-    env = FiniteStarts(EvaderEnv(pursuer="corner", **kw), math.pi / 2, 1.0, 0.8)
+    view = EvaderEnv(pursuer="corner", **kw)
+    env = FiniteStarts(view, corner_game(view.env.map), 1.0, 0.8)
     for seed in range(5):
         env.reset(seed=seed)
         assert math.isfinite(env.t_star())

@@ -11,6 +11,7 @@ import shapely
 from shapely.geometry import Polygon
 
 from vistrack.envs import maps
+from vistrack.envs.errors import InputError
 from vistrack.envs.maps import load_map
 
 
@@ -113,11 +114,25 @@ def test_bad_map_files_name_file_index_and_problem(tmp_path, data, match):
 def test_load_map_errors(tmp_path):
     with pytest.raises(ValueError, match="unknown map 'nowhere'.*corner"):
         load_map("nowhere")
-    with pytest.raises(ValueError, match="cannot be read"):
+    with pytest.raises(InputError, match="missing.json' does not exist"):
         load_map(tmp_path / "missing.json")
     (tmp_path / "broken.json").write_text("{not json")
-    with pytest.raises(ValueError, match="broken.json.*invalid JSON"):
+    with pytest.raises(InputError, match="broken.json.*invalid JSON"):
         load_map(tmp_path / "broken.json")
+    (tmp_path / "folder.json").mkdir()
+    with pytest.raises(InputError, match="folder.json' is a directory, not a file"):
+        load_map(tmp_path / "folder.json")
+    (tmp_path / "latin1.json").write_bytes('{"name": "caf\u00e9", "obstacles": []}'.encode("latin-1"))
+    with pytest.raises(InputError, match=r"latin1.json' is not UTF-8 text \(byte 0xe9 on line 1\)"):
+        load_map(tmp_path / "latin1.json")
+    (tmp_path / "deep.json").write_text('{"name": "d", "obstacles": ' + "[" * 100_000 + "]" * 100_000 + "}")
+    with pytest.raises(InputError, match="deep.json': JSON nested too deeply"):
+        load_map(tmp_path / "deep.json")
+    (tmp_path / "params.json").write_text('{"name": "p", "obstacles": [], "params": "x"}')
+    with pytest.raises(InputError, match="params.json': params must map names to values, got 'x'"):
+        load_map(tmp_path / "params.json")
+    with pytest.raises(InputError, match="map 'corner': .*float"):
+        load_map("corner", wedge_angle=[1.0])
     with pytest.raises(ValueError, match="takes params"):
         load_map("pillars", wedge_angle=1.0)
     with pytest.raises(ValueError, match="wedge_angle"):

@@ -12,6 +12,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from shapely.geometry import Polygon
 
+from vistrack.envs.errors import InputError
 from vistrack.envs.maps import corner_map, load_map, random_map, validate_map
 from vistrack.envs.world import World
 
@@ -127,5 +128,5 @@ def test_pickle_rebuilds_the_space():
 def test_sample_free_gives_up_loudly():
     full = validate_map("full", [[(0.05, 0.05), (0.95, 0.05), (0.95, 0.95), (0.05, 0.95)]], (0, 0, 1, 1))
     world = World(full, RADIUS, np.array([1.0]), 0.05)
-    with pytest.raises(RuntimeError, match="no free position"):
+    with pytest.raises(InputError, match="map 'full': no free position"):  # the map's fault: bad input
         world.sample_free(np.random.default_rng(0), None, tries=50)
