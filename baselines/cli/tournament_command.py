@@ -96,7 +96,7 @@ def run(args: Args) -> int:
         if isinstance(exc, KeyboardInterrupt):
             print(f"\ninterrupted: {saved}{shown}", file=sys.stderr)
             return 130
-        print(f"vistrack tournament: error: {exc}; {saved}{shown}", file=sys.stderr)
+        print(f"vistrack tournament: error: {exc}; {saved}", file=sys.stderr)
         return 1
     if args.fresh:  # the last report's settings go with its results
         from vistrack.baselines.reports.tournament_report import SETTINGS

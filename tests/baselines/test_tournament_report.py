@@ -264,7 +264,7 @@ def test_report_errors_are_one_line(tmp_path, capsys):
     ({"pursuer": "no-such-policy"}, "matchup 'no-such-policy' vs"),
     ({"map": "nomap"}, "map 'nomap' is not one of the config's"),
     ({"seed": 99}, "seed 99 is not one of the config's"),
-    ({"seed": "0"}, "field 'seed' is '0', not an integer"),
+    ({"seed": "7"}, "field 'seed' is '7', not an integer"),  # (a seed of the config: "0" repeats line 4's key)
     ({"tracking_time": "fast"}, "field 'tracking_time' is 'fast'"),
     ({"tracking_time": float("nan")}, "field 'tracking_time' is nan"),
     ({"winner": "draw"}, "field 'winner' is 'draw'"),
