@@ -17,6 +17,12 @@ from vistrack.envs.state import TrackingMap
 from vistrack.envs.visibility import line_of_sight
 from vistrack.envs.world import World
 
+START_TRIES = 100_000
+"""Joint draws before a start where every pursuer sees every evader is given up. Rejection
+sampling: on the 500-obstacle random map two pursuers and an evader see each other in 0.085% of
+draws (one pursuer: 2.5%), so 10,000 draws failed about once in 5,000 resets; 100,000 fail about
+once in 10^37. A larger budget changes no start that a smaller one found (the same draws, in order)."""
+
 
 def parse_options(options: Mapping[str, Any] | None, world: World, agents: Sequence[str],
                   n_pursuers: int) -> dict[int, np.ndarray]:
@@ -70,13 +76,13 @@ def place_agents(world: World, tmap: TrackingMap, agents: Sequence[str], n_pursu
                     who = "the evader" if a_count == n + 1 else agents[j]
                     raise ValueError(f"options: {agents[i]} at {tuple(placed[i].tolist())} "
                                      f"does not see {who} at {tuple(placed[j].tolist())}")
-    for _ in range(10_000):
+    for _ in range(START_TRIES):
         pos = [placed[i] if i in placed else world.sample_free(rng, _box(boxes[i])) for i in range(a_count)]
         if all(line_of_sight(pos[i], pos[j], occ) for i in range(n) for j in range(n, a_count)):
             world.positions[:] = np.array(pos)
             world.velocities[:] = 0.0
             return
-    raise InputError(f"map {tmap.name!r}: no mutually visible start found in 10000 draws"
+    raise InputError(f"map {tmap.name!r}: no mutually visible start found in {START_TRIES} draws"
                      + (f" with {placed}" if placed else "") + " (the spawn boxes hardly see each other)")
 
 

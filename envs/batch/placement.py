@@ -13,10 +13,12 @@ from __future__ import annotations
 
 import numpy as np
 
+from vistrack.envs import placement
 from vistrack.envs.batch.rng import PCG64Streams
 from vistrack.envs.errors import InputError
 
-TRIES = 10_000  # as World.sample_free and TrackingEnv._place
+TRIES = 10_000  # as World.sample_free
+START_TRIES = placement.START_TRIES  # joint draws of a mutually visible start, as the scalar env
 
 
 class Placer:
@@ -62,7 +64,7 @@ class Placer:
                                      f"does not see the evader at {tuple(pos[w, n].tolist())}")
             return pos
         todo = np.arange(len(rows))
-        for _ in range(TRIES):
+        for _ in range(START_TRIES):
             for i in range(a_count):
                 if i not in placed:
                     pos[todo, i] = self._sample_free(rows[todo], streams, i)
