@@ -22,15 +22,13 @@ import numpy as np
 from vistrack.policies.base import heading_to_action
 from vistrack.policies.batch.base import (
     BatchPolicyBase,
-    Seed,
     agent_index,
     headings_to_actions,
     nearest,
     pick,
 )
-from vistrack.policies.batch.loop import ScalarLoop
-from vistrack.policies.corner_pursuer import exact_corner
-from vistrack.policies.evaders import TangentEvader, ToCornerEvader, around_heading, escape_action
+from vistrack.policies.batch.loop import CornerMapFallback
+from vistrack.policies.evaders import ToCornerEvader, around_heading, escape_action
 from vistrack.policies.fields import solve_local
 from vistrack.policies.map_corners import MapCorners, polar, vertices_visible
 
@@ -72,22 +70,8 @@ class BatchToCorner(BatchPolicyBase):
         return out
 
 
-class BatchTangent(BatchPolicyBase):
+class BatchTangent(CornerMapFallback):
     """`TangentEvader` in every world (see the module docstring)."""
-
-    def __init__(self, proto: TangentEvader, name: str) -> None:
-        super().__init__(proto.agent, name)
-        self._loop = ScalarLoop(proto, name)
-
-    def reset(self, seed: Seed = None, mask: np.ndarray | None = None) -> None:
-        super().reset(seed, mask)
-        self._loop.reset(seed, mask)
-
-    def act(self, obs: np.ndarray | None, state: BatchWorldState) -> np.ndarray:
-        self.vectorised = exact_corner(state.map) is None
-        if not self.vectorised:
-            return self._loop.act(obs, state)
-        return super().act(obs, state)
 
     def _act(self, obs: np.ndarray | None, state: BatchWorldState, rows: np.ndarray) -> np.ndarray:
         k = agent_index(state, self.agent)

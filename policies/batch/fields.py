@@ -18,14 +18,12 @@ import numpy as np
 
 from vistrack.policies.batch.base import (
     BatchPolicyBase,
-    Seed,
     agent_index,
     headings_to_actions,
     nearest,
     pick,
 )
-from vistrack.policies.batch.loop import ScalarLoop
-from vistrack.policies.corner_pursuer import CornerPursuer, exact_corner
+from vistrack.policies.batch.loop import CornerMapFallback
 from vistrack.policies.fields import FieldPursuer, field_headings
 from vistrack.policies.map_corners import MapCorners
 
@@ -75,7 +73,7 @@ class BatchField(BatchPolicyBase):
         return actions
 
 
-class BatchCorner(BatchPolicyBase):
+class BatchCorner(CornerMapFallback):
     """`CornerPursuer` in every world.
 
     Off the corner map the scalar policy is the distance-weighted field without the evader term,
@@ -84,20 +82,6 @@ class BatchCorner(BatchPolicyBase):
     (`CornerSolution` trajectories, realisability checks, committed winning plans) are per-world
     objects of the exact scalar solver, which has no array form yet.
     """
-
-    def __init__(self, proto: CornerPursuer, name: str) -> None:
-        super().__init__(proto.agent, name)
-        self._loop = ScalarLoop(proto, name)
-
-    def reset(self, seed: Seed = None, mask: np.ndarray | None = None) -> None:
-        super().reset(seed, mask)
-        self._loop.reset(seed, mask)
-
-    def act(self, obs: np.ndarray | None, state: BatchWorldState) -> np.ndarray:
-        self.vectorised = exact_corner(state.map) is None
-        if not self.vectorised:
-            return self._loop.act(obs, state)
-        return super().act(obs, state)
 
     def _act(self, obs: np.ndarray | None, state: BatchWorldState, rows: np.ndarray) -> np.ndarray:
         return field_actions(state, rows, self.agent, weighting="distance", evader_weight=0.0, exact=False)[0]
