@@ -15,6 +15,7 @@ import numpy as np
 
 from vistrack.policies.base import Policy
 from vistrack.policies.batch.base import BatchPolicyBase, Seed
+from vistrack.policies.corner_pursuer import exact_corner
 
 if TYPE_CHECKING:
     from vistrack.envs.batch.snapshot import BatchWorldState
@@ -67,8 +68,6 @@ class CornerMapFallback(BatchPolicyBase):
         self._loop.reset(seed, mask)
 
     def act(self, obs: np.ndarray | None, state: BatchWorldState) -> np.ndarray:
-        from vistrack.policies.corner_pursuer import exact_corner
-
         self.vectorised = exact_corner(state.map) is None
         if not self.vectorised:
             return self._loop.act(obs, state)
