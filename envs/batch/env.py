@@ -44,6 +44,10 @@ env's next `reset()`, whatever the number of worlds and whenever the others rese
 "evader" work as in the scalar env; a (2,) pair places it everywhere); the other agents are drawn,
 seeing the evader. A position that overlaps an obstacle or leaves the bounds, or placed positions
 that do not see each other, raise a ValueError naming the world.
+`options={"max_cycles": m}` (an int >= 1 or (B,) ints) sets the horizon of the worlds this reset
+starts (the others keep theirs; the config's `max_cycles` until set): world i is truncated after
+``m[i]`` steps and observes its elapsed fraction as ``step / m[i]``, exactly the scalar env built
+with ``max_cycles=m[i]``. It stays with the world through auto-resets until a reset sets another.
 
 ## Speed
 No Python loop runs over worlds in `step`: motion, sight and the range scan are compiled numba
@@ -116,6 +120,7 @@ class BatchTrackingEnv:
         self.vel = np.zeros((b, a_count, 2))
         self.los = np.ones((b, a_count, a_count), dtype=bool)
         self.steps = np.zeros(b, dtype=np.int64)
+        self._cycles = np.full(b, self.config.max_cycles, dtype=np.int64)  # per-world horizon (steps)
         self.episode = np.zeros(b, dtype=np.int64)
         self.done = np.zeros(b, dtype=bool)
         self._last_term = np.zeros(b, dtype=bool)
@@ -139,6 +144,11 @@ class BatchTrackingEnv:
     def max_cycles(self) -> int:
         return self.config.max_cycles
 
+    @property
+    def world_max_cycles(self) -> np.ndarray:
+        """(B,) each world's horizon in steps (a copy; set by ``reset(options={"max_cycles": ...})``)."""
+        return self._cycles.copy()
+
     # ------------------------------------------------------------ reset
 
     def reset(self, seed: int | Sequence[int] | None = None, options: Mapping[str, Any] | None = None
@@ -149,8 +159,10 @@ class BatchTrackingEnv:
             self.episode[:] = 0
         placed, mask = self._parse_options(options)
         rows = np.flatnonzero(mask)
+        if options and "max_cycles" in options:
+            self._cycles[rows] = self._horizons(options["max_cycles"])[rows]
         self._start(rows, placed)
-        obs = self._observer.observe(self.pos, self.vel, self.los, self.steps / self.config.max_cycles)
+        obs = self._observer.observe(self.pos, self.vel, self.los, self.steps / self._cycles)
         infos = self._infos(np.zeros(b, dtype=bool), np.zeros(b, dtype=np.int8), np.full((b, 2), np.nan))
         return self._split(obs), infos
 
@@ -167,6 +179,19 @@ class BatchTrackingEnv:
                                       and s >= 0 for s in seeds):
             raise ValueError(f"seed must be an int >= 0 or {b} of them, got {seed!r}")
         return [int(s) for s in seeds]
+
+    def _horizons(self, value: Any) -> np.ndarray:
+        """options["max_cycles"] as (B,) int64, checked (an int >= 1 or B of them)."""
+        b = self.num_envs
+        m = np.asarray(value)
+        if m.ndim == 0:
+            m = np.broadcast_to(m, (b,))
+        if m.shape != (b,) or not (np.issubdtype(m.dtype, np.integer) and m.dtype != bool):
+            raise ValueError(f"options['max_cycles'] must be an int >= 1 or ({b},) ints, got {value!r}")
+        bad = np.flatnonzero(m < 1)
+        if len(bad):
+            raise ValueError(f"options['max_cycles'] in world {bad[0]} must be >= 1, got {int(m[bad[0]])}")
+        return m.astype(np.int64)
 
     def _parse_options(self, options: Mapping[str, Any] | None) -> tuple[dict[int, np.ndarray], np.ndarray]:
         b = self.num_envs
@@ -239,12 +264,12 @@ class BatchTrackingEnv:
         self.los[live] = self._los(self.pos[live])
         seen = self.los[:, self._n, :self._n]                       # (B, P): pursuer sees the evader
         terminated = active & ~seen.any(axis=1)
-        truncated = active & ~terminated & (self.steps >= cfg.max_cycles)
+        truncated = active & ~terminated & (self.steps >= self._cycles)
         rewards = self._rewards(terminated, truncated, active)
         winner = np.where(terminated, WINNER_EVADER, np.where(truncated, WINNER_PURSUER, WINNER_NONE)).astype(np.int8)
         broke_at = np.full((b, 2), np.nan)
         broke_at[terminated] = self.pos[terminated, self._n]
-        obs = self._observer.observe(self.pos, self.vel, self.los, self.steps / cfg.max_cycles)
+        obs = self._observer.observe(self.pos, self.vel, self.los, self.steps / self._cycles)
         ended = terminated | truncated
         infos = self._infos(terminated, winner, broke_at)
         if self.autoreset:
@@ -256,7 +281,7 @@ class BatchTrackingEnv:
             self._start(final, {})
             if len(final):
                 obs[final] = self._observer.observe(self.pos[final], self.vel[final], self.los[final],
-                                                    self.steps[final] / cfg.max_cycles)
+                                                    self.steps[final] / self._cycles[final])
             for k, a in enumerate(self.possible_agents):
                 infos[a].update(final_obs=final_obs[:, k], final_positions=final_pos, _final=ended)
         else:
