@@ -52,7 +52,7 @@ def corner_time(r_e: Floats, v_e: Floats) -> Floats:
     return r_e / v_e
 
 
-def polar(points: np.ndarray, wedge_angle: float) -> tuple[np.ndarray, np.ndarray]:
+def polar(points: np.ndarray, wedge_angle: Floats) -> tuple[np.ndarray, np.ndarray]:
     """Radius and polar angle in [0, 2 pi) of (..., 2) points."""
     p = np.asarray(points, dtype=np.float64)
     r = np.hypot(p[..., 0], p[..., 1])
@@ -62,7 +62,7 @@ def polar(points: np.ndarray, wedge_angle: float) -> tuple[np.ndarray, np.ndarra
     return r, psi
 
 
-def in_obstacle(points: np.ndarray, wedge_angle: float) -> np.ndarray:
+def in_obstacle(points: np.ndarray, wedge_angle: Floats) -> np.ndarray:
     """True where a point lies strictly inside the wedge obstacle."""
     r, psi = polar(points, wedge_angle)
     return (r > 0.0) & (psi > TWO_PI - wedge_angle + 1e-12)
@@ -74,12 +74,20 @@ def mirror_matrix(wedge_angle: float) -> np.ndarray:
     return np.array([[c, -s], [-s, -c]])
 
 
-def in_star(r: Floats, psi: Floats, wedge_angle: float) -> np.ndarray:
+def mirror_rows(points: np.ndarray, wedge_angle: np.ndarray) -> np.ndarray:
+    """`mirror_matrix` applied to each row of (N, 2) points, row i with wedge_angle[i] ((N,) or a float):
+    (c x - s y, -s x - c y), written out so that every row's arithmetic is the same whatever the batch."""
+    c, s = np.cos(wedge_angle), np.sin(wedge_angle)
+    x, y = points[:, 0], points[:, 1]
+    return np.stack([c * x - s * y, -s * x - c * y], axis=1)
+
+
+def in_star(r: Floats, psi: Floats, wedge_angle: Floats) -> np.ndarray:
     """S* (up to ANGLE_TOL on either ray) or O."""
     return cast(np.ndarray, (r == 0.0) | ((psi >= np.pi - wedge_angle - ANGLE_TOL) & (psi <= np.pi + ANGLE_TOL)))
 
 
-def sweep_angle(alpha: Floats, psi_e: Floats, wedge_angle: float) -> np.ndarray:
+def sweep_angle(alpha: Floats, psi_e: Floats, wedge_angle: Floats) -> np.ndarray:
     """c(alpha): the polar angle the canonical pursuer must stay at or above."""
     return np.minimum(psi_e + alpha, TWO_PI - wedge_angle) - np.pi
 
@@ -88,10 +96,10 @@ def unit(angle: Floats) -> np.ndarray:
     return np.stack([np.cos(angle), np.sin(angle)], axis=-1)
 
 
-def star_target(r_p: Floats, psi_p: Floats, wedge_angle: float) -> tuple[np.ndarray, np.ndarray]:
+def star_target(r_p: Floats, psi_p: Floats, wedge_angle: Floats) -> tuple[np.ndarray, np.ndarray]:
     """Closest point of S* to a canonical pursuer and its distance."""
     delta = np.pi - wedge_angle - psi_p
-    foot = (r_p * np.cos(delta))[..., None] * unit(np.full_like(psi_p, np.pi - wedge_angle))
+    foot = (r_p * np.cos(delta))[..., None] * unit(np.broadcast_to(np.pi - wedge_angle, np.shape(delta)))
     near = np.asarray(delta <= HALF_PI)
     point = np.where(near[..., None], foot, 0.0)
     dist = np.where(near, r_p * np.sin(delta), r_p)
@@ -136,7 +144,7 @@ def junction_point(r_p: Floats, psi_p: Floats, alpha: Floats, alpha_p: Floats) -
 
 
 def sweep_at(t: Floats, psi_e: Floats, r_e: Floats, v_e: Floats,
-             wedge_angle: float) -> np.ndarray:
+             wedge_angle: Floats) -> np.ndarray:
     """c(t) in absolute time; strictly after T_e (the disc holds a neighbourhood of O) S*'s ray."""
     s = np.clip(v_e * t / r_e, 0.0, 1.0)
     c = sweep_angle(np.arcsin(s), psi_e, wedge_angle)

@@ -24,12 +24,14 @@ import numpy as np
 
 from vistrack.policies.corner import geometry as geo
 from vistrack.policies.corner import grid_ride as ride_grid
+from vistrack.policies.corner import kernels
 from vistrack.policies.corner import visibility as vis
 from vistrack.policies.corner.class2 import CLASS2_MODES
 from vistrack.policies.corner.geometry import ANGLE_TOL, STRATEGIES, validate_parameters
 
 STAR, TO_STAR, CLASS1, CLASS2, HIDDEN, OBSTACLE = range(6)
 _ROOT_GRID = 384
+_FRAC = np.linspace(0.0, 1.0, _ROOT_GRID)
 _BISECT_ITERS = 52
 
 
@@ -66,16 +68,34 @@ def _points(value: object, name: str) -> np.ndarray:
     return arr
 
 
-def solve_grid(pursuers: np.ndarray, evaders: np.ndarray, *, wedge_angle: float, v_p: float = 1.0,
+def _wedges(wedge_angle: float | np.ndarray, n: int) -> np.ndarray:
+    """(n,) wedge angles from a number or an (n,) array; ValueError naming the first bad one."""
+    if np.ndim(wedge_angle) == 0:
+        validate_parameters(wedge_angle, 1.0, 1.0)  # type: ignore[arg-type]
+        return np.full(n, float(wedge_angle))  # type: ignore[arg-type]
+    th = np.asarray(wedge_angle, dtype=np.float64)
+    if th.shape != (n,):
+        raise ValueError(f"wedge_angle must be a number or an ({n},) array (one per cell), got shape {th.shape}")
+    bad = ~(np.isfinite(th) & (th > 0.0) & (th < np.pi))
+    if bad.any():
+        i = int(np.argmax(bad))
+        raise ValueError(f"wedge_angle[{i}] must be in (0, pi) radians, got {th[i]!r}")
+    return th
+
+
+def solve_grid(pursuers: np.ndarray, evaders: np.ndarray, *, wedge_angle: float | np.ndarray, v_p: float = 1.0,
                v_e: float, class2: str = "exit") -> GridSolution:
     """Solve the corner game for N pursuer starts against N evader starts (or one evader).
 
     Args:
         pursuers: (N, 2) pursuer starts (or (2,)), solver frame.
         evaders: (N, 2) evader starts, or a single (2,) evader for all cells.
-        wedge_angle, v_p, v_e, class2: as for `solve`.
+        wedge_angle: theta_o for every cell, or an (N,) array: cell i in the frame of wedge_angle[i]
+            (the games of many corners in one call; each row's answer is the same as in a call of
+            its own: every operation is row by row).
+        v_p, v_e, class2: as for `solve`.
     """
-    validate_parameters(wedge_angle, v_p, v_e)
+    validate_parameters(1.0, v_p, v_e)
     if class2 not in CLASS2_MODES:
         raise ValueError(f"class2 must be one of {CLASS2_MODES}, got {class2!r}")
     p = _points(pursuers, "pursuers")
@@ -87,33 +107,34 @@ def solve_grid(pursuers: np.ndarray, evaders: np.ndarray, *, wedge_angle: float,
     if len(p) != len(e):
         raise ValueError(f"pursuers ({len(p)}) and evaders ({len(e)}) must have the same length or one row")
     n = len(p)
+    th = _wedges(wedge_angle, n)
     time = np.full(n, np.nan)
     code = np.full(n, OBSTACLE, dtype=np.int64)
     heading = np.full((n, 2), np.nan)
     switch = np.full(n, np.nan)
     ends = np.full((n, 2), np.nan)
 
-    free = ~(geo.in_obstacle(p, wedge_angle) | geo.in_obstacle(e, wedge_angle))
-    r_p, psi_p = geo.polar(p, wedge_angle)
-    star = free & geo.in_star(r_p, psi_p, wedge_angle)
+    free = ~(geo.in_obstacle(p, th) | geo.in_obstacle(e, th))
+    r_p, psi_p = geo.polar(p, th)
+    star = free & geo.in_star(r_p, psi_p, th)
     code[star], time[star], ends[star] = STAR, np.inf, p[star]
     with np.errstate(invalid="ignore", divide="ignore"):
         heading[star] = np.where(r_p[star, None] > 0, -p[star] / r_p[star, None], 0.0)
 
     idx = np.nonzero(free & ~star)[0]
     mirrored = psi_p[idx] > np.pi
-    m = geo.mirror_matrix(wedge_angle)
+    mth = th[idx][mirrored]
     pc, ec = p[idx].copy(), e[idx].copy()
-    pc[mirrored], ec[mirrored] = pc[mirrored] @ m.T, ec[mirrored] @ m.T
-    t_c, c_code, target, t1 = _solve_canonical(pc, ec, wedge_angle, float(v_p), float(v_e), class2)
+    pc[mirrored], ec[mirrored] = geo.mirror_rows(pc[mirrored], mth), geo.mirror_rows(ec[mirrored], mth)
+    t_c, c_code, target, t1 = _solve_canonical(pc, ec, th[idx], float(v_p), float(v_e), class2)
     time[idx], code[idx], switch[idx] = t_c, c_code, t1
     d = target - pc
     norm = np.hypot(d[:, 0], d[:, 1])
     with np.errstate(invalid="ignore", divide="ignore"):
         h = np.where((norm > 0)[:, None] & (c_code != HIDDEN)[:, None], d / norm[:, None], 0.0)
-    h[mirrored] = h[mirrored] @ m.T
+    h[mirrored] = geo.mirror_rows(h[mirrored], mth)
     heading[idx] = h
-    target[mirrored] = target[mirrored] @ m.T
+    target[mirrored] = geo.mirror_rows(target[mirrored], mth)
     ends[idx] = target
     return GridSolution(time, code, heading, switch, ends)
 
@@ -139,27 +160,28 @@ def _keeps_sight(p0, target, t_end, psi_e, r_e, v_p, v_e):
     return ok
 
 
-def _solve_canonical(p0, e0, wedge_angle, v_p, v_e, class2="exit"):
+def _solve_canonical(p0, e0, th, v_p, v_e, class2="exit"):
+    """The canonical games (pursuer in U), row i in the frame of wedge th[i]."""
     n = len(p0)
     time = np.zeros(n)
     code = np.full(n, HIDDEN, dtype=np.int64)
     target = p0.copy()
     t1_out = np.full(n, np.nan)
-    r_p, psi_p = geo.polar(p0, wedge_angle)
-    r_e, psi_e = geo.polar(e0, wedge_angle)
+    r_p, psi_p = geo.polar(p0, th)
+    r_e, psi_e = geo.polar(e0, th)
     alpha_p = psi_p + np.pi - psi_e
     visible = alpha_p >= -ANGLE_TOL
     alpha_p = np.maximum(alpha_p, 0.0)
-    q_star, d_star = geo.star_target(r_p, psi_p, wedge_angle)
+    q_star, d_star = geo.star_target(r_p, psi_p, th)
     at_corner = visible & (r_e == 0.0)
     code[at_corner], target[at_corner] = TO_STAR, q_star[at_corner]
     act = np.nonzero(visible & (r_e > 0.0))[0]
     if len(act) == 0:
         return time, code, target, t1_out
-    rp, pp, re, pe, ap = r_p[act], psi_p[act], r_e[act], psi_e[act], alpha_p[act]
+    rp, pp, re, pe, ap, wa = r_p[act], psi_p[act], r_e[act], psi_e[act], alpha_p[act], th[act]
     t_e = geo.corner_time(re, v_e)
     k = v_p * t_e
-    alpha_end = np.minimum(2 * np.pi - wedge_angle - pe, geo.HALF_PI)
+    alpha_end = np.minimum(2 * np.pi - wa - pe, geo.HALF_PI)
     t_c = t_e * np.sin(alpha_end)
     a1 = geo.class1_alpha(rp, ap, k)
     caught = np.isfinite(a1) & (a1 < alpha_end)
@@ -173,7 +195,7 @@ def _solve_canonical(p0, e0, wedge_angle, v_p, v_e, class2="exit"):
     p_act = p0[act]
     ok = _keeps_sight(p_act, tgt, window, pe, re, v_p, v_e)
 
-    to_o = 2 * np.pi - wedge_angle - pe >= geo.HALF_PI  # the disc reaches O before the far edge
+    to_o = 2 * np.pi - wa - pe >= geo.HALF_PI  # the disc reaches O before the far edge
     lost = ~ok & ~caught & ~won & to_o  # race lost to O, the run to S* loses sight first: l_f's foot
     delta = pe - geo.HALF_PI - pp
     try_foot = np.nonzero(lost & (delta > 0) & (delta <= geo.HALF_PI))[0]
@@ -187,13 +209,13 @@ def _solve_canonical(p0, e0, wedge_angle, v_p, v_e, class2="exit"):
     rest = np.nonzero(~ok)[0]
     if len(rest):
         tt, tg, t1 = _class2(p_act[rest], rp[rest], pp[rest], re[rest], pe[rest], ap[rest], k[rest],
-                             alpha_end[rest], v_p, v_e, wedge_angle, class2)
+                             alpha_end[rest], v_p, v_e, wa[rest], class2)
         cells = act[rest]
         found = np.isfinite(t1)
         if not found.all():
             bad = cells[~found][0]
             raise RuntimeError(f"no feasible corner strategy found for pursuer {p0[bad].tolist()} evader "
-                               f"{e0[bad].tolist()} wedge_angle={wedge_angle} v_p={v_p} v_e={v_e}")
+                               f"{e0[bad].tolist()} wedge_angle={th[bad]} v_p={v_p} v_e={v_e}")
         time[cells], code[cells], target[cells], t1_out[cells] = tt, CLASS2, tg, t1
     return time, code, target, t1_out
 
@@ -207,7 +229,7 @@ def _subset(records, rows: np.ndarray):
     return new[r[keep]], a[keep], b[keep]
 
 
-def _class2(p0, rp, pp, re, pe, ap, k, alpha_end, v_p, v_e, wedge_angle, class2="exit"):
+def _class2(p0, rp, pp, re, pe, ap, k, alpha_end, v_p, v_e, th, class2="exit"):
     """Best feasible class-2 candidate per row: (total time, stage-1 target, T1; nan T1 if none).
 
     "exit": the best total over every root, each with its best exit; "paper": the largest
@@ -215,19 +237,8 @@ def _class2(p0, rp, pp, re, pe, ap, k, alpha_end, v_p, v_e, wedge_angle, class2=
     n = len(p0)
     lam = k / rp
     lo, hi = ap + 1e-12, alpha_end - 1e-12
-    grid = lo[:, None] + (hi - lo)[:, None] * np.linspace(0.0, 1.0, _ROOT_GRID)[None, :]
-    g = geo.junction_residual(grid, ap[:, None], lam[:, None])
-    change = (np.signbit(g[:, :-1]) != np.signbit(g[:, 1:])) & (hi > lo)[:, None]
-    row, col = np.nonzero(change)
-    a, b = grid[row, col], grid[row, col + 1]
-    ga = g[row, col]
-    for _ in range(_BISECT_ITERS):
-        mid = 0.5 * (a + b)
-        gm = geo.junction_residual(mid, ap[row], lam[row])
-        same = np.signbit(gm) == np.signbit(ga)
-        a, ga = np.where(same, mid, a), np.where(same, gm, ga)
-        b = np.where(same, b, mid)
-    alpha1 = 0.5 * (a + b)
+    # sign changes of the residual on a _ROOT_GRID-point grid, each bisected (compiled, row by row)
+    row, alpha1 = kernels.junction_roots(lo, hi, np.ascontiguousarray(ap), lam, _FRAC, _BISECT_ITERS)
     # Collinear start (alpha_p = 0): the pursuer is already on l_t; its start is a junction (T1 = 0)
     # when it can match l_t's initial angular speed (see class2.junction_roots).
     on_line = np.nonzero((ap <= ANGLE_TOL) & (lam >= 1.0))[0]
@@ -237,7 +248,7 @@ def _class2(p0, rp, pp, re, pe, ap, k, alpha_end, v_p, v_e, wedge_angle, class2=
     a_pt = geo.junction_point(rp[row], pp[row], alpha1, ap[row])
     feas = _keeps_sight(p0[row], a_pt, t1, pe[row], re[row], v_p, v_e)
     rho = np.hypot(a_pt[:, 0], a_pt[:, 1])
-    alpha_sat = 2 * np.pi - wedge_angle - pe[row]
+    alpha_sat = 2 * np.pi - th[row] - pe[row]
     end, records = ride_grid.ride(alpha1, rho / k[row], alpha_sat)
     total = np.where(np.isnan(end), np.inf, end * t_e)
     finite = np.nonzero(feas & np.isfinite(total))[0]
@@ -245,7 +256,7 @@ def _class2(p0, rp, pp, re, pe, ap, k, alpha_end, v_p, v_e, wedge_angle, class2=
         total[finite] = ride_grid.best_exit(alpha1[finite], np.arcsin(end[finite]),
                                             _subset(records, finite), k[row][finite], t_e[finite],
                                             pe[row][finite], re[row][finite], alpha_sat[finite], v_p, v_e,
-                                            wedge_angle)
+                                            th[row][finite])
     total = np.where(feas, total, -np.inf)
     key = total if class2 == "exit" else np.where(feas, t1, -np.inf)
     best_key = np.full(n, -np.inf)

@@ -12,8 +12,6 @@ on a straight tangent run (the exit) when that tracks longer.
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 from vistrack.policies.corner import geometry as geo
@@ -21,7 +19,6 @@ from vistrack.policies.corner import visibility as vis
 
 _RIDE_STEP = 0.005
 _RIDE_MAX_STEPS = 6000
-_SCALAR_RIDES = 3  # rides left in the vectorised loop below which it finishes them one by one
 _EXIT_LEVELS = 24
 _EXIT_ROUNDS = 3
 
@@ -31,80 +28,16 @@ def ride(alpha1: np.ndarray, u1: np.ndarray, alpha_sat: np.ndarray):
 
     end: sin(alpha) where the ride fails (time / T_e), nan where the pursuer wins (reaches O or
     l_t reaches S* at alpha_sat). records: (row, alpha, beta) arrays of every step, for exits.
+    Fixed-step RK4 (step `_RIDE_STEP` in s, at most `_RIDE_MAX_STEPS`), each row on its own in
+    the compiled `kernels.ride`.
     """
+    from vistrack.policies.corner import kernels
+
     with np.errstate(invalid="ignore", divide="ignore"):
         beta = np.arccos(np.clip(u1 / np.cos(alpha1), 0.0, 1.0))
-    out = np.sin(alpha1)  # immediate failure when beta == 0
-    live = np.nonzero(beta > 1e-12)[0]
-    a, bt, sat = alpha1[live].copy(), beta[live], alpha_sat[live]
-    rec_row, rec_a, rec_b = [np.arange(len(alpha1))], [alpha1.copy()], [beta.copy()]
-    h = _RIDE_STEP
-
-    def f(x, y):
-        return np.cos(x) * np.sin(y), np.sin(y - x)
-
-    for step in range(_RIDE_MAX_STEPS):
-        if len(live) <= _SCALAR_RIDES:  # a few rides left: plain floats are ~10x faster per step
-            for j, i in enumerate(live):
-                _finish_one(int(i), float(a[j]), float(bt[j]), float(sat[j]), _RIDE_MAX_STEPS - step, out,
-                            (rec_row, rec_a, rec_b))
-            live, a = live[:0], a[:0]
-            break
-        k1a, k1b = f(a, bt)
-        k2a, k2b = f(a + 0.5 * h * k1a, bt + 0.5 * h * k1b)
-        k3a, k3b = f(a + 0.5 * h * k2a, bt + 0.5 * h * k2b)
-        k4a, k4b = f(a + h * k3a, bt + h * k3b)
-        na = a + h / 6 * (k1a + 2 * k2a + 2 * k3a + k4a)
-        nb = bt + h / 6 * (k1b + 2 * k2b + 2 * k3b + k4b)
-        failed = nb <= 0.0
-        apex = nb >= geo.HALF_PI
-        saturated = ~failed & (na >= sat)
-        with np.errstate(invalid="ignore", divide="ignore"):
-            a_fail = a + (na - a) * bt / (bt - nb)
-        out[live[failed]] = np.sin(a_fail[failed])
-        out[live[(apex | saturated) & ~failed]] = np.nan
-        rec_row.append(live)
-        rec_a.append(np.where(failed, a_fail, na))
-        rec_b.append(np.where(failed, 0.0, nb))
-        keep = ~(failed | apex | saturated)
-        live, a, bt, sat = live[keep], na[keep], nb[keep], sat[keep]
-    out[live] = np.sin(np.minimum(a, geo.HALF_PI))  # still matching when the disc reaches O
-    return out, (np.concatenate(rec_row), np.concatenate(rec_a), np.concatenate(rec_b))
-
-
-def _finish_one(i: int, a: float, bt: float, sat: float, steps: int, out: np.ndarray, records) -> None:
-    """The vectorised loop of `ride` for one ride (row i), in floats: the same RK4 steps and events."""
-    h, sin, cos = _RIDE_STEP, math.sin, math.cos
-    ra: list[float] = []
-    rb: list[float] = []
-    for _ in range(steps):
-        k1a, k1b = cos(a) * sin(bt), sin(bt - a)
-        a2, b2 = a + 0.5 * h * k1a, bt + 0.5 * h * k1b
-        k2a, k2b = cos(a2) * sin(b2), sin(b2 - a2)
-        a3, b3 = a + 0.5 * h * k2a, bt + 0.5 * h * k2b
-        k3a, k3b = cos(a3) * sin(b3), sin(b3 - a3)
-        a4, b4 = a + h * k3a, bt + h * k3b
-        k4a, k4b = cos(a4) * sin(b4), sin(b4 - a4)
-        na = a + h / 6 * (k1a + 2 * k2a + 2 * k3a + k4a)
-        nb = bt + h / 6 * (k1b + 2 * k2b + 2 * k3b + k4b)
-        if nb <= 0.0:  # fails: the pursuer can no longer match l_t
-            a_fail = a + (na - a) * bt / (bt - nb)
-            out[i] = sin(a_fail)
-            ra.append(a_fail)
-            rb.append(0.0)
-            break
-        ra.append(na)
-        rb.append(nb)
-        if nb >= geo.HALF_PI or na >= sat:  # reaches O, or l_t reaches S*: a win
-            out[i] = math.nan
-            break
-        a, bt = na, nb
-    else:
-        out[i] = sin(min(a, geo.HALF_PI))
-    rows, alphas, betas = records
-    rows.append(np.full(len(ra), i))
-    alphas.append(np.array(ra))
-    betas.append(np.array(rb))
+    end, row, a, b = kernels.ride(np.ascontiguousarray(alpha1, dtype=np.float64), beta,
+                                  np.ascontiguousarray(alpha_sat, dtype=np.float64), _RIDE_STEP, _RIDE_MAX_STEPS)
+    return end, (row, a, b)
 
 
 def _beta_at(records, rows: np.ndarray, alpha: np.ndarray) -> np.ndarray:
@@ -133,7 +66,8 @@ def _tangent_survival(x, t_x, v, psi_e, r_e, t_e, t_last, saturates, v_p, v_e, w
 
 
 def best_exit(alpha1, alpha_fail, records, k, t_e, psi_e, r_e, alpha_sat, v_p, v_e, wedge_angle):
-    """Best tangent exit from each finite ride: tracking time (>= the ride's own end) per row."""
+    """Best tangent exit from each finite ride: tracking time (>= the ride's own end) per row
+    (every argument an (n,) array of the rows, wedge_angle included, but v_p and v_e)."""
     n = len(alpha1)
     best = t_e * np.sin(alpha_fail)
     if n == 0:
@@ -145,13 +79,13 @@ def best_exit(alpha1, alpha_fail, records, k, t_e, psi_e, r_e, alpha_sat, v_p, v
     for _ in range(_EXIT_ROUNDS):
         alpha = lo[rows] + (hi - lo)[rows] * frac
         beta = _beta_at(records, rows, alpha)
-        c = geo.sweep_angle(alpha, psi_e[rows], wedge_angle)
+        c = geo.sweep_angle(alpha, psi_e[rows], wedge_angle[rows])
         x = (k[rows] * np.cos(alpha) * np.cos(beta))[:, None] * geo.unit(c)
         v = -np.sin(beta)[:, None] * geo.unit(c) + np.cos(beta)[:, None] * geo.unit(c + geo.HALF_PI)
         t_x = t_e[rows] * np.sin(alpha)
         value = _tangent_survival(x, t_x, v, psi_e[rows], r_e[rows], t_e[rows], t_last[rows],
                                   alpha_sat[rows] < geo.HALF_PI, v_p, v_e,
-                                  wedge_angle).reshape(n, _EXIT_LEVELS)
+                                  wedge_angle[rows]).reshape(n, _EXIT_LEVELS)
         j = np.argmax(value, axis=1)
         best = np.maximum(best, value[np.arange(n), j])
         step = (hi - lo) / (_EXIT_LEVELS - 1)

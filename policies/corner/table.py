@@ -27,7 +27,7 @@ A query looks at the 8 nodes of its grid cell (those with a non-zero trilinear w
 * otherwise the cell straddles a boundary where T* or the heading jumps (the race won or lost,
   class 2 turning into a win, one strategy giving way to another), and interpolating across it
   is what made the table's headings wrong there (up to 80 deg, and T = 885 s where T* = inf);
-  such rows are solved exactly with `solve_grid` (one call per wedge angle for all of them) when
+  such rows are solved exactly with `solve_grid` (one call for all of them, every wedge angle) when
   the query asks for it (``exact_unsure=True``, the default), else the nearest node's answer.
 
 Exact, not interpolated: a pursuer in S* (or at O) gets T = inf and the heading towards O
@@ -52,6 +52,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from vistrack.policies.corner import kernels
 from vistrack.policies.corner.geometry import ANGLE_TOL, STRATEGIES
 from vistrack.policies.corner.grid import solve_grid
 
@@ -207,19 +208,9 @@ def _query(values: np.ndarray, base: np.ndarray, th: np.ndarray, p: np.ndarray, 
         fp = np.clip(psi_p / (pi - th), 0.0, 1.0) * (N_P - 1)
         fr = (np.clip(np.log(r_p / r_e), L_MIN, L_MAX) - L_MIN) * ((N_R - 1) / (L_MAX - L_MIN))
     fr = np.where(np.isfinite(fr), fr, 0.0)
-    w, nodes = _cell(values, base, fe, fp, fr)
-    used = w > 0
-    wins, code = nodes[..., 3], nodes[..., 4]
-    all_win = np.all(~used | (wins > 0.5), axis=1)
-    no_win = np.all(~used | (wins < 0.5), axis=1)
-    code_lo = np.min(np.where(used, code, np.inf), axis=1)
-    code_hi = np.max(np.where(used, code, -np.inf), axis=1)
-    v = np.einsum("kc,kcv->kv", w, nodes[..., :3])
-    unsure = ~star & ~hidden & ~((all_win | no_win) & (code_lo == code_hi))
-    near = nodes[np.arange(len(w)), np.argmax(w, axis=1), :3]
-    near_wins = nodes[np.arange(len(w)), np.argmax(w, axis=1), 3] > 0.5
-    v = np.where(unsure[:, None], near, v)
-    wins_row = np.where(unsure, near_wins, all_win)
+    v, wins_row, sure = kernels.table_cells(values, np.ascontiguousarray(base, dtype=np.int64), fe, fp, fr,
+                                            N_E, N_P, N_R)
+    unsure = ~star & ~hidden & ~sure
     tau, h = v[:, 0], v[:, 1:]
     n = np.hypot(h[:, 0], h[:, 1])
     ok = n > 1e-12
@@ -234,17 +225,33 @@ def _query(values: np.ndarray, base: np.ndarray, th: np.ndarray, p: np.ndarray, 
 
 def _solve_unsure(time: np.ndarray, heading: np.ndarray, unsure: np.ndarray, th: np.ndarray, p: np.ndarray,
                   e: np.ndarray, ratio: float, v_e: float) -> None:
-    """Overwrite the unsure rows with `solve_grid`'s answers (one call per wedge angle)."""
+    """Overwrite the unsure rows with `solve_grid`'s answers (one call for every wedge angle: row k in
+    the frame of th[k]; each row's answer is the same whichever rows share the call)."""
     rows = np.nonzero(unsure)[0]
-    for w in np.unique(th[rows]):
-        sel = rows[th[rows] == w]
+    if len(rows) == 0:
+        return
+    try:
+        sol = solve_grid(p[rows], e[rows], wedge_angle=th[rows], v_p=v_e / ratio, v_e=v_e)
+    except RuntimeError:  # the solver found no strategy for some row (its bug): solve them one by one
+        _solve_one_by_one(time, heading, rows, th, p, e, ratio, v_e)
+        return
+    ok = sol.code != _OBSTACLE
+    time[rows[ok]] = sol.time[ok]
+    heading[rows[ok]] = np.nan_to_num(sol.heading[ok])
+
+
+def _solve_one_by_one(time: np.ndarray, heading: np.ndarray, rows: np.ndarray, th: np.ndarray, p: np.ndarray,
+                      e: np.ndarray, ratio: float, v_e: float) -> None:
+    """`_solve_unsure` row by row: a row the solver cannot answer keeps the nearest node's answer
+    (the same rows as in any other call: an answer never depends on the rows beside it)."""
+    for k in rows:
         try:
-            sol = solve_grid(p[sel], e[sel], wedge_angle=float(w), v_p=v_e / ratio, v_e=v_e)
-        except RuntimeError:  # the solver found no strategy (its bug): keep the nearest node's answer
+            sol = solve_grid(p[k], e[k], wedge_angle=float(th[k]), v_p=v_e / ratio, v_e=v_e)
+        except RuntimeError:
             continue
-        ok = sol.code != _OBSTACLE
-        time[sel[ok]] = sol.time[ok]
-        heading[sel[ok]] = np.nan_to_num(sol.heading[ok])
+        if sol.code[0] != _OBSTACLE:
+            time[k] = sol.time[0]
+            heading[k] = np.nan_to_num(sol.heading[0])
 
 
 def _solve_robust(p: np.ndarray, e: np.ndarray, theta: float, ratio: float
@@ -261,23 +268,6 @@ def _solve_robust(p: np.ndarray, e: np.ndarray, theta: float, ratio: float
     h = len(p) // 2
     a, b = _solve_robust(p[:h], e[:h], theta, ratio), _solve_robust(p[h:], e[h:], theta, ratio)
     return tuple(np.concatenate([x, y]) for x, y in zip(a, b, strict=True))  # type: ignore[return-value]
-
-
-_OFFSETS = np.array([(di * N_P + dj) * N_R + dk for di in (0, 1) for dj in (0, 1) for dk in (0, 1)])
-_BITS = np.array([(di, dj, dk) for di in (0, 1) for dj in (0, 1) for dk in (0, 1)], dtype=np.float64)
-
-
-def _cell(values: np.ndarray, base: np.ndarray, fe: np.ndarray, fp: np.ndarray,
-          fr: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Trilinear weights (K, 8) and the values (K, 8, C) of the 8 nodes of each row's grid cell
-    (fractional node indices fe, fp, fr; + row offsets `base` into the flat node array)."""
-    i0 = np.minimum(fe.astype(np.int64), N_E - 2)
-    j0 = np.minimum(fp.astype(np.int64), N_P - 2)
-    k0 = np.minimum(fr.astype(np.int64), N_R - 2)
-    t = np.stack([fe - i0, fp - j0, fr - k0], axis=1)
-    w = np.prod(np.where(_BITS[None] > 0, t[:, None, :], 1.0 - t[:, None, :]), axis=2)  # (K, 8)
-    idx = base + (i0 * N_P + j0) * N_R + k0
-    return w, values[idx[:, None] + _OFFSETS[None]]
 
 
 _TABLES: OrderedDict[tuple[float, float], CornerTable] = OrderedDict()

@@ -114,42 +114,22 @@ def first_loss_batch(x: np.ndarray, w: np.ndarray, t0: np.ndarray, t_move: np.nd
 
 
 def _moving_loss(x, w, t0, h, ex, ey, k, psi_e, r_e, v_e):
+    from vistrack.policies.corner import kernels
+
     m = len(x)
     wh = w * h[:, None]
     coeffs = np.stack(_quartic((x[:, 0], x[:, 1]), (wh[:, 0], wh[:, 1]), t0, h, ex, ey, k), axis=1)
     roots = np.clip(_batched_roots(coeffs), 0.0, 1.0)
     knots = np.sort(np.concatenate([np.zeros((m, 1)), roots, np.ones((m, 1))], axis=1), axis=1)
-    sig = np.empty((m, 2 * knots.shape[1] - 1))
-    sig[:, 0::2] = knots
-    sig[:, 1::2] = 0.5 * (knots[:, :-1] + knots[:, 1:])
-
-    def alive(s: np.ndarray, rows) -> np.ndarray:
-        p = x[rows, None, :] + wh[rows, None, :] * s[..., None]
-        return phi_batch(p, t0[rows, None] + h[rows, None] * s, psi_e[rows, None], r_e[rows, None], v_e) >= 0
-
-    ok = alive(sig, slice(None))
-    out = np.full(m, np.inf)
-    bad = np.nonzero(~ok.all(axis=1))[0]
-    if len(bad) == 0:
-        return out
-    i = np.argmax(~ok[bad], axis=1)
-    at_start = i == 0
-    out[bad[at_start]] = t0[bad[at_start]]
-    rows = bad[~at_start]
-    lo = sig[rows, i[~at_start] - 1]
-    hi = sig[rows, i[~at_start]]
-    for _ in range(_BISECT_ITERS):
-        mid = 0.5 * (lo + hi)
-        good = alive(mid[:, None], rows)[:, 0]
-        lo, hi = np.where(good, mid, lo), np.where(good, hi, mid)
-    out[rows] = t0[rows] + h[rows] * lo
-    return out
+    return kernels.moving_loss(np.ascontiguousarray(x), wh, np.ascontiguousarray(t0), np.ascontiguousarray(h),
+                               np.ascontiguousarray(psi_e), np.ascontiguousarray(r_e), float(v_e), knots,
+                               ANGLE_TOL, _BISECT_ITERS)
 
 
-def star_entry_batch(x: np.ndarray, w: np.ndarray, wedge_angle: float) -> np.ndarray:
-    """Seconds until each run x + w s (s >= 0) first meets S*'s near ray (polar angle pi - theta_o)
-    or O; ``inf`` if never."""
-    ux, uy = math.cos(math.pi - wedge_angle), math.sin(math.pi - wedge_angle)
+def star_entry_batch(x: np.ndarray, w: np.ndarray, wedge_angle: float | np.ndarray) -> np.ndarray:
+    """Seconds until each run x + w s (s >= 0) first meets S*'s near ray (polar angle pi - theta_o,
+    wedge_angle a number or one per run) or O; ``inf`` if never."""
+    ux, uy = np.cos(np.pi - wedge_angle), np.sin(np.pi - wedge_angle)
     cx = x[:, 0] * uy - x[:, 1] * ux
     cw = w[:, 0] * uy - w[:, 1] * ux
     with np.errstate(divide="ignore", invalid="ignore"):

@@ -1,0 +1,238 @@
+"""Compiled per-row kernels of `solve_grid` (numba): the loops whose length is fixed per call.
+
+Canonical frame and variables of `vistrack.policies.corner.geometry`. Each kernel is the numpy
+form it replaces, written as a loop over rows with the same arithmetic per row, so that
+
+* a row's answer never depends on the other rows of the call (no cross-row state), which is what
+  lets a batched policy put many worlds' games into one call and still give each world the scalar
+  policy's answer;
+* the numpy forms' fixed cost (a few dozen array operations per iteration of a fixed-length loop,
+  whatever the number of rows) is gone: a ride of 300 RK4 steps or a bisection of 64 halvings
+  costs the same per row as its arithmetic.
+
+They agree with the numpy forms they replace to the last bits of libm's sin/cos/atan2 (numpy's
+SIMD versions of those functions may differ from libm's by one unit in the last place):
+`tests/policies/test_corner_kernels.py` checks that against the numpy forms, kept there.
+Kernels compile once per machine (``cache=True``).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+
+_HALF_PI = 0.5 * math.pi
+_TWO_PI = 2.0 * math.pi
+
+
+@numba.njit(cache=True, inline="always")
+def _rk4(a, bt, h):  # pragma: no cover - compiled
+    """One RK4 step of d alpha / ds = cos(alpha) sin(beta), d beta / ds = sin(beta - alpha)."""
+    k1a, k1b = math.cos(a) * math.sin(bt), math.sin(bt - a)
+    a2, b2 = a + 0.5 * h * k1a, bt + 0.5 * h * k1b
+    k2a, k2b = math.cos(a2) * math.sin(b2), math.sin(b2 - a2)
+    a3, b3 = a + 0.5 * h * k2a, bt + 0.5 * h * k2b
+    k3a, k3b = math.cos(a3) * math.sin(b3), math.sin(b3 - a3)
+    a4, b4 = a + h * k3a, bt + h * k3b
+    k4a, k4b = math.cos(a4) * math.sin(b4), math.sin(b4 - a4)
+    na = a + h / 6 * (k1a + 2 * k2a + 2 * k3a + k4a)
+    nb = bt + h / 6 * (k1b + 2 * k2b + 2 * k3b + k4b)
+    return na, nb
+
+
+@numba.njit(cache=True)
+def _ride_one(a, bt, sat, h, max_steps, rec_a, rec_b, at):  # pragma: no cover - compiled
+    """Integrate one ride from (alpha, beta) = (a, bt); write its step records from index `at`
+    (when rec_a has room; pass empty arrays to count). Returns (end, number of records)."""
+    n = 0
+    for _ in range(max_steps):
+        na, nb = _rk4(a, bt, h)
+        if nb <= 0.0:  # fails: the pursuer can no longer match l_t
+            a_fail = a + (na - a) * bt / (bt - nb)
+            if len(rec_a):
+                rec_a[at + n], rec_b[at + n] = a_fail, 0.0
+            return math.sin(a_fail), n + 1
+        if len(rec_a):
+            rec_a[at + n], rec_b[at + n] = na, nb
+        n += 1
+        if nb >= _HALF_PI or na >= sat:  # reaches O, or l_t reaches S*: a win
+            return math.nan, n
+        a, bt = na, nb
+    return math.sin(min(a, _HALF_PI)), n  # still matching when the disc reaches O
+
+
+@numba.njit(cache=True)
+def ride(alpha1, beta, alpha_sat, h, max_steps):  # pragma: no cover - compiled
+    """Every row's ride (see `grid_ride.ride`): (end, rec_row, rec_alpha, rec_beta), the records of
+    each row in order (its start, then every step), rows in order."""
+    m = len(alpha1)
+    end = np.empty(m)
+    count = np.ones(m, dtype=np.int64)
+    none = np.empty(0)
+    for i in range(m):
+        end[i] = math.sin(alpha1[i])  # immediate failure when beta == 0
+        if beta[i] > 1e-12:
+            end[i], c = _ride_one(alpha1[i], beta[i], alpha_sat[i], h, max_steps, none, none, 0)
+            count[i] += c
+    total = int(count.sum())
+    rec_row = np.empty(total, dtype=np.int64)
+    rec_a = np.empty(total)
+    rec_b = np.empty(total)
+    at = 0
+    for i in range(m):
+        rec_row[at:at + count[i]] = i
+        rec_a[at], rec_b[at] = alpha1[i], beta[i]
+        if beta[i] > 1e-12:
+            _ride_one(alpha1[i], beta[i], alpha_sat[i], h, max_steps, rec_a, rec_b, at + 1)
+        at += count[i]
+    return end, rec_row, rec_a, rec_b
+
+
+@numba.njit(cache=True, inline="always")
+def _phi(px, py, t, psi_e, r_e, v_e, tol):  # pragma: no cover - compiled
+    """`visibility.phi_batch` of one point."""
+    r = math.hypot(px, py)
+    psi = math.atan2(py, px)
+    if psi < -_HALF_PI:
+        psi += _TWO_PI
+    if r < 1e-12:
+        psi = math.pi
+    d = psi + math.pi - psi_e + tol
+    kt = 1.0 if t >= r_e / v_e else min(v_e * t / r_e, 1.0)
+    return r * (math.sin(min(d, _HALF_PI)) - kt)
+
+
+@numba.njit(cache=True)
+def moving_loss(x, wh, t0, h, psi_e, r_e, v_e, knots, tol, iters):  # pragma: no cover - compiled
+    """`visibility._moving_loss` after the quartic's roots: per row, the verdict at the sorted
+    knots (m, K) and midway between them; the first loss of sight bisected `iters` times
+    (``inf``: none)."""
+    m, nk = knots.shape
+    out = np.full(m, np.inf)
+    for i in range(m):
+        prev = -1.0
+        for j in range(2 * nk - 1):
+            s = knots[i, j // 2] if j % 2 == 0 else 0.5 * (knots[i, j // 2] + knots[i, j // 2 + 1])
+            if _phi(x[i, 0] + wh[i, 0] * s, x[i, 1] + wh[i, 1] * s, t0[i] + h[i] * s, psi_e[i], r_e[i], v_e,
+                    tol) >= 0:
+                prev = s
+                continue
+            if j == 0:
+                out[i] = t0[i]
+                break
+            lo, hi = prev, s
+            for _ in range(iters):
+                mid = 0.5 * (lo + hi)
+                if _phi(x[i, 0] + wh[i, 0] * mid, x[i, 1] + wh[i, 1] * mid, t0[i] + h[i] * mid, psi_e[i], r_e[i],
+                        v_e, tol) >= 0:
+                    lo = mid
+                else:
+                    hi = mid
+            out[i] = t0[i] + h[i] * lo
+            break
+    return out
+
+
+@numba.njit(cache=True, inline="always")
+def _residual(alpha, ap, lam):  # pragma: no cover - compiled
+    """`geometry.junction_residual` of one angle."""
+    s = math.sin(alpha)
+    u, v = lam * s, math.sin(alpha - ap)
+    w = math.sin(ap) / s
+    return u * u - v * v - w * w
+
+
+@numba.njit(cache=True, inline="always")
+def _neg(g):  # pragma: no cover - compiled
+    """np.signbit."""
+    return math.copysign(1.0, g) < 0
+
+
+@numba.njit(cache=True)
+def junction_roots(lo, hi, ap, lam, frac, iters):  # pragma: no cover - compiled
+    """`grid._class2`'s stage-1 roots: per row, the sign changes of the junction residual on the
+    grid lo + (hi - lo) frac, each bisected `iters` times. Returns (row, alpha1), rows in order and
+    each row's roots in increasing alpha."""
+    m, n = len(lo), len(frac)
+    count = np.zeros(m, dtype=np.int64)
+    for i in range(m):
+        if hi[i] > lo[i]:
+            g0 = _residual(lo[i] + (hi[i] - lo[i]) * frac[0], ap[i], lam[i])
+            for j in range(1, n):
+                g1 = _residual(lo[i] + (hi[i] - lo[i]) * frac[j], ap[i], lam[i])
+                if _neg(g0) != _neg(g1):
+                    count[i] += 1
+                g0 = g1
+    row = np.empty(int(count.sum()), dtype=np.int64)
+    alpha = np.empty(len(row))
+    k = 0
+    for i in range(m):
+        if count[i] == 0:
+            continue
+        a_prev = lo[i] + (hi[i] - lo[i]) * frac[0]
+        g0 = _residual(a_prev, ap[i], lam[i])
+        for j in range(1, n):
+            a_next = lo[i] + (hi[i] - lo[i]) * frac[j]
+            g1 = _residual(a_next, ap[i], lam[i])
+            if _neg(g0) != _neg(g1):
+                a, b, ga = a_prev, a_next, g0
+                for _ in range(iters):
+                    mid = 0.5 * (a + b)
+                    gm = _residual(mid, ap[i], lam[i])
+                    if _neg(gm) == _neg(ga):
+                        a, ga = mid, gm
+                    else:
+                        b = mid
+                row[k], alpha[k] = i, 0.5 * (a + b)
+                k += 1
+            a_prev, g0 = a_next, g1
+    return row, alpha
+
+
+@numba.njit(cache=True)
+def table_cells(values, base, fe, fp, fr, n_e, n_p, n_r):  # pragma: no cover - compiled
+    """`table._query`'s lookup: per row, the 8 nodes of its grid cell (fractional node indices fe, fp,
+    fr; rows of node k at base + k in the flat (nodes, 5) `values`: tau, heading x, y, wins, code).
+
+    Returns (v (K, 3), wins (K,), sure (K,)): sure rows (every node with a non-zero trilinear
+    weight a pursuer win, or every one not, all of one strategy) get the trilinear tau and
+    heading and the common verdict; the others the nearest node's (the first of largest weight).
+    """
+    k_rows = len(fe)
+    v = np.empty((k_rows, 3))
+    wins = np.empty(k_rows, dtype=np.bool_)
+    sure = np.empty(k_rows, dtype=np.bool_)
+    for k in range(k_rows):
+        i0 = min(int(fe[k]), n_e - 2)
+        j0 = min(int(fp[k]), n_p - 2)
+        l0 = min(int(fr[k]), n_r - 2)
+        t0, t1, t2 = fe[k] - i0, fp[k] - j0, fr[k] - l0
+        idx = base[k] + (i0 * n_p + j0) * n_r + l0
+        all_win, no_win = True, True
+        code_lo, code_hi = np.inf, -np.inf
+        s0, s1, s2 = 0.0, 0.0, 0.0
+        best, best_w = 0, -1.0
+        for c in range(8):
+            di, dj, dk = c >> 2, (c >> 1) & 1, c & 1
+            w = ((t0 if di else 1.0 - t0) * (t1 if dj else 1.0 - t1)) * (t2 if dk else 1.0 - t2)
+            node = idx + (di * n_p + dj) * n_r + dk
+            if w > best_w:
+                best, best_w = node, w
+            if w > 0:
+                win = values[node, 3] > 0.5
+                all_win &= win
+                no_win &= not win
+                code_lo = min(code_lo, values[node, 4])
+                code_hi = max(code_hi, values[node, 4])
+            s0 += w * values[node, 0]
+            s1 += w * values[node, 1]
+            s2 += w * values[node, 2]
+        sure[k] = (all_win or no_win) and code_lo == code_hi
+        if sure[k]:
+            v[k, 0], v[k, 1], v[k, 2], wins[k] = s0, s1, s2, all_win
+        else:
+            v[k, 0], v[k, 1], v[k, 2] = values[best, 0], values[best, 1], values[best, 2]
+            wins[k] = values[best, 3] > 0.5
+    return v, wins, sure
