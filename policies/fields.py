@@ -86,11 +86,7 @@ def solve_local(mc: MapCorners, pursuers: np.ndarray, evader: np.ndarray, *, v_p
     """
     p = np.asarray(pursuers, dtype=np.float64).reshape(-1, 2)
     e = _evaders(evader, len(p))
-    e_sees = vertices_visible(e[:1], mc) if e.strides[0] == 0 else vertices_visible(e, mc)
-    both = vertices_visible(p, mc) & e_sees
-    if mask is not None:
-        both &= mask
-    point, corner = np.nonzero(both)
+    point, corner = _pairs(mc, p, e, mask)
     time = np.empty(len(point))
     heading = np.empty((len(point), 2))
     code = np.empty(len(point), dtype=np.int64)
@@ -112,6 +108,49 @@ def solve_local(mc: MapCorners, pursuers: np.ndarray, evader: np.ndarray, *, v_p
         heading = mc.vec_to_world(heading, corner)
     keep = (code != HIDDEN) & (code != OBSTACLE) & (time > 0)
     return LocalSolutions(point[keep], corner[keep], time[keep], heading[keep], code[keep])
+
+
+def _pairs(mc: MapCorners, p: np.ndarray, e: np.ndarray, mask: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
+    """(point, corner) of the corners both players see (V*), in row-major order."""
+    e_sees = vertices_visible(e[:1], mc) if e.strides[0] == 0 else vertices_visible(e, mc)
+    both = vertices_visible(p, mc) & e_sees
+    if mask is not None:
+        both &= mask
+    point, corner = np.nonzero(both)
+    return point, corner
+
+
+def _distance_field(mc: MapCorners, p: np.ndarray, e: np.ndarray, *, v_p: float, v_e: float,
+                    mask: np.ndarray | None) -> np.ndarray:
+    """The distance-weighted field (N, 2) from the tabulated game, solving only the unsure corners
+    it needs: per point the corners in the order of d = d_p + d_e (then the corner index), each
+    unsure one solved exactly (`TableStack.solve`) only when every corner before it is dropped
+    (hidden locally, T = 0). The winner is the first corner kept, as if every corner had been
+    solved (`solve_local`): an exact answer never depends on the rows beside it."""
+    total = np.zeros((len(p), 2))
+    point, corner = _pairs(mc, p, e, mask)
+    if len(point) == 0:
+        return total
+    v = mc.vertices[corner]
+    d = np.hypot(*(p[point] - v).T) + np.hypot(*(e[point] - v).T)
+    order = np.lexsort((corner, d, point))  # per point: smallest d, then lowest corner
+    point, corner = point[order], corner[order]
+    p_loc, e_loc = mc.to_local(p[point], corner), mc.to_local(e[point], corner)
+    st = stack(tuple(mc.wedge_values), v_e / v_p)
+    group = mc.wedge_group[corner]
+    time, heading, unsure = st.lookup(group, p_loc, e_loc, v_e=v_e)
+    dropped = ~unsure & ~(time > 0)
+    while True:
+        live = np.flatnonzero(~dropped)
+        first = live[np.r_[True, point[live][1:] != point[live][:-1]]] if len(live) else live
+        need = first[unsure[first]]
+        if len(need) == 0:
+            break
+        st.solve(need, time, heading, group, p_loc, e_loc, v_e=v_e)
+        unsure[need] = False
+        dropped[need] = ~(time[need] > 0)
+    total[point[first]] = mc.vec_to_world(heading[first], corner[first])
+    return total
 
 
 def _evaders(evader: np.ndarray, n: int) -> np.ndarray:
@@ -141,18 +180,21 @@ def field_headings(mc: MapCorners, pursuers: np.ndarray, evader: np.ndarray, *, 
         raise ValueError(f"evader_weight must be a finite number >= 0, got {evader_weight!r}")
     p = np.asarray(pursuers, dtype=np.float64).reshape(-1, 2)
     e = _evaders(evader, len(p))
-    loc = solve_local(mc, p, e, v_p=v_p, v_e=v_e, exact=exact, mask=mask)
     total = np.zeros((len(p), 2))
-    if weighting == "time":
-        w = np.where(np.isfinite(loc.time), 1.0 / loc.time, 0.0)
-        np.add.at(total, loc.point, w[:, None] * loc.heading)
-    elif len(loc.point):
-        v = mc.vertices[loc.corner]
-        d = np.hypot(*(p[loc.point] - v).T) + np.hypot(*(e[loc.point] - v).T)
-        order = np.lexsort((loc.corner, d, loc.point))  # per point: smallest d, then lowest corner
-        pts = loc.point[order]
-        win = order[np.r_[True, pts[1:] != pts[:-1]]]
-        total[loc.point[win]] = loc.heading[win]
+    if weighting == "distance" and not exact:
+        total = _distance_field(mc, p, e, v_p=v_p, v_e=v_e, mask=mask)
+    else:
+        loc = solve_local(mc, p, e, v_p=v_p, v_e=v_e, exact=exact, mask=mask)
+        if weighting == "time":
+            w = np.where(np.isfinite(loc.time), 1.0 / loc.time, 0.0)
+            np.add.at(total, loc.point, w[:, None] * loc.heading)
+        elif len(loc.point):
+            v = mc.vertices[loc.corner]
+            d = np.hypot(*(p[loc.point] - v).T) + np.hypot(*(e[loc.point] - v).T)
+            order = np.lexsort((loc.corner, d, loc.point))  # per point: smallest d, then lowest corner
+            pts = loc.point[order]
+            win = order[np.r_[True, pts[1:] != pts[:-1]]]
+            total[loc.point[win]] = loc.heading[win]
     u = _unit(e - p)
     f = _unit(total)
     fallback = ~np.any(f != 0, axis=1)

@@ -34,6 +34,11 @@ from vistrack.envs import spatial
 from vistrack.envs.grid_kernels import _cell_range, _is_far, _rows_mul
 
 _EPS = 1e-12  # map_corners._EPS: the floor of |cd|^2 in the point-edge distance
+BRUTE_EDGES = 128
+"""Maps of at most this many edges answer `vertices_visible` by testing every edge in order
+(compiled) rather than walking the grid's cells: 1,024 points, best of 5 on the 2-core machine,
+brute / grid: pillars (19 edges) 0.34 / 1.18 ms, random 10 obstacles (65) 2.7 / 11.8 ms, 20 (124)
+11.7 / 25.9 ms, 40 (246) 70 / 68 ms, 60 (381) 144 / 100 ms."""
 
 
 @numba.njit(cache=True, inline="always")
@@ -111,6 +116,26 @@ def _vertices_visible(points, verts, prev, nxt, edges, grid, out):  # pragma: no
                 out[n, m] = False
             else:
                 out[n, m] = not _crosses(px, py, vx, vy, edges, grid)
+
+
+@numba.njit(cache=True)
+def _vertices_visible_brute(points, verts, prev, nxt, edges, out):  # pragma: no cover - compiled
+    """`_vertices_visible` testing every edge in order (few edges: cheaper than walking the grid's
+    cells); the brute force's arithmetic and answers."""
+    for n in range(len(points)):
+        px, py = points[n, 0], points[n, 1]
+        for m in range(len(verts)):
+            vx, vy = verts[m, 0], verts[m, 1]
+            dx, dy = px - vx, py - vy
+            ux, uy = nxt[m, 0] - vx, nxt[m, 1] - vy
+            wx, wy = vx - prev[m, 0], vy - prev[m, 1]
+            seen = not (ux * dy - uy * dx > 0 and wx * dy - wy * dx > 0)
+            if seen:
+                for e in range(len(edges)):
+                    if _proper(px, py, vx, vy, edges[e, 0, 0], edges[e, 0, 1], edges[e, 1, 0], edges[e, 1, 1]):
+                        seen = False
+                        break
+            out[n, m] = seen
 
 
 @numba.njit(cache=True)
@@ -256,8 +281,11 @@ class MapIndex:
     def vertices_visible(self, points: np.ndarray) -> np.ndarray:
         verts, prev, nxt = self._mc
         out = np.empty((len(points), len(verts)), dtype=bool)
-        _vertices_visible(np.ascontiguousarray(points, dtype=np.float64), verts, prev, nxt, self.edges,
-                          self.grid, out)
+        pts = np.ascontiguousarray(points, dtype=np.float64)
+        if len(self.edges) <= BRUTE_EDGES:
+            _vertices_visible_brute(pts, verts, prev, nxt, self.edges, out)
+        else:
+            _vertices_visible(pts, verts, prev, nxt, self.edges, self.grid, out)
         return out
 
     def shadow_distances(self, cands: np.ndarray, e: np.ndarray) -> np.ndarray:

@@ -163,6 +163,15 @@ class TableStack:
     def query(self, group: np.ndarray, pursuers: np.ndarray, evaders: np.ndarray, *,
               v_e: float, exact_unsure: bool = True) -> tuple[np.ndarray, np.ndarray]:
         """Like `CornerTable.query`, row k in the frame of table `group[k]`."""
+        time, heading, unsure = self.lookup(group, pursuers, evaders, v_e=v_e)
+        if exact_unsure:
+            self.solve(unsure, time, heading, group, pursuers, evaders, v_e=v_e)
+        return time, heading
+
+    def lookup(self, group: np.ndarray, pursuers: np.ndarray, evaders: np.ndarray, *,
+               v_e: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """`query` without the exact solves: (time, heading, unsure), the unsure rows with the
+        nearest node's answer (for callers that solve only the unsure rows they need, `solve`)."""
         g = np.asarray(group, dtype=np.int64)
         nodes = N_E * N_P * N_R
         if not self._complete:  # build the pages this query needs (once every page is, skip the check)
@@ -172,11 +181,17 @@ class TableStack:
             self._complete = bool(self._built.all())
         p = np.asarray(pursuers, dtype=np.float64).reshape(-1, 2)
         e = np.asarray(evaders, dtype=np.float64).reshape(-1, 2)
-        th = self.wedges[g]
-        time, heading, unsure = _query(self.values, g * nodes, th, p, e, v_e)
-        if exact_unsure:
-            _solve_unsure(time, heading, unsure, th, p, e, self.ratio, v_e)
-        return time, heading
+        return _query(self.values, g * nodes, self.wedges[g], p, e, v_e)
+
+    def solve(self, rows: np.ndarray, time: np.ndarray, heading: np.ndarray, group: np.ndarray,
+              pursuers: np.ndarray, evaders: np.ndarray, *, v_e: float) -> None:
+        """Overwrite time and heading of `rows` (a bool mask or indices) with `solve_grid`'s answers
+        (one call; a row's answer never depends on the other rows)."""
+        mask = np.zeros(len(time), dtype=bool)
+        mask[rows] = True
+        p = np.asarray(pursuers, dtype=np.float64).reshape(-1, 2)
+        e = np.asarray(evaders, dtype=np.float64).reshape(-1, 2)
+        _solve_unsure(time, heading, mask, self.wedges[np.asarray(group, dtype=np.int64)], p, e, self.ratio, v_e)
 
 
 def _query(values: np.ndarray, base: np.ndarray, th: np.ndarray, p: np.ndarray, e: np.ndarray,
