@@ -41,11 +41,17 @@ def ride(alpha1: np.ndarray, u1: np.ndarray, alpha_sat: np.ndarray):
 
 
 def _beta_at(records, rows: np.ndarray, alpha: np.ndarray) -> np.ndarray:
-    """Interpolate the recorded rides: beta of ride `rows` at `alpha` (alpha grows along a ride)."""
+    """Interpolate the recorded rides: beta of ride `rows` at `alpha` (np.interp on each ride's own
+    records, sorted by alpha; compiled). One ride's answer does not depend on the other rides:
+    the former single key row * 4 + alpha over every ride rounded alpha to the precision of the
+    row number, so a ride's exit search changed in its last bits with its row in the call."""
+    from vistrack.policies.corner import kernels
+
     r, a, b = records
     order = np.lexsort((a, r))
-    key = r[order] * 4.0 + a[order]  # alpha < pi/2 < 4: one increasing key over all rides
-    return np.interp(rows * 4.0 + alpha, key, b[order])
+    r, a, b = r[order], a[order], b[order]
+    start = np.searchsorted(r, np.arange(int(r.max(initial=-1)) + 2))
+    return kernels.interp_rows(np.ascontiguousarray(rows, dtype=np.int64), np.ascontiguousarray(alpha), start, a, b)
 
 
 def _tangent_survival(x, t_x, v, psi_e, r_e, t_e, t_last, saturates, v_p, v_e, wedge_angle):

@@ -236,3 +236,35 @@ def table_cells(values, base, fe, fp, fr, n_e, n_p, n_r):  # pragma: no cover - 
             v[k, 0], v[k, 1], v[k, 2] = values[best, 0], values[best, 1], values[best, 2]
             wins[k] = values[best, 3] > 0.5
     return v, wins, sure
+
+
+@numba.njit(cache=True)
+def interp_rows(rows, x, start, xp, fp):  # pragma: no cover - compiled
+    """np.interp(x[i], xp[s:t], fp[s:t]) for each i, with s, t = start[rows[i]], start[rows[i] + 1]:
+    numpy's own arithmetic (binary search for xp[j] <= x < xp[j + 1], slope form, its nan rules)."""
+    out = np.empty(len(x))
+    for i in range(len(x)):
+        s, t = start[rows[i]], start[rows[i] + 1]
+        v = x[i]
+        if v >= xp[t - 1]:
+            out[i] = fp[t - 1]
+            continue
+        if v < xp[s]:
+            out[i] = fp[s]
+            continue
+        lo, hi = s, t - 1  # xp[lo] <= v < xp[hi]
+        while hi - lo > 1:
+            mid = (lo + hi) // 2
+            if xp[mid] <= v:
+                lo = mid
+            else:
+                hi = mid
+        j = lo
+        slope = (fp[j + 1] - fp[j]) / (xp[j + 1] - xp[j])
+        res = slope * (v - xp[j]) + fp[j]
+        if math.isnan(res):
+            res = slope * (v - xp[j + 1]) + fp[j + 1]
+            if math.isnan(res) and fp[j] == fp[j + 1]:
+                res = fp[j]
+        out[i] = res
+    return out
