@@ -163,31 +163,37 @@ class TangentEvader:
         p, e, v_p, v_e = _players(state, self.agent)
         exact = exact_corner(state.map)
         if exact is not None:  # the corner map: the exact game (shared with the corner pursuer)
-            corners = [exact]
-            # the tabulated game is sure of "inf" only deep inside the pursuer's winning region
-            # (all 8 surrounding nodes inf); there the exact solve is skipped: the race it is
             p_ex, e_ex = exact.to_local(p), exact.to_local(e)  # the solver's frame (the map's may be moved)
-            if table(exact.wedge_angle, v_e / v_p).surely_wins(p_ex, e_ex)[0]:
-                time, tangent = np.array([math.inf]), np.zeros(1, dtype=bool)
-            else:
-                try:
-                    sol = solve_memo(p_ex, e_ex, wedge_angle=exact.wedge_angle, v_p=v_p, v_e=v_e)
-                except ValueError:  # a player on the obstacle's boundary up to roundoff
-                    return _away(p, e)
-                except RuntimeError:  # the solver found no strategy (its bug): go round the corner
-                    return heading_to_action(around_heading(exact, p, e, _clearance(state)))
-                time = np.array([sol.time])
-                tangent = np.array([sol.strategy in ("class1", "class2") and 0 < sol.time < math.inf])
-        else:  # elsewhere: every corner seen by both, from the tabulated game
-            mc = MapCorners.of(state.map)
-            loc = solve_local(mc, p[None], e, v_p=v_p, v_e=v_e)
-            corners = [mc.corners[k] for k in loc.corner]
-            time = loc.time
-            # the table keeps no strategies: a finite T* below the race time R_e / v_e is a
-            # class-1/2 escape through the terminal line, T* = R_e / v_e is the race to O
-            r_e = np.hypot(*(e - mc.vertices[loc.corner]).T)
-            tangent = np.isfinite(time) & (time < 0.999 * r_e / v_e)
-        return escape_action(corners, time, tangent, p, e, v_e, _clearance(state))
+            sure = bool(table(exact.wedge_angle, v_e / v_p).surely_wins(p_ex, e_ex)[0])
+            return exact_escape_action(exact, p, e, p_ex, e_ex, v_p, v_e, _clearance(state), sure)
+        # elsewhere: every corner seen by both, from the tabulated game
+        mc = MapCorners.of(state.map)
+        loc = solve_local(mc, p[None], e, v_p=v_p, v_e=v_e)
+        corners = [mc.corners[k] for k in loc.corner]
+        # the table keeps no strategies: a finite T* below the race time R_e / v_e is a
+        # class-1/2 escape through the terminal line, T* = R_e / v_e is the race to O
+        r_e = np.hypot(*(e - mc.vertices[loc.corner]).T)
+        tangent = np.isfinite(loc.time) & (loc.time < 0.999 * r_e / v_e)
+        return escape_action(corners, loc.time, tangent, p, e, v_e, _clearance(state))
+
+
+def exact_escape_action(corner: Corner, p: np.ndarray, e: np.ndarray, p_ex: np.ndarray, e_ex: np.ndarray,
+                        v_p: float, v_e: float, clearance: float, surely_wins: bool) -> np.ndarray:
+    """`TangentEvader`'s action on the corner map (`corner` the solver's frame; p_ex, e_ex the players
+    in it): the exact game, solved unless the tabulated game is sure of T* = inf (`surely_wins`: all
+    8 surrounding nodes inf, deep inside the pursuer's winning region; the race it is)."""
+    if surely_wins:
+        time, tangent = np.array([math.inf]), np.zeros(1, dtype=bool)
+    else:
+        try:
+            sol = solve_memo(p_ex, e_ex, wedge_angle=corner.wedge_angle, v_p=v_p, v_e=v_e)
+        except ValueError:  # a player on the obstacle's boundary up to roundoff
+            return _away(p, e)
+        except RuntimeError:  # the solver found no strategy (its bug): go round the corner
+            return heading_to_action(around_heading(corner, p, e, clearance))
+        time = np.array([sol.time])
+        tangent = np.array([sol.strategy in ("class1", "class2") and 0 < sol.time < math.inf])
+    return escape_action([corner], time, tangent, p, e, v_e, clearance)
 
 
 def escape_action(corners: list[Corner], time: np.ndarray, tangent: np.ndarray, p: np.ndarray, e: np.ndarray,

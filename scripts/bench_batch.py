@@ -19,7 +19,8 @@ Batched policies (`vistrack.policies.make_batch`):
 * `--policies NAME ...` (default: every built-in policy) prints decisions/s of each batched policy
   at `--decision-b` worlds on `pillars` (and `corner` for the corner pursuer and the tangent
   evader), on states of a running batch, beside the scalar policy's decisions/s on the same
-  states (one `act` per world on ``state.world(i)``) measured in the same run.
+  states (one `act` per world on ``state.world(i)``) measured in the same run, per wall second
+  and per CPU second of the process (the machine's load average is printed with them).
 
     python scripts/bench_batch.py --sizes 1 64 1024 4096 --seconds 1.5 --opponent greedy field-time
 """
@@ -66,14 +67,28 @@ def machine() -> str:
 
 def timed(step: Callable[[int], None], seconds: float) -> float:
     """Calls per second of step(k), run for about `seconds` after a warm-up call."""
+    return timed_cpu(step, seconds)[0]
+
+
+def timed_cpu(step: Callable[[int], None], seconds: float) -> tuple[float, float]:
+    """(calls per wall second, calls per CPU second of this process) of step(k), run for about
+    `seconds` after a warm-up call. On a machine loaded by other jobs the first falls with the
+    share of the cores this process gets; the second much less."""
     step(0)
-    n, t0 = 0, time.perf_counter()
+    n, t0, c0 = 0, time.perf_counter(), time.process_time()
     while True:
         step(n)
         n += 1
         elapsed = time.perf_counter() - t0
         if elapsed >= seconds:
-            return n / elapsed
+            return n / elapsed, n / max(time.process_time() - c0, 1e-9)
+
+
+def load() -> str:
+    try:
+        return "load average " + " ".join(f"{x:.1f}" for x in os.getloadavg())
+    except OSError:
+        return "load average unknown"
 
 
 class BatchRunner:
@@ -128,8 +143,11 @@ class VmasRunner:
         self.env.step(self.pool[k & 7])
 
 
-def decisions(names: dict[str, list[str]], b: int, seconds: float) -> list[tuple[str, str, str, float, float, bool]]:
-    """(policy, agent, map, batched decisions/s, scalar decisions/s, vectorised) at B = b worlds.
+Rates = tuple[float, float, float, float]  # batched per wall s, per CPU s; scalar per wall s, per CPU s
+
+
+def decisions(names: dict[str, list[str]], b: int, seconds: float) -> list[tuple[str, str, str, Rates, bool]]:
+    """(policy, agent, map, decisions/s (`Rates`), vectorised) at B = b worlds.
 
     Both cycle through 8 consecutive states of a batch run with random actions (distinct states,
     so that no memo of the last solves answers a repeated question)."""
@@ -150,18 +168,19 @@ def decisions(names: dict[str, list[str]], b: int, seconds: float) -> list[tuple
                         obs = env.step({a: rng.uniform(-1, 1, (b, 2)) for a in env.possible_agents})[0]
                         if t >= 20:
                             runs[m].append((obs, env.world_state()))
-                out.append((name, agent, m, *measure(name, agent, runs[m], b, seconds)))
+                rates, vec = measure(name, agent, runs[m], b, seconds)
+                out.append((name, agent, m, rates, vec))
     return out
 
 
 def measure(name: str, agent: str, states: list[tuple[dict[str, np.ndarray], Any]], b: int,
-            seconds: float) -> tuple[float, float, bool]:
-    """(batched decisions/s, scalar decisions/s, vectorised) of policy `name` cycling through `states`."""
+            seconds: float) -> tuple[Rates, bool]:
+    """(decisions/s, vectorised) of policy `name` cycling through `states`, batched and scalar."""
     from vistrack.policies import make, make_batch
 
     pol = make_batch(name, agent)
     pol.reset(seed=0)
-    batched = timed(lambda k: pol.act(states[k % 8][0][agent], states[k % 8][1]), seconds) * b
+    bw, bc = timed_cpu(lambda k: pol.act(states[k % 8][0][agent], states[k % 8][1]), seconds)
     n = min(b, 64)
     scalar = [make(name, agent) for _ in range(n)]
     worlds = [[s.world(i) for i in range(n)] for _, s in states]
@@ -172,7 +191,8 @@ def measure(name: str, agent: str, states: list[tuple[dict[str, np.ndarray], Any
         i, j = k % n, (k // n) % 8
         scalar[i].act(states[j][0][agent][i], worlds[j][i])
 
-    return batched, timed(one, seconds), pol.vectorised
+    sw, sc = timed_cpu(one, seconds)
+    return (bw * b, bc * b, sw, sc), pol.vectorised
 
 
 def kernels(seconds: float) -> list[tuple[str, float, str, float]]:
@@ -201,12 +221,15 @@ def print_decisions(args: argparse.Namespace) -> None:
         "pursuer": [n for n in args.policies if n not in BUILTIN["evader"] or n == "random"],
         "evader": [n for n in args.policies if n in BUILTIN["evader"] and n != "random"]}
     b = args.decision_b
-    print(f"\ndecisions/s of batched policies at B = {b} (best of 1 run of {args.seconds} s) beside the "
-          "scalar policy on the same states")
-    print(f"{'policy':<16} {'agent':<10} {'map':<8} {'batched':>12} {'scalar':>10} {'gain':>7}  form")
-    for name, agent, m, bat, sca, vec in decisions(chosen, b, args.seconds):
+    print(f"\ndecisions/s of batched policies at B = {b} (one run of {args.seconds} s each) beside the "
+          f"scalar policy on the same states, per wall second and per CPU second of this process ({load()})")
+    print(f"{'policy':<16} {'agent':<10} {'map':<8} {'batched':>12} {'per CPU s':>12} {'scalar':>9} "
+          f"{'per CPU s':>10} {'gain':>7}  form")
+    for name, agent, m, (bw, bc, sw, sc), vec in decisions(chosen, b, args.seconds):
         form = "vectorised" if vec else "scalar loop (fallback)"
-        print(f"{name:<16} {agent:<10} {m:<8} {bat:>12,.0f} {sca:>10,.0f} {bat / sca:>6.1f}x  {form}")
+        print(f"{name:<16} {agent:<10} {m:<8} {bw:>12,.0f} {bc:>12,.0f} {sw:>9,.0f} {sc:>10,.0f} "
+              f"{bw / sw:>6.1f}x  {form}")
+    print(f"({load()} at the end; gain: batched / scalar per wall second, same run)")
 
 
 def main() -> None:
@@ -244,7 +267,7 @@ def main() -> None:
         for key, r in runners.items():
             rate = timed(r.step, args.seconds) * r.b
             best[key] = max(best.get(key, 0.0), rate)
-    print(f"machine: {machine()}")
+    print(f"machine: {machine()}; {load()}")
     print(f"env-steps/s (best of {args.rounds} interleaved rounds of {args.seconds} s; random actions)")
     head = f"{'map':<8} {'B':>5}  {'batch':>10}  {'vs scalar':>9}  {'VMAS simple_tag':>15}  {'vs VMAS':>7}"
     for name in args.opponent:

@@ -42,17 +42,20 @@ acted there; after a mask it starts once. A new seeded run needs ``reset(seed=..
   worlds, equal to the scalar actions up to float32 roundoff of the batched matrix products) is
   asked for its batched form;
 * built-in scalar classes with a vectorised form (`VECTORISED`: random, greedy, keep-distance,
-  waypoints, to-corner, field-distance, field-time, and off the corner map corner and tangent) get it, with the prototype's
-  parameters; their actions equal the scalar policy's exactly;
+  waypoints, to-corner, field-distance, field-time, tangent, and off the corner map corner) get it,
+  with the prototype's parameters; their actions equal the scalar policy's exactly;
 * everything else runs in `ScalarLoop`: one copy of the scalar policy per world
   (``vectorised = False``): today max-min-escape, the adversary, and on the corner map the
-  corner pursuer and the tangent evader (per-world exact solves; the pursuer's plans are
-  objects of the exact scalar solver).
+  corner pursuer (its receding-horizon plans are objects of the exact scalar solver, `solve`).
+  The tangent evader on the corner map tests the table for all worlds at once and solves the exact
+  game (scalar `solve`, as its scalar policy does) only in the worlds where the table is not sure
+  that the pursuer wins.
 
-The pursuit fields' cost is bound by the exact solves of the tabulated game's unsure cells
-(`vistrack.policies.corner.table`): all worlds' unsure rows go to `solve_grid` in one call per
-wedge angle, which answers each row as the scalar call does, but its class-2 searches cost ~50 ms
-per call of ~1,000 rows (`scripts/bench_batch.py` prints the decisions/s).
+The pursuit fields' cost is the tabulated game's lookups and the exact solves of its unsure cells
+(`vistrack.policies.corner.table`): all worlds' unsure rows go to `solve_grid` in one call (every
+wedge angle: one per row), whose per-row compiled kernels (`corner.kernels`) answer each row as
+the scalar call does; the distance-weighted fields solve only the unsure corners they need
+(`scripts/bench_batch.py` prints the decisions/s).
 
 Modules: `base` (protocol, seeds, helpers), `loop` (the fallback), `scripted`, `waypoints`,
 `fields` (pursuit fields, the corner pursuer), `evaders` (to-corner, tangent).

@@ -8,9 +8,11 @@ operations), runs per world with the scalar function itself. Actions equal the s
 
 The tangent evader off the corner map: every world's local corner games in one
 `fields.solve_local` call (one evader row per world: the compiled visibility, one table lookup,
-the unsure rows of all worlds in one `solve_grid` call per wedge angle), then per world the scalar
-`evaders.escape_action` on that world's corners. On the corner map it plays the exact game, one
-scalar solve per world (`ScalarLoop`, ``vectorised`` False there).
+the unsure rows of all worlds in one `solve_grid` call), then per world the scalar
+`evaders.escape_action` on that world's corners. On the corner map it plays the exact game: one
+table test for all worlds (`CornerTable.surely_wins`: deep inside the pursuer's winning region no
+solve is needed), then per world the scalar `evaders.exact_escape_action` (the exact scalar solve,
+shared with the corner pursuer of the same step through `solve_memo`, where the table is not sure).
 """
 
 from __future__ import annotations
@@ -27,8 +29,16 @@ from vistrack.policies.batch.base import (
     nearest,
     pick,
 )
-from vistrack.policies.batch.loop import CornerMapFallback
-from vistrack.policies.evaders import ToCornerEvader, around_heading, escape_action
+from vistrack.policies.corner import Corner
+from vistrack.policies.corner.table import table
+from vistrack.policies.corner_pursuer import exact_corner
+from vistrack.policies.evaders import (
+    TangentEvader,
+    ToCornerEvader,
+    around_heading,
+    escape_action,
+    exact_escape_action,
+)
 from vistrack.policies.fields import solve_local
 from vistrack.policies.map_corners import MapCorners, polar, vertices_visible
 
@@ -70,8 +80,11 @@ class BatchToCorner(BatchPolicyBase):
         return out
 
 
-class BatchTangent(CornerMapFallback):
+class BatchTangent(BatchPolicyBase):
     """`TangentEvader` in every world (see the module docstring)."""
+
+    def __init__(self, proto: TangentEvader, name: str) -> None:
+        super().__init__(proto.agent, name)
 
     def _act(self, obs: np.ndarray | None, state: BatchWorldState, rows: np.ndarray) -> np.ndarray:
         k = agent_index(state, self.agent)
@@ -79,10 +92,13 @@ class BatchTangent(CornerMapFallback):
         e = pos[:, k]
         near = nearest(pos, e, state.pursuers)
         p = pick(pos, near)
-        mc = MapCorners.of(state.map)
         v_e = float(state.max_speeds[k])
         clearance = max(3.0 * float(state.radius), 0.05)
         out = np.empty((len(rows), 2), dtype=np.float32)
+        corner = exact_corner(state.map)
+        if corner is not None:
+            return self._exact(corner, state, p, e, near, v_e, clearance, out)
+        mc = MapCorners.of(state.map)
         for j in np.unique(near):  # one call per pursuer speed (a group of worlds)
             sel = np.flatnonzero(near == j)
             loc = solve_local(mc, p[sel], e[sel], v_p=float(state.max_speeds[j]), v_e=v_e)
@@ -93,4 +109,19 @@ class BatchTangent(CornerMapFallback):
                 a, b = bounds[w], bounds[w + 1]
                 corners = [mc.corners[c] for c in loc.corner[a:b]]
                 out[i] = escape_action(corners, loc.time[a:b], tangent[a:b], p[i], e[i], v_e, clearance)
+        return out
+
+    @staticmethod
+    def _exact(corner: Corner, state: BatchWorldState, p: np.ndarray, e: np.ndarray, near: np.ndarray, v_e: float,
+               clearance: float, out: np.ndarray) -> np.ndarray:
+        """The corner map: one table test (`surely_wins`) for all worlds, then the scalar policy's
+        `exact_escape_action` per world (the exact solve only where the table is not sure)."""
+        p_ex = np.array([corner.to_local(x) for x in p]).reshape(-1, 2)  # each point as the scalar policy maps it
+        e_ex = np.array([corner.to_local(x) for x in e]).reshape(-1, 2)
+        for j in np.unique(near):  # one table per pursuer speed
+            sel = np.flatnonzero(near == j)
+            v_p = float(state.max_speeds[j])
+            sure = table(corner.wedge_angle, v_e / v_p).surely_wins(p_ex[sel], e_ex[sel])
+            for w, i in enumerate(sel):
+                out[i] = exact_escape_action(corner, p[i], e[i], p_ex[i], e_ex[i], v_p, v_e, clearance, bool(sure[w]))
         return out

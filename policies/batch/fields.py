@@ -5,8 +5,8 @@ Frame and units as in `vistrack.envs.batch.snapshot`. All worlds in one call of
 `fields.field_headings` with one evader row per world: the shared convex corners of every world
 (`vertices_visible` of the B pursuers and B evaders, compiled), one table lookup for every
 (world, corner) pair (`corner.table.TableStack`), the table's unsure rows of all worlds solved by
-`solve_grid` in one call per wedge angle, and the weighting per world in the scalar policy's
-order. Each world's heading is the scalar policy's: the same arithmetic row by row; `solve_grid`
+`solve_grid` in one call (field-distance: only the unsure corners its weighting needs), and the
+weighting per world in the scalar policy's order. Each world's heading is the scalar policy's: the same arithmetic row by row; `solve_grid`
 answers a row the same whichever rows share its call (tested: batched == scalar exactly).
 """
 

@@ -54,9 +54,9 @@ class ScalarLoop(BatchPolicyBase):
 class CornerMapFallback(BatchPolicyBase):
     """A vectorised policy that hands the corner map to a `ScalarLoop` of its scalar prototype.
 
-    On the corner map (`exact_corner(state.map)` is not None) the corner pursuer and the tangent
-    evader follow the exact solver's per-world plans, which have no array form; elsewhere the
-    subclass's `_act` runs. ``vectorised`` says which of the two the last `act` used.
+    On the corner map (`exact_corner(state.map)` is not None) the corner pursuer follows the exact
+    scalar solver's per-world plans (`CornerSolution` trajectories), which have no array form;
+    elsewhere the subclass's `_act` runs. ``vectorised`` says which of the two the last `act` used.
     """
 
     def __init__(self, proto: Policy, name: str) -> None:

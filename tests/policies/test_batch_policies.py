@@ -100,6 +100,21 @@ def test_corner_pursuer_on_the_corner_map_side_by_side() -> None:
     assert not pol.vectorised  # per-world scalar plans there (see BatchCorner)
     pol.act(None, batch_env("pillars", 6).world_state())
     assert pol.vectorised
+    tangent = make_batch("tangent", "evader_0")
+    tangent.act(None, batch_env("corner-90", 6).world_state())
+    assert tangent.vectorised  # one table test for all worlds, no scalar policy copies
+
+
+@pytest.mark.parametrize("map_key", ["corner-30", "corner-90", "corner-150"])
+def test_tangent_on_the_corner_map_equals_scalar_on_random_states(map_key: str) -> None:
+    """Both branches of the corner map's tangent evader (the table sure of T* = inf, the exact
+    solve) on 64 random worlds of each wedge, against the scalar policy world by world."""
+    env = batch_env(map_key, 64)
+    for seed in range(3):
+        state = random_state(env, np.random.default_rng(100 + seed), visible_only=True)
+        got = make_batch("tangent", "evader_0").act(None, state)
+        want = scalar_actions("tangent", "evader_0", [None] * env.num_envs, state, [0] * env.num_envs)
+        np.testing.assert_array_equal(got, want)
 
 
 def test_batched_fields_report_their_fallback_per_world() -> None:
