@@ -72,7 +72,7 @@ def _wedges(wedge_angle: float | np.ndarray, n: int) -> np.ndarray:
     """(n,) wedge angles from a number or an (n,) array; ValueError naming the first bad one."""
     if np.ndim(wedge_angle) == 0:
         validate_parameters(wedge_angle, 1.0, 1.0)  # type: ignore[arg-type]
-        return np.full(n, float(wedge_angle))  # type: ignore[arg-type]
+        return np.full(n, float(wedge_angle))
     th = np.asarray(wedge_angle, dtype=np.float64)
     if th.shape != (n,):
         raise ValueError(f"wedge_angle must be a number or an ({n},) array (one per cell), got shape {th.shape}")
