@@ -43,24 +43,13 @@ def _rk4(a, bt, h):  # pragma: no cover - compiled
 
 
 @numba.njit(cache=True)
-def _ride_one(a, bt, sat, h, max_steps, rec_a, rec_b, at):  # pragma: no cover - compiled
-    """Integrate one ride from (alpha, beta) = (a, bt); write its step records from index `at`
-    (when rec_a has room; pass empty arrays to count). Returns (end, number of records)."""
-    n = 0
-    for _ in range(max_steps):
-        na, nb = _rk4(a, bt, h)
-        if nb <= 0.0:  # fails: the pursuer can no longer match l_t
-            a_fail = a + (na - a) * bt / (bt - nb)
-            if len(rec_a):
-                rec_a[at + n], rec_b[at + n] = a_fail, 0.0
-            return math.sin(a_fail), n + 1
-        if len(rec_a):
-            rec_a[at + n], rec_b[at + n] = na, nb
-        n += 1
-        if nb >= _HALF_PI or na >= sat:  # reaches O, or l_t reaches S*: a win
-            return math.nan, n
-        a, bt = na, nb
-    return math.sin(min(a, _HALF_PI)), n  # still matching when the disc reaches O
+def _grow(buf, need):  # pragma: no cover - compiled
+    """buf, or a copy of it with room for at least `need` entries (doubling)."""
+    if need <= len(buf):
+        return buf
+    out = np.empty(max(need, 2 * len(buf)), dtype=buf.dtype)
+    out[:len(buf)] = buf
+    return out
 
 
 @numba.njit(cache=True)
@@ -69,25 +58,37 @@ def ride(alpha1, beta, alpha_sat, h, max_steps):  # pragma: no cover - compiled
     each row in order (its start, then every step), rows in order."""
     m = len(alpha1)
     end = np.empty(m)
-    count = np.ones(m, dtype=np.int64)
-    none = np.empty(0)
-    for i in range(m):
-        end[i] = math.sin(alpha1[i])  # immediate failure when beta == 0
-        if beta[i] > 1e-12:
-            end[i], c = _ride_one(alpha1[i], beta[i], alpha_sat[i], h, max_steps, none, none, 0)
-            count[i] += c
-    total = int(count.sum())
-    rec_row = np.empty(total, dtype=np.int64)
-    rec_a = np.empty(total)
-    rec_b = np.empty(total)
+    rec_row = np.empty(64 * m + 16, dtype=np.int64)
+    rec_a = np.empty(len(rec_row))
+    rec_b = np.empty(len(rec_row))
     at = 0
     for i in range(m):
-        rec_row[at:at + count[i]] = i
-        rec_a[at], rec_b[at] = alpha1[i], beta[i]
-        if beta[i] > 1e-12:
-            _ride_one(alpha1[i], beta[i], alpha_sat[i], h, max_steps, rec_a, rec_b, at + 1)
-        at += count[i]
-    return end, rec_row, rec_a, rec_b
+        a, bt, sat = alpha1[i], beta[i], alpha_sat[i]
+        rec_row, rec_a, rec_b = _grow(rec_row, at + 1), _grow(rec_a, at + 1), _grow(rec_b, at + 1)
+        rec_row[at], rec_a[at], rec_b[at] = i, a, bt
+        at += 1
+        end[i] = math.sin(a)  # immediate failure when beta == 0
+        if bt <= 1e-12:
+            continue
+        for _ in range(max_steps):
+            na, nb = _rk4(a, bt, h)
+            rec_row, rec_a, rec_b = _grow(rec_row, at + 1), _grow(rec_a, at + 1), _grow(rec_b, at + 1)
+            rec_row[at] = i
+            if nb <= 0.0:  # fails: the pursuer can no longer match l_t
+                a_fail = a + (na - a) * bt / (bt - nb)
+                rec_a[at], rec_b[at] = a_fail, 0.0
+                at += 1
+                end[i] = math.sin(a_fail)
+                break
+            rec_a[at], rec_b[at] = na, nb
+            at += 1
+            if nb >= _HALF_PI or na >= sat:  # reaches O, or l_t reaches S*: a win
+                end[i] = math.nan
+                break
+            a, bt = na, nb
+        else:
+            end[i] = math.sin(min(a, _HALF_PI))  # still matching when the disc reaches O
+    return end, rec_row[:at], rec_a[:at], rec_b[:at]
 
 
 @numba.njit(cache=True, inline="always")
