@@ -10,7 +10,7 @@ World frame and units as in `vistrack.envs.state`. For a pursuer at p and an eva
   v_i and T_i. By default the game is looked up in the tabulated solver answers of
   `vistrack.policies.corner.table` (one table per wedge angle and speed ratio, built on first
   use in ~0.3 s; cells across a jump of T* or of the strategy are solved exactly);
-  ``exact=True`` calls `solve_grid` for every corner (one vectorised call per wedge angle:
+  ``exact=True`` calls `solve_grid` for every corner (one vectorised call, a wedge angle per row:
   right for many points at once, e.g. quiver plots, ~1-2 ms per decision on `pillars`).
   Corners whose local game says "hidden" (T_i = 0) or "obstacle" are dropped from V*: the
   players do see each other (else the episode would be over), so the infinite wedge that the
@@ -76,7 +76,7 @@ def solve_local(mc: MapCorners, pursuers: np.ndarray, evader: np.ndarray, *, v_p
         pursuers: (N, 2) pursuer positions (world).
         evader: (2,) evader position (world), or (N, 2): one per pursuer point (a batch of worlds).
         v_p, v_e: speed bounds in m/s.
-        exact: call `solve_grid` for every corner (one call per wedge angle) instead of the
+        exact: call `solve_grid` for every corner (one call, a wedge angle per row) instead of the
             tabulated game of `vistrack.policies.corner.table` (T* within 1% for > 99%, the
             finite / win verdict exact; about half the cost on `pillars`).
         mask: optional (N, M) extra filter on the (point, corner) pairs.
@@ -93,14 +93,9 @@ def solve_local(mc: MapCorners, pursuers: np.ndarray, evader: np.ndarray, *, v_p
     if len(point):
         p_loc = mc.to_local(p[point], corner)
         e_loc = mc.to_local(e[point], corner)
-        if exact:
-            wedges = mc.wedge[corner]
-            for w in np.unique(wedges):
-                sel = wedges == w
-                sol = solve_grid(p_loc[sel], e_loc[sel], wedge_angle=float(w), v_p=v_p, v_e=v_e)
-                time[sel] = sol.time
-                code[sel] = sol.code
-                heading[sel] = np.nan_to_num(sol.heading)
+        if exact:  # one call for every corner (row k in the frame of its own wedge)
+            sol = solve_grid(p_loc, e_loc, wedge_angle=mc.wedge[corner], v_p=v_p, v_e=v_e)
+            time, code, heading = sol.time, sol.code, np.nan_to_num(sol.heading)
         else:
             st = stack(tuple(mc.wedge_values), v_e / v_p)
             time, heading = st.query(mc.wedge_group[corner], p_loc, e_loc, v_e=v_e)

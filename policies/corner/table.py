@@ -1,8 +1,9 @@
 """A tabulated corner game: the solver's answers cached on a scale-free grid, for fast lookups.
 
-Why: `solve_grid` does ~400k cells/s on large batches, but one call costs 0.1-20 ms whatever
-its size (fixed-length root searches and the stage-2 ride), so a policy that needs T* and the
-heading at a few corners every step cannot call it per decision within the 1 ms budget.
+Why: `solve_grid` does ~400k cells/s on large batches, but one call costs 0.4-2 ms of CPU even
+for one cell (class 1 / class 2; 0.1-20 ms before its loops were compiled, `kernels`), so a policy
+that needs T* and the heading at a few corners every step cannot call it for every corner per
+decision within the 1 ms budget.
 
 What is cached: the corner game (solver frame of `vistrack.policies.corner`) is invariant
 under scaling (T*(s p, s e) = s T*(p, e), same heading) and under the mirror across the
