@@ -192,51 +192,41 @@ def junction_roots(lo, hi, ap, lam, frac, iters):  # pragma: no cover - compiled
     return row, alpha
 
 
-@numba.njit(cache=True)
-def table_cells(values, base, fe, fp, fr, n_e, n_p, n_r):  # pragma: no cover - compiled
-    """`table._query`'s lookup: per row, the 8 nodes of its grid cell (fractional node indices fe, fp,
-    fr; rows of node k at base + k in the flat (nodes, 5) `values`: tau, heading x, y, wins, code).
+@numba.njit(cache=True, inline="always")
+def _cell(values, base, fe, fp, fr, n_e, n_p, n_r):  # pragma: no cover - compiled
+    """The 8 nodes of one row's grid cell (fractional node indices fe, fp, fr; node k of its table at
+    row base + k of the flat (nodes, 5) `values`: tau, heading x, y, wins, code).
 
-    Returns (v (K, 3), wins (K,), sure (K,)): sure rows (every node with a non-zero trilinear
-    weight a pursuer win, or every one not, all of one strategy) get the trilinear tau and
-    heading and the common verdict; the others the nearest node's (the first of largest weight).
-    """
-    k_rows = len(fe)
-    v = np.empty((k_rows, 3))
-    wins = np.empty(k_rows, dtype=np.bool_)
-    sure = np.empty(k_rows, dtype=np.bool_)
-    for k in range(k_rows):
-        i0 = min(int(fe[k]), n_e - 2)
-        j0 = min(int(fp[k]), n_p - 2)
-        l0 = min(int(fr[k]), n_r - 2)
-        t0, t1, t2 = fe[k] - i0, fp[k] - j0, fr[k] - l0
-        idx = base[k] + (i0 * n_p + j0) * n_r + l0
-        all_win, no_win = True, True
-        code_lo, code_hi = np.inf, -np.inf
-        s0, s1, s2 = 0.0, 0.0, 0.0
-        best, best_w = 0, -1.0
-        for c in range(8):
-            di, dj, dk = c >> 2, (c >> 1) & 1, c & 1
-            w = ((t0 if di else 1.0 - t0) * (t1 if dj else 1.0 - t1)) * (t2 if dk else 1.0 - t2)
-            node = idx + (di * n_p + dj) * n_r + dk
-            if w > best_w:
-                best, best_w = node, w
-            if w > 0:
-                win = values[node, 3] > 0.5
-                all_win &= win
-                no_win &= not win
-                code_lo = min(code_lo, values[node, 4])
-                code_hi = max(code_hi, values[node, 4])
-            s0 += w * values[node, 0]
-            s1 += w * values[node, 1]
-            s2 += w * values[node, 2]
-        sure[k] = (all_win or no_win) and code_lo == code_hi
-        if sure[k]:
-            v[k, 0], v[k, 1], v[k, 2], wins[k] = s0, s1, s2, all_win
-        else:
-            v[k, 0], v[k, 1], v[k, 2] = values[best, 0], values[best, 1], values[best, 2]
-            wins[k] = values[best, 3] > 0.5
-    return v, wins, sure
+    Returns (tau, hx, hy, wins, sure): a sure row (every node with a non-zero trilinear weight a
+    pursuer win, or every one not, all of one strategy) gets the trilinear tau and heading and the
+    common verdict; the others the nearest node's (the first of largest weight)."""
+    i0 = min(int(fe), n_e - 2)
+    j0 = min(int(fp), n_p - 2)
+    l0 = min(int(fr), n_r - 2)
+    t0, t1, t2 = fe - i0, fp - j0, fr - l0
+    idx = base + (i0 * n_p + j0) * n_r + l0
+    all_win, no_win = True, True
+    code_lo, code_hi = np.inf, -np.inf
+    s0, s1, s2 = 0.0, 0.0, 0.0
+    best, best_w = 0, -1.0
+    for c in range(8):
+        di, dj, dk = c >> 2, (c >> 1) & 1, c & 1
+        w = ((t0 if di else 1.0 - t0) * (t1 if dj else 1.0 - t1)) * (t2 if dk else 1.0 - t2)
+        node = idx + (di * n_p + dj) * n_r + dk
+        if w > best_w:
+            best, best_w = node, w
+        if w > 0:
+            win = values[node, 3] > 0.5
+            all_win &= win
+            no_win &= not win
+            code_lo = min(code_lo, values[node, 4])
+            code_hi = max(code_hi, values[node, 4])
+        s0 += w * values[node, 0]
+        s1 += w * values[node, 1]
+        s2 += w * values[node, 2]
+    if (all_win or no_win) and code_lo == code_hi:
+        return s0, s1, s2, all_win, True
+    return values[best, 0], values[best, 1], values[best, 2], values[best, 3] > 0.5, False
 
 
 @numba.njit(cache=True)
@@ -269,3 +259,65 @@ def interp_rows(rows, x, start, xp, fp):  # pragma: no cover - compiled
                 res = fp[j]
         out[i] = res
     return out
+
+
+@numba.njit(cache=True, inline="always")
+def _mod2pi(x):  # pragma: no cover - compiled
+    """np.mod(x, 2 pi) of an atan2 angle (fmod, then the divisor's sign; -0 -> +0)."""
+    if x < 0.0:
+        return x + _TWO_PI
+    return 0.0 if x == 0.0 else x
+
+
+@numba.njit(cache=True, inline="always")
+def _clip(x, lo, hi):  # pragma: no cover - compiled
+    """np.clip of one float (nan stays nan)."""
+    if x != x:
+        return x
+    return min(max(x, lo), hi)
+
+
+@numba.njit(cache=True, error_model="numpy")
+def table_query(values, base, th, p, e, v_e, n_e, n_p, n_r, l_min, l_max, tol):  # pragma: no cover - compiled
+    """`table._query` row by row: (time (K,), heading (K, 2), unsure (K,)) of pursuers p against
+    evaders e, row k in the frame of wedge th[k] with its table's nodes from base[k] (see there)."""
+    k_rows = len(th)
+    time = np.empty(k_rows)
+    heading = np.empty((k_rows, 2))
+    unsure = np.empty(k_rows, dtype=np.bool_)
+    for k in range(k_rows):
+        c, s = math.cos(th[k]), math.sin(th[k])
+        low = _mod2pi(math.atan2(p[k, 1], p[k, 0])) > math.pi  # mirror L onto U across pi - theta/2
+        cm, sm, sign = (c, s, -1.0) if low else (1.0, 0.0, 1.0)
+        pcx, pcy = cm * p[k, 0] - sm * p[k, 1], -sm * p[k, 0] + sign * cm * p[k, 1]
+        ecx, ecy = cm * e[k, 0] - sm * e[k, 1], -sm * e[k, 0] + sign * cm * e[k, 1]
+        r_p, r_e = math.hypot(pcx, pcy), math.hypot(ecx, ecy)
+        psi_p, psi_e = _mod2pi(math.atan2(pcy, pcx)), _mod2pi(math.atan2(ecy, ecx))
+        if _TWO_PI - psi_e < 1e-12:
+            psi_e = 0.0
+        top = _TWO_PI - th[k]
+        star = r_p == 0.0 or (psi_p >= math.pi - th[k] - tol and psi_p <= math.pi + tol)
+        hidden = not star and (psi_e > psi_p + math.pi + tol or r_e == 0.0 or psi_e > top + 1e-12
+                               or psi_p > top + 1e-12)
+        fe = _clip((psi_p + math.pi - psi_e) / (psi_p + math.pi), 0.0, 1.0) * (n_e - 1)
+        fp = _clip(psi_p / (math.pi - th[k]), 0.0, 1.0) * (n_p - 1)
+        fr = (_clip(np.log(r_p / r_e), l_min, l_max) - l_min) * ((n_r - 1) / (l_max - l_min))
+        if not math.isfinite(fr):
+            fr = 0.0
+        tau, hx, hy, wins, sure = _cell(values, base[k], fe, fp, fr, n_e, n_p, n_r)
+        unsure[k] = not star and not hidden and not sure
+        n = math.hypot(hx, hy)
+        ok = n > 1e-12
+        hx, hy = hx / (n if ok else 1.0), hy / (n if ok else 1.0)
+        t = math.inf if wins else tau * r_e / v_e
+        if star:
+            t = math.inf
+            den = r_p if r_p > 0 else math.inf
+            hx, hy = -pcx / den, -pcy / den
+        elif hidden:
+            t, hx, hy = 0.0, 0.0, 0.0
+        elif not ok:
+            hx, hy = 0.0, 0.0
+        time[k] = t
+        heading[k, 0], heading[k, 1] = cm * hx - sm * hy, -sm * hx + sign * cm * hy
+    return time, heading, unsure

@@ -199,44 +199,12 @@ def _query(values: np.ndarray, base: np.ndarray, th: np.ndarray, p: np.ndarray, 
            v_e: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Rows k: pursuer p[k] and evader e[k] in the frame of wedge th[k], table at node base[k].
 
-    Returns (time, heading, unsure): unsure rows carry the nearest node's answer."""
-    pi, two_pi = math.pi, 2 * math.pi
-    c, s = np.cos(th), np.sin(th)
-    psi_p = np.mod(np.arctan2(p[:, 1], p[:, 0]), two_pi)
-    low = psi_p > pi  # mirror L onto U: reflection across the bisector pi - theta/2
-    cm, sm = np.where(low, c, 1.0), np.where(low, s, 0.0)
-    sign = np.where(low, -1.0, 1.0)
-
-    def mirror(v: np.ndarray) -> np.ndarray:  # [[c, -s], [-s, -c]] on low rows, identity else
-        return np.stack([cm * v[:, 0] - sm * v[:, 1], -sm * v[:, 0] + sign * cm * v[:, 1]], axis=1)
-
-    pc, ec = mirror(p), mirror(e)
-    r_p, r_e = np.hypot(pc[:, 0], pc[:, 1]), np.hypot(ec[:, 0], ec[:, 1])
-    psi_p = np.mod(np.arctan2(pc[:, 1], pc[:, 0]), two_pi)
-    psi_e = np.mod(np.arctan2(ec[:, 1], ec[:, 0]), two_pi)
-    psi_e = np.where(two_pi - psi_e < 1e-12, 0.0, psi_e)
-    top = two_pi - th
-    star = (r_p == 0.0) | ((psi_p >= pi - th - ANGLE_TOL) & (psi_p <= pi + ANGLE_TOL))
-    hidden = ~star & ((psi_e > psi_p + pi + ANGLE_TOL) | (r_e == 0.0) | (psi_e > top + 1e-12)
-                      | (psi_p > top + 1e-12))
-    with np.errstate(divide="ignore", invalid="ignore"):
-        fe = np.clip((psi_p + pi - psi_e) / (psi_p + pi), 0.0, 1.0) * (N_E - 1)
-        fp = np.clip(psi_p / (pi - th), 0.0, 1.0) * (N_P - 1)
-        fr = (np.clip(np.log(r_p / r_e), L_MIN, L_MAX) - L_MIN) * ((N_R - 1) / (L_MAX - L_MIN))
-    fr = np.where(np.isfinite(fr), fr, 0.0)
-    v, wins_row, sure = kernels.table_cells(values, np.ascontiguousarray(base, dtype=np.int64), fe, fp, fr,
-                                            N_E, N_P, N_R)
-    unsure = ~star & ~hidden & ~sure
-    tau, h = v[:, 0], v[:, 1:]
-    n = np.hypot(h[:, 0], h[:, 1])
-    ok = n > 1e-12
-    h = h / np.where(ok, n, 1.0)[:, None]
-    with np.errstate(invalid="ignore", divide="ignore"):
-        to_o = -pc / np.where(r_p > 0, r_p, np.inf)[:, None]
-        time = np.where(wins_row, np.inf, tau * r_e / v_e)
-    time = np.where(star, np.inf, np.where(hidden, 0.0, time))
-    h = np.where(star[:, None], to_o, np.where((hidden | ~ok)[:, None], 0.0, h))
-    return time, mirror(h), unsure
+    Returns (time, heading, unsure): unsure rows carry the nearest node's answer. Row by row in
+    the compiled `kernels.table_query`: the mirror of L onto U, the reduced coordinates
+    (u_e, u_p, l) and their grid cell, star / hidden decided exactly (module docstring)."""
+    return kernels.table_query(values, np.ascontiguousarray(base, dtype=np.int64),
+                               np.ascontiguousarray(th, dtype=np.float64), np.ascontiguousarray(p),
+                               np.ascontiguousarray(e), float(v_e), N_E, N_P, N_R, L_MIN, L_MAX, ANGLE_TOL)
 
 
 def _solve_unsure(time: np.ndarray, heading: np.ndarray, unsure: np.ndarray, th: np.ndarray, p: np.ndarray,
