@@ -60,6 +60,20 @@ def test_batched_equals_scalar_on_random_states(map_key: str, seed: int, world_s
     np.testing.assert_array_equal(got, want)
 
 
+@pytest.mark.parametrize("map_key", ["pillars", "office", "random-3"])
+@pytest.mark.parametrize("name,agent", [("field-time", "pursuer_0"), ("field-distance", "pursuer_0"),
+                                        ("corner", "pursuer_0"), ("tangent", "evader_0")])
+def test_many_worlds_share_one_exact_solve_and_equal_scalar(map_key: str, name: str, agent: str) -> None:
+    """128 random worlds at once: the table's unsure cells of all of them go into one `solve_grid`
+    call (hundreds of rows, every wedge angle of the map), and every world still gets exactly the
+    scalar policy's action (which solves its own few rows alone)."""
+    env = batch_env(map_key, 128)
+    state = random_state(env, np.random.default_rng(17), visible_only=True)
+    got = make_batch(name, agent).act(None, state)
+    want = scalar_actions(name, agent, [None] * env.num_envs, state, [0] * env.num_envs)
+    np.testing.assert_array_equal(got, want)
+
+
 @pytest.mark.parametrize("kwargs", [{"distance": 0.0}, {"distance": 3.5}])
 def test_keep_distance_parameters_and_coincident_agents(kwargs: dict) -> None:
     env = batch_env("pillars")
