@@ -63,8 +63,17 @@ def score_results(opponent: str, winners: Iterable[str], times: Iterable[float],
                  m, (lo, hi))
 
 
+def _vectorised_lineup(lineup: Mapping[str, Any]) -> dict[str, Any] | None:
+    """The batched forms of a line-up if every one is vectorised (learned ones included), else None."""
+    from vistrack.policies import make_batch
+
+    out = {agent: make_batch(spec, agent) for agent, spec in lineup.items()}
+    return out if all(bool(getattr(p, "vectorised", False)) for p in out.values()) else None
+
+
 def evaluate(policy: Policy, opponents: Sequence[str], env_kwargs: Mapping[str, Any], seeds: Sequence[int],
-             starts: Mapping[int, Mapping[str, tuple[float, float]]] | None = None) -> dict[str, Any]:
+             starts: Mapping[int, Mapping[str, tuple[float, float]]] | None = None, *,
+             learned_batch: bool = False) -> dict[str, Any]:
     """Play `policy` against every opponent from the same starts.
 
     Args:
@@ -73,6 +82,10 @@ def evaluate(policy: Policy, opponents: Sequence[str], env_kwargs: Mapping[str, 
         env_kwargs: `TrackingEnv` arguments.
         seeds: episode seeds.
         starts: seed -> start positions (default: `sample_starts(env_kwargs, seeds)`).
+        learned_batch: also play line-ups with learned policies as one batch when every policy
+            has a vectorised form. A learned policy's batched forward pass may differ from its
+            scalar one in the last float32 bit, which can change an episode, so tournaments,
+            reports and final scores leave it off; training curves use it (10x faster).
 
     Returns:
         {"win_rate": mean over opponents, "tracking_time": mean over opponents,
@@ -86,7 +99,7 @@ def evaluate(policy: Policy, opponents: Sequence[str], env_kwargs: Mapping[str, 
     per: dict[str, Score] = {}
     for name in opponents:
         lineup: dict[str, Any] = {policy.agent: policy, other: name}
-        batch = batch_lineup(lineup)  # exact batched forms: the same episodes as one batch
+        batch = batch_lineup(lineup) or (_vectorised_lineup(lineup) if learned_batch else None)
         results = play_batch(batch, seeds, env_kwargs=env_kwargs, starts=starts, batched=True) if batch else \
             list(play(lineup, seeds, env_kwargs=env_kwargs, starts=starts))
         per[name] = score_results(name, (r.winner for r in results), (r.tracking_time for r in results), role)

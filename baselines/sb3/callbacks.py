@@ -8,6 +8,7 @@ module imports stable-baselines3; `vistrack.baselines.sb3.train` imports it lazi
 from __future__ import annotations
 
 import json
+import os
 import re
 import sys
 import time
@@ -107,20 +108,38 @@ class PlayEval(BaseCallback):
     """Every `every` steps: the current model (as `policy_fn(model)`) vs each opponent through `play()`.
 
     Logs ``eval/win_rate``, ``eval/tracking_time`` and per-opponent win rates to TensorBoard
-    and appends one JSON line per evaluation to `log_path`.
+    and appends one JSON line per evaluation to `log_path`, with ``step`` (learner decisions),
+    ``seconds`` (the evaluation's own time) and ``train_seconds`` (wall time spent learning since
+    this run (or resume) started, evaluations excluded: the x axis of a learning curve against
+    wall time; `eval_seconds` is their running total) and ``load`` (the machine's 1-minute load
+    average then: wall times are only comparable at similar loads). With `learned_batch` (default) the model
+    plays all episodes as one batch when the opponents have vectorised forms (`evaluate`): the
+    same starts and rules, ~10x faster, episodes equal to the scalar path's up to float32 roundoff
+    of the batched forward pass (the final score of a run is played on the scalar path).
     """
 
     def __init__(self, policy_fn: Callable[[Any], Any], opponents: Sequence[str], env_kwargs: Mapping[str, Any],
                  seeds: Sequence[int], starts: Mapping[int, Any], every: int, log_path: Path, *,
-                 on_result: Callable[[dict[str, Any]], None] | None = None) -> None:
+                 on_result: Callable[[dict[str, Any]], None] | None = None, learned_batch: bool = True) -> None:
         super().__init__()
+        self.learned_batch = learned_batch
         self.policy_fn, self.opponents, self.env_kwargs = policy_fn, list(opponents), dict(env_kwargs)
         self.seeds, self.starts, self.every, self.log_path = list(seeds), starts, every, log_path
         self.on_result = on_result
         self._last = 0
+        self._t0 = time.perf_counter()
+        self.eval_seconds = 0.0
+        self.last_step: int | None = None
+        self.offset = 0.0  # learning seconds spent before this run's learn() (a warm start)
+
+    def start_clock(self, offset: float = 0.0) -> None:
+        """Learning time starts now, with `offset` seconds already spent (e.g. on a warm start)."""
+        self._t0, self.eval_seconds, self.offset = time.perf_counter(), 0.0, float(offset)
 
     def _on_training_start(self) -> None:
         self._last = self.model.num_timesteps
+        if self.last_step is None:  # not yet evaluated before learning (a warm start's step 0)
+            self._t0, self.eval_seconds = time.perf_counter(), 0.0
 
     def _on_step(self) -> bool:
         if _crossed(self.model.num_timesteps, self._last, self.every):
@@ -132,13 +151,20 @@ class PlayEval(BaseCallback):
         """Evaluate now; returns the `evaluate` result with "step" and "seconds" added."""
         t0 = time.perf_counter()
         policy = self.policy_fn(self.model)
-        result = evaluate(policy, self.opponents, self.env_kwargs, self.seeds, self.starts)
-        result = {"step": int(self.model.num_timesteps), "seconds": time.perf_counter() - t0, **result}
-        self.logger.record("eval/win_rate", result["win_rate"])
-        self.logger.record("eval/tracking_time", result["tracking_time"])
-        for name, score in result["opponents"].items():
-            self.logger.record(f"eval/win_rate/{name}", score["win_rate"])
-        self.logger.dump(self.model.num_timesteps)
+        result = evaluate(policy, self.opponents, self.env_kwargs, self.seeds, self.starts,
+                          learned_batch=self.learned_batch)
+        seconds = time.perf_counter() - t0
+        result = {"step": int(self.model.num_timesteps), "seconds": seconds,
+                  "train_seconds": round(t0 - self._t0 - self.eval_seconds + self.offset, 3),
+                  "load": round(os.getloadavg()[0], 2), **result}
+        self.eval_seconds += seconds
+        self.last_step = int(self.model.num_timesteps)
+        if getattr(self.model, "_logger", None) is not None:  # none before learn() (a warm start's step 0)
+            self.logger.record("eval/win_rate", result["win_rate"])
+            self.logger.record("eval/tracking_time", result["tracking_time"])
+            for name, score in result["opponents"].items():
+                self.logger.record(f"eval/win_rate/{name}", score["win_rate"])
+            self.logger.dump(self.model.num_timesteps)
         with self.log_path.open("a") as fh:
             fh.write(json.dumps(result) + "\n")
         if self.on_result is not None:
@@ -147,17 +173,23 @@ class PlayEval(BaseCallback):
 
 
 class Deadline(BaseCallback):
-    """Stops learning at the first step after `seconds` of wall time since learning started."""
+    """Stops learning at the first step after `seconds` of wall time since learning started.
 
-    def __init__(self, seconds: float) -> None:
+    With `excluded` (a callable returning seconds, e.g. a `PlayEval`'s ``eval_seconds``), that
+    time does not count: the budget is the learning's own, evaluations aside.
+    """
+
+    def __init__(self, seconds: float, excluded: Callable[[], float] | None = None) -> None:
         super().__init__()
         if not seconds > 0:
             raise ValueError(f"the time budget must be > 0 s, got {seconds!r}")
         self.seconds = float(seconds)
+        self.excluded = excluded
         self._t0 = 0.0
 
     def _on_training_start(self) -> None:
         self._t0 = time.perf_counter()
 
     def _on_step(self) -> bool:
-        return time.perf_counter() - self._t0 < self.seconds
+        spent = time.perf_counter() - self._t0 - (self.excluded() if self.excluded else 0.0)
+        return spent < self.seconds

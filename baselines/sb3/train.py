@@ -210,7 +210,8 @@ def train(config: TrainConfig, out: str | Path, *, resume: bool = False, progres
         resume: continue from the newest checkpoint in `out` (starts fresh if there is none).
         progress: show the progress bar.
         max_seconds: a wall-time budget of the learning loop: learning stops at the first step
-            after it, even if `config.steps` is not reached (the model keeps the steps it took).
+            after it, even if `config.steps` is not reached (the model keeps the steps it took);
+            the periodic evaluations' time does not count.
 
     Raises:
         ValueError: bad config, an occupied output folder, or a resume with other settings.
@@ -249,11 +250,16 @@ def train(config: TrainConfig, out: str | Path, *, resume: bool = False, progres
         checkpoint = Checkpoint(ckpt_dir, config.checkpoint_every)
         evaluation = PlayEval(lambda m: learner_policy(m, config, "model in training"), config.against, live,
                               seeds, starts, config.eval_every, out / "eval.jsonl", on_result=show)
+        warm = _warm_start(model, venv, config, out, evaluation) if found is None and config.warm_start else None
+        budget = None if max_seconds is None else max(1e-3, max_seconds - (warm.seconds if warm else 0.0))
         remaining = config.steps - model.num_timesteps
         if remaining > 0:
-            model.learn(total_timesteps=remaining, callback=[bar, checkpoint, evaluation, *_deadline(max_seconds)],
+            model.learn(total_timesteps=remaining, callback=[bar, checkpoint, evaluation,
+                                                                       *_deadline(budget, evaluation)],
                         reset_num_timesteps=found is None, tb_log_name=config.model_name, progress_bar=False)
             checkpoint.save()
+            if config.eval_every and evaluation.last_step != model.num_timesteps:
+                evaluation.run()  # a learning curve ends at the model the run keeps
     finally:
         venv.close()
     seconds = time.perf_counter() - t0
@@ -263,16 +269,45 @@ def train(config: TrainConfig, out: str | Path, *, resume: bool = False, progres
     model_path = out / f"{config.model_name}.zip"
     model.save(str(model_path))
     meta = sidecar(config, kwargs, signature, int(model.num_timesteps), score, seconds, vec_env)
+    meta["warm_start"] = _read_warm(out)
     write_sidecar(model_path, meta)
     return TrainResult(model_path, meta, int(model.num_timesteps), seconds,
                        None if found is None else found[1])
 
 
-def _deadline(seconds: float | None) -> list[Any]:
-    """The `Deadline` callback of a time budget (none without one)."""
+WARM_FILE = "warm_start.json"
+WARM_SEED = 7_000_000
+"""World seeds of the warm start's collection: seed + WARM_SEED + i (disjoint from evaluation seeds)."""
+
+
+def _warm_start(model: Any, venv: Any, config: TrainConfig, out: Path, evaluation: Any) -> Any:
+    """Behaviour-clone `config.warm_start` into the fresh `model`, then evaluate it (the curve's step 0)."""
+    from vistrack.baselines.sb3.warm_start import warm_start
+
+    gamma = float(hyperparameters(config)["gamma"])
+    result = warm_start(model, venv, str(config.warm_start), config.warm_start_decisions,
+                        config.warm_start_epochs, gamma, config.seed + WARM_SEED)
+    venv.seed(config.seed)  # learning starts from the run's own seeded worlds, as without a warm start
+    (out / WARM_FILE).write_text(json.dumps(result.to_dict(), indent=2) + "\n")
+    if config.eval_every:
+        evaluation.init_callback(model)
+        evaluation.start_clock(offset=result.seconds)
+        evaluation.run()
+    return result
+
+
+def _read_warm(out: Path) -> dict[str, Any] | None:
+    path = out / WARM_FILE
+    return json.loads(path.read_text()) if path.is_file() else None
+
+
+def _deadline(seconds: float | None, evaluation: Any = None) -> list[Any]:
+    """The `Deadline` callback of a time budget (none without one); periodic evaluations do not count."""
     from vistrack.baselines.sb3.callbacks import Deadline
 
-    return [Deadline(seconds)] if seconds else []
+    if not seconds:
+        return []
+    return [Deadline(seconds, (lambda: evaluation.eval_seconds) if evaluation is not None else None)]
 
 
 def _check_opponents(config: TrainConfig) -> None:
@@ -281,6 +316,11 @@ def _check_opponents(config: TrainConfig) -> None:
 
     for name in config.against:
         make(name, "pursuer_0" if config.role == "evader" else "evader_0")
+    if config.warm_start:
+        if config.vec != "batch":
+            raise InputError("--warm-start needs the batched VecEnv (--vec batch, every opponent with a "
+                             f"vectorised form), got --vec {config.vec}")
+        make(config.warm_start, config.agent)  # the teacher plays the learner's role
 
 
 def _model(cls: Any, venv: Any, config: TrainConfig, signature: Mapping[str, Any], out: Path,
@@ -340,11 +380,19 @@ def model_kwargs(config: TrainConfig, signature: Mapping[str, Any]) -> dict[str,
     """The algorithm's constructor arguments: `hyperparameters` plus the observation scaling."""
     kwargs = hyperparameters(config)
     if config.obs_scale and signature.get("layout"):
-        from vistrack.baselines.sb3.features import ScaledObs, direction_indices, observation_scale
+        from vistrack.baselines.sb3.features import (
+            ScaledObs,
+            direction_indices,
+            observation_scale,
+            sightline_indices,
+        )
 
         extractor: dict[str, list[Any]] = {"scale": observation_scale(signature["layout"])}
         if config.obs_directions:
             extractor["directions"] = direction_indices(signature["layout"])
+        line = sightline_indices(signature["layout"]) if config.obs_sightline else None
+        if line is not None:
+            extractor["sightline"] = line
         kwargs["policy_kwargs"] = {**kwargs.get("policy_kwargs", {}), "features_extractor_class": ScaledObs,
                                    "features_extractor_kwargs": extractor}
     return kwargs
@@ -366,7 +414,7 @@ def sidecar(config: TrainConfig, kwargs: Mapping[str, Any], signature: Mapping[s
         "action_repeat": config.action_repeat, "action_gain": config.action_gain, "starts": config.starts, "horizon": config.horizon,
         "shaping": config.shaping, "shaping_distance": config.shaping_distance,
         "obs_scale": config.obs_scale, "obs_directions": config.obs_directions,
-        "shaping_terminal": config.shaping_terminal,
+        "shaping_terminal": config.shaping_terminal, "obs_sightline": config.obs_sightline,
         "steps": steps, "env_steps": steps * config.action_repeat, "seed": config.seed,
         "train_seconds": round(seconds, 1), "hyper": hyperparameters(config), "n_envs": config.n_envs,
         "vec": vec_env, "eval": dict(score), "observation": dict(signature),

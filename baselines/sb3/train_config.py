@@ -81,6 +81,14 @@ class TrainConfig:
             positions in units of L / 5 instead of L).
         obs_directions: with `obs_scale`, also feed the MLP the unit vector toward each
             opponent; None (default) is True for pursuers, False for evaders.
+        obs_sightline: with `obs_scale`, also feed the MLP where the sight line lies relative to
+            each listed obstacle vertex (`vistrack.baselines.sb3.features.sightline_features`);
+            off by default (docs/learning.md measures it; `EVADER_RECIPE` says where it is used).
+        warm_start: a teacher policy of the learner's role (e.g. "to-corner"): before learning,
+            the model is fitted to it by behaviour cloning on the training worlds
+            (`vistrack.baselines.sb3.warm_start`; batched VecEnv only); None: no warm start.
+        warm_start_decisions: learner decisions the teacher plays for the warm start.
+        warm_start_epochs: regression epochs over them.
         shaping_terminal: the shaping potential after a terminating step: "zero" (Ng et al.'s
             convention, the shaping sums to -Phi(s0) and leaves the optimal policies unchanged)
             or "keep" (Phi of the final state: a pursuer's -distance_weight * |p - e| at the
@@ -113,6 +121,10 @@ class TrainConfig:
     obs_scale: bool = True
     obs_directions: bool | None = None
     shaping_terminal: Literal["zero", "keep"] | None = None
+    obs_sightline: bool = False
+    warm_start: str | None = None
+    warm_start_decisions: PositiveCount = 65_536
+    warm_start_epochs: PositiveCount = 10
 
     def __post_init__(self) -> None:
         if "map" in self.env:
@@ -163,6 +175,11 @@ DEFAULT_HYPER: dict[str, dict[str, Any]] = {
     "sac": {"learning_starts": 1_000, "batch_size": 256, "buffer_size": 200_000, "learning_rate": 3e-4,
             "gamma": 0.99, "train_freq": 1, "gradient_steps": 1, "policy_kwargs": {"net_arch": [64, 64]}},
 }
+
+
+EVADER_RECIPE: dict[str, Any] = {}
+"""`TrainConfig` fields of the measured evader recipe (docs/learning.md), on top of the defaults:
+what `vistrack exploit` and the shipped evaders train with."""
 
 
 def hyperparameters(config: TrainConfig) -> dict[str, Any]:

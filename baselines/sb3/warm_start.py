@@ -1,0 +1,159 @@
+"""Warm start: behaviour cloning of a teacher policy before PPO (`TrainConfig.warm_start`).
+
+The learner starts where a script is and PPO improves on it: a learned evader that starts from
+random weights spends most of a short budget rediscovering what `to-corner` already does
+("run to a corner the pursuer cannot see around, then round it"), and docs/learning.md shows
+it rarely catches up within 15 minutes. Here, before learning, the teacher (any registered
+policy of the learner's role with a batched form, e.g. ``"to-corner"``) plays the training
+env's worlds (`BatchVecEnv`: the same opponents, action repeat and shaping) for `decisions`
+learner decisions, and the policy is fitted to it by regression:
+
+* the actor's Gaussian mean to the teacher's action (mean squared error), so the deterministic
+  policy the model plays with is the teacher's (up to the fit);
+* the critic to the discounted returns of the (shaped) rewards the teacher collected, so PPO's
+  first advantages are not those of a random value function (which would undo the clone in the
+  first update); returns of episodes still running at the end of collection are dropped;
+* the log standard deviation is left as the policy has it (``log_std_init``): PPO explores
+  around the clone from the start.
+
+The teacher's actions are the labels at the decisions where the learner will decide (every
+`action_repeat` env steps), from the observations the learner sees. The fit is plain Adam on
+minibatches; the time it takes counts against the run's time budget (`train`).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from vistrack.envs.errors import InputError
+
+
+@dataclass(frozen=True)
+class WarmStartResult:
+    """What the warm start did: samples, the teacher's escape rate while collecting, fit errors, seconds."""
+
+    teacher: str
+    decisions: int
+    episodes: int
+    teacher_win_rate: float
+    action_mse: float
+    value_mse: float
+    seconds: float
+
+    def to_dict(self) -> dict[str, Any]:
+        return {k: (round(v, 6) if isinstance(v, float) else v) for k, v in self.__dict__.items()}
+
+
+def collect(venv: Any, teacher: str, decisions: int, gamma: float, seed: int) -> dict[str, np.ndarray]:
+    """Play `teacher` in the worlds of `venv` (a `BatchVecEnv`) for about `decisions` decisions.
+
+    Returns:
+        {"obs": (N, D), "actions": (N, 2), "returns": (M,), "returns_obs": (M, D), "episodes": (),
+        "wins": ()}: every decision's observation and teacher action; discounted returns (of the
+        rewards the learner would get, shaping included) for the decisions of finished episodes.
+    """
+    from vistrack.envs.infos import WINNER_EVADER, WINNER_PURSUER
+    from vistrack.policies import make_batch
+
+    win_code = WINNER_EVADER if venv.role == "evader" else WINNER_PURSUER
+    pol = make_batch(teacher, venv.learner)
+    b = venv.num_envs
+    venv.seed(seed)
+    obs = venv.reset()
+    pol.reset(seed=seed)
+    steps = max(1, -(-decisions // b))
+    all_obs, all_act, all_rew = [], [], []
+    done_at = np.zeros((steps, b), dtype=bool)
+    wins = episodes = 0
+    for k in range(steps):
+        action = np.asarray(pol.act(obs, venv.world_state()), dtype=np.float32)
+        all_obs.append(obs)
+        all_act.append(action)
+        obs, reward, dones, infos = venv.step(action)
+        all_rew.append(reward)
+        done_at[k] = dones
+        for i in np.flatnonzero(dones):
+            episodes += 1
+            wins += int(infos[i].get("winner", 0) == win_code)
+        pol.reset(mask=dones)
+    rewards = np.stack(all_rew)
+    returns, valid = _discounted(rewards, done_at, gamma)
+    o = np.stack(all_obs)
+    return {"obs": o.reshape(-1, o.shape[-1]), "actions": np.stack(all_act).reshape(-1, 2),
+            "returns": returns[valid], "returns_obs": o[valid], "episodes": np.asarray(episodes),
+            "wins": np.asarray(wins)}
+
+
+def _discounted(rewards: np.ndarray, done: np.ndarray, gamma: float) -> tuple[np.ndarray, np.ndarray]:
+    """(T, B) discounted returns within episodes and where they are complete (the episode ended)."""
+    t_len, b = rewards.shape
+    out = np.zeros((t_len, b))
+    valid = np.zeros((t_len, b), dtype=bool)
+    acc = np.zeros(b)
+    complete = np.zeros(b, dtype=bool)
+    for t in range(t_len - 1, -1, -1):
+        acc = np.where(done[t], 0.0, acc)
+        complete = complete | done[t]
+        acc = rewards[t] + gamma * acc
+        out[t], valid[t] = acc, complete
+    return out, valid
+
+
+def fit(policy: Any, data: dict[str, np.ndarray], epochs: int, seed: int, batch_size: int = 256,
+        learning_rate: float = 1e-3) -> tuple[float, float]:
+    """Regress `policy`'s action mean on the teacher's actions and its value on the returns.
+
+    Returns:
+        (action MSE, value MSE) over all samples after the last epoch.
+    """
+    import torch
+
+    gen = torch.Generator().manual_seed(seed)
+    obs = torch.as_tensor(data["obs"], dtype=torch.float32)
+    act = torch.as_tensor(data["actions"], dtype=torch.float32)
+    v_obs = torch.as_tensor(data["returns_obs"], dtype=torch.float32)
+    ret = torch.as_tensor(data["returns"], dtype=torch.float32).reshape(-1, 1)
+    params = [p for name, p in policy.named_parameters() if name != "log_std"]
+    opt = torch.optim.Adam(params, lr=learning_rate)
+    n, m = len(obs), len(v_obs)
+    for _ in range(epochs):
+        perm = torch.randperm(n, generator=gen)
+        vperm = torch.randperm(m, generator=gen) if m else None
+        for start in range(0, n, batch_size):
+            idx = perm[start:start + batch_size]
+            loss = ((policy.get_distribution(obs[idx]).distribution.mean - act[idx]) ** 2).sum(-1).mean()
+            if vperm is not None:
+                j = vperm[torch.arange(start, start + len(idx)) % m]
+                loss = loss + 0.5 * ((policy.predict_values(v_obs[j]) - ret[j]) ** 2).mean()
+            opt.zero_grad()
+            loss.backward()
+            opt.step()
+    with torch.no_grad():
+        a_err = float(((policy.get_distribution(obs).distribution.mean - act) ** 2).sum(-1).mean())
+        v_err = float(((policy.predict_values(v_obs) - ret) ** 2).mean()) if m else float("nan")
+    return a_err, v_err
+
+
+def warm_start(model: Any, venv: Any, teacher: str, decisions: int, epochs: int, gamma: float,
+               seed: int) -> WarmStartResult:
+    """Clone `teacher` into `model`'s policy on `venv`'s worlds (see the module docstring).
+
+    Raises:
+        InputError: `venv` is not a `BatchVecEnv`, or the teacher is not a policy of the learner's role.
+    """
+    from vistrack.baselines.sb3.batch_vec_env import BatchVecEnv
+    from vistrack.policies.registry import make
+
+    if not isinstance(venv, BatchVecEnv):
+        raise InputError("--warm-start needs the batched VecEnv (--vec batch, every opponent with a vectorised form)")
+    make(teacher, venv.learner)  # a bad name or role: the registry's one-line error
+    t0 = time.perf_counter()
+    data = collect(venv, teacher, decisions, gamma, seed)
+    a_err, v_err = fit(model.policy, data, epochs, seed)
+    n_ep = int(data["episodes"])
+    return WarmStartResult(teacher, len(data["obs"]), n_ep, int(data["wins"]) / max(1, n_ep), a_err, v_err,
+                           time.perf_counter() - t0)
