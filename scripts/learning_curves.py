@@ -138,6 +138,12 @@ def plot(args: argparse.Namespace) -> int:
         label, sep, folder = item.partition("=")
         curves.append(read_curve(folder if sep else label, label if sep else None))
     peers = [(p.partition("=")[0], float(p.partition("=")[2])) for p in args.peer]
+    if args.peer_evader:  # played on the first run's evaluation seeds (all runs of a figure share them)
+        from vistrack.baselines.sb3.train import TrainConfig
+
+        first = Path(args.runs[0].partition("=")[2] or args.runs[0])
+        config = TrainConfig.from_dict(json.loads((first / "run.json").read_text())["config"])
+        peers += _script_peers(config, args.peer_evader, first.parent)
     print(f"wrote {curves_figure(curves, args.out, args.title or 'learning curves', peers=peers)}")
     _table(curves)
     return 0
@@ -165,6 +171,8 @@ def main(argv: list[str] | None = None) -> int:
     p = sub.add_parser("plot", help="plot run folders")
     p.add_argument("runs", nargs="+", metavar="[LABEL=]FOLDER")
     p.add_argument("--peer", action="append", default=[], metavar="NAME=RATE")
+    p.add_argument("--peer-evader", nargs="*", default=[], metavar="NAME",
+                   help="scripted policies played on the first run's evaluation seeds, drawn as lines")
     p.add_argument("--title", default=None)
     p.add_argument("--out", required=True)
     o = sub.add_parser("one", help=argparse.SUPPRESS)

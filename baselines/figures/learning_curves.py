@@ -4,7 +4,9 @@ against env steps and against wall time spent learning.
 A run folder's ``eval.jsonl`` (written by `vistrack.baselines.sb3.callbacks.PlayEval`) holds one
 line per periodic evaluation: ``step`` (learner decisions), ``train_seconds`` (learning time,
 evaluations excluded) and the per-opponent scores with their 95% Wilson intervals; ``run.json``
-holds the config (its ``action_repeat`` turns decisions into env steps). `read_curve` reads them,
+holds the config (its ``action_repeat`` turns decisions into env steps); a warm-started run's
+``warm_start.json`` adds the env steps its teacher played before learning (the curve starts
+there; its learning seconds include the warm start too). `read_curve` reads them,
 `curves_figure` draws several runs side by side (a line per run, its interval as a band).
 """
 
@@ -54,7 +56,9 @@ def read_curve(run_dir: str | Path, label: str | None = None) -> Curve:
         raise InputError(f"{str(log)!r} holds no evaluation with train_seconds (written before learning curves)")
     rows.sort(key=lambda r: r["step"])
     cis = [_pooled_ci(r) for r in rows]
-    return Curve(label or run.name, np.array([r["step"] * repeat for r in rows], dtype=float),
+    warm = run / "warm_start.json"  # the teacher's collection is env steps too: the curve starts after them
+    offset = int(json.loads(warm.read_text())["decisions"]) * repeat if warm.is_file() else 0
+    return Curve(label or run.name, np.array([r["step"] * repeat + offset for r in rows], dtype=float),
                  np.array([r["train_seconds"] for r in rows], dtype=float),
                  np.array([r["win_rate"] for r in rows], dtype=float),
                  np.array([c[0] for c in cis]), np.array([c[1] for c in cis]), int(rows[-1]["episodes"]))

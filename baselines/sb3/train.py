@@ -320,7 +320,10 @@ def _check_opponents(config: TrainConfig) -> None:
         if config.vec != "batch":
             raise InputError("--warm-start needs the batched VecEnv (--vec batch, every opponent with a "
                              f"vectorised form), got --vec {config.vec}")
-        make(config.warm_start, config.agent)  # the teacher plays the learner's role
+        try:
+            make(config.warm_start, config.agent)  # the teacher plays the learner's role
+        except InputError as exc:
+            raise InputError(f"--warm-start: {exc}") from exc
 
 
 def _model(cls: Any, venv: Any, config: TrainConfig, signature: Mapping[str, Any], out: Path,

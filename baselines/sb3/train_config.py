@@ -123,8 +123,8 @@ class TrainConfig:
     shaping_terminal: Literal["zero", "keep"] | None = None
     obs_sightline: bool = False
     warm_start: str | None = None
-    warm_start_decisions: PositiveCount = 65_536
-    warm_start_epochs: PositiveCount = 10
+    warm_start_decisions: PositiveCount = 32_768
+    warm_start_epochs: PositiveCount = 30
 
     def __post_init__(self) -> None:
         if "map" in self.env:
@@ -177,9 +177,28 @@ DEFAULT_HYPER: dict[str, dict[str, Any]] = {
 }
 
 
-EVADER_RECIPE: dict[str, Any] = {}
-"""`TrainConfig` fields of the measured evader recipe (docs/learning.md), on top of the defaults:
-what `vistrack exploit` and the shipped evaders train with."""
+EVADER_RECIPE: dict[str, Any] = {
+    "hyper": {"policy_kwargs": {"net_arch": [128, 128]}},
+    "warm_start_decisions": 32_768,
+    "warm_start_epochs": 30,
+}
+"""`TrainConfig` fields of the measured evader recipe (docs/learning.md), on top of the defaults,
+with ``warm_start`` set to the strongest script of the map (`default_teacher`; `evader_recipe` has both):
+what `vistrack exploit` and the shipped evaders train with. Against `field-time` on `pillars`, 4
+minutes of learning on the shared 2-core machine: 82% [69, 90] escapes on 50 fixed evaluation
+seeds, where the defaults alone reach 54% [40, 67] and `to-corner` escapes 58%."""
+
+
+def default_teacher(map_name: str) -> str:
+    """The recipe's warm-start teacher: the strongest scripted attacker in the measured tables,
+    `tangent` on the corner map, `to-corner` elsewhere."""
+    return "tangent" if Path(map_name).stem == "corner" else "to-corner"
+
+
+def evader_recipe(map_name: str) -> dict[str, Any]:
+    """`TrainConfig` fields of the evader recipe on `map_name` (`EVADER_RECIPE` and its teacher):
+    ``TrainConfig(role="evader", against=..., map=map_name, **evader_recipe(map_name))``."""
+    return {**EVADER_RECIPE, "hyper": dict(EVADER_RECIPE["hyper"]), "warm_start": default_teacher(map_name)}
 
 
 def hyperparameters(config: TrainConfig) -> dict[str, Any]:

@@ -68,5 +68,5 @@ def test_warm_start_clones_the_teacher_and_the_run_records_it(tmp_path):
 def test_warm_start_errors_name_the_culprit(tmp_path):
     with pytest.raises(InputError, match="--warm-start needs the batched VecEnv"):
         train(_cfg(vec="dummy"), tmp_path / "a", progress=False)
-    with pytest.raises(InputError, match="greedy"):
+    with pytest.raises(InputError, match="--warm-start: unknown evader policy .greedy."):
         train(_cfg(warm_start="greedy"), tmp_path / "b", progress=False)  # a pursuer, not an evader
