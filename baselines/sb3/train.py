@@ -201,7 +201,8 @@ def eval_starts(config: TrainConfig, live: Mapping[str, Any], seeds: Sequence[in
 
 
 def train(config: TrainConfig, out: str | Path, *, resume: bool = False, progress: bool = True,
-          max_seconds: float | None = None) -> TrainResult:
+          max_seconds: float | None = None, init_from: str | Path | None = None,
+          fallback: bool = True) -> TrainResult:
     """Run (or resume) training and save the final model with its sidecar.
 
     Args:
@@ -212,6 +213,10 @@ def train(config: TrainConfig, out: str | Path, *, resume: bool = False, progres
         max_seconds: a wall-time budget of the learning loop: learning stops at the first step
             after it, even if `config.steps` is not reached (the model keeps the steps it took);
             the periodic evaluations' time does not count.
+        init_from: a saved model (same algorithm and observation layout) whose weights start a
+            fresh run (a warm start; steps count from 0); a checkpoint found by `resume` wins.
+        fallback: with ``vec="batch"``, fall back to SB3's DummyVecEnv when an opponent has no
+            vectorised batched form (False: keep the batch, those opponents in the scalar loop).
 
     Raises:
         ValueError: bad config, an occupied output folder, or a resume with other settings.
@@ -233,12 +238,12 @@ def train(config: TrainConfig, out: str | Path, *, resume: bool = False, progres
 
     use_one_torch_thread()
     cls = algo_class(config.algo)
-    venv = training_vec_env(config)
+    venv = training_vec_env(config, fallback=fallback)
     vec_env = type(venv).__name__
     t0 = time.perf_counter()
     try:
         found = latest_checkpoint(ckpt_dir) if resume else None
-        model = _model(cls, venv, config, signature, out, found)
+        model = _model(cls, venv, config, signature, out, found, init_from)
         # written once everything is validated and the model is built: a run refused before
         # leaves no run.json, so the same folder takes a fresh run or a corrected one
         (out / RUN_FILE).write_text(json.dumps({"config": config.to_dict()}, indent=2) + "\n")
@@ -327,10 +332,15 @@ def _check_opponents(config: TrainConfig) -> None:
 
 
 def _model(cls: Any, venv: Any, config: TrainConfig, signature: Mapping[str, Any], out: Path,
-           found: tuple[Path, int] | None) -> Any:
-    """A new model, or the checkpoint `found` (path, steps) loaded onto `venv` with fresh seeds."""
+           found: tuple[Path, int] | None, init_from: str | Path | None = None) -> Any:
+    """A new model, or the checkpoint `found` (path, steps) loaded onto `venv` with fresh seeds
+    (without one: the weights of `init_from`, if given, seeded with the run's seed)."""
     from vistrack.baselines.sb3.callbacks import replay_buffer_path
 
+    if found is None and init_from is not None:
+        model = cls.load(str(init_from), env=venv, device="cpu", tensorboard_log=str(out / "tb"))
+        model.set_random_seed(config.seed)
+        return model
     if found is None:
         kwargs = model_kwargs(config, signature)
         try:
