@@ -1,0 +1,50 @@
+"""The population run's figure: each generation's learned pursuer's worst case over the evader pool.
+
+x: generation (1, 2, ...); y: mean tracking time in s of the pursuer's worst matchup over the pool
+at the end of that generation (scripted evaders and every best response so far), with its 95%
+Student-t interval as an error bar; the analytic pursuers' worst cases over the same pool drawn
+the same way beside each generation; the best-response evaders' tracking time against the
+generation's pursuer (what the newest attack leaves it) as open markers.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+
+def _bar(ax: Any, x: float, row: Mapping[str, Any], **kw: Any) -> None:
+    m = row["tracking_time"]
+    lo, hi = row["tracking_time_ci"]
+    ax.errorbar([x], [m], yerr=[[m - lo], [hi - m]], capsize=3, **kw)
+
+
+def worst_case_figure(generations: Sequence[Mapping[str, Any]], path: Path, title: str) -> None:
+    """Draw the worst case per generation (see the module docstring) into `path` (PNG)."""
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(6.4, 4.0), dpi=110)
+    analytic = sorted({p for g in generations for p in g["analytic_worst_case"]})
+    width = 0.5 / max(1, len(analytic))
+    colours = plt.get_cmap("tab10")
+    for i, g in enumerate(generations):
+        x = float(g["generation"])
+        _bar(ax, x, g["pursuer_worst_case"], fmt="o", color="k", ms=7,
+             label="learned pursuer (worst case)" if i == 0 else None)
+        for j, p in enumerate(analytic):
+            _bar(ax, x + (j + 1) * width, g["analytic_worst_case"][p], fmt="s", color=colours(j + 1), ms=5,
+                 label=f"{p} (worst case)" if i == 0 else None)
+        for k, r in enumerate(g["responders_vs_pursuer"]):
+            _bar(ax, x - 0.12, r, fmt="v", mfc="none", color="tab:red", ms=6,
+                 label="best-response evader vs it" if i == 0 and k == 0 else None)
+    ax.set_xticks([float(g["generation"]) for g in generations])
+    ax.set_xlabel("generation")
+    ax.set_ylabel("mean tracking time (s), 95% interval")
+    ax.set_title(title, fontsize=9)
+    ax.set_ylim(bottom=0)
+    ax.grid(axis="y", alpha=0.3)
+    ax.legend(fontsize=7, loc="best")
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)

@@ -1,0 +1,131 @@
+"""`PopulationConfig`: one run of `vistrack population` (iterated best response), validated by pydantic.
+
+The `vistrack population` flags are generated from these fields (tyro), so every default is
+written here once. The learners' recipes are `vistrack train`'s (`TrainConfig`) with the
+overrides in `PURSUER_RECIPE` / `EVADER_RECIPE` and the run's `pursuer_hyper` / `evader_hyper`.
+
+Seeds (all derived from `seed`, recorded in every generation's sidecar):
+
+* training: the pursuer of generation g (1-based) trains with model seed ``seed + 1000 g``, the
+  k-th best-response evader of generation g with ``seed + 1000 g + 1 + k``; a model seeded s
+  resets its worlds with the integer seeds ``s .. s + num_envs - 1`` (later episodes come from
+  those worlds' own streams), and `vistrack train`'s own evaluations use seeds from 1,000,000 and
+  2,000,000;
+* evaluation: the paired held-out starts of every matchup are seeds ``EVAL_BASE ..
+  EVAL_BASE + episodes - 1`` (4,000,000 on: never a training seed; `training_seeds` and the tests
+  check that the sets are disjoint).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Mapping
+from typing import Annotated, Any
+
+from pydantic import BeforeValidator, Field
+from pydantic.dataclasses import dataclass as pydantic_dataclass
+
+from vistrack.baselines.options import KeyValues
+from vistrack.baselines.sb3.train_config import _names
+from vistrack.envs.errors import InputError
+from vistrack.envs.params import STRICT, Count, PositiveCount, PositiveFloat
+
+EVAL_BASE = 4_000_000
+"""First seed of the held-out evaluation starts (`vistrack exploit` uses 3,000,000 on)."""
+SEED_STRIDE = 1000
+"""Model seeds of generation g start at ``seed + SEED_STRIDE * g``."""
+SCRIPTED_POOL = ("tangent", "to-corner", "waypoints", "adversary")
+"""Generation 0's evader pool."""
+ANALYTIC_PURSUERS = ("corner", "field-distance", "field-time")
+"""The analytic pursuers the learned ones are compared with, on the same paired starts."""
+
+# The shipped pursuer's recipe (baselines/sb3/shipped.py): paid 3 per m of closing in, no
+# clearance shaping, a smaller initial exploration noise (std 0.5).
+PURSUER_RECIPE: dict[str, Any] = {"shaping": 0.0, "shaping_distance": 3.0,
+                                  "hyper": {"policy_kwargs": {"net_arch": [64, 64], "log_std_init": -0.7}}}
+EVADER_RECIPE: dict[str, Any] = {}
+"""`TrainConfig` overrides of the best-response evaders (none: `vistrack train`'s evader defaults)."""
+
+
+@pydantic_dataclass(frozen=True, config=STRICT)
+class PopulationConfig:
+    """One iterated-best-response run (everything but the output folder and the resume flag).
+
+    Attributes:
+        map: built-in map name or JSON map file.
+        generations: generations to train (each: a pursuer against the pool, then best-response
+            evaders against it). A resumed run may be given more generations than it has.
+        minutes_per_model: wall-time training budget of every model, in minutes.
+        responders: best-response evaders trained per generation (distinct seeds).
+        pool: generation 0's evader pool (registry names or model paths).
+        analytic: the pursuers the learned ones are compared with.
+        episodes: held-out episodes per matchup (the same paired starts for every matchup).
+        seed: the run's seed (see the module docstring for the seeds derived from it).
+        num_envs: batched worlds of every training (default: `vistrack train`'s).
+        warm_start: each generation's pursuer starts from the previous one's weights, each
+            best-response evader from the previous generation's (the first ones train from scratch).
+        max_steps: a step cap per model (the time budget usually ends training first).
+        checkpoint_every: steps between checkpoints (an interrupted training resumes from the last).
+        pursuer_hyper: PPO arguments of the pursuers over `PURSUER_RECIPE`'s.
+        evader_hyper: PPO arguments of the evaders.
+        env: more `TrackingEnv` arguments (KEY=VALUE), for training and evaluation alike.
+    """
+
+    map: str = "pillars"
+    generations: PositiveCount = 3
+    minutes_per_model: PositiveFloat = 4.0
+    responders: PositiveCount = 1
+    pool: Annotated[tuple[str, ...], BeforeValidator(_names), Field(min_length=1)] = SCRIPTED_POOL
+    analytic: Annotated[tuple[str, ...], BeforeValidator(_names)] = ANALYTIC_PURSUERS
+    episodes: PositiveCount = 60
+    seed: Count = 0
+    num_envs: PositiveCount | None = None
+    warm_start: bool = True
+    max_steps: PositiveCount = 20_000_000
+    checkpoint_every: Count = 20_000
+    pursuer_hyper: KeyValues = dataclasses.field(default_factory=dict)
+    evader_hyper: KeyValues = dataclasses.field(default_factory=dict)
+    env: KeyValues = dataclasses.field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        if "map" in self.env:
+            raise InputError("env: give the map as --map, not env['map']")
+        if self.seed + SEED_STRIDE * (self.generations + 1) + self.responders + 1 + 4096 >= 1_000_000:
+            raise InputError(f"--seed {self.seed}: training seeds would reach 1,000,000 (training evaluations)")
+
+    def to_dict(self) -> dict[str, Any]:
+        d = dataclasses.asdict(self)
+        d["pool"], d["analytic"] = list(self.pool), list(self.analytic)
+        return d
+
+    @classmethod
+    def from_dict(cls, data: Mapping[str, Any]) -> PopulationConfig:
+        names = {f.name for f in dataclasses.fields(cls)}
+        unknown = sorted(set(data) - names)
+        if unknown:
+            raise InputError(f"unknown population config keys {unknown}")
+        return cls(**{**data, "pool": tuple(data.get("pool", SCRIPTED_POOL)),
+                      "analytic": tuple(data.get("analytic", ANALYTIC_PURSUERS))})
+
+    def resumable_with(self, other: PopulationConfig) -> list[str]:
+        """The fields that differ from `other` other than `generations` (a resume may add generations)."""
+        mine, theirs = self.to_dict(), other.to_dict()
+        return [k for k in mine if k != "generations" and mine[k] != theirs[k]]
+
+    def model_seed(self, generation: int, responder: int | None = None) -> int:
+        """Model seed of generation `generation`'s pursuer (`responder` None) or k-th evader."""
+        base = self.seed + SEED_STRIDE * generation
+        return base if responder is None else base + 1 + responder
+
+
+def eval_seeds(config: PopulationConfig) -> list[int]:
+    """The held-out evaluation seeds (paired starts of every matchup)."""
+    return list(range(EVAL_BASE, EVAL_BASE + config.episodes))
+
+
+def training_seeds(model_seed: int, num_envs: int, eval_episodes: int, final_eval_episodes: int) -> set[int]:
+    """Every integer seed a `vistrack train` run with this model seed resets an env or an evaluation with."""
+    seeds = set(range(model_seed, model_seed + num_envs))
+    seeds |= set(range(1_000_000, 1_000_000 + eval_episodes))
+    seeds |= set(range(2_000_000, 2_000_000 + final_eval_episodes))
+    return seeds

@@ -1,0 +1,129 @@
+"""Matchups of a population run on held-out paired starts, streamed to ``matchups.jsonl``.
+
+Every matchup (one pursuer, one evader) plays the same episodes: seeds
+`vistrack.baselines.sb3.population_config.eval_seeds` (4,000,000 on, never a training seed) from
+the starts `vistrack.policies.starts.sample_starts` draws for them, so any two matchups are a
+paired comparison. Episodes are played as one batch of worlds (`vistrack.policies.play_batch`):
+learned policies through one forward pass per step (their actions equal the scalar policy's to
+float32 roundoff, so a row may differ from the scalar `play()` in the last bits; the scripted and
+analytic ones exactly), policies without a vectorised form in the scalar loop.
+
+``matchups.jsonl`` holds one JSON object per finished matchup: {"pursuer", "evader" (display
+names), "seeds" (first, count), "times" (tracking time per episode, s), "escaped" (per episode)}.
+A matchup in the file is never played again; a line of other seeds is refused (another run).
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from vistrack.baselines.evaluation.stats import mean_ci, wilson
+from vistrack.envs.errors import InputError
+
+MATCHUPS_FILE = "matchups.jsonl"
+
+
+def display_name(spec: str) -> str:
+    """A policy's name in tables: the registry name, or a model path's stem."""
+    return Path(spec).stem if spec.endswith(".zip") else spec
+
+
+@dataclass(frozen=True)
+class MatchupStats:
+    """One matchup's statistics over the held-out episodes (95% intervals)."""
+
+    pursuer: str
+    evader: str
+    episodes: int
+    tracking_time: float
+    tracking_time_ci: tuple[float, float]
+    escape_rate: float
+    escape_rate_ci: tuple[float, float]
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"pursuer": self.pursuer, "evader": self.evader, "episodes": self.episodes,
+                "tracking_time": self.tracking_time, "tracking_time_ci": list(self.tracking_time_ci),
+                "escape_rate": self.escape_rate, "escape_rate_ci": list(self.escape_rate_ci)}
+
+
+def stats_of(row: Mapping[str, Any]) -> MatchupStats:
+    """`MatchupStats` of one ``matchups.jsonl`` row (Student-t interval of the mean, Wilson of the rate)."""
+    times = [float(t) for t in row["times"]]
+    m, lo, hi = mean_ci(times)
+    escapes = sum(bool(e) for e in row["escaped"])
+    return MatchupStats(row["pursuer"], row["evader"], len(times), m, (lo, hi), escapes / max(1, len(times)),
+                        wilson(escapes, len(times)))
+
+
+class MatchupStore:
+    """The finished matchups of a run folder (``matchups.jsonl``), appended one line at a time."""
+
+    def __init__(self, out: Path, seeds: Sequence[int]) -> None:
+        self.path = out / MATCHUPS_FILE
+        self.seeds = [int(seeds[0]), len(seeds)]
+        self.rows: dict[tuple[str, str], dict[str, Any]] = {}
+        if self.path.is_file():
+            for n, line in enumerate(self.path.read_text().splitlines(), 1):
+                if not line.strip():
+                    continue
+                try:
+                    row = json.loads(line)
+                except json.JSONDecodeError:
+                    if n == len(self.path.read_text().splitlines()):
+                        continue  # the last line of an interrupted write: played again
+                    raise InputError(f"{self.path}: line {n} is not JSON") from None
+                if row.get("seeds") != self.seeds:
+                    raise InputError(f"{self.path}: line {n} was played on seeds {row.get('seeds')}, this run's "
+                                     f"are {self.seeds} (another --episodes?)")
+                self.rows[(row["pursuer"], row["evader"])] = row
+
+    def has(self, pursuer: str, evader: str) -> bool:
+        return (display_name(pursuer), display_name(evader)) in self.rows
+
+    def add(self, pursuer: str, evader: str, times: Iterable[float], escaped: Iterable[bool]) -> None:
+        row = {"pursuer": display_name(pursuer), "evader": display_name(evader), "seeds": self.seeds,
+               "times": [round(float(t), 6) for t in times], "escaped": [bool(e) for e in escaped]}
+        with self.path.open("a") as f:
+            f.write(json.dumps(row) + "\n")
+            f.flush()
+        self.rows[(row["pursuer"], row["evader"])] = row
+
+    def stats(self, pursuer: str, evader: str) -> MatchupStats:
+        return stats_of(self.rows[(display_name(pursuer), display_name(evader))])
+
+
+def play_matchup(pursuer: str, evader: str, live: Mapping[str, Any], seeds: Sequence[int],
+                 starts: Mapping[int, Any]) -> tuple[list[float], list[bool]]:
+    """Tracking times and escapes of `pursuer` against `evader` from the paired starts, one batch."""
+    from vistrack.policies.play_batch import play_batch
+
+    results = play_batch({"pursuer_0": pursuer, "evader_0": evader}, seeds, env_kwargs=dict(live), starts=starts)
+    return [float(r.tracking_time) for r in results], [r.winner == "evader" for r in results]
+
+
+def play_missing(store: MatchupStore, pairs: Sequence[tuple[str, str]], live: Mapping[str, Any],
+                 seeds: Sequence[int], starts: Mapping[int, Any], *, progress: bool = True,
+                 desc: str = "evaluate") -> int:
+    """Play every (pursuer, evader) of `pairs` not in `store` yet; returns how many were played."""
+    from tqdm import tqdm
+
+    todo = [(p, e) for p, e in dict.fromkeys(pairs) if not store.has(p, e)]
+    for p, e in tqdm(todo, desc=desc, unit="matchup", disable=not progress or not todo, dynamic_ncols=True):
+        times, escaped = play_matchup(p, e, live, seeds, starts)
+        store.add(p, e, times, escaped)
+    return len(todo)
+
+
+def worst_case(store: MatchupStore, pursuer: str, evaders: Sequence[str]) -> tuple[MatchupStats, list[MatchupStats]]:
+    """The pursuer's worst matchup over `evaders` (least mean tracking time) and all of them."""
+    rows = [store.stats(pursuer, e) for e in evaders]
+    return min(rows, key=lambda s: (s.tracking_time, -s.escape_rate)), rows
+
+
+def best_case(store: MatchupStore, evader: str, pursuers: Sequence[str]) -> MatchupStats:
+    """The evader's best matchup over `pursuers` (least mean tracking time)."""
+    return min((store.stats(p, evader) for p in pursuers), key=lambda s: (s.tracking_time, -s.escape_rate))
