@@ -48,7 +48,13 @@ from vistrack.baselines.sb3.population_config import (
     eval_seeds,
     training_seeds,
 )
-from vistrack.baselines.sb3.population_eval import MatchupStore, best_case, display_name, play_missing, worst_case
+from vistrack.baselines.sb3.population_eval import (
+    MatchupStore,
+    best_case,
+    display_name,
+    play_missing,
+    worst_case,
+)
 from vistrack.envs.errors import InputError, read_json
 
 STATE_FILE = "population.json"

@@ -85,12 +85,13 @@ class MatchupStore:
         return (display_name(pursuer), display_name(evader)) in self.rows
 
     def add(self, pursuer: str, evader: str, times: Iterable[float], escaped: Iterable[bool]) -> None:
-        row = {"pursuer": display_name(pursuer), "evader": display_name(evader), "seeds": self.seeds,
+        key = (display_name(pursuer), display_name(evader))
+        row: dict[str, Any] = {"pursuer": key[0], "evader": key[1], "seeds": self.seeds,
                "times": [round(float(t), 6) for t in times], "escaped": [bool(e) for e in escaped]}
         with self.path.open("a") as f:
             f.write(json.dumps(row) + "\n")
             f.flush()
-        self.rows[(row["pursuer"], row["evader"])] = row
+        self.rows[key] = row
 
     def stats(self, pursuer: str, evader: str) -> MatchupStats:
         return stats_of(self.rows[(display_name(pursuer), display_name(evader))])
