@@ -67,7 +67,8 @@ def markdown(rep: Mapping[str, Any]) -> str:
     """``report.md``: per generation, the goal's verdict, the models and the full matchup matrix."""
     c = rep["config"]
     lines = [f"# Population run on `{rep['map']}`", "",
-             f"{len(rep['generations'])} generation(s), {c['minutes_per_model']:g} min of training per model, "
+             f"{len(rep['generations'])} generation(s), {c.get('pursuer_minutes') or c['minutes_per_model']:g} min "
+             f"of training per pursuer and {c['minutes_per_model']:g} per evader (wall time, 2 shared cores), "
              f"{c['responders']} best-response evader(s) per generation, generation 0's pool "
              f"{', '.join(f'`{p}`' for p in c['pool'])}; {rep['episodes']} held-out paired starts per matchup "
              f"(seeds {rep['eval_seeds'][0]:,} to {rep['eval_seeds'][0] + rep['episodes'] - 1:,}, never a training "
@@ -125,5 +126,6 @@ def write_population_report(out: str | Path) -> dict[str, Any]:
     (out / "report.md").write_text(markdown(rep))
     worst_case_figure(rep["generations"], out / "worst_case.png",
                       f"{rep['map']}: worst case over the evader pool per generation "
-                      f"({rep['episodes']} held-out starts, {rep['config']['minutes_per_model']:g} min/model)")
+                      f"({rep['episodes']} held-out starts, {rep['config'].get('pursuer_minutes') or rep['config']['minutes_per_model']:g} / "
+                      f"{rep['config']['minutes_per_model']:g} min per pursuer / evader)")
     return rep

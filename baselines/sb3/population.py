@@ -5,7 +5,8 @@ waypoints, the adversary). Generation g = 1, 2, ...:
 
 1. a PPO pursuer ``ppo-pursuer-gen<g>`` trains against the whole evader pool (an opponent drawn
    per world per episode, `vistrack.baselines.make_vec_env`; learned evaders batch through their
-   network), warm-started from generation g - 1's pursuer;
+   network; off the corner game the adversary's draws play its exact equal `tangent`,
+   `training_pool`), warm-started from generation g - 1's pursuer;
 2. `responders` PPO best-response evaders ``ppo-evader-gen<g>-<k>`` train against it (warm-started
    from generation g - 1's k-th), and join the evader pool;
 3. the matchups the generation's report needs are played on held-out paired starts
@@ -16,7 +17,8 @@ waypoints, the adversary). Generation g = 1, 2, ...:
    models, peak memory, the worst / best cases) is written and the generation is marked done in
    ``population.json``.
 
-Every model trains for `minutes_per_model` of wall time (its steps are recorded). Resume: a
+Every model trains for `minutes_per_model` of wall time (pursuers `pursuer_minutes` if given; the
+steps each reached are recorded). Resume: a
 finished model (zip + sidecar) is never retrained, a finished matchup never replayed, an
 interrupted training continues from its newest checkpoint with what is left of its budget
 (the time up to that checkpoint counts as spent), so an interrupted run loses at most the work
@@ -100,6 +102,17 @@ def evader_pool(config: PopulationConfig, out: Path, before: int) -> list[str]:
     return [*config.pool, *(model_path(out, g, k) for g in range(1, before) for k in range(config.responders))]
 
 
+def training_pool(pool: list[str], tracking_map: Any) -> list[str]:
+    """The pool as the pursuer trains against it: off the corner game the adversary plays `tangent`
+    exactly (`vistrack.policies.adversary`), so its place in the pool (drawn as often) is tangent's
+    vectorised form instead of the adversary's scalar loop. Evaluation plays the adversary itself."""
+    from vistrack.policies.corner_pursuer import exact_corner
+
+    if exact_corner(tracking_map) is not None:
+        return list(pool)
+    return ["tangent" if name == "adversary" else name for name in pool]
+
+
 def train_config(config: PopulationConfig, stage: Stage) -> Any:
     """The `TrainConfig` of one stage: `vistrack train`'s recipe with the role's overrides."""
     from vistrack.baselines.sb3.train_config import TrainConfig
@@ -113,11 +126,14 @@ def train_config(config: PopulationConfig, stage: Stage) -> Any:
                        checkpoint_every=config.checkpoint_every, name=stage.name, **overrides)
 
 
-def stages(config: PopulationConfig, out: Path, g: int) -> list[Stage]:
-    """Generation g's models in training order: the pursuer, then its best-response evaders."""
+def stages(config: PopulationConfig, out: Path, g: int, tracking_map: Any = None) -> list[Stage]:
+    """Generation g's models in training order: the pursuer, then its best-response evaders
+    (`tracking_map`: the run's map, for `training_pool`; None: the pool as it is)."""
     prev = g > 1 and config.warm_start
     folder = out / f"gen-{g}"
-    pursuer = Stage(g, "pursuer", pursuer_name(g), folder / "pursuer", tuple(evader_pool(config, out, g)),
+    pool = evader_pool(config, out, g)
+    pool = pool if tracking_map is None else training_pool(pool, tracking_map)
+    pursuer = Stage(g, "pursuer", pursuer_name(g), folder / "pursuer", tuple(pool),
                     config.model_seed(g), model_path(out, g - 1) if prev else None)
     evaders = [Stage(g, "evader", evader_name(g, k), folder / f"evader-{k}", (str(pursuer.model),),
                      config.model_seed(g, k), model_path(out, g - 1, k) if prev else None)
@@ -146,7 +162,7 @@ def run_stage(config: PopulationConfig, stage: Stage, *, progress: bool = True) 
 
     if stage.done():
         return json.loads(stage.model.with_suffix(".json").read_text())
-    budget = 60.0 * config.minutes_per_model
+    budget = 60.0 * config.minutes(stage.role)
     resume = (stage.folder / RUN_FILE).is_file()
     if stage.folder.exists() and not resume:
         shutil.rmtree(stage.folder)  # stopped before training began: nothing learned was saved
@@ -206,7 +222,8 @@ def _sidecar(config: PopulationConfig, out: Path, g: int, trained: list[tuple[St
                        "training_seeds": [stage.seed, stage.seed + int(meta["n_envs"])]})
     seeds = eval_seeds(config)
     return {"generation": g, "config": config.to_dict(), "models": models,
-            "budget": {"minutes_per_model": config.minutes_per_model, "max_steps": config.max_steps},
+            "budget": {"minutes_per_model": config.minutes_per_model, "pursuer_minutes": config.minutes("pursuer"),
+                       "max_steps": config.max_steps},
             "eval_seeds": [seeds[0], len(seeds)], "summary": summary,
             "peak_rss_mb": round(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024, 1),
             "versions": {"vistrack": importlib.metadata.version("vistrack"),
@@ -259,6 +276,7 @@ def run_population(config: PopulationConfig, out: str | Path, *, resume: bool = 
     """
     from vistrack.baselines.sb3.adapters import live_env_kwargs, use_one_torch_thread
     from vistrack.baselines.sb3.train import env_kwargs
+    from vistrack.envs.tracking import TrackingEnv
     from vistrack.policies.registry import make
     from vistrack.policies.starts import sample_starts
 
@@ -275,6 +293,7 @@ def run_population(config: PopulationConfig, out: str | Path, *, resume: bool = 
     live = live_env_kwargs(env_kwargs(train_config(config, stages(config, out, 1)[0])))
     seeds = eval_seeds(config)
     starts = sample_starts(live, seeds)
+    tmap = TrackingEnv(**live).map
     store = MatchupStore(out, seeds)
     finished = {int(s["generation"]) for s in state["generations"]}
     for g in range(1, config.generations + 1):
@@ -282,8 +301,8 @@ def run_population(config: PopulationConfig, out: str | Path, *, resume: bool = 
             say(f"[gen {g}/{config.generations}] done (resumed run): skipped")
             continue
         trained = []
-        for stage in stages(config, out, g):
-            status = "done, kept" if stage.done() else f"training {config.minutes_per_model:g} min"
+        for stage in stages(config, out, g, tmap):
+            status = "done, kept" if stage.done() else f"training {config.minutes(stage.role):g} min"
             say(f"[gen {g}/{config.generations}] {stage.name}: {status} against {len(stage.against)} "
                 f"opponent(s)")
             trained.append((stage, run_stage(config, stage, progress=progress)))

@@ -56,6 +56,9 @@ class PopulationConfig:
         generations: generations to train (each: a pursuer against the pool, then best-response
             evaders against it). A resumed run may be given more generations than it has.
         minutes_per_model: wall-time training budget of every model, in minutes.
+        pursuer_minutes: the pursuers' budget instead (None: `minutes_per_model`); a pursuer's
+            decision costs its scripted opponents' (field-like evaders), an evader's only a
+            learned pursuer's forward pass, so at equal minutes a pursuer sees ~10x less experience.
         responders: best-response evaders trained per generation (distinct seeds).
         pool: generation 0's evader pool (registry names or model paths).
         analytic: the pursuers the learned ones are compared with.
@@ -74,6 +77,7 @@ class PopulationConfig:
     map: str = "pillars"
     generations: PositiveCount = 3
     minutes_per_model: PositiveFloat = 4.0
+    pursuer_minutes: PositiveFloat | None = None
     responders: PositiveCount = 1
     pool: Annotated[tuple[str, ...], BeforeValidator(_names), Field(min_length=1)] = SCRIPTED_POOL
     analytic: Annotated[tuple[str, ...], BeforeValidator(_names)] = ANALYTIC_PURSUERS
@@ -111,6 +115,11 @@ class PopulationConfig:
         """The fields that differ from `other` other than `generations` (a resume may add generations)."""
         mine, theirs = self.to_dict(), other.to_dict()
         return [k for k in mine if k != "generations" and mine[k] != theirs[k]]
+
+    def minutes(self, role: str) -> float:
+        """The training budget of a model of `role`, in minutes."""
+        return float(self.pursuer_minutes or self.minutes_per_model) if role == "pursuer" else \
+            float(self.minutes_per_model)
 
     def model_seed(self, generation: int, responder: int | None = None) -> int:
         """Model seed of generation `generation`'s pursuer (`responder` None) or k-th evader."""

@@ -55,6 +55,11 @@ def test_cli_runs_three_generations_and_reports_worst_cases(tmp_path, tiny_map, 
     assert (out / "report.md").read_text().count("| `ppo-pursuer-gen") >= 3
     assert (out / "worst_case.png").stat().st_size > 10_000
     rows = matchups(out)
+    for (pursuer, evader), row in rows.items():  # off the corner game the adversary plays tangent
+        if evader == "adversary":
+            assert row["times"] == rows[(pursuer, "tangent")]["times"], pursuer
+    first = json.loads((out / "gen-1" / "generation.json").read_text())["models"][0]
+    assert first["against"] == ["tangent", "to-corner", "waypoints", "tangent"]  # trained on its vectorised equal
     for g in rep["generations"]:
         pool = g["evader_pool"]
         assert pool == ["tangent", "to-corner", "waypoints", "adversary",
