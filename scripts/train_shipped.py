@@ -6,7 +6,10 @@
 Each model is trained by exactly the `vistrack train` command that `ShippedSpec.argv`
 prints (its run folder goes to ``--out/NAME``), so the shipped zips are reproducible from
 their specs in `vistrack.baselines.sb3.shipped.SHIPPED` (same seed, same machine type and
-library versions give the same weights; see the sidecars for the versions used).
+library versions give the same weights; see the sidecars for the versions used). The pursuer
+of `POPULATION_SHIPPED` is the final generation of the `vistrack population` command that
+`PopulationSpec.argv` prints (a wall-time budget per model: the same recipe, not the same
+weights, on a machine with another load).
 """
 
 from __future__ import annotations
@@ -18,7 +21,7 @@ import sys
 from pathlib import Path
 
 from vistrack.baselines.cli import main as vistrack_main
-from vistrack.baselines.sb3.shipped import MODELS_DIR, SHIPPED, export_model
+from vistrack.baselines.sb3.shipped import MODELS_DIR, POPULATION_SHIPPED, SHIPPED, export_model
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -28,7 +31,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--no-export", action="store_true", help="do not copy the models into the package")
     parser.add_argument("--fresh", action="store_true", help="delete existing run folders first")
     args = parser.parse_args(argv)
-    names = [s.name for s in SHIPPED]
+    names = [s.name for s in (*SHIPPED, *POPULATION_SHIPPED)]
     unknown = sorted(set(args.only or []) - set(names))
     if unknown:
         parser.error(f"unknown model(s) {unknown}; shipped models: {names}")
@@ -46,6 +49,19 @@ def main(argv: list[str] | None = None) -> int:
         if not args.no_export:
             dest = export_model(run_dir / f"{spec.name}.zip", MODELS_DIR)
             print(f"exported {dest}", flush=True)
+    for pop in POPULATION_SHIPPED:
+        if args.only and pop.name not in args.only:
+            continue
+        run_dir = Path(args.out) / pop.name
+        if args.fresh and run_dir.exists():
+            shutil.rmtree(run_dir)
+        argv_pop = pop.argv(run_dir) + (["--resume"] if run_dir.exists() else [])
+        print("vistrack population " + shlex.join(argv_pop), flush=True)
+        rc = vistrack_main(["population", *argv_pop])
+        if rc != 0:
+            return rc
+        if not args.no_export:
+            print(f"exported {export_model(pop.model(run_dir), MODELS_DIR, pop.name)}", flush=True)
     return 0
 
 

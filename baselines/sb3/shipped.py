@@ -76,6 +76,53 @@ SHIPPED: tuple[ShippedSpec, ...] = (
 """The shipped models and how `scripts/train_shipped.py` retrains them."""
 
 
+@dataclass(frozen=True)
+class PopulationSpec:
+    """A shipped pursuer trained by `vistrack population` (iterated best response): the final
+    generation's pursuer of the run, shipped as `name` (pattern ``ppo-pursuer-<pool>``).
+
+    Attributes:
+        name: the policy name (and model file stem).
+        map: built-in map name.
+        generations: generations of the run.
+        minutes_per_model: the wall-time training budget of every evader of the run.
+        pursuer_minutes: the wall-time training budget of every pursuer of the run.
+        episodes: held-out episodes per matchup of the run's report.
+        seed: the run's seed.
+    """
+
+    name: str
+    map: str
+    generations: int
+    minutes_per_model: float
+    pursuer_minutes: float
+    episodes: int = 100
+    seed: int = 0
+    role: str = "pursuer"
+
+    def argv(self, out: str | Path) -> list[str]:
+        """Command-line arguments of `vistrack population` for this spec, writing into `out`."""
+        return ["--map", self.map, "--generations", str(self.generations), "--minutes-per-model",
+                f"{self.minutes_per_model:g}", "--pursuer-minutes", f"{self.pursuer_minutes:g}", "--episodes", str(self.episodes), "--seed", str(self.seed),
+                "--out", str(out), "--no-progress"]
+
+    def model(self, out: str | Path) -> Path:
+        """The run's final pursuer (the model that is shipped)."""
+        g = self.generations
+        return Path(out) / f"gen-{g}" / "pursuer" / f"ppo-pursuer-gen{g}.zip"
+
+
+# The shipped pursuer: the last of 3 generations of `vistrack population` on pillars (pool: tangent,
+# to-corner, waypoints, the adversary, then one best-response evader per generation), 8 minutes of
+# wall time per pursuer and 3 per evader on the 2-core machine (a time budget: the steps reached
+# depend on the load, so a retrained model is the same recipe, not the same weights; the sidecar
+# and the run's report.json hold the steps each model reached).
+POPULATION_SHIPPED: tuple[PopulationSpec, ...] = (
+    PopulationSpec("ppo-pursuer-population", "pillars", 3, 3.0, 8.0),
+)
+"""The shipped models trained by `vistrack population`, retrained by `scripts/train_shipped.py`."""
+
+
 def shipped_models() -> list[tuple[Path, dict[str, Any]]]:
     """(model path, sidecar) of every shipped model, sorted by name."""
     found = []
@@ -109,8 +156,9 @@ def register_shipped() -> None:
         register(path.stem, meta["role"], partial(_build, path), describe(meta), kind="learned")
 
 
-def export_model(result_path: str | Path, dest_dir: str | Path) -> Path:
-    """Copy a trained model and its sidecar into `dest_dir` (e.g. the shipped models folder)."""
+def export_model(result_path: str | Path, dest_dir: str | Path, name: str | None = None) -> Path:
+    """Copy a trained model and its sidecar into `dest_dir` (e.g. the shipped models folder),
+    as `name` if given (the sidecar's ``name`` rewritten to it)."""
     import shutil
 
     from vistrack.baselines.sb3.adapters import sidecar_path
@@ -118,6 +166,12 @@ def export_model(result_path: str | Path, dest_dir: str | Path) -> Path:
     src = Path(result_path)
     dest = Path(dest_dir)
     dest.mkdir(parents=True, exist_ok=True)
-    shutil.copy2(src, dest / src.name)
-    shutil.copy2(sidecar_path(src), dest / sidecar_path(src).name)
-    return dest / src.name
+    target = dest / (f"{name}.zip" if name else src.name)
+    shutil.copy2(src, target)
+    if name is None:
+        shutil.copy2(sidecar_path(src), sidecar_path(target))
+    else:
+        meta = json.loads(sidecar_path(src).read_text())
+        sidecar_path(target).write_text(json.dumps({**meta, "name": name, "trained_as": meta.get("name")},
+                                                   indent=2, sort_keys=True) + "\n")
+    return target
