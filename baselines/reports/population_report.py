@@ -8,7 +8,7 @@ times are means over the held-out paired starts with 95% Student-t intervals; es
 The verdict of the goal: the final learned pursuer's worst case over the final pool (scripted
 evaders and every best response) against each analytic pursuer's worst case over the same pool
 and starts: "better, intervals separated" when the learned interval lies above the analytic one,
-"overlapping" when they overlap, "worse" otherwise.
+"worse, intervals separated" below it, "intervals overlap" (with which mean is higher) otherwise.
 """
 
 from __future__ import annotations
@@ -29,7 +29,8 @@ def verdict(mine: Mapping[str, Any], other: Mapping[str, Any]) -> str:
         return "better, intervals separated"
     if mine["tracking_time_ci"][1] < other["tracking_time_ci"][0]:
         return "worse, intervals separated"
-    return "overlapping"
+    higher = mine["tracking_time"] > other["tracking_time"]
+    return f"intervals overlap (mean {'higher' if higher else 'lower or equal'})"
 
 
 def _fmt(row: Mapping[str, Any]) -> str:

@@ -81,7 +81,11 @@ def test_cli_runs_three_generations_and_reports_worst_cases(tmp_path, tiny_map, 
             assert m["warm_start"] == (None if g["generation"] == 1 else m["name"].replace(
                 f"gen{g['generation']}", f"gen{g['generation'] - 1}"))
     for verdict in rep["goal"].values():
-        assert verdict["verdict"] in ("better, intervals separated", "worse, intervals separated", "overlapping")
+        mine, other = rep["final_worst_case"], verdict["analytic_worst_case"]
+        expected = "better, intervals separated" if mine["tracking_time_ci"][0] > other["tracking_time_ci"][1] else \
+            "worse, intervals separated" if mine["tracking_time_ci"][1] < other["tracking_time_ci"][0] else \
+            "intervals overlap"
+        assert verdict["verdict"].startswith(expected)
 
 
 def test_interrupted_run_resumes_to_the_uninterrupted_result(tmp_path, tiny_map, monkeypatch):
@@ -203,3 +207,17 @@ def test_bad_input_is_one_line_naming_the_culprit(tmp_path, tiny_map, capsys):
     (tmp_path / "full" / "x.txt").write_text("x")
     with pytest.raises(InputError, match="not empty"):
         pop.run_population(step_capped(tiny_map), tmp_path / "full", progress=False)
+
+
+def test_shipped_population_spec_is_a_population_command_line():
+    from vistrack.baselines.cli.main import parse
+    from vistrack.baselines.sb3.shipped import POPULATION_SHIPPED, SHIPPED
+
+    assert not {s.name for s in POPULATION_SHIPPED} & {s.name for s in SHIPPED}
+    for spec in POPULATION_SHIPPED:
+        assert spec.name.startswith("ppo-pursuer-") and spec.generations >= 3
+        _, _, args = parse(["population", *spec.argv("runs/x")])
+        assert (args.config.map, args.config.generations, args.config.minutes("pursuer"),
+                args.config.minutes("evader"), args.out) == \
+            (spec.map, spec.generations, spec.pursuer_minutes, spec.minutes_per_model, "runs/x")
+        assert spec.model("runs/x").name == f"ppo-pursuer-gen{spec.generations}.zip"
