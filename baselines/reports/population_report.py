@@ -126,7 +126,7 @@ def write_population_report(out: str | Path) -> dict[str, Any]:
     (out / "report.json").write_text(json.dumps(rep, indent=2) + "\n")
     (out / "report.md").write_text(markdown(rep))
     worst_case_figure(rep["generations"], out / "worst_case.png",
-                      f"{rep['map']}: worst case over the evader pool per generation "
-                      f"({rep['episodes']} held-out starts, {rep['config'].get('pursuer_minutes') or rep['config']['minutes_per_model']:g} / "
+                      f"{rep['map']}: worst case over the evader pool per generation\n"
+                      f"({rep['episodes']} held-out paired starts, {rep['config'].get('pursuer_minutes') or rep['config']['minutes_per_model']:g} / "
                       f"{rep['config']['minutes_per_model']:g} min per pursuer / evader)")
     return rep

@@ -1,0 +1,60 @@
+"""Pursuers against evaders on a population run's held-out paired starts, with 95% intervals.
+
+    .venv/bin/python scripts/compare_pursuers.py --map pillars --episodes 100 \\
+        --pursuers greedy ppo-pursuer-population --evaders tangent to-corner waypoints random
+
+Every matchup plays the seeds `vistrack population` evaluates on (4,000,000 on, never a training
+seed) from the same starts, as one batch (`vistrack.baselines.sb3.population_eval.play_matchup`).
+Prints, per pursuer, the mean tracking time [95% t interval] and the escape rate [95% Wilson
+interval] against each evader, and its worst case over them.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+import torch
+
+from vistrack.baselines.sb3.adapters import live_env_kwargs
+from vistrack.baselines.sb3.population_config import PopulationConfig, eval_seeds
+from vistrack.baselines.sb3.population_eval import display_name, play_matchup, stats_of
+from vistrack.baselines.sb3.train import env_kwargs
+from vistrack.baselines.sb3.train_config import TrainConfig
+from vistrack.policies.starts import sample_starts
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--map", default="pillars")
+    parser.add_argument("--episodes", type=int, default=100)
+    parser.add_argument("--pursuers", nargs="+", required=True)
+    parser.add_argument("--evaders", nargs="+", default=["tangent", "to-corner", "waypoints", "random"])
+    args = parser.parse_args(argv)
+    torch.set_num_threads(1)
+    import vistrack.baselines  # noqa: F401  (registers the learned policies)
+
+    config = PopulationConfig(map=args.map, episodes=args.episodes)
+    live = live_env_kwargs(env_kwargs(TrainConfig(role="pursuer", against=config.pool, map=config.map)))
+    seeds = eval_seeds(config)
+    starts = sample_starts(live, seeds)
+    print(f"{args.map}, {len(seeds)} held-out paired starts (seeds {seeds[0]}..{seeds[-1]}): mean tracking time s "
+          "[95% t] / escapes [95% Wilson]")
+    print("| pursuer | " + " | ".join(f"`{e}`" for e in args.evaders) + " | worst case |")
+    print("|---|" + "---|" * (len(args.evaders) + 1))
+    for p in args.pursuers:
+        cells, worst = [], None
+        for e in args.evaders:
+            times, escaped = play_matchup(p, e, live, seeds, starts)
+            s = stats_of({"pursuer": display_name(p), "evader": e, "times": times, "escaped": escaped})
+            lo, hi = s.tracking_time_ci
+            cells.append(f"{s.tracking_time:.2f} [{lo:.2f}, {hi:.2f}] / {100 * s.escape_rate:.0f}%")
+            worst = s if worst is None or s.tracking_time < worst.tracking_time else worst
+        assert worst is not None
+        print(f"| `{display_name(p)}` | " + " | ".join(cells) + f" | {worst.tracking_time:.2f} (`{worst.evader}`) |",
+              flush=True)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
