@@ -44,7 +44,6 @@ from pathlib import Path
 from typing import Any
 
 from vistrack.baselines.sb3.population_config import (
-    EVADER_RECIPE,
     PURSUER_RECIPE,
     PopulationConfig,
     eval_seeds,
@@ -115,10 +114,14 @@ def training_pool(pool: list[str], tracking_map: Any) -> list[str]:
 
 def train_config(config: PopulationConfig, stage: Stage) -> Any:
     """The `TrainConfig` of one stage: `vistrack train`'s recipe with the role's overrides."""
-    from vistrack.baselines.sb3.train_config import TrainConfig
+    from vistrack.baselines.sb3.train_config import TrainConfig, evader_recipe
 
-    recipe, hyper = (PURSUER_RECIPE, config.pursuer_hyper) if stage.role == "pursuer" else \
-        (EVADER_RECIPE, config.evader_hyper)
+    if stage.role == "pursuer":
+        recipe, hyper = PURSUER_RECIPE, config.pursuer_hyper
+    else:
+        recipe, hyper = (evader_recipe(config.map) if config.evader_recipe == "measured" else {}), config.evader_hyper
+        if stage.init_from is not None:  # the weights come from the previous generation's evader
+            recipe = {**recipe, "warm_start": None}
     overrides = {k: v for k, v in recipe.items() if k != "hyper"}
     return TrainConfig(role=stage.role, against=stage.against, map=config.map, steps=config.max_steps,  # type: ignore[arg-type]
                        seed=stage.seed, env=dict(config.env), hyper={**recipe.get("hyper", {}), **hyper},

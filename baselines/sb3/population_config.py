@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import dataclasses
 from collections.abc import Mapping
-from typing import Annotated, Any
+from typing import Annotated, Any, Literal
 
 from pydantic import BeforeValidator, Field
 from pydantic.dataclasses import dataclass as pydantic_dataclass
@@ -43,8 +43,10 @@ ANALYTIC_PURSUERS = ("corner", "field-distance", "field-time")
 # clearance shaping, a smaller initial exploration noise (std 0.5).
 PURSUER_RECIPE: dict[str, Any] = {"shaping": 0.0, "shaping_distance": 3.0,
                                   "hyper": {"policy_kwargs": {"net_arch": [64, 64], "log_std_init": -0.7}}}
-EVADER_RECIPE: dict[str, Any] = {}
-"""`TrainConfig` overrides of the best-response evaders (none: `vistrack train`'s evader defaults)."""
+EVADER_RECIPES = ("measured", "defaults")
+"""The best-response evaders' recipe: "measured" (`vistrack.baselines.sb3.train_config.evader_recipe`,
+docs/learning.md: [128, 128] and a behaviour-cloning warm start from the map's strongest script, for
+the evaders trained from scratch) or "defaults" (`vistrack train`'s evader defaults)."""
 
 
 @pydantic_dataclass(frozen=True, config=STRICT)
@@ -70,7 +72,10 @@ class PopulationConfig:
         max_steps: a step cap per model (the time budget usually ends training first).
         checkpoint_every: steps between checkpoints (an interrupted training resumes from the last).
         pursuer_hyper: PPO arguments of the pursuers over `PURSUER_RECIPE`'s.
-        evader_hyper: PPO arguments of the evaders.
+        evader_recipe: "measured" (default: the evader recipe of docs/learning.md; an evader
+            warm-started from the previous generation's skips its behaviour cloning) or "defaults"
+            (`vistrack train`'s evader defaults; the shipped pursuer's run used them).
+        evader_hyper: PPO arguments of the evaders over the recipe's.
         env: more `TrackingEnv` arguments (KEY=VALUE), for training and evaluation alike.
     """
 
@@ -88,6 +93,7 @@ class PopulationConfig:
     max_steps: PositiveCount = 20_000_000
     checkpoint_every: Count = 20_000
     pursuer_hyper: KeyValues = dataclasses.field(default_factory=dict)
+    evader_recipe: Literal["measured", "defaults"] = "measured"
     evader_hyper: KeyValues = dataclasses.field(default_factory=dict)
     env: KeyValues = dataclasses.field(default_factory=dict)
 

@@ -89,6 +89,7 @@ class PopulationSpec:
         pursuer_minutes: the wall-time training budget of every pursuer of the run.
         episodes: held-out episodes per matchup of the run's report.
         seed: the run's seed.
+        evader_recipe: the run's ``--evader-recipe`` (the shipped run used `vistrack train`'s defaults).
     """
 
     name: str
@@ -98,13 +99,14 @@ class PopulationSpec:
     pursuer_minutes: float
     episodes: int = 100
     seed: int = 0
+    evader_recipe: str = "defaults"
     role: str = "pursuer"
 
     def argv(self, out: str | Path) -> list[str]:
         """Command-line arguments of `vistrack population` for this spec, writing into `out`."""
         return ["--map", self.map, "--generations", str(self.generations), "--minutes-per-model",
                 f"{self.minutes_per_model:g}", "--pursuer-minutes", f"{self.pursuer_minutes:g}", "--episodes", str(self.episodes), "--seed", str(self.seed),
-                "--out", str(out), "--no-progress"]
+                "--evader-recipe", self.evader_recipe, "--out", str(out), "--no-progress"]
 
     def model(self, out: str | Path) -> Path:
         """The run's final pursuer (the model that is shipped)."""
@@ -112,15 +114,18 @@ class PopulationSpec:
         return Path(out) / f"gen-{g}" / "pursuer" / f"ppo-pursuer-gen{g}.zip"
 
 
-# The shipped pursuer: the last of 3 generations of `vistrack population` on pillars (pool: tangent,
+# The candidate: the last of 3 generations of `vistrack population` on pillars (pool: tangent,
 # to-corner, waypoints, the adversary, then one best-response evader per generation), 8 minutes of
 # wall time per pursuer and 3 per evader on the 2-core machine (a time budget: the steps reached
-# depend on the load, so a retrained model is the same recipe, not the same weights; the sidecar
-# and the run's report.json hold the steps each model reached).
-POPULATION_SHIPPED: tuple[PopulationSpec, ...] = (
-    PopulationSpec("ppo-pursuer-population", "pillars", 3, 3.0, 8.0),
-)
-"""The shipped models trained by `vistrack population`, retrained by `scripts/train_shipped.py`."""
+# depend on the load, so a retrained model is the same recipe, not the same weights). It is NOT
+# shipped: measured on 100 held-out paired starts (docs/population.md) its worst case over the
+# scripted evaders and the best responses, 4.93 s [4.14, 5.71], is below ppo-pursuer-scripted's
+# over the same evaders, 7.32 s [5.31, 9.32], and a best response trained against
+# ppo-pursuer-scripted (598k decisions) leaves it 7.98 s [5.98, 9.98]: replacing it would ship a
+# weaker worst case. Shipping a population pursuer is adding its spec to POPULATION_SHIPPED.
+POPULATION_CANDIDATE = PopulationSpec("ppo-pursuer-population", "pillars", 3, 3.0, 8.0)
+POPULATION_SHIPPED: tuple[PopulationSpec, ...] = ()
+"""The shipped models trained by `vistrack population`, retrained by `scripts/train_shipped.py` (none yet)."""
 
 
 def shipped_models() -> list[tuple[Path, dict[str, Any]]]:

@@ -32,7 +32,8 @@ def step_capped(tiny_map: str, generations: int = 2, **kw: object) -> Population
     return PopulationConfig(**{"map": tiny_map, "generations": generations, "minutes_per_model": 30.0,
                                "max_steps": 128, "pool": ("to-corner", "waypoints"), "analytic": ("field-time",),
                                "episodes": 4, "num_envs": 4, "checkpoint_every": 64, "pursuer_hyper": HYPER,
-                               "evader_hyper": HYPER, "env": {"max_cycles": 40}, **kw})  # type: ignore[arg-type]
+                               "evader_hyper": HYPER, "evader_recipe": "defaults", "env": {"max_cycles": 40},
+                               **kw})  # type: ignore[arg-type]
 
 
 def matchups(out: Path) -> dict[tuple[str, str], dict]:
@@ -47,7 +48,8 @@ def test_cli_runs_three_generations_and_reports_worst_cases(tmp_path, tiny_map, 
     rc = main(["population", "--map", tiny_map, "--generations", "3", "--minutes-per-model", "0.02",
                "--episodes", "4", "--num-envs", "4", "--env", "max_cycles=40", "--checkpoint-every", "64",
                "--pursuer-hyper", *(f"{k}={v}" for k, v in HYPER.items()),
-               "--evader-hyper", *(f"{k}={v}" for k, v in HYPER.items()), "--out", str(out), "--no-progress"])
+               "--evader-hyper", *(f"{k}={v}" for k, v in HYPER.items()), "--evader-recipe", "defaults",
+               "--out", str(out), "--no-progress"])
     assert rc == 0
     assert "final pursuer ppo-pursuer-gen3" in capsys.readouterr().out
     rep = json.loads((out / "report.json").read_text())
@@ -211,13 +213,28 @@ def test_bad_input_is_one_line_naming_the_culprit(tmp_path, tiny_map, capsys):
 
 def test_shipped_population_spec_is_a_population_command_line():
     from vistrack.baselines.cli.main import parse
-    from vistrack.baselines.sb3.shipped import POPULATION_SHIPPED, SHIPPED
+    from vistrack.baselines.sb3.shipped import POPULATION_CANDIDATE, POPULATION_SHIPPED, SHIPPED
 
-    assert not {s.name for s in POPULATION_SHIPPED} & {s.name for s in SHIPPED}
-    for spec in POPULATION_SHIPPED:
+    assert not {s.name for s in (*POPULATION_SHIPPED, POPULATION_CANDIDATE)} & {s.name for s in SHIPPED}
+    for spec in (*POPULATION_SHIPPED, POPULATION_CANDIDATE):
         assert spec.name.startswith("ppo-pursuer-") and spec.generations >= 3
         _, _, args = parse(["population", *spec.argv("runs/x")])
         assert (args.config.map, args.config.generations, args.config.minutes("pursuer"),
-                args.config.minutes("evader"), args.out) == \
-            (spec.map, spec.generations, spec.pursuer_minutes, spec.minutes_per_model, "runs/x")
+                args.config.minutes("evader"), args.config.evader_recipe, args.out) == \
+            (spec.map, spec.generations, spec.pursuer_minutes, spec.minutes_per_model, spec.evader_recipe, "runs/x")
         assert spec.model("runs/x").name == f"ppo-pursuer-gen{spec.generations}.zip"
+
+
+def test_evaders_train_with_the_measured_recipe_unless_warm_started_from_the_last_generation(tmp_path):
+    from vistrack.baselines.sb3.train_config import EVADER_RECIPE, default_teacher
+
+    config = PopulationConfig(map="pillars", evader_hyper={"n_steps": 64})
+    first, second = pop.stages(config, tmp_path, 1)[1], pop.stages(config, tmp_path, 2)[1]
+    a, b = pop.train_config(config, first), pop.train_config(config, second)
+    assert a.warm_start == default_teacher("pillars") == "to-corner" and second.init_from and b.warm_start is None
+    for cfg in (a, b):
+        assert cfg.hyper["policy_kwargs"] == EVADER_RECIPE["hyper"]["policy_kwargs"] and cfg.hyper["n_steps"] == 64
+    plain = pop.train_config(PopulationConfig(map="pillars", evader_recipe="defaults"), first)
+    assert plain.warm_start is None and "policy_kwargs" not in plain.hyper
+    pursuer = pop.train_config(config, pop.stages(config, tmp_path, 1)[0])
+    assert (pursuer.shaping, pursuer.shaping_distance, pursuer.warm_start) == (0.0, 3.0, None)
