@@ -60,7 +60,8 @@ class PopulationConfig:
         minutes_per_model: wall-time training budget of every model, in minutes.
         pursuer_minutes: the pursuers' budget instead (None: `minutes_per_model`); a pursuer's
             decision costs its scripted opponents' (field-like evaders), an evader's only a
-            learned pursuer's forward pass, so at equal minutes a pursuer sees ~10x less experience.
+            learned pursuer's forward pass, so at equal minutes a pursuer sees several times less
+            experience (6.6x in docs/population.md's run A).
         responders: best-response evaders trained per generation (distinct seeds).
         pool: generation 0's evader pool (registry names or model paths).
         analytic: the pursuers the learned ones are compared with.
