@@ -136,7 +136,7 @@ def test_training_interrupted_mid_run_resumes_from_its_checkpoint(tmp_path, tiny
             return True
 
     config = step_capped(tiny_map, generations=1, minutes_per_model=0.5, max_steps=160)
-    monkeypatch.setattr(train_module, "_deadline", lambda s: [CtrlC(s)])
+    monkeypatch.setattr(train_module, "_deadline", lambda s, *rest: [CtrlC(s)])
     with pytest.raises(KeyboardInterrupt):
         pop.run_population(config, tmp_path / "p", progress=False, log=lambda s: None)
     folder = tmp_path / "p" / "gen-1" / "pursuer"
