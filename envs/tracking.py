@@ -73,7 +73,7 @@ and every pursuer the team reward +dt per such evader; "sparse" gives an evader 
 escapes and -1 if still tracked at the truncation, every pursuer minus the sum of those; a
 callable is called with terminated = every evader has left. `world_state()` keeps every body
 in `positions`, lists the escaped evaders in `escaped` (`state.evaders` leaves them out), and
-gives each pair's sight in `sees`. The batched env takes one evader only (it refuses m > 1).
+gives each pair's sight in `sees`. The batched env plays the same team game (`vistrack.envs.batch.team`).
 
 ## Rewards (`reward=`)
 * "zero_sum" (default): per step that ends with the evader visible, every pursuer gets +dt and
@@ -127,8 +127,8 @@ render_mode: "human" or "rgb_array".
 
 ## Batched
 `vistrack.envs.BatchTrackingEnv(num_envs, **same arguments)` steps B worlds of this env at once
-with the same semantics (world i seeded s + i is this env seeded s + i; `vistrack.envs.batch`);
-one evader per world (`n_evaders` > 1 raises `ConfigError`).
+with the same semantics (world i seeded s + i is this env seeded s + i; `vistrack.envs.batch`),
+several evaders included (`vistrack.envs.batch.team`).
 
 ## Version History
 * v0: initial release. Later, without a version bump (no episode changed): contact decided by
@@ -273,7 +273,10 @@ class TrackingEnv(ParallelEnv[str, np.ndarray, np.ndarray]):
         self._trail.clear()
         if self.render_mode is not None:
             self._trail.append(self._world.positions.copy())
-        infos = self._infos(True, WINNER_NONE)
+        if self._m > 1:  # the team schema from reset() on, as every step gives it
+            infos = self._team_infos(WINNER_NONE, np.full(self._m, WINNER_NONE))
+        else:
+            infos = self._infos(True, WINNER_NONE)
         obs = self._observe()
         if self.render_mode == "human":
             self.render()

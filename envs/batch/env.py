@@ -34,6 +34,13 @@ not checked), it reports reward 0 and its final flags again every step, until
 terminated), "broke_at" (B, 2) the evader's position where sight broke this step (NaN elsewhere);
 after a step also "final_obs", "final_positions" and "_final" (above).
 
+## Several evaders (`n_evaders` = m > 1)
+The scalar team game, per world (`vistrack.envs.batch.team`): evader k leaves the step no pursuer
+sees it; its rows stay (body at rest, unseen, actions ignored and not checked, reward 0,
+`terminations[evader_k]` True until the episode ends), the pursuers share the team reward, and the
+episode ends when every evader has left or at `max_cycles`. Infos add "tracked_times" (B, m) and
+"escaped" (B, m); `world_state().escaped` (B, m) and `.world(i)` is the scalar team `WorldState`.
+
 ## Seeding (per-world streams)
 `reset(seed=s)` gives world i the stream of `np.random.PCG64(s + i)` (Gymnasium's vector-env
 convention; a sequence of B seeds sets them one by one): world i draws exactly the starts that
@@ -67,12 +74,14 @@ from typing import Any, cast
 import numpy as np
 from gymnasium import spaces
 
+from vistrack.envs.batch.commands import commands
 from vistrack.envs.batch.motion import MotionKernel
 from vistrack.envs.batch.observe import BatchObserver
 from vistrack.envs.batch.placement import Placer
 from vistrack.envs.batch.rng import PCG64Streams
 from vistrack.envs.batch.sight import SightKernel
 from vistrack.envs.batch.snapshot import BatchWorldState
+from vistrack.envs.batch.team import TeamBook, team_winner
 from vistrack.envs.config import ConfigError, EnvConfig
 from vistrack.envs.infos import WINNER_EVADER, WINNER_NONE, WINNER_PURSUER
 from vistrack.envs.tracking import TrackingEnv
@@ -96,16 +105,13 @@ class BatchTrackingEnv:
             raise ConfigError(f"num_envs must be an int >= 1, got {num_envs!r}")
         self._scalar = TrackingEnv(config, **overrides)   # the reference: config, map, spaces
         self.config = self._scalar.config
-        if self.config.n_evaders > 1:
-            raise ConfigError(f"BatchTrackingEnv: n_evaders={self.config.n_evaders} is not supported by the batched "
-                              "engine yet (one evader per world); use TrackingEnv for several evaders")
         self.map = self._scalar.map
         self.num_envs = b = int(num_envs)
         self.autoreset = bool(autoreset)
         self.possible_agents = list(self._scalar.possible_agents)
         self.agents = list(self.possible_agents)
-        n = self.config.n_pursuers
-        self._n = n
+        n, m = self.config.n_pursuers, self.config.n_evaders
+        self._n, self._m = n, m
         a_count = len(self.possible_agents)
         self.pursuer_mask = np.arange(a_count) < n
         self.evader_mask = ~self.pursuer_mask
@@ -114,7 +120,7 @@ class BatchTrackingEnv:
         self._motion = MotionKernel(world)
         self._sight = SightKernel(self.map.occluders)
         self._observer = BatchObserver(self._scalar._observer, self.config.n_rays)
-        self._placer = Placer(world, self.map, n, self._motion, self._sight)
+        self._placer = Placer(world, self.map, n, self._motion, self._sight, m)
         self._pairs = [(i, j) for i in range(a_count) for j in range(i + 1, a_count)]
         self.pos = np.zeros((b, a_count, 2))
         self.vel = np.zeros((b, a_count, 2))
@@ -126,6 +132,8 @@ class BatchTrackingEnv:
         self._last_term = np.zeros(b, dtype=bool)
         self._last_trunc = np.zeros(b, dtype=bool)
         self._streams: PCG64Streams | None = None
+        self._team = TeamBook(b, n, m) if m > 1 else None
+        self._last_flags = (np.zeros((b, a_count), dtype=bool), np.zeros((b, a_count), dtype=bool))
 
     # ------------------------------------------------------------ spaces
 
@@ -163,7 +171,12 @@ class BatchTrackingEnv:
             self._cycles[rows] = self._horizons(options["max_cycles"])[rows]
         self._start(rows, placed)
         obs = self._observer.observe(self.pos, self.vel, self.los, self.steps / self._cycles)
-        infos = self._infos(np.zeros(b, dtype=bool), np.zeros(b, dtype=np.int8), np.full((b, 2), np.nan))
+        if self._team is not None:
+            none = np.zeros(b, dtype=bool)
+            infos = self._team.infos(self.possible_agents, self.los, self.steps * self.config.dt, self.config.dt,
+                                     team_winner(none, none), none)
+        else:
+            infos = self._infos(np.zeros(b, dtype=bool), np.zeros(b, dtype=np.int8), np.full((b, 2), np.nan))
         return self._split(obs), infos
 
     def _seeds(self, seed: int | Sequence[int] | None) -> list[int | None]:
@@ -244,6 +257,10 @@ class BatchTrackingEnv:
         self._last_term[rows] = False
         self._last_trunc[rows] = False
         self.los[rows] = self._los(self.pos[rows])
+        if self._team is not None:
+            self._team.start(rows)
+            self._last_flags[0][rows] = False
+            self._last_flags[1][rows] = False
 
     # ------------------------------------------------------------ step
 
@@ -252,7 +269,8 @@ class BatchTrackingEnv:
                                                        dict[str, dict[str, np.ndarray]]]:
         if self._streams is None:
             raise RuntimeError("step() before reset(): call reset() first")
-        cfg = self.config
+        if self._team is not None:
+            return self._team_step(actions)
         b, a_count = self.num_envs, len(self.possible_agents)
         active = ~self.done
         cmd = self._commands(actions, active)
@@ -273,17 +291,7 @@ class BatchTrackingEnv:
         ended = terminated | truncated
         infos = self._infos(terminated, winner, broke_at)
         if self.autoreset:
-            final = np.flatnonzero(ended)
-            final_obs = np.zeros_like(obs)
-            final_obs[final] = obs[final]
-            final_pos = np.zeros_like(self.pos)
-            final_pos[final] = self.pos[final]
-            self._start(final, {})
-            if len(final):
-                obs[final] = self._observer.observe(self.pos[final], self.vel[final], self.los[final],
-                                                    self.steps[final] / self._cycles[final])
-            for k, a in enumerate(self.possible_agents):
-                infos[a].update(final_obs=final_obs[:, k], final_positions=final_pos, _final=ended)
+            self._autoreset(ended, obs, infos)
         else:
             self._last_term |= terminated
             self._last_trunc |= truncated
@@ -295,41 +303,76 @@ class BatchTrackingEnv:
         truncs = {a: truncated for a in self.possible_agents}
         return self._split(obs), rewards, terms, truncs, infos
 
-    def _commands(self, actions: Mapping[str, Any], active: np.ndarray) -> np.ndarray:
-        """(B, A, 2) velocity commands in m/s: `TrackingEnv`'s clipping, row by row, bit for bit."""
-        b = self.num_envs
-        if not isinstance(actions, Mapping):
-            raise ValueError(f"actions must be a dict agent -> (B, 2) array, got {type(actions).__name__}")
-        extra = sorted(set(actions) - set(self.possible_agents))
-        if extra:
-            raise ValueError(f"actions for unknown agents {extra}; agents: {self.possible_agents}")
-        cmd = np.empty((b, len(self.possible_agents), 2))
+    def _autoreset(self, ended: np.ndarray, obs: np.ndarray, infos: dict[str, dict[str, np.ndarray]]) -> None:
+        """Same-step auto-reset of the worlds that `ended`: `obs` rows replaced by the new
+        episodes' first, the finished ones kept in the infos."""
+        final = np.flatnonzero(ended)
+        final_obs = np.zeros_like(obs)
+        final_obs[final] = obs[final]
+        final_pos = np.zeros_like(self.pos)
+        final_pos[final] = self.pos[final]
+        self._start(final, {})
+        if len(final):
+            obs[final] = self._observer.observe(self.pos[final], self.vel[final], self.los[final],
+                                                self.steps[final] / self._cycles[final])
         for k, a in enumerate(self.possible_agents):
-            if a not in actions:
-                raise ValueError(f"no action for {a}; step() needs one for each of {self.possible_agents}")
-            try:
-                x = np.asarray(actions[a], dtype=np.float64)
-            except (TypeError, ValueError):
-                raise ValueError(f"actions[{a!r}] must be a ({b}, 2) array of numbers") from None
-            if x.shape == (2,):
-                x = np.broadcast_to(x, (b, 2))
-            if x.shape != (b, 2):
-                raise ValueError(f"actions[{a!r}] must have shape ({b}, 2), got {x.shape}")
-            bad = np.flatnonzero(~np.isfinite(x).all(axis=1) & active)
-            if len(bad):
-                raise ValueError(f"action for {a} in world {bad[0]} is not finite: {x[bad[0]].tolist()}")
-            ax, ay = np.where(active, x[:, 0], 0.0), np.where(active, x[:, 1], 0.0)
-            with np.errstate(over="ignore"):
-                s = ax * ax + ay * ay
-            huge = np.isinf(s)
-            if huge.any():  # finite but huge: scaled down first, as the scalar env does
-                m = np.maximum(np.abs(ax[huge]), np.abs(ay[huge]))
-                ax[huge], ay[huge] = ax[huge] / m, ay[huge] / m
-                s[huge] = ax[huge] * ax[huge] + ay[huge] * ay[huge]
-            norm = np.sqrt(s)
-            scale = self._max_speeds[k] / np.where(norm > 1.0, norm, 1.0)
-            cmd[:, k, 0], cmd[:, k, 1] = ax * scale, ay * scale
-        return cmd
+            infos[a].update(final_obs=final_obs[:, k], final_positions=final_pos, _final=ended)
+
+    def _team_step(self, actions: Mapping[str, Any]) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray],
+                                                              dict[str, np.ndarray], dict[str, np.ndarray],
+                                                              dict[str, dict[str, np.ndarray]]]:
+        """`step` with several evaders (the rules: `vistrack.envs.batch.team`)."""
+        cfg, team = self.config, self._team
+        assert team is not None
+        a_count, ids = len(self.possible_agents), self.possible_agents
+        active = ~self.done
+        cmd = self._commands(actions, active, team.live(active))
+        rows = (np.flatnonzero(active)[:, None] * a_count + np.arange(a_count)).ravel()
+        self._motion.move(self.pos.reshape(-1, 2), cmd.reshape(-1, 2), rows, self.vel.reshape(-1, 2))
+        self.steps[active] += 1
+        live = np.flatnonzero(active)
+        self.los[live] = self._los(self.pos[live])
+        gone, tracked = team.after_move(live, self.pos, self.vel, self.los)
+        all_gone = active & team.escaped.all(axis=1)
+        truncated = active & ~all_gone & (self.steps >= self._cycles)
+        rewards = self._team_rewards(gone, tracked, all_gone, truncated, active)
+        term, trunc = team.flags(all_gone, truncated)
+        last_t, last_u = self._last_flags
+        last_t[live], last_u[live] = term[live], trunc[live]
+        term, trunc = last_t.copy(), last_u.copy()
+        infos = team.infos(ids, self.los, self.steps * cfg.dt, cfg.dt, team_winner(all_gone, truncated), truncated)
+        obs = self._observer.observe(self.pos, self.vel, self.los, self.steps / self._cycles)
+        ended = all_gone | truncated
+        if self.autoreset:
+            self._autoreset(ended, obs, infos)
+        else:
+            self.done |= ended
+            for a in ids:
+                infos[a].update(_final=ended)
+        terms = {a: term[:, k] for k, a in enumerate(ids)}
+        truncs = {a: trunc[:, k] for k, a in enumerate(ids)}
+        return self._split(obs), rewards, terms, truncs, infos
+
+    def _team_rewards(self, gone: np.ndarray, tracked: np.ndarray, all_gone: np.ndarray, truncated: np.ndarray,
+                      active: np.ndarray) -> dict[str, np.ndarray]:
+        """Every agent's rewards of a team step (B,); a callable `reward` is called with
+        terminated = every evader has left, as in the scalar env, and evaders that had left
+        before the step get 0 (the scalar env has no entry for them)."""
+        team, reward, n = self._team, self.config.reward, self._n
+        assert team is not None
+        ids = self.possible_agents
+        if reward == "zero_sum" or reward == "sparse":
+            per, shared = team.rewards(reward, self.config.dt, gone, tracked, truncated)
+            return {a: (shared if k < n else per[:, k - n]) for k, a in enumerate(ids)}
+        got = self._rewards(all_gone, truncated, active)
+        left = team.escaped & ~gone
+        return {a: (got[a] if k < n else np.where(left[:, k - n], 0.0, got[a])) for k, a in enumerate(ids)}
+
+    def _commands(self, actions: Mapping[str, Any], active: np.ndarray, live: np.ndarray | None = None
+                  ) -> np.ndarray:
+        """(B, A, 2) velocity commands in m/s (`vistrack.envs.batch.commands`); `live` (B, A): the
+        agents that act (default: every agent of the `active` worlds)."""
+        return commands(actions, self.possible_agents, self._max_speeds, active, live)
 
     def _los(self, pos: np.ndarray) -> np.ndarray:
         """(R, A, A) LOS matrices of positions (R, A, 2)."""
@@ -391,7 +434,13 @@ class BatchTrackingEnv:
             evader_mask=self.evader_mask.copy(), max_speeds=self._max_speeds.copy(),
             positions=self.pos.copy(), velocities=self.vel.copy(), los=self.los.copy(),
             step=self.steps.copy(), time=self.steps * self.config.dt, episode=self.episode.copy(),
-            done=self.done.copy())
+            done=self.done.copy(), escaped=self._escaped())
+
+    def _escaped(self) -> np.ndarray:
+        """(B, m) bool: the evaders that have left each world's episode."""
+        if self._team is not None:
+            return self._team.escaped.copy()
+        return (self.done & self._last_term)[:, None]
 
     def close(self) -> None:
         """Nothing to release (kept for the vector-env interface)."""

@@ -27,18 +27,19 @@ class Placer:
     Args:
         world: the scalar env's world (view box, radius).
         tmap: the map (spawn boxes).
-        n_pursuers: agents 0..n-1 are pursuers, agent n the evader.
+        n_pursuers: agents 0..n-1 are pursuers, agents n..n+m-1 the evaders.
         motion: the batch's `MotionKernel` (free tests).
         sight: the batch's `SightKernel`.
+        n_evaders: m.
     """
 
-    def __init__(self, world, tmap, n_pursuers: int, motion, sight) -> None:
-        self.n = n_pursuers
+    def __init__(self, world, tmap, n_pursuers: int, motion, sight, n_evaders: int = 1) -> None:
+        self.n, self.m = n_pursuers, n_evaders
         self.motion, self.sight, self.map = motion, sight, tmap
         spawn = tmap.spawn or {}
         r = world.radius
         self.boxes = []
-        for i in range(n_pursuers + 1):
+        for i in range(n_pursuers + n_evaders):
             box = spawn.get("pursuer" if i < n_pursuers else "evader")
             if box is None:
                 x0, y0, x1, y1 = world.box
@@ -51,17 +52,19 @@ class Placer:
               agents: list[str]) -> np.ndarray:
         """(len(rows), A, 2) starts of worlds `rows`; `placed[i]` (B, 2) fixes agent i's."""
         n = self.n
-        a_count = n + 1
+        a_count = n + self.m
         pos = np.zeros((len(rows), a_count, 2))
         for i, p in placed.items():
             pos[:, i] = p[rows]
         if len(placed) == a_count:  # every agent given: only check that they see each other
             for i in range(n):
-                sees = self.sight.sees(pos[:, i], pos[:, n])
-                if not sees.all():
-                    w = int(np.flatnonzero(~sees)[0])
-                    raise ValueError(f"options: in world {rows[w]}, {agents[i]} at {tuple(pos[w, i].tolist())} "
-                                     f"does not see the evader at {tuple(pos[w, n].tolist())}")
+                for j in range(n, a_count):
+                    sees = self.sight.sees(pos[:, i], pos[:, j])
+                    if not sees.all():
+                        w = int(np.flatnonzero(~sees)[0])
+                        who = "the evader" if self.m == 1 else agents[j]
+                        raise ValueError(f"options: in world {rows[w]}, {agents[i]} at {tuple(pos[w, i].tolist())} "
+                                         f"does not see {who} at {tuple(pos[w, j].tolist())}")
             return pos
         todo = np.arange(len(rows))
         for _ in range(START_TRIES):
@@ -70,7 +73,8 @@ class Placer:
                     pos[todo, i] = self._sample_free(rows[todo], streams, i)
             ok = np.ones(len(todo), dtype=bool)
             for i in range(n):
-                ok &= self.sight.sees(pos[todo, i], pos[todo, n])
+                for j in range(n, a_count):
+                    ok &= self.sight.sees(pos[todo, i], pos[todo, j])
             todo = todo[~ok]
             if not len(todo):
                 return pos

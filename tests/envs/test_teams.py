@@ -173,6 +173,18 @@ def test_render_n_by_m():
     assert evader_red[0].sum() > 0
 
 
-def test_batch_refuses_several_evaders():
-    with pytest.raises(ConfigError, match="n_evaders=2"):
-        BatchTrackingEnv(2, n_evaders=2)
+def test_reset_infos_have_the_team_schema():
+    """The fixed info schema holds from reset() on with several evaders too (it lacked the team
+    keys at reset), in the scalar env and the batch alike."""
+    env = TrackingEnv(map="pillars", n_pursuers=2, n_evaders=2)
+    _, at_reset = env.reset(seed=1)
+    _, _, _, _, at_step = env.step({a: np.zeros(2) for a in env.agents})
+    for a in env.possible_agents:
+        assert at_reset[a].keys() == at_step[a].keys() == {"visible", "time", "winner", "broke_at",
+                                                          "tracked_times", "escaped"}
+        assert {k: type(v) for k, v in at_reset[a].items()} == {k: type(v) for k, v in at_step[a].items()}
+    batch = BatchTrackingEnv(2, map="pillars", n_pursuers=2, n_evaders=2)
+    _, b_reset = batch.reset(seed=1)
+    for a in env.possible_agents:
+        assert b_reset[a].keys() == at_reset[a].keys()
+        np.testing.assert_array_equal(b_reset[a]["tracked_times"], np.zeros((2, 2)))
