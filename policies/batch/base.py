@@ -154,13 +154,18 @@ def agent_index(state: BatchWorldState, agent: str) -> int:
         raise ValueError(f"policy for {agent!r}, but the batch has agents {list(state.agents)}") from None
 
 
-def nearest(pos: np.ndarray, me: np.ndarray, of: np.ndarray) -> np.ndarray:
+def nearest(pos: np.ndarray, me: np.ndarray, of: np.ndarray, inside: np.ndarray | None = None) -> np.ndarray:
     """(R,) agent index of the agent among `of` (indices) nearest to `me` (R, 2) in positions
-    `pos` (R, A, 2), ties to the first in agent order (as the scalar policies' ``min`` over ids)."""
+    `pos` (R, A, 2), ties to the first in agent order (as the scalar policies' ``min`` over ids);
+    `inside` (R, len(of)) bool: only those candidates (the evaders still in play, ``state.in_play``:
+    the scalar `WorldState.evaders` leaves out the evaders that left)."""
     if len(of) == 1:
         return np.full(len(me), int(of[0]), dtype=np.int64)
     d = pos[:, of] - me[:, None]
-    return np.asarray(of)[np.argmin(np.hypot(d[..., 0], d[..., 1]), axis=1)]
+    dist = np.hypot(d[..., 0], d[..., 1])
+    if inside is not None:
+        dist = np.where(inside, dist, np.inf)
+    return np.asarray(of)[np.argmin(dist, axis=1)]
 
 
 def pick(pos: np.ndarray, index: np.ndarray) -> np.ndarray:

@@ -37,7 +37,7 @@ def field_actions(state: BatchWorldState, rows: np.ndarray, agent: str, *, weigh
     k = agent_index(state, agent)
     pos = state.positions[rows]
     me = pos[:, k]
-    ev = nearest(pos, me, state.evaders)
+    ev = nearest(pos, me, state.evaders, state.in_play[rows])
     mc = MapCorners.of(state.map)
     actions = np.empty((len(rows), 2), dtype=np.float32)
     fallback = np.empty(len(rows), dtype=bool)

@@ -57,7 +57,7 @@ class BatchGreedy(BatchPolicyBase):
     def _act(self, obs: np.ndarray | None, state: BatchWorldState, rows: np.ndarray) -> np.ndarray:
         pos = state.positions[rows]
         me = pos[:, agent_index(state, self.agent)]
-        target = pick(pos, nearest(pos, me, state.evaders))
+        target = pick(pos, nearest(pos, me, state.evaders, state.in_play[rows]))
         return headings_to_actions(target - me)
 
 
@@ -72,7 +72,7 @@ class BatchKeepDistance(BatchPolicyBase):
         k = agent_index(state, self.agent)
         pos = state.positions[rows]
         me = pos[:, k]
-        d = pick(pos, nearest(pos, me, state.evaders)) - me
+        d = pick(pos, nearest(pos, me, state.evaders, state.in_play[rows])) - me
         gap = np.hypot(d[:, 0], d[:, 1]) - self.distance
         step = float(state.max_speeds[k]) * float(state.dt)
         frac = np.minimum(1.0, np.abs(gap) / step) if step > 0 else np.ones(len(rows))

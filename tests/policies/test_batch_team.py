@@ -100,3 +100,20 @@ def test_batched_team_plays_the_scalar_episodes(map_name, n, m, evader):
                     assert np.abs(benv.pos[i, k] - ws.positions[a]).max() <= 1e-9
         if all(not e.agents for e in envs):
             break
+
+
+@pytest.mark.parametrize("name", ["greedy", "keep-distance", "field-time", "field-distance"])
+def test_single_pursuers_skip_the_evaders_that_left(name):
+    """Independent pursuers in team worlds with evaders out of play: each chases its nearest evader
+    still in play, as the scalar policy (whose `WorldState.evaders` leaves the others out)."""
+    env = BatchTrackingEnv(24, map="pillars", n_pursuers=2, n_evaders=3)
+    obs, _ = env.reset(seed=5)
+    state = team_state(env, np.random.default_rng(9))
+    assert state.escaped.any()
+    pol = make_batch(name, "pursuer_1")
+    pol.reset(seed=0)
+    got = pol.act(obs["pursuer_1"], state)
+    for w in range(env.num_envs):
+        scalar = make(name, "pursuer_1")
+        scalar.reset(0)
+        np.testing.assert_array_equal(got[w], scalar.act(obs["pursuer_1"][w], state.world(w)), err_msg=f"world {w}")
