@@ -15,6 +15,7 @@ from vistrack.policies.corner_pursuer import CornerPursuer
 from vistrack.policies.evaders import TangentEvader, ToCornerEvader, WaypointEvader
 from vistrack.policies.fields import FieldPursuer
 from vistrack.policies.pursuers import KeepDistancePursuer, MaxMinEscapePursuer
+from vistrack.policies.team_evaders import TeamSplitEvader
 from vistrack.policies.team_pursuers import TeamPursuer
 
 BUILTINS: tuple[PolicyEntry, ...] = (
@@ -41,6 +42,9 @@ BUILTINS: tuple[PolicyEntry, ...] = (
     PolicyEntry("tangent", "evader", TangentEvader,
                 "corner-game best response: run to where the reachable disc touches the terminal line", "analytic"),
     PolicyEntry("waypoints", "evader", WaypointEvader, "follow a fixed (seeded random) waypoint path", "scripted"),
+    PolicyEntry("team-split", "evader", TeamSplitEvader,
+                "team-aware: escape through the corner the pursuers cover worst (max over pursuers of the corner "
+                "game's time), teammates on different corners", "analytic"),
     PolicyEntry("adversary", "evader", AdversaryEvader,
                 "white-box probe: predicts the corner pursuer's next move, takes the heading (of 32, tangent's, "
                 "to-corner's) that minimises T* of the next state", "analytic"),
