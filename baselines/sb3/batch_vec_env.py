@@ -59,6 +59,8 @@ class BatchVecEnv(VecEnv):
         role: the learner, "evader" (evader_0) or "pursuer" (pursuer_0).
         against: opponent name(s) or model path(s), a pool when several; with several pursuers
             every pursuer that is not the learner plays from it.
+        teammates: name(s) for the learner's own side (the other evaders of an evader learner with
+            ``n_evaders`` > 1, the other pursuers of a pursuer learner); None: `against`, as before.
         num_envs: number of worlds B.
         action_repeat: env steps per learner decision (`ActionRepeat`).
         action_gain: learner actions times this, back into the unit disc (`ActionGain`).
@@ -73,7 +75,7 @@ class BatchVecEnv(VecEnv):
     def __init__(self, role: str, against: str | Sequence[str], num_envs: int, *, action_repeat: int = 1,
                  action_gain: float = 1.0, horizon: int = 0, starts: str = "env", shaping: float = 0.0,
                  shaping_distance: float = 0.0, gamma: float = 0.99, shaping_terminal: str = "zero",
-                 monitor: bool = True, **env_kwargs: Any) -> None:
+                 monitor: bool = True, teammates: str | Sequence[str] | None = None, **env_kwargs: Any) -> None:
         if role not in ROLES:
             raise ValueError(f"role must be one of {ROLES}, got {role!r}")
         names = (against,) if isinstance(against, str) else tuple(against)
@@ -86,7 +88,9 @@ class BatchVecEnv(VecEnv):
         self.learner = f"{role}_0"
         self.agents = list(self.engine.possible_agents)
         self._k = self.agents.index(self.learner)
-        self.pools = {a: OpponentPool(names, a, b) for a in self.agents if a != self.learner}
+        mates = names if teammates is None else ((teammates,) if isinstance(teammates, str) else tuple(teammates))
+        self.pools = {a: OpponentPool(mates if a.startswith(role) else names, a, b)
+                      for a in self.agents if a != self.learner}
         self.action_repeat, self.action_gain, self.horizon = int(action_repeat), float(action_gain), int(horizon)
         self.starts = starts
         self._wedge = _finite_wedge(self.engine) if starts == "finite" else None
@@ -360,7 +364,8 @@ def make_vec_env(role: str, against: str | Sequence[str], num_envs: int, **env_k
         against: opponent policy name(s) or model path(s); several: a pool drawn per world per episode.
         num_envs: number of worlds.
         **env_kwargs: `TrackingEnv` arguments, and `BatchVecEnv`'s options (action_repeat,
-            action_gain, horizon, starts, shaping, shaping_distance, gamma, shaping_terminal, monitor).
+            action_gain, horizon, starts, shaping, shaping_distance, gamma, shaping_terminal, monitor,
+            teammates).
 
     Returns:
         A `BatchVecEnv` (see the module docstring for its conventions).

@@ -11,7 +11,8 @@ that module's doc page); `info` is its info dict. Opponents come from
 A list of names is an opponent pool: each episode draws one from the reset seed (Gymnasium's
 `np_random`), so a seeded reset reproduces the opponent too; the drawn name is in
 ``info["opponent"]``. With several pursuers, `PursuerEnv` controls pursuer_0 and `teammates`
-(a name or pool) drives the others.
+(a name or pool) drives the others; with several evaders, `EvaderEnv` controls evader_0 and its
+`teammates` drive the other evaders.
 """
 
 from __future__ import annotations
@@ -113,20 +114,28 @@ class _SingleAgentView(gym.Env):
 class EvaderEnv(_SingleAgentView):
     """The learner is evader_0; every pursuer plays `pursuer` (a policy name or a pool).
 
+    With ``n_evaders=m > 1`` the other evaders (evader_1..) play `teammates` (fixed policies, each
+    drawn from the pool on its own); the learner's reward is its own (-dt per step after which it is
+    still seen) and its episode ends the step it escapes (or at the limit), whatever its teammates do.
+
     Args:
         pursuer: registry name(s) of the pursuers' policy.
         render_mode: "human", "rgb_array" or None.
+        teammates: registry name(s) for evader_1.. (only with n_evaders > 1; default the team-aware
+            "team-split").
         **env_kwargs: `TrackingEnv` arguments (map, v_p, v_e, dt, max_cycles, ...).
     """
 
-    def __init__(self, pursuer: PolicySpec = "greedy", render_mode: str | None = None,
-                 **env_kwargs: Any) -> None:
+    def __init__(self, pursuer: PolicySpec = "greedy", render_mode: str | None = None, *,
+                 teammates: PolicySpec = "team-split", **env_kwargs: Any) -> None:
         pool = _pool(pursuer, "pursuer")
         n = int(env_kwargs.get("n_pursuers", 1))
-        if env_kwargs.get("n_evaders", 1) != 1:
-            raise ValueError(f"EvaderEnv: n_evaders={env_kwargs['n_evaders']!r} is not supported (the learner "
-                             "is the one evader_0); PursuerEnv takes n_evaders")
-        super().__init__("evader_0", {f"pursuer_{i}": pool for i in range(n)}, render_mode, **env_kwargs)
+        m = env_kwargs.get("n_evaders", 1)
+        pools = {f"pursuer_{i}": pool for i in range(n)}
+        mates = _pool(teammates, "teammates")
+        for k in range(1, m if isinstance(m, int) else 1):
+            pools[f"evader_{k}"] = mates
+        super().__init__("evader_0", pools, render_mode, **env_kwargs)
 
 
 class PursuerEnv(_SingleAgentView):

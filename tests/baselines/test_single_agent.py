@@ -11,6 +11,7 @@ from gymnasium.utils.env_checker import check_env, data_equivalence
 
 import vistrack.envs  # noqa: F401  (registers the ids)
 from vistrack.baselines.sb3.single_agent import EvaderEnv, PursuerEnv
+from vistrack.envs.errors import InputError
 from vistrack.envs.infos import WINNER_PURSUER
 
 
@@ -101,6 +102,24 @@ def test_pursuer_view_with_several_evaders_plays_until_all_escaped():
     assert term == bool(info["escaped"].all())
 
 
-def test_evader_view_refuses_several_evaders():
-    with pytest.raises(ValueError, match="n_evaders=2"):
-        EvaderEnv(pursuer="greedy", map="pillars", n_evaders=2)
+def test_evader_view_with_teammates():
+    """n_evaders = 2: evader_1 plays the teammates' policy; the learner's return is minus its own
+    tracked time and its episode ends the step it escapes."""
+    env = EvaderEnv(pursuer="greedy", map="pillars", n_pursuers=2, n_evaders=2, teammates="to-corner",
+                    v_e=2.0, v_p=0.5, max_cycles=200)
+    assert env.observation_space.shape == (5 + 5 * 3 + 16 + 8,)
+    assert env.opponent == {} and env._pools["evader_1"] == ("to-corner",)
+    ends = 0
+    for seed in range(6):
+        env.reset(seed=seed)
+        total, done = 0.0, False
+        while not done:
+            _, r, term, trunc, info = env.step(np.array([1.0, 0.4], dtype=np.float32))
+            total += r
+            done = term or trunc
+        assert total == pytest.approx(-float(info["tracked_times"][0]))
+        assert term == bool(info["escaped"][0])
+        ends += term
+    assert ends >= 1   # the learner escaped at least once (its episode ended there)
+    with pytest.raises(InputError, match="teammates"):
+        EvaderEnv(pursuer="greedy", n_evaders=2, teammates=[])
