@@ -72,6 +72,7 @@ from vistrack.policies.batch.evaders import BatchTangent, BatchToCorner
 from vistrack.policies.batch.fields import BatchCorner, BatchField
 from vistrack.policies.batch.loop import ScalarLoop
 from vistrack.policies.batch.scripted import BatchGreedy, BatchKeepDistance, BatchRandom
+from vistrack.policies.batch.team_evaders import BatchTeamSplit
 from vistrack.policies.batch.team_pursuers import BatchTeamPursuer
 from vistrack.policies.batch.waypoints import BatchWaypoints
 from vistrack.policies.corner_pursuer import CornerPursuer
@@ -79,6 +80,7 @@ from vistrack.policies.evaders import TangentEvader, ToCornerEvader, WaypointEva
 from vistrack.policies.fields import FieldPursuer
 from vistrack.policies.pursuers import KeepDistancePursuer
 from vistrack.policies.scripted import GreedyPursuer, RandomPolicy
+from vistrack.policies.team_evaders import TeamSplitEvader
 from vistrack.policies.team_pursuers import TeamPursuer
 
 __all__ = ["VECTORISED", "BatchPolicy", "BatchPolicyBase", "ScalarLoop", "WorldEpisodes", "episode_seed",
@@ -94,6 +96,7 @@ VECTORISED: dict[type, Callable[[Any, str], BatchPolicy]] = {
     ToCornerEvader: BatchToCorner,
     TangentEvader: BatchTangent,
     TeamPursuer: BatchTeamPursuer,
+    TeamSplitEvader: BatchTeamSplit,
 }
 """Scalar policy class -> its vectorised form, built as ``form(prototype, name)`` (exact class
 match: a subclass may change the behaviour, so it runs in the fallback)."""

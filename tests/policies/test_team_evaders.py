@@ -94,3 +94,23 @@ def test_registered_and_plays_in_the_scalar_env():
         acts = {a: pols[a].act(obs[a], st) for a in env.agents}
         assert all(np.all(np.abs(v) <= 1.0 + 1e-6) for v in acts.values())
         obs = env.step(acts)[0]
+
+
+@pytest.mark.parametrize("map_name,n,m", [("pillars", 2, 1), ("office", 3, 2), ("random", 2, 3)])
+def test_batched_team_split_equals_scalar_on_random_states(map_name, n, m):
+    from tests.policies.test_batch_team import team_state
+
+    env = BatchTrackingEnv(24, map=map_name, n_pursuers=n, n_evaders=m)
+    obs, _ = env.reset(seed=1)
+    state = team_state(env, np.random.default_rng(m))
+    for k in range(m):
+        agent = f"evader_{k}"
+        pol = make_batch("team-split", agent)
+        assert pol.vectorised
+        pol.reset(seed=0)
+        got = pol.act(obs[agent], state)
+        for w in range(env.num_envs):
+            if state.escaped[w, k]:
+                continue
+            np.testing.assert_array_equal(got[w], make("team-split", agent).act(obs[agent][w], state.world(w)),
+                                          err_msg=f"world {w}, {agent}")

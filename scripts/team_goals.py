@@ -1,0 +1,160 @@
+"""Issue #14's goals, measured on the batch: does coordination pay, by how much, with 95% intervals.
+
+Every matchup plays `--episodes` seeded episodes as one `BatchTrackingEnv` (``autoreset=False``,
+one world per episode, seeds 0..N-1) with batched policies (`make_batch`), on the same starts for
+every matchup of a setting (paired comparisons): the starts are those of the team setting's env,
+and the one-pursuer line-up places pursuer_0 and the evaders at that setting's starts.
+
+Line-ups per setting n x m:
+
+* ``team-field-time`` / ``team-corner``: n coordinated pursuers (`vistrack.policies.team_pursuers`);
+* ``field-time xn``: n independent `field-time` pursuers (each tracks its nearest evader still in play);
+* ``field-time x1``: one `field-time` pursuer (2 x 1 settings only).
+
+Against every evader of `--evaders` (each evader of a setting plays it). Per episode: the tracked
+time per evader (mean over its evaders), the time to the first loss (the horizon if none escaped)
+and the fraction of evaders still tracked at the end; per matchup their means with Student-t 95%
+intervals (`vistrack.baselines.evaluation.stats`). Rows stream to `--out` (JSON lines, one per
+matchup); a matchup already there is skipped, so an interrupted run resumes.
+
+    python scripts/team_goals.py --settings pillars:2x1 office:2x1 --episodes 200 --out runs/team_goals.jsonl
+    python scripts/team_goals.py --out runs/team_goals.jsonl --report      # the tables only
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import time
+from pathlib import Path
+
+import numpy as np
+from tqdm import tqdm
+
+EVADERS = ["tangent", "to-corner", "team-split"]
+"""The adversary is left out: off the corner map it plays `tangent` exactly (`vistrack.policies.adversary`)."""
+
+
+def lineups(n: int, m: int) -> list[tuple[str, int, str]]:
+    """(label, pursuers, policy) of the line-ups of an n x m setting."""
+    out = [("team-field-time", n, "team-field-time"), ("team-corner", n, "team-corner"),
+           (f"field-time x{n}", n, "field-time")]
+    if m == 1 and n > 1:
+        out.append(("field-time x1", 1, "field-time"))
+    return out
+
+
+def batched(name: str, agent: str, m: int):
+    from vistrack.policies import make_batch
+
+    return make_batch(name, agent)
+
+
+def play(map_name: str, n_play: int, n: int, m: int, pursuer: str, evader: str, episodes: int,
+         max_cycles: int, bar: tqdm) -> dict[str, list[float]]:
+    """Per-episode values of one matchup (see the module docstring)."""
+    from vistrack.envs import BatchTrackingEnv
+
+    kwargs = dict(map=map_name, n_evaders=m, max_cycles=max_cycles)
+    seeds = list(range(episodes))
+    env = BatchTrackingEnv(episodes, autoreset=False, n_pursuers=n_play, **kwargs)
+    env.reset(seed=seeds)
+    if n_play != n:  # the team setting's starts: pursuer_0 and the evaders where they start there
+        ref = BatchTrackingEnv(episodes, n_pursuers=n, **kwargs)
+        ref.reset(seed=seeds)
+        start = ref.world_state().positions
+        env.reset(options={"pursuer_0": start[:, 0], **{f"evader_{k}": start[:, n + k] for k in range(m)}})
+    obs, _ = env.reset(options={"reset_mask": np.zeros(episodes, dtype=bool)})
+    pols = {a: batched(pursuer if a.startswith("pursuer") else evader, a, m) for a in env.possible_agents}
+    for p in pols.values():
+        p.reset(seed=seeds)
+    tracked = np.zeros((episodes, m), dtype=np.int64)
+    state = env.world_state()
+    while not env.done.all():
+        obs, rew, _, _, _ = env.step({a: p.act(obs[a], state) for a, p in pols.items()})
+        for k in range(m):
+            tracked[:, k] += rew[f"evader_{k}"] < 0
+        state = env.world_state()
+        bar.update(1)
+    escaped = state.escaped
+    dt, horizon = env.config.dt, max_cycles * env.config.dt
+    times = tracked * dt
+    first = np.where(escaped.any(axis=1), np.where(escaped, times, np.inf).min(axis=1), horizon)
+    return {"tracked": times.mean(axis=1).tolist(), "first_loss": first.tolist(),
+            "still": (~escaped).mean(axis=1).tolist()}
+
+
+def interval(values: list[float]) -> tuple[float, float, float]:
+    from vistrack.baselines.evaluation.stats import t_interval
+
+    return t_interval(values)
+
+
+def report(rows: list[dict]) -> str:
+    """Markdown tables, one per setting: every matchup with its intervals, then the worst case
+    over the evaders of each line-up."""
+    out = []
+    for setting in dict.fromkeys(r["setting"] for r in rows):
+        sub = [r for r in rows if r["setting"] == setting]
+        out += [f"### {setting} ({sub[0]['episodes']} episodes per matchup, horizon {sub[0]['horizon']:.0f} s)", "",
+                "| pursuers | evader | tracked per evader (s) | first loss (s) | still tracked at end |",
+                "|---|---|---|---|---|"]
+        for r in sub:
+            t, f, s = (interval(r[k]) for k in ("tracked", "first_loss", "still"))
+            out.append(f"| `{r['pursuers']}` | `{r['evader']}` | {t[0]:.2f} [{t[1]:.2f}, {t[2]:.2f}] "
+                       f"| {f[0]:.2f} [{f[1]:.2f}, {f[2]:.2f}] | {100 * s[0]:.1f}% [{100 * s[1]:.1f}, {100 * s[2]:.1f}] |")
+        out += ["", "Worst case over the evaders (by mean tracked time per evader):", "",
+                "| pursuers | worst evader | tracked per evader (s) | still tracked at end |", "|---|---|---|---|"]
+        for lineup in dict.fromkeys(r["pursuers"] for r in sub):
+            worst = min((r for r in sub if r["pursuers"] == lineup), key=lambda r: np.mean(r["tracked"]))
+            t, s = interval(worst["tracked"]), interval(worst["still"])
+            out.append(f"| `{lineup}` | `{worst['evader']}` | {t[0]:.2f} [{t[1]:.2f}, {t[2]:.2f}] "
+                       f"| {100 * s[0]:.1f}% [{100 * s[1]:.1f}, {100 * s[2]:.1f}] |")
+        out.append("")
+    return "\n".join(out)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--settings", nargs="+", default=["pillars:2x1", "office:2x1", "pillars:3x2", "office:3x2"])
+    ap.add_argument("--evaders", nargs="+", default=EVADERS)
+    ap.add_argument("--pursuers", nargs="*", default=None, help="only these line-up labels")
+    ap.add_argument("--episodes", type=int, default=200)
+    ap.add_argument("--max-cycles", type=int, default=600, help="steps per episode (600 x 0.05 s = 30 s)")
+    ap.add_argument("--out", type=Path, default=Path("runs/team_goals.jsonl"))
+    ap.add_argument("--report", action="store_true", help="print the tables of --out and stop")
+    args = ap.parse_args()
+    import vistrack.baselines  # noqa: F401  (registers the learned policies and model loader)
+
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    rows = [json.loads(x) for x in args.out.read_text().splitlines()] if args.out.exists() else []
+    done = {(r["setting"], r["pursuers"], r["evader"], r["episodes"], r["horizon"]) for r in rows}
+    if not args.report:
+        print(f"load average {os.getloadavg()[0]:.1f}", flush=True)
+        for setting in args.settings:
+            map_name, nm = setting.split(":")
+            n, m = (int(x) for x in nm.split("x"))
+            label = f"{map_name} {n}x{m}"
+            for lab, n_play, pol in lineups(n, m):
+                if args.pursuers and lab not in args.pursuers:
+                    continue
+                for ev in args.evaders:
+                    horizon = args.max_cycles * 0.05
+                    if (label, lab, ev, args.episodes, horizon) in done:
+                        continue
+                    t0 = time.time()
+                    with tqdm(total=args.max_cycles, desc=f"{label} {lab} vs {ev}", leave=False) as bar:
+                        got = play(map_name, n_play, n, m, pol, ev, args.episodes, args.max_cycles, bar)
+                    row = {"setting": label, "pursuers": lab, "evader": ev, "episodes": args.episodes,
+                           "horizon": horizon, "wall_s": round(time.time() - t0, 1), **got}
+                    rows.append(row)
+                    with args.out.open("a") as f:
+                        f.write(json.dumps(row) + "\n")
+                    print(f"{label} {lab} vs {ev}: tracked {np.mean(got['tracked']):.2f} s, still "
+                          f"{100 * np.mean(got['still']):.1f}% ({row['wall_s']} s)", flush=True)
+    print(report(rows))
+
+
+if __name__ == "__main__":
+    main()
