@@ -19,15 +19,21 @@ sum of g: `scipy.optimize.linear_sum_assignment` on ceil(n / m) slots per evader
 weighted by a bonus (R - r) * B with B larger than any possible sum of g, so filling every
 evader's r-th slot before any (r+1)-th one always wins.
 
-Stage 2, each evader's pursuers to its corners. The evader's escape corners (those with a local
-game for some of its pursuers) are ranked by danger D[c] = max over its pursuers of T[i, e, c]
-(the best the group can do there; smallest first, ties by corner index); the k most dangerous
-(k = its number of pursuers) are covered, each by one pursuer, minimising sum 1 / T[i, e, c]
-(the paper's time weights: a corner where a pursuer tracks for long costs little; T = 0, no
-local game for that pursuer, costs `NO_GAME`). Pursuers left over (fewer escape corners than
-pursuers) get no corner. The pursuer on the most dangerous corner is the evader's lead
+Stage 2, each evader's pursuers to its corners. The evader's escape corners are the convex
+corners it sees: those with a local game for some of its pursuers, ranked by danger D[c] = max
+over its pursuers of T[i, e, c] (the best the group can do there), and the *unseen* ones, which
+none of its pursuers sees (no local game: the fields ignore them, yet an evader that rounds one
+is likely lost to all), ranked by the evader's time to reach them, D[c] = |e - c| / v_e. Smallest
+D first (ties by corner index), the k most dangerous (k = its number of pursuers) are covered,
+each by one pursuer, minimising sum 1 / T[i, e, c] (the paper's time weights: a corner where a
+pursuer tracks for long costs little; T = 0, no local game for that pursuer, costs `NO_GAME`; an
+unseen corner costs `UNSEEN` plus `NEAR` per metre between the pursuer and the evader, so the
+nearest free pursuer takes it). Pursuers left over get no corner. The pursuer on the most
+dangerous corner with a local game (or the first pursuer, without one) is the evader's lead
 (`Assignment.lead`): it keeps the evader's whole field, so a team never tracks worse than its
-lead alone would; the others leave the corners their teammates cover to them.
+lead alone would; the others leave the corners their teammates cover to them, and one that
+covers an unseen corner heads straight for the evader (`Assignment.chase`): the segment to it is
+clear (they see each other) and its end sees that corner.
 """
 
 from __future__ import annotations
@@ -40,7 +46,7 @@ from scipy.optimize import linear_sum_assignment
 
 from vistrack.envs.state import WorldState
 from vistrack.policies.fields import solve_local
-from vistrack.policies.map_corners import MapCorners
+from vistrack.policies.map_corners import MapCorners, vertices_visible
 
 HORIZON = 60.0
 """s: tracking times are capped here (inf = the pursuer wins around that corner)."""
@@ -48,6 +54,9 @@ NEAR = 1e-3
 """s per m: stage 1's tie-break towards the nearer pursuer."""
 NO_GAME = 1e9
 """Stage-2 cost of a corner a pursuer has no local game at (it does not see the corner)."""
+UNSEEN = 1e6
+"""Stage-2 cost of covering a corner none of the evader's pursuers sees (above any 1 / T of a
+game, below `NO_GAME`), plus `NEAR` per metre to the evader."""
 
 
 @dataclass(frozen=True)
@@ -60,14 +69,17 @@ class Assignment:
             covers, or -1 (no corner: it follows its evader's whole field).
         times: evader id -> (n, M) tracking times T[i, e, c] of every pursuer (rows in
             `state.pursuers` order) at every corner (0: no local game).
-        lead: evader id -> its lead pursuer (on its most dangerous corner; its first pursuer
-            when it has no escape corner); evaders without pursuers are left out.
+        lead: evader id -> its lead pursuer (on its most dangerous corner with a local game; its
+            first pursuer without one); evaders without pursuers are left out.
+        chase: the pursuers that cover a corner none of their evader's pursuers sees (they head
+            for the evader).
     """
 
     evader: dict[str, str]
     corner: dict[str, int]
     times: dict[str, np.ndarray]
     lead: dict[str, str]
+    chase: frozenset[str] = frozenset()
 
 
 def tracking_times(state: WorldState, mc: MapCorners, evader: str) -> np.ndarray:
@@ -101,22 +113,40 @@ def assign_evaders(g: np.ndarray) -> np.ndarray:
     return out
 
 
-def assign_corners(times: np.ndarray) -> tuple[np.ndarray, int]:
-    """Stage 2 for one evader: (k, M) times of its pursuers -> (k,) corner of each (or -1), and
-    the row of the lead (on the most dangerous corner; row 0 when there is no escape corner)."""
+def assign_corners(times: np.ndarray, arrival: np.ndarray | None = None,
+                   dist: np.ndarray | None = None) -> tuple[np.ndarray, int, np.ndarray]:
+    """Stage 2 for one evader: (k, M) times of its pursuers -> (k,) corner of each (or -1), the
+    row of the lead, and (k,) which rows cover an unseen corner.
+
+    Args:
+        times: (k, M) T[i, c] of its pursuers (0: no local game).
+        arrival: (M,) the evader's time to reach each corner it sees (s), inf where it does not
+            see the corner; None: no unseen corners are considered (only the games).
+        dist: (k,) m between each pursuer and the evader (for the unseen corners' tie-break).
+    """
     k = len(times)
-    games = np.flatnonzero((times > 0).any(axis=0))
+    has = (times > 0).any(axis=0)
+    danger = np.where(has, times.max(axis=0), np.inf)
+    if arrival is not None:
+        danger = np.where(has, danger, arrival)
+    corners = np.flatnonzero(np.isfinite(danger) | has)
     out = np.full(k, -1, dtype=np.int64)
-    if not len(games) or not k:
-        return out, 0
-    danger = times[:, games].max(axis=0)
-    chosen = games[np.lexsort((games, danger))[:k]]
+    chase = np.zeros(k, dtype=bool)
+    if not len(corners) or not k:
+        return out, 0, chase
+    chosen = corners[np.lexsort((corners, danger[corners]))[:k]]
     t = times[:, chosen]
     with np.errstate(divide="ignore"):
         cost = np.where(t > 0, 1.0 / t, NO_GAME)          # 1 / inf = 0
+    unseen = ~has[chosen]
+    near = np.zeros(k) if dist is None else NEAR * np.asarray(dist, dtype=np.float64)
+    cost[:, unseen] = UNSEEN + near[:, None]
     rows, cols = linear_sum_assignment(cost)
     out[rows] = chosen[cols]
-    return out, int(np.flatnonzero(out == chosen[0])[0])
+    chase[rows] = unseen[cols]
+    games = chosen[~unseen]
+    lead = int(np.flatnonzero(out == games[0])[0]) if len(games) else 0
+    return out, lead, chase
 
 
 _last: list[tuple[WorldState, float, Assignment]] = []
@@ -145,12 +175,24 @@ def assign(state: WorldState, horizon: float = HORIZON) -> Assignment:
     evader = {p: evaders[who[i]] for i, p in enumerate(pursuers)}
     corner: dict[str, int] = {}
     lead: dict[str, str] = {}
+    chase: set[str] = set()
     for j, e in enumerate(evaders):
         group = np.flatnonzero(who == j)
         if not len(group):
             continue
-        got, first = assign_corners(times[e][group])
-        for i, c in zip(group, got, strict=True):
+        arrival = evader_arrival(mc, state.positions[e], float(state.max_speeds[e]))
+        got, first, chasing = assign_corners(times[e][group], arrival, dist[group, j])
+        for i, c, ch in zip(group, got, chasing, strict=True):
             corner[pursuers[i]] = int(c)
+            if ch:
+                chase.add(pursuers[i])
         lead[e] = pursuers[group[first]]
-    return Assignment(evader, corner, times, lead)
+    return Assignment(evader, corner, times, lead, frozenset(chase))
+
+
+def evader_arrival(mc: MapCorners, evader: np.ndarray, v_e: float) -> np.ndarray:
+    """(M,) the evader's straight-line time to each convex corner it sees (s), inf elsewhere."""
+    e = np.asarray(evader, dtype=np.float64).reshape(1, 2)
+    seen = vertices_visible(e, mc)[0]
+    d = np.hypot(mc.vertices[:, 0] - e[0, 0], mc.vertices[:, 1] - e[0, 1])
+    return np.where(seen, d / v_e, np.inf)

@@ -10,7 +10,8 @@ unchanged), then:
   most dangerous corner) uses every corner, as "field-time" does; every other pursuer of that
   evader uses its own corner and the ones no teammate covers (a teammate's corner is left to
   it). So two pursuers of one evader pull towards different corners instead of following one
-  field, and the team never does worse than its lead alone.
+  field, and the team never does worse than its lead alone. A pursuer that covers a corner none
+  of its evader's pursuers sees heads straight for the evader (`Assignment.chase`).
 * "team-corner": the corner game's optimal heading at its corner (`solve_grid` at that one
   corner, exact), at full speed, while that local game is finite; once the pursuer wins there
   (T = inf), or without a corner or a local game there, the team field above.
@@ -70,6 +71,8 @@ class TeamPursuer:
         e = np.asarray(state.positions[evader], dtype=np.float64)
         v_p, v_e = float(state.max_speeds[self.agent]), float(state.max_speeds[evader])
         mine = a.corner[self.agent]
+        if self.agent in a.chase and a.lead.get(evader) != self.agent:  # an unseen corner: to the evader
+            return heading_to_action(e - me)
         if self.mode == "corner" and mine >= 0:
             only = np.zeros((1, len(mc.vertices)), dtype=bool)
             only[0, mine] = True

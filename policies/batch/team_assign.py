@@ -21,7 +21,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from vistrack.policies.fields import LocalSolutions, solve_local
-from vistrack.policies.map_corners import MapCorners
+from vistrack.policies.map_corners import MapCorners, vertices_visible
 from vistrack.policies.team import HORIZON, NEAR, assign_corners, assign_evaders
 
 if TYPE_CHECKING:
@@ -37,6 +37,7 @@ class BatchAssignment:
         evader: (R, n) agent index of the evader each pursuer tracks.
         corner: (R, n) convex-corner index each pursuer covers, -1: none.
         lead: (R, n) bool, the pursuer is its evader's lead.
+        chase: (R, n) bool, the pursuer covers a corner none of its evader's pursuers sees.
         times: (R, n, m, M) T[i, e, c] (0: no local game; evaders in agent order, 0 for those out).
         local: the local solutions behind `times` (point = (r * n + i) * m + j).
     """
@@ -45,6 +46,7 @@ class BatchAssignment:
     evader: np.ndarray
     corner: np.ndarray
     lead: np.ndarray
+    chase: np.ndarray
     times: np.ndarray
     local: LocalSolutions
 
@@ -88,9 +90,11 @@ def batch_assign(state: BatchWorldState, rows: np.ndarray, horizon: float = HORI
     sees = state.los[rows][:, pur][:, :, evs]
     g = guarantees(times, sees, dist, horizon)
     inside = state.in_play[rows]
+    arrival = evader_arrivals(state, rows, mc)
     who = np.zeros((len(rows), n), dtype=np.int64)       # position among the evaders (agent order)
     corner = np.full((len(rows), n), -1, dtype=np.int64)
     lead = np.zeros((len(rows), n), dtype=bool)
+    chase = np.zeros((len(rows), n), dtype=bool)
     for r in range(len(rows)):
         live = np.flatnonzero(inside[r])
         who[r] = live[assign_evaders(g[r][:, live])] if len(live) > 1 else live[0]
@@ -98,10 +102,21 @@ def batch_assign(state: BatchWorldState, rows: np.ndarray, horizon: float = HORI
             group = np.flatnonzero(who[r] == j)
             if not len(group):
                 continue
-            got, first = assign_corners(times[r, group, j])
+            got, first, chasing = assign_corners(times[r, group, j], arrival[r, j], dist[r, group, j])
             corner[r, group] = got
+            chase[r, group] = chasing
             lead[r, group[first]] = True
-    return BatchAssignment(rows, np.asarray(evs)[who], corner, lead, times, loc)
+    return BatchAssignment(rows, np.asarray(evs)[who], corner, lead, chase, times, loc)
+
+
+def evader_arrivals(state: BatchWorldState, rows: np.ndarray, mc: MapCorners) -> np.ndarray:
+    """(R, m, M) `team.evader_arrival` of every evader of worlds `rows` (one sight call)."""
+    evs = state.evaders
+    e = state.positions[rows][:, evs].reshape(-1, 2)
+    seen = vertices_visible(e, mc)
+    d = np.hypot(mc.vertices[None, :, 0] - e[:, None, 0], mc.vertices[None, :, 1] - e[:, None, 1])
+    v_e = np.repeat(state.max_speeds[evs][None, :], len(rows), axis=0).reshape(-1, 1)
+    return np.where(seen, d / v_e, np.inf).reshape(len(rows), len(evs), -1)
 
 
 _last: list[tuple[BatchWorldState, float, bytes, BatchAssignment]] = []

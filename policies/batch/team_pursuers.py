@@ -48,8 +48,12 @@ class BatchTeamPursuer(BatchPolicyBase):
         mine = a.corner[:, i]
         out = np.empty((len(rows), 2), dtype=np.float32)
         todo = np.ones(len(rows), dtype=bool)
+        chase = np.flatnonzero(a.chase[:, i] & ~a.lead[:, i])   # an unseen corner: to the evader
+        if len(chase):
+            out[chase] = headings_to_actions(e[chase] - me[chase])
+            todo[chase] = False
         if self.mode == "corner":
-            sel = np.flatnonzero(mine >= 0)
+            sel = np.flatnonzero((mine >= 0) & todo)
             if len(sel):
                 only = np.zeros((len(sel), len(mc.vertices)), dtype=bool)
                 only[np.arange(len(sel)), mine[sel]] = True

@@ -43,6 +43,7 @@ def test_batched_team_equals_scalar_on_random_states(map_name, n, m, name):
     env = BatchTrackingEnv(24, map=map_name, n_pursuers=n, n_evaders=m)
     obs, _ = env.reset(seed=3)
     rng = np.random.default_rng(n * 10 + m)
+    chased = 0
     for _ in range(2):
         state = team_state(env, rng)
         rows = np.arange(env.num_envs)
@@ -59,10 +60,13 @@ def test_batched_team_equals_scalar_on_random_states(map_name, n, m, name):
             assert [state.agents[e] for e in got.evader[w]] == [ref.evader[a] for a in ids], w
             assert got.corner[w].tolist() == [ref.corner[a] for a in ids], w
             assert {ids[i] for i in np.flatnonzero(got.lead[w])} == set(ref.lead.values()), w
+            assert {ids[i] for i in np.flatnonzero(got.chase[w])} == set(ref.chase), w
+            chased += len(ref.chase)
             for i, a in enumerate(ids):
                 scalar = make(name, a)
                 scalar.reset(0)
                 np.testing.assert_array_equal(batched[i][w], scalar.act(obs[a][w], world), err_msg=f"world {w} {a}")
+    assert chased > 0  # some pursuers cover unseen corners (that branch is compared too)
 
 
 @pytest.mark.parametrize("map_name,n,m,evader", [("pillars", 2, 1, "to-corner"), ("office", 3, 2, "tangent")])

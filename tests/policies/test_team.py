@@ -14,7 +14,7 @@ from hypothesis import strategies as st
 
 from vistrack.envs.tracking import TrackingEnv
 from vistrack.policies.registry import make
-from vistrack.policies.team import NO_GAME, assign, assign_corners, assign_evaders, guarantee
+from vistrack.policies.team import NEAR, NO_GAME, UNSEEN, assign, assign_corners, assign_evaders, guarantee
 
 
 def random_states(map_name: str, n: int, m: int, count: int):
@@ -84,14 +84,27 @@ def test_stage_two_covers_the_most_dangerous_corners_at_least_cost(k, corners, d
     times = np.array(data.draw(st.lists(st.lists(st.sampled_from([0.0, 0.3, 1.0, 4.0, math.inf]),
                                                  min_size=corners, max_size=corners),
                                         min_size=k, max_size=k))).reshape(k, corners)
-    got, lead = assign_corners(times)
+    with_unseen = data.draw(st.booleans())
+    arrival = np.array(data.draw(st.lists(st.sampled_from([0.5, 2.0, 6.0, math.inf]), min_size=corners,
+                                          max_size=corners))) if with_unseen else None
+    dist = np.array(data.draw(st.lists(st.sampled_from([1.0, 3.0, 8.0]), min_size=k, max_size=k)))
+    got, lead, chase = assign_corners(times, arrival, dist)
     games = [c for c in range(corners) if (times[:, c] > 0).any()]
-    danger = sorted(games, key=lambda c: (times[:, c].max(), c))[:k]
+    unseen = [] if arrival is None else [c for c in range(corners) if c not in games and np.isfinite(arrival[c])]
+
+    def danger_of(c):
+        return times[:, c].max() if c in games else arrival[c]
+
+    danger = sorted(games + unseen, key=lambda c: (danger_of(c), c))[:k]
     assert sorted(c for c in got if c >= 0) == sorted(danger)     # each dangerous corner exactly once
     assert (got == -1).sum() == k - len(danger)
-    assert lead == (int(np.flatnonzero(got == danger[0])[0]) if danger else 0)
+    assert [bool(ch) for ch in chase] == [bool(c >= 0 and c in unseen) for c in got]
+    first_game = [c for c in danger if c in games]
+    assert lead == (int(np.flatnonzero(got == first_game[0])[0]) if first_game else 0)
 
     def cost(i, c):
+        if c in unseen:
+            return UNSEEN + NEAR * dist[i]
         t = times[i, c]
         return NO_GAME if t == 0 else 1.0 / t
 
