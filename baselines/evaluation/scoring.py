@@ -94,11 +94,13 @@ def evaluate(policy: Policy, opponents: Sequence[str], env_kwargs: Mapping[str, 
     if not opponents:
         raise ValueError("evaluate needs at least one opponent")
     role = role_of(policy.agent)
-    other = opponent_agent(policy.agent)
+    # every agent of the other side plays the opponent (a team of pursuers, several evaders)
+    count = int(env_kwargs.get("n_evaders" if role == "pursuer" else "n_pursuers", 1))
+    others = [f"{opponent_agent(policy.agent).rsplit('_', 1)[0]}_{k}" for k in range(count)]
     starts = sample_starts(env_kwargs, seeds) if starts is None else starts
     per: dict[str, Score] = {}
     for name in opponents:
-        lineup: dict[str, Any] = {policy.agent: policy, other: name}
+        lineup: dict[str, Any] = {policy.agent: policy, **dict.fromkeys(others, name)}
         batch = batch_lineup(lineup) or (_vectorised_lineup(lineup) if learned_batch else None)
         results = play_batch(batch, seeds, env_kwargs=env_kwargs, starts=starts, batched=True) if batch else \
             list(play(lineup, seeds, env_kwargs=env_kwargs, starts=starts))
