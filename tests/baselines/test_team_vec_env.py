@@ -49,3 +49,17 @@ def test_team_evader_worlds_are_the_scalar_views():
             else:
                 np.testing.assert_array_equal(obs[i], o)
     assert ends >= 3
+
+
+def test_evaluate_plays_every_pursuer_of_a_team():
+    """The training evaluation against a team: every pursuer plays the opponent (the same
+    episodes as `play` with the full line-up)."""
+    from vistrack.baselines.evaluation.scoring import evaluate
+    from vistrack.policies import make, play
+
+    kwargs = {"map": "pillars", "n_pursuers": 2, "max_cycles": 60}
+    got = evaluate(make("to-corner", "evader_0"), ["team-field-time"], kwargs, [0, 1, 2])
+    ref = list(play({"pursuer_0": "team-field-time", "pursuer_1": "team-field-time", "evader_0": "to-corner"},
+                    [0, 1, 2], env_kwargs=kwargs))
+    assert got["opponents"]["team-field-time"]["tracking_time"] == pytest.approx(
+        np.mean([r.tracking_time for r in ref]))
