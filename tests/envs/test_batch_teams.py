@@ -144,3 +144,25 @@ def test_team_batch_without_autoreset_freezes_and_callable_rewards():
                 assert out[2]["pursuer_0"][i] or out[3]["pursuer_0"][i]
                 assert all(out[1][a][i] == 0.0 for a in batch.possible_agents)
     assert batch.world_state().done.all()
+
+
+def test_per_world_horizons_in_the_team_game():
+    """reset(options={"max_cycles": (B,)}) in a team batch: world i truncates (and observes its
+    elapsed fraction) as TrackingEnv(max_cycles=m[i]) with the same team rules."""
+    horizons = np.array([5, 9, 14])
+    kwargs = dict(map="office", n_pursuers=2, n_evaders=2, v_p=0.5, v_e=2.5)
+    batch = BatchTrackingEnv(3, autoreset=False, **kwargs)
+    batch.reset(seed=4, options={"max_cycles": horizons})
+    scalars = [TrackingEnv(max_cycles=int(h), **kwargs) for h in horizons]
+    for i, env in enumerate(scalars):
+        env.reset(seed=4 + i)
+    rng = np.random.default_rng(2)
+    for t in range(16):
+        acts = {a: rng.uniform(-1, 1, (3, 2)) for a in batch.possible_agents}
+        befores = [list(env.agents) for env in scalars]
+        out = batch.step(acts)
+        for i, env in enumerate(scalars):
+            if befores[i]:
+                check_world(i, t, env.step({a: acts[a][i] for a in befores[i]}), out, env, batch.world_state(),
+                            befores[i])
+    assert batch.world_state().done.all()
