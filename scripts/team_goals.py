@@ -111,8 +111,33 @@ def report(rows: list[dict]) -> str:
             t, s = interval(worst["tracked"]), interval(worst["still"])
             out.append(f"| `{lineup}` | `{worst['evader']}` | {t[0]:.2f} [{t[1]:.2f}, {t[2]:.2f}] "
                        f"| {100 * s[0]:.1f}% [{100 * s[1]:.1f}, {100 * s[2]:.1f}] |")
+        out += paired(sub)
         out.append("")
     return "\n".join(out)
+
+
+def paired(sub: list[dict]) -> list[str]:
+    """Coordinated minus independent pursuers, episode by episode (the same starts): mean
+    differences with 95% t intervals, and the episodes only one of them kept to the end."""
+    indep = next((r["pursuers"] for r in sub if r["pursuers"].startswith("field-time x")
+                  and r["pursuers"] != "field-time x1"), None)
+    if indep is None:
+        return []
+    out = ["", f"Paired, `team-field-time` minus `{indep}` (same starts):", "",
+           "| evader | tracked per evader (s) | still tracked at end (points) | kept by the team only / by the independent only |",
+           "|---|---|---|---|"]
+    for r in sub:
+        if r["pursuers"] != "team-field-time":
+            continue
+        o = next((x for x in sub if x["pursuers"] == indep and x["evader"] == r["evader"]), None)
+        if o is None:
+            continue
+        dt = interval(list(np.subtract(r["tracked"], o["tracked"])))
+        ds = interval(list(100 * np.subtract(r["still"], o["still"])))
+        a, b = np.array(r["still"]), np.array(o["still"])
+        out.append(f"| `{r['evader']}` | {dt[0]:+.2f} [{dt[1]:+.2f}, {dt[2]:+.2f}] | {ds[0]:+.1f} [{ds[1]:+.1f}, {ds[2]:+.1f}] "
+                   f"| {int(((a == 1) & (b < 1)).sum())} / {int(((a < 1) & (b == 1)).sum())} |")
+    return out
 
 
 def main() -> None:
