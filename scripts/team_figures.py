@@ -6,7 +6,7 @@ coordinated pair kept `to-corner` in sight to the end and two independent field-
 lost it from the same start (the seed and both outcomes are in the captions); with no such seed,
 the first where the coordinated pair kept it.
 
-    python scripts/team_figures.py --goals runs/goals.jsonl --out docs/figures
+    python scripts/team_figures.py --goals runs/team_goals.jsonl --out docs/figures
 """
 
 from __future__ import annotations
@@ -45,7 +45,7 @@ def gif(seed: int, pursuer: str, out: Path) -> str:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--goals", type=Path, default=Path("runs/goals.jsonl"))
+    ap.add_argument("--goals", type=Path, default=Path("runs/team_goals.jsonl"))
     ap.add_argument("--out", type=Path, default=Path("docs/figures"))
     args = ap.parse_args()
     from vistrack.baselines.figures.team_plots import team_heatmap

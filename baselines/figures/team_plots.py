@@ -31,10 +31,16 @@ def team_heatmap(rows: Sequence[Mapping[str, Any]], path: str | os.PathLike[str]
 
     label, scale, fmt = METRICS[metric]
     settings = list(settings or dict.fromkeys(r["setting"] for r in rows))
-    fig, axes = plt.subplots(1, len(settings), figsize=(4.6 * len(settings), 3.4), squeeze=False)
+    cols = min(2, len(settings))
+    rows_n = -(-len(settings) // cols)
+    fig, grid_axes = plt.subplots(rows_n, cols, figsize=(5.6 * cols, 3.3 * rows_n), squeeze=False,
+                                  layout="constrained")
+    axes = grid_axes.reshape(1, -1)
+    for ax in axes[0][len(settings):]:
+        ax.set_axis_off()
     top = max(scale * float(np.mean(r[metric])) for r in rows) or 1.0
     im = None
-    for ax, setting in zip(axes[0], settings, strict=True):
+    for ax, setting in zip(axes[0][:len(settings)], settings, strict=True):
         sub = [r for r in rows if r["setting"] == setting]
         lineups = list(dict.fromkeys(r["pursuers"] for r in sub))
         evaders = list(dict.fromkeys(r["evader"] for r in sub))
@@ -60,6 +66,6 @@ def team_heatmap(rows: Sequence[Mapping[str, Any]], path: str | os.PathLike[str]
         ax.set_yticks(range(len(lineups)), lineups, fontsize=8)
         ax.set_title(f"{setting} ({len(sub[0][metric])} episodes each)", fontsize=9)
     assert im is not None
-    fig.colorbar(im, ax=axes[0].tolist(), label=label, shrink=0.9)
+    fig.colorbar(im, ax=axes[0].tolist(), label=label, shrink=0.8)
     fig.savefig(path, dpi=130, bbox_inches="tight")
     plt.close(fig)

@@ -71,7 +71,7 @@ def test_collapsed_pursuers_cover_what_one_covers_and_evaders_split():
 
 def test_team_split_beats_tangent_against_two_field_time_pursuers():
     """Pillars 2 x 1, 40 seeded starts, 15 s: team-split escapes more often than tangent
-    (measured at 100 episodes / 30 s: 49% vs 24%, docs/teams.md; here a margin of 4 episodes)."""
+    (measured with 200 episodes / 30 s: 45% vs 19% escapes, docs/teams.md; here a margin of 4 episodes)."""
     b, kwargs = 40, dict(map="pillars", n_pursuers=2, n_evaders=1, max_cycles=300)
     escaped = {}
     for evader in ("team-split", "tangent"):
