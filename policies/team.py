@@ -125,7 +125,7 @@ def assign_corners(times: np.ndarray, arrival: np.ndarray | None = None,
         dist: (k,) m between each pursuer and the evader (for the unseen corners' tie-break).
     """
     k = len(times)
-    has = (times > 0).any(axis=0)
+    has = np.asarray((times > 0).any(axis=0), dtype=bool)
     danger = np.where(has, times.max(axis=0), np.inf)
     if arrival is not None:
         danger = np.where(has, danger, arrival)

@@ -118,13 +118,15 @@ class TeamBook:
         ev_win = np.where(self.escaped, WINNER_EVADER,
                           np.where(truncated[:, None], WINNER_PURSUER, WINNER_NONE)).astype(np.int8)
         tracked_times = self.tracked * dt
-        out = {}
+        out: dict[str, dict[str, np.ndarray]] = {}
         for k, a in enumerate(agents):
+            info: dict[str, np.ndarray]
             if k < n:
-                info = {"visible": seen[:, k].any(axis=1), "winner": team_winner, "broke_at": self.first.copy()}
+                info = {"visible": np.asarray(seen[:, k].any(axis=1)), "winner": team_winner,
+                        "broke_at": self.first.copy()}
             else:
                 j = k - n
-                info = {"visible": seen[:, :, j].any(axis=1), "winner": ev_win[:, j].copy(),
+                info = {"visible": np.asarray(seen[:, :, j].any(axis=1)), "winner": ev_win[:, j].copy(),
                         "broke_at": self.broke[:, j].copy()}
             info.update(time=time, tracked_times=tracked_times, escaped=self.escaped.copy())
             out[a] = info
