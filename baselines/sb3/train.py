@@ -238,7 +238,8 @@ def train(config: TrainConfig, out: str | Path, *, resume: bool = False, progres
 
     use_one_torch_thread()
     cls = algo_class(config.algo)
-    venv = training_vec_env(config, fallback=fallback)
+    # the warm start plays the batched worlds: no fallback to DummyVecEnv with one
+    venv = training_vec_env(config, fallback=fallback and not config.warm_start)
     vec_env = type(venv).__name__
     t0 = time.perf_counter()
     try:

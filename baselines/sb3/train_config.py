@@ -86,7 +86,8 @@ class TrainConfig:
             off by default (docs/learning.md measures it; `EVADER_RECIPE` says where it is used).
         warm_start: a teacher policy of the learner's role (e.g. "to-corner"): before learning,
             the model is fitted to it by behaviour cloning on the training worlds
-            (`vistrack.baselines.sb3.warm_start`; batched VecEnv only); None: no warm start.
+            (`vistrack.baselines.sb3.warm_start`; batched VecEnv only, kept even where an opponent
+            has no vectorised form, which then runs in its scalar-loop fallback); None: no warm start.
         warm_start_decisions: learner decisions the teacher plays for the warm start.
         warm_start_epochs: regression epochs over them.
         shaping_terminal: the shaping potential after a terminating step: "zero" (Ng et al.'s
