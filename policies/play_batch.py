@@ -7,9 +7,10 @@ with seed ``seeds[i]`` (and placed at ``starts[seeds[i]]``), every policy is its
 end while the others play on. So the `EpisodeResult` of every seed equals the scalar loop's
 (``tests/policies/test_play_batch.py`` checks it row for row), provided each batched policy gives
 exactly its scalar policy's actions: `exact_batch` says which do (the vectorised forms of the
-registered scripted and analytic policies; not the scalar-loop fallback, which is exact but
-gains nothing, nor learned policies, whose batched forward pass differs from one row's in the
-last float32 bits).
+registered scripted and analytic policies, and learned policies whose scalar and batched forms
+act through one batch-size-independent kernel, ``vistrack.baselines.sb3.exact_forward``; not the
+scalar-loop fallback, which is exact but gains nothing, nor a form that says
+``matches_scalar = False``, e.g. a learned model whose network that kernel does not support).
 """
 
 from __future__ import annotations
@@ -26,11 +27,10 @@ from vistrack.policies.play import EpisodeResult, Start
 def exact_batch(policy: Any) -> bool:
     """Whether a batched policy is vectorised and gives its scalar policy's actions bit for bit.
 
-    Every vectorised form of `make_batch` does (its tests check batched == scalar exactly) except
-    learned policies (`SB3BatchPolicy`); a form may also say ``matches_scalar = False``.
+    Every vectorised form of `make_batch` does (its tests check batched == scalar exactly) unless
+    it says ``matches_scalar = False`` (learned models outside `exact_forward`'s support).
     """
-    return bool(getattr(policy, "vectorised", False)) and bool(getattr(policy, "matches_scalar", True)) and \
-        type(policy).__name__ != "SB3BatchPolicy"
+    return bool(getattr(policy, "vectorised", False)) and bool(getattr(policy, "matches_scalar", True))
 
 
 def batch_lineup(lineup: Mapping[str, str | Policy]) -> dict[str, Any] | None:

@@ -196,13 +196,27 @@ class SB3Policy:
         if self._held is not None and self._count % self.action_repeat != 0:
             self._count += 1
             return self._held.copy()
-        action, self._state = self.model.predict(obs, state=self._state, episode_start=self._episode_start,
-                                                 deterministic=self.deterministic)
+        exact = self.exact_actor()
+        if exact is not None:
+            action = exact(obs[None])[0]
+        else:
+            action, self._state = self.model.predict(obs, state=self._state, episode_start=self._episode_start,
+                                                     deterministic=self.deterministic)
         self._episode_start = np.zeros((1,), dtype=bool)
         self._held = gain_action(np.clip(np.asarray(action, dtype=np.float32).reshape(2), -1.0, 1.0),
                                  self.action_gain)
         self._count = 1
         return self._held.copy()
+
+    def exact_actor(self) -> Any:
+        """The batch-size-independent kernel of this model's deterministic actor
+        (`vistrack.baselines.sb3.exact_forward`; None where unsupported: `predict` is used).
+        The scalar and the batched form both act through it, so their actions are equal bit for bit."""
+        if not hasattr(self, "_exact"):
+            from vistrack.baselines.sb3.exact_forward import compile_actor
+
+            self._exact = compile_actor(self.model, self.deterministic)
+        return self._exact
 
     def batch_form(self) -> Any:
         """This policy for B worlds at once (`vistrack.policies.make_batch` asks for it): one

@@ -3,9 +3,11 @@
 `SB3Policy.batch_form()` returns a `SB3BatchPolicy` (this is what `vistrack.policies.make_batch`
 gives for a learned name or a ``*.zip`` path). Per world it keeps what the scalar policy keeps:
 the action held for `action_repeat` steps and the step count; the worlds that decide this step
-are predicted together. Actions equal the scalar policy's up to float32 roundoff of the batched
-matrix products (torch may sum in another order for a batch than for one row; the tests allow
-1e-6). Recurrent models (sb3-contrib's RecurrentPPO) would need a hidden state per world: they
+are predicted together. Where the model's actor is supported by
+`vistrack.baselines.sb3.exact_forward` (PPO/A2C MLPs: every shipped model), the scalar and the
+batched policy both act through its batch-size-independent kernel, so the actions are equal bit
+for bit (``matches_scalar``); otherwise through `model.predict`, equal up to float32 roundoff of
+the batched matrix products (``matches_scalar = False``). Recurrent models (sb3-contrib's RecurrentPPO) would need a hidden state per world: they
 run in the scalar-loop fallback.
 """
 
@@ -29,6 +31,8 @@ class SB3BatchPolicy(BatchPolicyBase):
     def __init__(self, proto: SB3Policy) -> None:
         super().__init__(proto.agent, proto.name)
         self._proto = proto
+        # Bit-equal to the scalar policy where both act through the same exact kernel.
+        self.matches_scalar = proto.exact_actor() is not None
         self._held = np.zeros((0, 2), dtype=np.float32)
         self._count = np.zeros(0, dtype=np.int64)
 
@@ -50,8 +54,12 @@ class SB3BatchPolicy(BatchPolicyBase):
         decide = rows[self._count[rows] % p.action_repeat == 0]
         if len(decide):
             x = np.asarray(obs, dtype=np.float32)[decide]
-            action, _ = p.model.predict(x, state=None, episode_start=np.ones(len(decide), dtype=bool),
-                                        deterministic=p.deterministic)
+            exact = p.exact_actor()
+            if exact is not None:
+                action = exact(x)
+            else:
+                action, _ = p.model.predict(x, state=None, episode_start=np.ones(len(decide), dtype=bool),
+                                            deterministic=p.deterministic)
             a = np.clip(np.asarray(action, dtype=np.float32).reshape(-1, 2), -1.0, 1.0)
             self._held[decide] = _gain(a, p.action_gain)
         self._count[rows] += 1

@@ -155,15 +155,13 @@ def plan(cfg: TournamentConfig, runs: dict[str, MapRun], done: Callable[[Key], b
 
 
 def _exact(cache: dict[tuple[str, str], bool], agent: str, name: str) -> bool:
-    """Whether policy `name` for `agent` has an exact vectorised batched form (learned ones: no)."""
+    """Whether policy `name` for `agent` has an exact vectorised batched form (`exact_batch`)."""
     key = (agent, name)
     if key not in cache:
-        from vistrack.policies import make_batch, registry
+        from vistrack.policies import make_batch
         from vistrack.policies.play_batch import exact_batch
 
-        learned = name.endswith(".zip") or any(
-            e.name == name and e.kind == "learned" for e in registry.entries(registry.role_of(agent)))
-        cache[key] = not learned and exact_batch(make_batch(name, agent))
+        cache[key] = exact_batch(make_batch(name, agent))
     return cache[key]
 
 
