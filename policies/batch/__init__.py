@@ -42,10 +42,10 @@ acted there; after a mask it starts once. A new seeded run needs ``reset(seed=..
   worlds, equal to the scalar actions up to float32 roundoff of the batched matrix products) is
   asked for its batched form;
 * built-in scalar classes with a vectorised form (`VECTORISED`: random, greedy, keep-distance,
-  waypoints, to-corner, field-distance, field-time, tangent, and off the corner map corner) get it,
-  with the prototype's parameters; their actions equal the scalar policy's exactly;
+  max-min-escape, waypoints, to-corner, field-distance, field-time, tangent, and off the corner map
+  corner) get it, with the prototype's parameters; their actions equal the scalar policy's exactly;
 * everything else runs in `ScalarLoop`: one copy of the scalar policy per world
-  (``vectorised = False``): today max-min-escape, the adversary, and on the corner map the
+  (``vectorised = False``): today the adversary, and on the corner map the
   corner pursuer (its receding-horizon plans are objects of the exact scalar solver, `solve`).
   The tangent evader on the corner map tests the table for all worlds at once and solves the exact
   game (scalar `solve`, as its scalar policy does) only in the worlds where the table is not sure
@@ -71,6 +71,7 @@ from vistrack.policies.batch.base import BatchPolicy, BatchPolicyBase, WorldEpis
 from vistrack.policies.batch.evaders import BatchTangent, BatchToCorner
 from vistrack.policies.batch.fields import BatchCorner, BatchField
 from vistrack.policies.batch.loop import ScalarLoop
+from vistrack.policies.batch.maxmin import BatchMaxMinEscape
 from vistrack.policies.batch.scripted import BatchGreedy, BatchKeepDistance, BatchRandom
 from vistrack.policies.batch.team_evaders import BatchTeamSplit
 from vistrack.policies.batch.team_pursuers import BatchTeamPursuer
@@ -78,7 +79,7 @@ from vistrack.policies.batch.waypoints import BatchWaypoints
 from vistrack.policies.corner_pursuer import CornerPursuer
 from vistrack.policies.evaders import TangentEvader, ToCornerEvader, WaypointEvader
 from vistrack.policies.fields import FieldPursuer
-from vistrack.policies.pursuers import KeepDistancePursuer
+from vistrack.policies.pursuers import KeepDistancePursuer, MaxMinEscapePursuer
 from vistrack.policies.scripted import GreedyPursuer, RandomPolicy
 from vistrack.policies.team_evaders import TeamSplitEvader
 from vistrack.policies.team_pursuers import TeamPursuer
@@ -97,6 +98,7 @@ VECTORISED: dict[type, Callable[[Any, str], BatchPolicy]] = {
     TangentEvader: BatchTangent,
     TeamPursuer: BatchTeamPursuer,
     TeamSplitEvader: BatchTeamSplit,
+    MaxMinEscapePursuer: BatchMaxMinEscape,  # policies/batch/maxmin.py (tourbatch, #12 item 5)
 }
 """Scalar policy class -> its vectorised form, built as ``form(prototype, name)`` (exact class
 match: a subclass may change the behaviour, so it runs in the fallback)."""

@@ -39,7 +39,8 @@ def test_exact_batch_forms():
     from vistrack.policies import make_batch
 
     assert exact_batch(make_batch("greedy", "pursuer_0"))
-    loop = make_batch("max-min-escape", "pursuer_0")
+    assert exact_batch(make_batch("max-min-escape", "pursuer_0"))  # policies/batch/maxmin.py
+    loop = make_batch("adversary", "evader_0")
     assert not loop.vectorised and not exact_batch(loop)
 
 
