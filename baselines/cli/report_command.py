@@ -9,6 +9,7 @@ from typing import Annotated
 
 import tyro
 
+from vistrack.baselines.reports.text import count
 from vistrack.envs.errors import InputError
 
 HELP = "rebuild a tournament's report.html (and leaderboard, heatmaps, GIFs) from its results folder"
@@ -46,6 +47,7 @@ def run(args: Args) -> int:
     rep = write_report(args.run_dir, gifs=args.gifs, matchup_gifs=args.matchup_gifs, workers=args.workers,
                        progress=args.progress, config_dir=config_dir)
     missing = sum(rep.run.missing().values())
-    status = f"{len(rep.run.rows)} of {rep.run.total} episodes" + (f", {missing} missing" if missing else "")
-    print(f"wrote {rep.page} ({status}; {len(rep.gifs)} GIFs, {len(rep.heatmaps)} heatmaps)", file=sys.stderr)
+    status = f"{len(rep.run.rows)} of {count(rep.run.total, 'episode')}" + (f", {missing} missing" if missing else "")
+    print(f"wrote {rep.page} ({status}; {count(len(rep.gifs), 'GIF')}, {count(len(rep.heatmaps), 'heatmap')})",
+          file=sys.stderr)
     return 0

@@ -9,6 +9,7 @@ from typing import Literal
 
 import tyro
 
+from vistrack.baselines.reports.text import count
 from vistrack.envs.errors import InputError, check_out_dir
 
 HELP = ("play a tournament (default: the main job: built-in maps, analytic, field, scripted and "
@@ -74,12 +75,12 @@ def run(args: Args) -> int:
     check_out_dir(args.out)
     cfg = tconfig.load(args.config, episodes=args.episodes, workers=args.workers, gifs=args.gifs)
     n = sum(len(cfg.matchups(m)) for m in cfg.maps)
-    print(f"tournament {cfg.hash}: {len(cfg.pursuers)} pursuers x {len(cfg.evaders)} evaders, "
-          f"{len(cfg.maps)} maps ({n} matchups) x {len(cfg.seeds)} episodes = {n * len(cfg.seeds)} "
-          f"episodes, {cfg.n_workers()} workers -> {args.out}", file=sys.stderr)
+    print(f"tournament {cfg.hash}: {count(len(cfg.pursuers), 'pursuer')} x {count(len(cfg.evaders), 'evader')}, "
+          f"{count(len(cfg.maps), 'map')} ({count(n, 'matchup')}) x {count(len(cfg.seeds), 'episode')} = "
+          f"{count(n * len(cfg.seeds), 'episode')}, {count(cfg.n_workers(), 'worker')} -> {args.out}", file=sys.stderr)
     if args.check:
         for m in cfg.maps:
-            print(f"  map {m.label}: {len(cfg.matchups(m))} matchups", file=sys.stderr)
+            print(f"  map {m.label}: {count(len(cfg.matchups(m)), 'matchup')}", file=sys.stderr)
         return 0
     from vistrack.baselines.tournament.ray_backend import ClusterError
 
@@ -91,7 +92,7 @@ def run(args: Args) -> int:
 
         path = Path(args.out) / RESULTS
         done = len(read_rows(path)) if path.exists() else 0
-        saved = f"{done} episodes are saved in {path}; run the same command to resume"
+        saved = f"{count(done, 'episode')} {'is' if done == 1 else 'are'} saved in {path}; run the same command to resume"
         shown = f" (`vistrack report {args.out}` shows what is in)" if done else ""
         if isinstance(exc, KeyboardInterrupt):
             print(f"\ninterrupted: {saved}{shown}", file=sys.stderr)
@@ -103,13 +104,14 @@ def run(args: Args) -> int:
 
         (Path(args.out) / SETTINGS).unlink(missing_ok=True)
     if summary.resumed:
-        print(f"resumed: {summary.resumed} episodes were already done, played {summary.played}",
+        print(f"resumed: {count(summary.resumed, 'episode')} {'was' if summary.resumed == 1 else 'were'} already "
+              f"done, played {summary.played}",
               file=sys.stderr)
     if summary.played:
-        print(f"played {summary.played} episodes in {summary.wall_s:.0f} s "
+        print(f"played {count(summary.played, 'episode')} in {summary.wall_s:.0f} s "
               f"({summary.cpu_s:.0f} CPU s in the workers)", file=sys.stderr)
     rep = write_report(args.out, config=cfg, matchup_gifs=args.matchup_gifs, progress=args.progress)
     print(f"wrote {rep.page} (open it in a browser), {rep.leaderboard_md}, {rep.leaderboard_csv}, "
-          f"{len(rep.heatmaps)} heatmaps, {len(rep.gifs)} GIFs", file=sys.stderr)
+          f"{count(len(rep.heatmaps), 'heatmap')}, {count(len(rep.gifs), 'GIF')}", file=sys.stderr)
     print(rep.leaderboard_md.read_text().split("\n## Map", 1)[0].rstrip())
     return 0

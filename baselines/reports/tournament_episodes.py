@@ -25,6 +25,7 @@ from typing import Any
 
 from vistrack.baselines.evaluation.stats import wilson
 from vistrack.baselines.reports import html_page as h
+from vistrack.baselines.reports.text import count
 from vistrack.baselines.reports.tournament_gifs import EpisodeGif, slug
 from vistrack.baselines.reports.tournament_run import TournamentRun
 from vistrack.baselines.tournament.leaderboard import MatchupStats, short
@@ -71,7 +72,7 @@ def interval(s: MatchupStats, horizon: float) -> h.Interval:
 def time_cell(s: MatchupStats, horizon: float, note: str = "") -> h.Cell:
     ci = "" if math.isnan(s.ci_low) else f"95% CI [{s.ci_low:.2f}, {s.ci_high:.2f}] s, "
     return h.Cell(f"{s.mean:.1f}", sort=s.mean, interval=interval(s, horizon), note=note,
-                  title=f"{ci}{s.n} episodes")
+                  title=f"{ci}{count(s.n, 'episode')}")
 
 
 def escape_cell(s: MatchupStats) -> h.Cell:
@@ -145,9 +146,11 @@ def matchup_details(run: TournamentRun, s: MatchupStats | None, rows: Sequence[d
 
 
 def _ratio_cells(s: MatchupStats | None) -> list[h.Cell]:
-    if s is None or s.mean_ratio is None or s.min_ratio is None:
-        return [h.Cell("—", sort=None, cls="muted"), h.Cell("—", sort=None, cls="muted")]
-    return [h.Cell(f"{s.mean_ratio:.2f}", sort=s.mean_ratio), h.Cell(f"{s.min_ratio:.2f}", sort=s.min_ratio)]
+    muted = h.Cell("—", sort=None, cls="muted")
+    if s is None or s.min_ratio is None:
+        return [muted, muted, muted]
+    mean = muted if s.mean_ratio is None else h.Cell(f"{s.mean_ratio:.2f}", sort=s.mean_ratio)
+    return [mean, h.Cell(f"{s.min_ratio:.2f}", sort=s.min_ratio), h.Cell(str(s.censored), sort=s.censored)]
 
 
 def matchups_section(run: TournamentRun, stats: Sequence[MatchupStats], gifs: Sequence[EpisodeGif]) -> h.Section:
@@ -163,8 +166,12 @@ def matchups_section(run: TournamentRun, stats: Sequence[MatchupStats], gifs: Se
     columns = [h.Column("map"), h.Column("pursuer"), h.Column("evader"),
                h.Column("episodes", numeric=True, title="played (of those planned)"),
                h.Column("tracking time (s)", numeric=True, title="mean, with its 95% interval"),
-               h.Column("escape rate", numeric=True), h.Column("mean ratio to T*", numeric=True),
-               h.Column("min ratio to T*", numeric=True)]
+               h.Column("escape rate", numeric=True),
+               h.Column("mean ratio to T*", numeric=True,
+                        title="escape time / min(T*, horizon), mean over the episodes the evader escaped"),
+               h.Column("min ratio to T*", numeric=True, title="over all episodes"),
+               h.Column("held to horizon", numeric=True,
+                        title="episodes the pursuer held to the horizon: censored, left out of the mean ratio")]
     table_rows = []
     for m in cfg.maps:
         for p, e in cfg.matchups(m):
@@ -199,7 +206,7 @@ def rows_pages(run: TournamentRun) -> dict[str, h.Page]:
                                   json.dumps(r, allow_nan=False, separators=(",", ":")),
                                   h.Link("matchup", f"../report.html#{matchup_id(run, m.label, key[0], key[1])}")))
         pages[rows_page(run, m.label)] = h.Page(
-            f"results.jsonl: map `{m.label}`", [h.Section(f"{len(items)} rows", "rows", [
+            f"results.jsonl: map `{m.label}`", [h.Section(count(len(items), "row"), "rows", [
                 h.Paragraph("Every row of this map as results.jsonl holds it, in file order, labelled with its "
                             "line number; `matchup` goes back to the matchup in the report."),
                 h.Definitions([("report", h.Link("report.html", "../report.html")),

@@ -25,6 +25,7 @@ from typing import Any
 
 from vistrack.baselines.reports import html_page as h
 from vistrack.baselines.reports import tournament_episodes as episodes
+from vistrack.baselines.reports.text import count
 from vistrack.baselines.reports.tournament_episodes import escape_cell, time_cell
 from vistrack.baselines.reports.tournament_gifs import EpisodeGif
 from vistrack.baselines.reports.tournament_run import TournamentRun
@@ -48,7 +49,7 @@ def status_notices(run: TournamentRun, gifs: Sequence[EpisodeGif]) -> list[h.Not
     if missing:
         per_map = ", ".join(f"`{m.label}` {missing[m.label]}" for m in run.config.maps if missing[m.label])
         out.append(h.Notice(
-            f"Incomplete run: {len(run.rows)} of {run.total} episodes, {sum(missing.values())} missing "
+            f"Incomplete run: {len(run.rows)} of {count(run.total, 'episode')}, {sum(missing.values())} missing "
             f"({per_map}). Everything below uses the episodes played so far; run the same "
             f"`vistrack tournament` command again to finish (it resumes), then `vistrack report` to rebuild "
             f"this page.", "warning"))
@@ -141,7 +142,7 @@ def summary_section(run: TournamentRun, stats: Sequence[MatchupStats], role: str
 
 def ratio_table(run: TournamentRun, stats: Sequence[MatchupStats], label: str) -> h.Table | None:
     """Pursuer x evader mean (min) ratio of tracking time to min(T*, horizon) on a corner map."""
-    ms = {(s.pursuer, s.evader): s for s in stats if s.map == label and s.mean_ratio is not None}
+    ms = {(s.pursuer, s.evader): s for s in stats if s.map == label and s.min_ratio is not None}
     if not ms:
         return None
     cfg = run.config
@@ -152,13 +153,17 @@ def ratio_table(run: TournamentRun, stats: Sequence[MatchupStats], label: str) -
         cells = [h.Cell(short(p), code=True)]
         for e in evs:
             s = ms.get((p, e))
-            cells.append(h.Cell("—", sort=None, cls="muted") if s is None or s.mean_ratio is None or s.min_ratio is None else
-                         h.Cell(f"{s.mean_ratio:.2f}", sort=s.mean_ratio, note=f"min {s.min_ratio:.2f}"))
+            held = f"; {s.censored} of {s.n} held" if s is not None and s.censored else ""
+            cells.append(h.Cell("—", sort=None, cls="muted") if s is None or s.min_ratio is None else
+                         h.Cell("—" if s.mean_ratio is None else f"{s.mean_ratio:.2f}", sort=s.mean_ratio,
+                                note=f"min {s.min_ratio:.2f}{held}"))
         rows.append(h.Row(cells))
     return h.Table(f"ratio-{episodes.map_index(run, label)}", columns, rows,
                    caption="Ratio of tracking time to min(T*, horizon), T* the corner game's guaranteed tracking "
-                           "time from each start (corner solver): mean over the episodes, min below. 1 is what "
-                           "the optimal pursuer guarantees.")
+                           "time from each start (corner solver): mean over the episodes the evader escaped; below, "
+                           "the min over all episodes and how many the pursuer held to the horizon (censored: "
+                           "their ratio only bounds the escape time from below, so they are left out of the mean; "
+                           "— where the evader never escaped). 1 is what the optimal pursuer guarantees.")
 
 
 def ranking_table(run: TournamentRun, stats: Sequence[MatchupStats], label: str, role: str) -> h.Table:
@@ -193,7 +198,7 @@ def map_section(run: TournamentRun, stats: Sequence[MatchupStats], label: str, h
     n = len(run.config.matchups(m)) * len(run.config.seeds)
     have = sum(1 for r in run.rows if r["map"] == label)
     return h.Section(f"Map `{label}`", f"map-{episodes.map_index(run, label)}", blocks, facets={MAP: label},
-                     intro=f"{have} of {n} episodes.")
+                     intro=f"{have} of {count(n, 'episode')}.")
 
 
 def build(run: TournamentRun, stats: Sequence[MatchupStats], gifs: Sequence[EpisodeGif],
@@ -215,11 +220,11 @@ def build(run: TournamentRun, stats: Sequence[MatchupStats], gifs: Sequence[Epis
     sections += [map_section(run, stats, m, heatmaps.get(m), [by_key[k] for k in featured.get(m, ()) if k in by_key])
                  for m in labels]
     sections.append(episodes.matchups_section(run, stats, gifs))
-    done = "" if not run.missing() else f" (incomplete: {len(run.rows)} of {run.total} episodes)"
+    done = "" if not run.missing() else f" (incomplete: {len(run.rows)} of {count(run.total, 'episode')})"
     return h.Page(
         f"Tournament `{run.config_hash}`", sections,
-        subtitle=f"{len(run.config.pursuers)} pursuers × {len(run.config.evaders)} evaders × {len(labels)} maps × "
-                 f"{len(run.config.seeds)} episodes{done}",
+        subtitle=f"{count(len(run.config.pursuers), 'pursuer')} × {count(len(run.config.evaders), 'evader')} × "
+                 f"{count(len(labels), 'map')} × {count(len(run.config.seeds), 'episode')}{done}",
         facets=[h.Facet(MAP, "maps", labels)], notices=status_notices(run, gifs),
         footer=f"Built by vistrack {version} from `{RESULTS}` and `{CONFIG}` alone: `vistrack report RUN_DIR` "
                "rebuilds this page.")

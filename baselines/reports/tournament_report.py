@@ -27,6 +27,7 @@ from typing import Any
 
 from vistrack.baselines.figures import tournament_plots as figures
 from vistrack.baselines.reports import html_page, tournament_episodes, tournament_gifs, tournament_page
+from vistrack.baselines.reports.text import count
 from vistrack.baselines.reports.tournament_run import TournamentRun, load_run
 from vistrack.baselines.tournament import leaderboard
 from vistrack.baselines.tournament.schema import RawTournament
@@ -109,7 +110,7 @@ def _write_markdown(run: TournamentRun, stats: list[leaderboard.MatchupStats], h
                     featured: dict[str, list[tournament_gifs.EpisodeGif]], rep: Report) -> None:
     cfg = run.config
     missing = sum(run.missing().values())
-    notes = [f"Config hash `{run.config_hash}`; {len(run.rows)} of {run.total} episodes"
+    notes = [f"Config hash `{run.config_hash}`; {len(run.rows)} of {count(run.total, 'episode')}"
              + (f" ({missing} missing: an unfinished run)." if missing else "."),
              (f"Seeds {tournament_page.seed_text(cfg.seeds)} (the same start positions for every matchup of a map); "
               f"v_p = {cfg.v_p:g} m/s, v_e = {cfg.v_e:g} m/s, dt = {cfg.dt:g} s, "

@@ -7,10 +7,14 @@ Per matchup (map, pursuer, evader) over its n episodes:
   n = 1, zero width when all episodes agree), clipped to [0, horizon] when the horizon
   (max_cycles * dt: tracking times cannot exceed it, the pursuer wins there) is given.
 - escape rate: the fraction of episodes the evader won (broke line of sight).
-- on corner maps, the mean and minimum of `ratio` = tracking time / min(T*, horizon),
-  T* the corner game's guaranteed tracking time from the episode's start positions
-  (so 1 means "exactly what the optimal pursuer guarantees"; an optimal pursuer never
-  scores below 1 - dt / T*).
+- on corner maps, `ratio` = tracking time / min(T*, horizon), T* the corner game's guaranteed
+  tracking time from the episode's start positions (so 1 means "exactly what the optimal
+  pursuer guarantees"; an optimal pursuer never scores below 1 - dt / T*): its mean over the
+  episodes the evader won (`mean_ratio`, None if it won none), the number of episodes held to
+  the horizon (`censored`: the pursuer won, so the evader's escape time, and the ratio, is only
+  known to exceed what the row says; averaging those in, e.g. 30 s / T* 2.74 s = 10.96, would
+  inflate the mean with the horizon's choice), and the minimum over all episodes (`min_ratio`; a
+  censored ratio is a lower bound, so the minimum stays a true lower bound).
 
 Rankings, per map: pursuers by their worst case over the evaders (the lowest mean
 tracking time: the quantity the paper's pursuer maximises; ties broken by the lower
@@ -47,8 +51,9 @@ class MatchupStats:
     ci_low: float
     ci_high: float
     escape_rate: float
-    mean_ratio: float | None
+    mean_ratio: float | None  # over the uncensored episodes (the evader escaped)
     min_ratio: float | None
+    censored: int | None = None  # episodes with a ratio held to the horizon (the pursuer won); None off corner maps
 
     @property
     def half_width(self) -> float:
@@ -81,11 +86,12 @@ def matchup_stats(rows: Iterable[dict[str, Any]], horizon: float | None = None) 
         if horizon is not None and not math.isnan(lo):
             lo, hi = max(lo, 0.0), min(hi, horizon)
         ratios = [float(r["ratio"]) for r in rs if r.get("ratio") is not None]
+        escaped = [float(r["ratio"]) for r in rs if r.get("ratio") is not None and r["winner"] == "evader"]
         out.append(MatchupStats(
             map=m, pursuer=p, evader=e, n=len(rs), mean=mean, ci_low=lo, ci_high=hi,
             escape_rate=sum(r["winner"] == "evader" for r in rs) / len(rs),
-            mean_ratio=math.fsum(ratios) / len(ratios) if ratios else None,
-            min_ratio=min(ratios) if ratios else None))
+            mean_ratio=math.fsum(escaped) / len(escaped) if escaped else None,
+            min_ratio=min(ratios) if ratios else None, censored=len(ratios) - len(escaped) if ratios else None))
     return out
 
 
@@ -207,11 +213,12 @@ def markdown(stats: Sequence[MatchupStats], *, title: str = "Tournament leaderbo
                              else "—" for e in es)] for p in ps]
         lines += ["Mean tracking time (s) [95% CI] (escape rate), pursuer rows × evader columns:", ""]
         lines += _table(["pursuer \\ evader", *(f"`{short(e)}`" for e in es)], body) + [""]
-        if any(s.mean_ratio is not None for s in ms):
-            body = [[f"`{short(p)}`", *(f"{s.mean_ratio:.2f} (min {s.min_ratio:.2f})"
-                                 if (s := by_key.get((m, p, e))) and s.mean_ratio is not None else "—"
-                                 for e in es)] for p in ps]
-            lines += ["Mean (min) ratio of tracking time to min(T*, horizon), T* from the corner solver:", ""]
+        if any(s.min_ratio is not None for s in ms):
+            body = [[f"`{short(p)}`", *(ratio_text(s) if (s := by_key.get((m, p, e))) and s.min_ratio is not None
+                                        else "—" for e in es)] for p in ps]
+            lines += ["Ratio of tracking time to min(T*, horizon), T* from the corner solver: mean over the "
+                      "episodes the evader escaped (min over all episodes; held: episodes the pursuer held to "
+                      "the horizon, whose ratio is censored and left out of the mean):", ""]
             lines += _table(["pursuer \\ evader", *(f"`{short(e)}`" for e in es)], body) + [""]
         body = [[str(i), f"`{short(s.pursuer)}`", f"`{short(s.evader)}`", _fmt_t(s), f"{s.escape_rate:.0%}"]
                 for i, s in enumerate(rank_pursuers(stats, m), 1)]
@@ -223,6 +230,13 @@ def markdown(stats: Sequence[MatchupStats], *, title: str = "Tournament leaderbo
         lines += _table(["rank", "evader", "best-case pursuer", "tracking time (s)", "escape rate"], body)
         lines += [""]
     return "\n".join(lines)
+
+
+def ratio_text(s: MatchupStats) -> str:
+    """"1.23 (min 1.01; 4 held)": the mean over escapes, the minimum, the censored count."""
+    mean = "—" if s.mean_ratio is None else f"{s.mean_ratio:.2f}"
+    held = f"; {s.censored} held" if s.censored else ""
+    return f"{mean} (min {s.min_ratio:.2f}{held})"
 
 
 def write_markdown(stats: Sequence[MatchupStats], path: str | os.PathLike[str], **kwargs: Any) -> None:

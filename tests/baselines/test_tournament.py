@@ -105,10 +105,13 @@ def test_leaderboard_matches_rows(reference):
         assert float(line["escape_rate"]) == pytest.approx(sum(r["winner"] == "evader" for r in rs) / 3)
         if line["map"] == "corner":
             ratios = [r["ratio"] for r in rs]
-            assert float(line["mean_ratio"]) == pytest.approx(sum(ratios) / 3, rel=1e-5)
+            escaped = [r["ratio"] for r in rs if r["winner"] == "evader"]  # held ones are censored
+            assert line["mean_ratio"] == "" if not escaped else \
+                float(line["mean_ratio"]) == pytest.approx(sum(escaped) / len(escaped), rel=1e-5)
             assert float(line["min_ratio"]) == pytest.approx(min(ratios), rel=1e-5)
+            assert int(line["censored"]) == 3 - len(escaped)
         else:
-            assert line["mean_ratio"] == line["min_ratio"] == ""
+            assert line["mean_ratio"] == line["min_ratio"] == line["censored"] == ""
     md = rep.leaderboard_md.read_text()
     for m in ("corner", "office"):  # the best pursuer by worst case, straight from the rows
         worst = {p: min(sum(r["tracking_time"] for r in groups[(m, p, e)]) / 3 for e in ("random", "tangent"))

@@ -66,11 +66,16 @@ def test_matchup_rows_are_the_episodes(run):
         ts = [r["tracking_time"] for r in rs]
         assert float(c[4].attrs["data-sort"]) == pytest.approx(statistics.fmean(ts))
         assert float(c[5].attrs["data-sort"]) == pytest.approx(sum(r["winner"] == "evader" for r in rs) / 3)
-        if m == "corner":
-            assert float(c[6].attrs["data-sort"]) == pytest.approx(statistics.fmean(r["ratio"] for r in rs))
+        if m == "corner":  # the mean over escapes only; the episodes held to the horizon counted apart
+            escaped = [r["ratio"] for r in rs if r["winner"] == "evader"]
+            if escaped:
+                assert float(c[6].attrs["data-sort"]) == pytest.approx(statistics.fmean(escaped))
+            else:
+                assert c[6].attrs["data-sort"] == ""
             assert float(c[7].attrs["data-sort"]) == pytest.approx(min(r["ratio"] for r in rs))
+            assert int(c[8].attrs["data-sort"]) == sum(r["winner"] == "pursuer" for r in rs)
         else:
-            assert c[6].attrs["data-sort"] == c[7].attrs["data-sort"] == ""
+            assert c[6].attrs["data-sort"] == c[7].attrs["data-sort"] == c[8].attrs["data-sort"] == ""
         # its details: one dot per episode at its tracking time, one episode row per episode
         details = kids(body, "tr")[1]
         assert len(list(details.iter("circle"))) == 3

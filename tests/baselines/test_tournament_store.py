@@ -117,12 +117,27 @@ def test_rankings_worst_and_best_case():
     weak_e2 = next(s for s in st if (s.pursuer, s.evader) == ("weak", "e2"))
     assert weak_e2.escape_rate == 1.0 and weak_e2.mean == pytest.approx(1.0)
     assert weak_e2.mean_ratio == pytest.approx(1.5) and weak_e2.min_ratio == pytest.approx(0.5)
+    assert weak_e2.censored == 0 and next(s for s in st if s.pursuer == "strong").censored is None
     md = leaderboard.markdown(st)
     assert "| 1 | `strong` | 6.0 (e2) | 6.0 |" in md
     assert "| `weak` | 12.0 [10.8, 13.2] (0%) | 1.0 [-0.2, 2.2] (100%) |" in md
     clipped = {(s.pursuer, s.evader): s for s in leaderboard.matchup_stats(rows, horizon=12.5)}
     assert clipped[("weak", "e2")].ci_low == 0.0 and clipped[("weak", "e1")].ci_high == 12.5
     assert clipped[("weak", "e2")].ci_high == pytest.approx(weak_e2.ci_high)
+
+
+def test_ratio_mean_leaves_out_the_episodes_held_to_the_horizon():
+    # T* 2.74 s: two escapes at ratios 1.1 and 1.3, two episodes held to the 30 s horizon (ratio 10.95)
+    rows = [fake_row("p", "e", "corner", s, t, w, ratio=t / 2.74)
+            for s, (t, w) in enumerate([(1.1 * 2.74, "evader"), (30.0, "pursuer"), (1.3 * 2.74, "evader"),
+                                        (30.0, "pursuer")])]
+    (s,) = leaderboard.matchup_stats(rows, horizon=30.0)
+    assert s.mean_ratio == pytest.approx(1.2) and s.min_ratio == pytest.approx(1.1) and s.censored == 2
+    md = leaderboard.markdown([s])
+    assert "1.20 (min 1.10; 2 held)" in md and "10.9" not in md.split("Ratio of tracking time")[1]
+    held = [fake_row("p", "e2", "corner", k, 30.0, "pursuer", ratio=30.0 / 2.74) for k in range(3)]
+    (h,) = leaderboard.matchup_stats(held, horizon=30.0)
+    assert h.mean_ratio is None and h.censored == 3 and "— (min 10.95; 3 held)" in leaderboard.markdown([h])
 
 
 def test_csv_round_trip(tmp_path):
