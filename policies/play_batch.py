@@ -48,7 +48,8 @@ def batch_lineup(lineup: Mapping[str, str | Policy]) -> dict[str, Any] | None:
 
 def play_batch(lineup: Mapping[str, str | Policy] | Mapping[str, Any], seeds: Sequence[int], *,
                env_kwargs: Mapping[str, Any] | None = None,
-               starts: Mapping[int, Start] | None = None, batched: bool = False) -> list[EpisodeResult]:
+               starts: Mapping[int, Start] | None = None, batched: bool = False,
+               max_cycles: Sequence[int] | None = None) -> list[EpisodeResult]:
     """One episode per seed, all at once; the results in the order of `seeds`.
 
     Args:
@@ -59,6 +60,9 @@ def play_batch(lineup: Mapping[str, str | Policy] | Mapping[str, Any], seeds: Se
         starts: seed -> start positions {agent id or role: (x, y)}; seeds not in it start where
             the env samples them.
         batched: `lineup` already holds batched policies.
+        max_cycles: each episode's own horizon in steps (one per seed, as `play` with
+            ``env_kwargs["max_cycles"]`` = that number; the batch env's per-world horizon); None:
+            ``env_kwargs``' one for all.
 
     Raises:
         ValueError: bad line-up, seeds or starts (as `play`).
@@ -75,7 +79,10 @@ def play_batch(lineup: Mapping[str, str | Policy] | Mapping[str, Any], seeds: Se
     if sorted(lineup) != sorted(agents):
         raise ValueError(f"line-up must name exactly the env's agents {agents}; got {sorted(lineup)}")
     policies = dict(lineup) if batched else {a: make_batch(lineup[a], a) for a in agents}
-    obs, _ = env.reset(seed=seeds)
+    if max_cycles is not None and len(max_cycles) != len(seeds):
+        raise ValueError(f"max_cycles must have one horizon per seed ({len(seeds)}), got {len(max_cycles)}")
+    obs, _ = env.reset(seed=seeds, options=None if max_cycles is None else
+                       {"max_cycles": np.asarray([int(m) for m in max_cycles], dtype=np.int64)})
     _place(env, seeds, starts)
     obs = _observe(env)
     for policy in policies.values():

@@ -30,6 +30,9 @@ class Args:
     """print the summary as one JSON object"""
     progress: bool = True
     """show a progress bar"""
+    batch: bool = True
+    """play the starts as batches of worlds, each with its own horizon (the same episodes and summary
+    as --no-batch, which plays them one by one in the scalar env)"""
 
 
 def run(args: Args) -> int:
@@ -45,7 +48,7 @@ def run(args: Args) -> int:
     bar = tqdm(total=cfg.episodes, desc=f"stress {cfg.evader}", unit="ep", file=sys.stderr,
                disable=not args.progress, dynamic_ncols=True)
     with bar:
-        for ep in run_stress(cfg):
+        for ep in run_stress(cfg, batch=args.batch):
             summary.add(ep)
             bar.update(1)
             bar.set_postfix(violations=summary.violations, refresh=False)

@@ -35,6 +35,16 @@ Per episode (times in s):
 * solver_errors: solves that raised RuntimeError (the corner solver found no strategy: a
   solver bug), in the pursuer during the episode or for the start itself (then redrawn).
 
+On the batch (`run_stress(cfg, batch=True)`, the default): the starts of `BATCH_CHUNK` seeds are
+drawn as above, then played as one batch of worlds (`vistrack.policies.play_batch.play_batch`),
+each world with its own horizon (`BatchTrackingEnv`'s per-world ``max_cycles``); the episodes
+are the scalar path's, so every `StressEpisode`, and the summary, equals ``batch=False``'s
+(``tests/baselines/test_stress_batch.py``). A policy whose batched form is not exact (a learned
+model outside `vistrack.baselines.sb3.exact_forward`'s support) plays the scalar path. Solver
+errors are counted per world in the pursuer's scalar copies (the corner map's corner pursuer
+plays its exact per-world plans); a vectorised pursuer form that keeps no per-world count hands
+the run back to the scalar path (its first chunk replayed there), so that the count is never lost.
+
 `run_stress` streams `StressEpisode`s; `StressSummary` folds them into the report whose
 `to_dict()` has the keys episodes, violations, min_ratio, median_ratio, pursuer_wins (and
 more: the ratio's 10/25/75/90th percentiles ratio_p10 ... ratio_p90, escaped_within_1.1 (share
@@ -150,25 +160,88 @@ class StressEpisode:
         return self.escape_time / self.t_star if math.isfinite(self.t_star) else math.nan
 
 
-def run_stress(cfg: StressConfig) -> Iterator[StressEpisode]:
-    """Play the corner pursuer against `cfg.evader` from `cfg.episodes` seeded starts, streamed."""
-    base = cfg.env_kwargs()
+BATCH_CHUNK = 128
+"""Starts drawn and played together on the batch (the progress bar moves once per chunk)."""
+
+
+def run_stress(cfg: StressConfig, *, batch: bool = True) -> Iterator[StressEpisode]:
+    """Play the corner pursuer against `cfg.evader` from `cfg.episodes` seeded starts, streamed
+    (in seed order; on the batch a chunk of `BATCH_CHUNK` at a time: the same episodes)."""
+    sampler = TrackingEnv(**cfg.env_kwargs())
+    seeds = range(cfg.seed, cfg.seed + cfg.episodes)
+    if batch and _batchable(cfg):
+        for i in range(0, len(seeds), BATCH_CHUNK):
+            chunk = [(seed, *draw_start(sampler, seed, cfg)) for seed in seeds[i:i + BATCH_CHUNK]]
+            episodes = _play_chunk(cfg, chunk)
+            if episodes is None:  # a vectorised pursuer without per-world solver-error counts
+                seeds = seeds[i:]
+                break
+            yield from episodes
+        else:
+            return
     lineup = {"pursuer_0": make(cfg.pursuer, "pursuer_0"), "evader_0": make(cfg.evader, "evader_0")}
-    sampler = TrackingEnv(**base)
-    for seed in range(cfg.seed, cfg.seed + cfg.episodes):
+    for seed in seeds:
         start, sol, skipped, failed = draw_start(sampler, seed, cfg)
-        e0 = np.array(start["evader_0"])
-        r_e = float(np.hypot(*e0))
-        steps = math.ceil(cfg.horizon_factor * r_e / cfg.v_e / cfg.dt) + 2
+        steps = horizon_steps(cfg, start)
         errors = getattr(lineup["pursuer_0"], "solver_errors", 0)
-        result = next(play(lineup, [seed], env_kwargs={**base, "max_cycles": steps}, starts={seed: start}))
+        result = next(play(lineup, [seed], env_kwargs={**cfg.env_kwargs(), "max_cycles": steps},
+                           starts={seed: start}))
         errors = getattr(lineup["pursuer_0"], "solver_errors", 0) - errors
-        escape = (result.steps + 1) * cfg.dt if result.winner == "evader" else math.inf
-        t_star = float(sol.time)
-        yield StressEpisode(
-            seed=seed, start=start, t_star=t_star, strategy=sol.strategy, escape_time=escape,
-            horizon_steps=steps, violation=bool(escape < t_star - 2 * cfg.dt), early=bool(escape < t_star),
-            unrealisable=skipped, solver_errors=errors + failed)
+        yield _episode(cfg, seed, start, sol, steps, result, skipped, errors + failed)
+
+
+def horizon_steps(cfg: StressConfig, start: dict[str, tuple[float, float]]) -> int:
+    """An episode's horizon in steps: `horizon_factor` * R_e / v_e, + 2 (module docstring)."""
+    r_e = float(np.hypot(*np.array(start["evader_0"])))
+    return math.ceil(cfg.horizon_factor * r_e / cfg.v_e / cfg.dt) + 2
+
+
+def _episode(cfg: StressConfig, seed: int, start: dict[str, tuple[float, float]], sol: CornerSolution,
+             steps: int, result: Any, skipped: int, errors: int) -> StressEpisode:
+    escape = (result.steps + 1) * cfg.dt if result.winner == "evader" else math.inf
+    t_star = float(sol.time)
+    return StressEpisode(
+        seed=seed, start=start, t_star=t_star, strategy=sol.strategy, escape_time=escape,
+        horizon_steps=steps, violation=bool(escape < t_star - 2 * cfg.dt), early=bool(escape < t_star),
+        unrealisable=skipped, solver_errors=errors)
+
+
+def _batchable(cfg: StressConfig) -> bool:
+    """Whether both policies' batched forms give their scalar actions exactly (a scalar loop does)."""
+    from vistrack.policies.batch import make_batch
+
+    return all(getattr(make_batch(name, agent), "matches_scalar", True)
+               for name, agent in ((cfg.pursuer, "pursuer_0"), (cfg.evader, "evader_0")))
+
+
+def _play_chunk(cfg: StressConfig, chunk: list[tuple[int, Any, CornerSolution, int, int]]) -> list[StressEpisode] | None:
+    """The episodes of drawn starts (seed, start, solution, skipped, failed) as one batch; None if
+    the pursuer's solver errors cannot be counted per world (then the caller plays them scalar)."""
+    from vistrack.policies.batch import make_batch
+    from vistrack.policies.play_batch import play_batch
+
+    seeds = [c[0] for c in chunk]
+    steps = [horizon_steps(cfg, c[1]) for c in chunk]
+    forms = {"pursuer_0": make_batch(cfg.pursuer, "pursuer_0"), "evader_0": make_batch(cfg.evader, "evader_0")}
+    results = play_batch(forms, seeds, env_kwargs=cfg.env_kwargs(), starts={c[0]: c[1] for c in chunk},
+                         batched=True, max_cycles=steps)
+    errors = _world_errors(forms["pursuer_0"], len(seeds))
+    if errors is None:
+        if hasattr(make(cfg.pursuer, "pursuer_0"), "solver_errors"):
+            return None
+        errors = [0] * len(seeds)
+    return [_episode(cfg, seed, start, sol, n, res, skipped, err + failed)
+            for (seed, start, sol, skipped, failed), n, res, err in zip(chunk, steps, results, errors, strict=True)]
+
+
+def _world_errors(form: Any, b: int) -> list[int] | None:
+    """Per world, the solver errors of a batched pursuer's scalar copies (None: it keeps none)."""
+    from vistrack.policies.batch import ScalarLoop
+
+    loop = form if isinstance(form, ScalarLoop) else getattr(form, "_loop", None)
+    if isinstance(loop, ScalarLoop) and len(loop.policies) == b and not getattr(form, "vectorised", False):
+        return [int(getattr(p, "solver_errors", 0)) for p in loop.policies]
+    return None
 
 
 def draw_start(env: TrackingEnv, seed: int, cfg: StressConfig
@@ -222,10 +295,10 @@ def _qualifies(sol: CornerSolution, starts: str) -> bool:
     return True
 
 
-def summarise(cfg: StressConfig) -> StressSummary:
+def summarise(cfg: StressConfig, *, batch: bool = True) -> StressSummary:
     """Play the whole stress run of `cfg` (no progress display) and return its totals."""
     summary = StressSummary(cfg)
-    for ep in run_stress(cfg):
+    for ep in run_stress(cfg, batch=batch):
         summary.add(ep)
     return summary
 
