@@ -43,21 +43,39 @@ def _ray() -> Any:
     return ray
 
 
-def check_reachable(address: str, timeout: float = 5.0) -> None:
-    """Refuse a ``HOST:PORT`` cluster address that nothing answers on (Ray itself retries for minutes).
+RAY_CLIENT_PORT = 10001
+"""Ray Client's default port (``ray://HOST`` without a port)."""
 
-    Other forms (``auto``, ``local``, ``ray://...``) are left to Ray.
+
+def check_reachable(address: str, timeout: float = 5.0) -> None:
+    """Refuse a cluster address that nothing answers on (Ray itself retries for minutes).
+
+    ``HOST:PORT`` (a head node's GCS) and ``ray://HOST[:PORT]`` (Ray Client, port 10001 by
+    default) are checked with one TCP connection; other forms (``auto``, ``local``) are left to Ray.
 
     Raises:
-        InputError: no TCP connection to HOST:PORT within `timeout` seconds.
+        InputError: an empty host, a bad port, or no TCP connection within `timeout` seconds.
     """
-    host, sep, port = address.rpartition(":")
-    if not sep or not host or "/" in address or not port.isdigit():
+    target, client = address.strip(), False
+    if target.lower().startswith("ray://"):
+        target, client = target[len("ray://"):].rstrip("/"), True
+        if not target:
+            raise InputError(f"RAY_ADDRESS {address!r}: no host after ray:// (ray://HOST[:PORT])")
+        if not target.rpartition("]")[2].count(":"):
+            target = f"{target}:{RAY_CLIENT_PORT}"
+    host, sep, port = target.rpartition(":")
+    if not sep or not host or "/" in target:
+        return
+    if not port.isdigit() or not 0 < int(port) < 65536:
+        if client:
+            raise InputError(f"RAY_ADDRESS {address!r}: the port must be a number in 1..65535")
         return
     try:
         socket.create_connection((host.strip("[]"), int(port)), timeout=timeout).close()
     except OSError as exc:
-        raise InputError(f"RAY_ADDRESS {address!r}: no Ray cluster answers there ({exc.strerror or exc}); "
+        what = "no Ray Client server (ray start --head, port 10001) answers there" if client else \
+            "no Ray cluster answers there"
+        raise InputError(f"RAY_ADDRESS {address!r}: {what} ({exc.strerror or exc}); "
                          f"start one with `ray start --head`, or unset RAY_ADDRESS for a local instance") from None
 
 
@@ -73,7 +91,8 @@ def execute_ray(tasks: list[Task], *, address: str | None = None,
 
     Raises:
         ClusterError: Ray lost a task for good (see the module docstring).
-        InputError: the address is a HOST:PORT that nothing answers on; an episode's bad input.
+        InputError: the address is a HOST:PORT or ray:// address that nothing answers on; an
+            episode's bad input.
     """
     ray = _ray()
     started = False

@@ -173,6 +173,34 @@ def test_a_ray_address_nothing_answers_on_is_one_line(tmp_path, monkeypatch):
     assert not ray.is_initialized() and not (tmp_path / "o" / RESULTS).exists()
 
 
+def test_a_ray_client_address_nothing_answers_on_fails_fast(tmp_path, monkeypatch):
+    """ray://HOST[:PORT] (Ray Client) is checked too: one line within the connect timeout, not Ray's retries."""
+    from vistrack.baselines.tournament.ray_backend import check_reachable
+    from vistrack.envs.errors import InputError
+
+    (tmp_path / "t.toml").write_text(TINY)
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    monkeypatch.setenv("RAY_ADDRESS", f"ray://127.0.0.1:{port}")
+    t0 = time.perf_counter()
+    code, lines = cli(["tournament", str(tmp_path / "t.toml"), "--backend", "ray", "--out", str(tmp_path / "o"),
+                       "--no-progress"])
+    assert time.perf_counter() - t0 < 60  # Ray Client alone retries for minutes
+    assert code == 2 and lines[-1].startswith(f"vistrack tournament: error: RAY_ADDRESS 'ray://127.0.0.1:{port}': "
+                                              "no Ray Client server")
+    assert not ray.is_initialized() and not (tmp_path / "o" / RESULTS).exists()
+    for bad, says in (("ray://", "no host after ray://"), ("ray://h:99999", "port must be a number")):
+        with pytest.raises(InputError, match=says):
+            check_reachable(bad)
+    with socket.socket() as server:  # something listens: accepted (Ray decides the rest)
+        server.bind(("127.0.0.1", 0))
+        server.listen()
+        check_reachable(f"ray://127.0.0.1:{server.getsockname()[1]}/")
+        check_reachable(f"127.0.0.1:{server.getsockname()[1]}")
+    check_reachable("auto")
+
+
 def test_a_lost_task_in_the_cli_is_one_line_that_says_how_to_resume(tmp_path, monkeypatch):
     (tmp_path / "t.toml").write_text(TINY)
     out = tmp_path / "o"
