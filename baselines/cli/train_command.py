@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import json
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Annotated
 
 import tyro
@@ -25,17 +26,40 @@ class Args:
     out: str
     """run folder (model, sidecar, checkpoints, TensorBoard)"""
     resume: bool = False
-    """continue the run in --out from its newest checkpoint (same settings)"""
+    """continue the run in --out from its newest checkpoint (same settings); a missing or empty
+    --out is an error (nothing to resume: drop --resume to start a fresh run)"""
     progress: bool = True
     """show a progress bar"""
     json: bool = False
     """print the sidecar as JSON"""
 
 
+def check_resume(out: str, resume: bool) -> None:
+    """Refuse ``--resume`` where there is no run to resume (a missing or empty folder), instead of
+    silently starting a fresh one: a mistyped --out would otherwise retrain from step 0.
+
+    Raises:
+        InputError: `resume` and `out` missing or empty (a non-empty folder without a run is
+            refused by `train` itself, naming the missing run file).
+    """
+    from vistrack.envs.errors import InputError
+
+    if not resume:
+        return
+    folder = Path(out)
+    if not folder.exists():
+        raise InputError(f"--resume: {out!r} does not exist, so there is no run to resume; check --out, "
+                         "or drop --resume to start a fresh run there")
+    if folder.is_dir() and not any(folder.iterdir()):
+        raise InputError(f"--resume: {out!r} is empty, so there is no run to resume; check --out, "
+                         "or drop --resume to start a fresh run there")
+
+
 def run(args: Args) -> int:
     from vistrack.baselines.sb3.train import train
 
     config = args.config
+    check_resume(args.out, args.resume)
     result = train(config, args.out, resume=args.resume, progress=args.progress)
     if args.json:
         print(json.dumps(result.sidecar, indent=2))

@@ -60,3 +60,19 @@ def test_unknown_hyper_key_leaves_nothing_behind(tmp_path, capsys):
     assert not (out / "run.json").exists()
     assert cli_main(argv) == 0  # the same folder takes a fresh run
     assert (out / "run.json").is_file()
+
+
+@pytest.mark.parametrize("kind", ["missing", "empty"])
+def test_resume_without_a_run_is_an_error_not_a_fresh_start(tmp_path, capsys, kind):
+    """--resume where no run is (a mistyped --out) would retrain from step 0: refused, one line."""
+    out = tmp_path / "run"
+    if kind == "empty":
+        out.mkdir()
+    argv = ["train", "--role", "evader", "--against", "greedy", "--steps", "16", "--eval-every", "0",
+            "--final-eval-episodes", "1", "--n-envs", "1", "--max-cycles", "5", "--out", str(out), "--no-progress"]
+    assert cli_main([*argv, "--resume"]) == 2
+    err = capsys.readouterr().err.strip()
+    says = "does not exist" if kind == "missing" else "is empty"
+    assert err == (f"vistrack train: error: --resume: {str(out)!r} {says}, so there is no run to resume; "
+                   "check --out, or drop --resume to start a fresh run there")
+    assert (not out.exists()) if kind == "missing" else not any(out.iterdir())  # nothing was started
