@@ -1,4 +1,5 @@
-"""`vistrack report RUN_DIR`: rebuild a tournament's report from its results alone."""
+"""`vistrack report RUN_DIR`: rebuild a tournament's report from its results alone (or an exploitability
+run's page from its exploit.json)."""
 
 from __future__ import annotations
 
@@ -21,7 +22,7 @@ class Args:
     config.json and results.jsonl (a finished, resumed, merged or still running run)."""
 
     run_dir: tyro.conf.Positional[Annotated[str, tyro.conf.arg(metavar="RUN_DIR")]]
-    """the tournament's output folder (what `vistrack tournament --out` wrote)"""
+    """the tournament's output folder (what `vistrack tournament --out` wrote), or an exploitability run's (`vistrack exploit --out`: its report.html from exploit.json)"""
     config: str | None = None
     """the TOML config that played it: its folder is where map and model files named by relative paths are looked for first (default: the folder the last report recorded; then the working directory and the run folder; a file counts only with the sha256 recorded in config.json)"""
     gifs: int | None = None
@@ -35,7 +36,14 @@ class Args:
 
 
 def run(args: Args) -> int:
+    from vistrack.baselines.reports import exploit_report
     from vistrack.baselines.reports.tournament_report import write_report
+
+    folder = Path(args.run_dir)
+    if (folder / exploit_report.RESULT).is_file() and not (folder / "results.jsonl").exists():
+        page = exploit_report.write_exploit_report(folder)  # an exploitability run (`vistrack exploit`)
+        print(f"wrote {page} (exploitability of {exploit_report.read_result(folder)['pursuer']})", file=sys.stderr)
+        return 0
 
     if args.workers is not None and args.workers < 0:
         raise InputError(f"--workers must be >= 0, got {args.workers}")
