@@ -16,6 +16,7 @@ scalar-loop fallback, which is exact but gains nothing, nor a form that says
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -49,7 +50,8 @@ def batch_lineup(lineup: Mapping[str, str | Policy]) -> dict[str, Any] | None:
 def play_batch(lineup: Mapping[str, str | Policy] | Mapping[str, Any], seeds: Sequence[int], *,
                env_kwargs: Mapping[str, Any] | None = None,
                starts: Mapping[int, Start] | None = None, batched: bool = False,
-               max_cycles: Sequence[int] | None = None) -> list[EpisodeResult]:
+               max_cycles: Sequence[int] | None = None,
+               recordings: list[Recording] | None = None) -> list[EpisodeResult]:
     """One episode per seed, all at once; the results in the order of `seeds`.
 
     Args:
@@ -63,6 +65,9 @@ def play_batch(lineup: Mapping[str, str | Policy] | Mapping[str, Any], seeds: Se
         max_cycles: each episode's own horizon in steps (one per seed, as `play` with
             ``env_kwargs["max_cycles"]`` = that number; the batch env's per-world horizon); None:
             ``env_kwargs``' one for all.
+        recordings: if a list, one `Recording` per seed is appended to it (in the order of
+            `seeds`): every agent's positions after 0, 1, ... steps up to the episode's end and
+            whether each pursuer saw the evader then (what an episode GIF draws).
 
     Raises:
         ValueError: bad line-up, seeds or starts (as `play`).
@@ -92,6 +97,8 @@ def play_batch(lineup: Mapping[str, str | Policy] | Mapping[str, Any], seeds: Se
     b = len(seeds)
     winner = np.zeros(b, dtype=np.int8)
     broke = np.full((b, 2), np.nan)
+    record = recordings is not None
+    track, seen = [first.copy()] if record else [], [_seen(state)] if record else []
     while not env.done.all():
         actions = {a: policies[a].act(obs[a], state) for a in agents}
         obs, _, _, _, infos = env.step(actions)
@@ -100,6 +107,14 @@ def play_batch(lineup: Mapping[str, str | Policy] | Mapping[str, Any], seeds: Se
         winner[new] = info["winner"][new]
         broke[new] = info["broke_at"][new]
         state = env.world_state()
+        if record:
+            track.append(state.positions.copy())
+            seen.append(_seen(state))
+    if recordings is not None:
+        pos, vis = np.stack(track), np.stack(seen)  # (T + 1, B, A, 2), (T + 1, B, P)
+        for i in range(b):
+            n = int(state.step[i])
+            recordings.append(Recording(pos[:n + 1, i].copy(), vis[:n + 1, i].copy()))
     out = []
     for i, seed in enumerate(seeds):
         evader_won = winner[i] == WINNER_EVADER
@@ -108,6 +123,21 @@ def play_batch(lineup: Mapping[str, str | Policy] | Mapping[str, Any], seeds: Se
         out.append(EpisodeResult(seed, steps, steps * float(state.dt), WINNER_NAMES[int(winner[i])],
                                  (float(broke[i, 0]), float(broke[i, 1])) if evader_won else None, start))
     return out
+
+
+@dataclass(frozen=True)
+class Recording:
+    """One batched episode as played: `positions` (n + 1, agents, 2) after 0, 1, ..., n steps (n: the
+    steps the env ran, the last one where the episode ended) and `seen` (n + 1, pursuers) whether
+    each pursuer saw the evader then (`vistrack.baselines.figures.episode_gif.Replay`'s arrays)."""
+
+    positions: np.ndarray
+    seen: np.ndarray
+
+
+def _seen(state: Any) -> np.ndarray:
+    """(B, P): pursuer p sees the (first) evader in world i."""
+    return state.los[:, state.pursuers, int(state.evaders[0])].copy()
 
 
 def _place(env: Any, seeds: list[int], starts: Mapping[int, Start] | None) -> None:

@@ -2,16 +2,18 @@
 
 Chosen episodes:
 
-* per matchup, its `per_matchup` most telling episodes, in this order: the evader's best
-  (the lowest ratio to T* on corner maps, else the shortest tracking time), the median
-  (lower median by tracking time), the pursuer's best (the longest), then the rest by the
-  first order; ties by seed;
+* per matchup, its `per_matchup` most telling episodes (`vistrack.baselines.tournament.telling`):
+  the evader's best (the lowest ratio to T* on corner maps, else the shortest tracking time),
+  the median (lower median by tracking time), the pursuer's best (the longest), then the rest
+  by the first order; ties by seed;
 * per map, the median episode of its `per_map` most interesting matchups (the champions'
   matchup and the most contested ones: `vistrack.baselines.figures.tournament_plots.interesting`),
   the GIFs that leaderboard.md links.
 
-A GIF replays its row (`vistrack.baselines.figures.episode_gif`), so it depends only on the
-row, the config hash (which covers the code) and the drawing style. ``gifs/index.json``
+A GIF draws its episode as recorded when it was played on the batch
+(`vistrack.baselines.tournament.recordings`), else replays its row
+(`vistrack.baselines.figures.episode_gif`): either way it depends only on the row, the config
+hash (which covers the code) and the drawing style. ``gifs/index.json``
 records the hash, the style and, per file, whether its replay ended as the row says; a
 report reuses the GIFs it lists when the hash and style are the same, renders the others
 in a process pool (recording them in the index as they come, so an interrupted report
@@ -35,6 +37,8 @@ from vistrack.baselines.figures.tournament_plots import interesting, median_row
 from vistrack.baselines.reports.tournament_run import TournamentRun
 from vistrack.baselines.tournament.leaderboard import MatchupStats, short
 from vistrack.baselines.tournament.store import Key, row_key
+from vistrack.baselines.tournament.telling import telling
+from vistrack.envs.params import GameParams
 
 GIFS = "gifs"
 INDEX = "index.json"
@@ -79,23 +83,6 @@ def gif_path(run: TournamentRun, key: Key) -> str:
     return f"{GIFS}/{mi}-{slug(m)}/p{pi}-{slug(p)}_vs_e{ei}-{slug(e)}_s{seed}.gif"
 
 
-def telling(rows: Sequence[dict[str, Any]], k: int) -> list[tuple[dict[str, Any], str]]:
-    """A matchup's `k` most telling episodes with the reason (see the module docstring)."""
-    if k <= 0 or not rows:
-        return []
-    corner = all(r.get("ratio") is not None for r in rows)
-    first = sorted(rows, key=lambda r: (float(r["ratio"]) if corner else float(r["tracking_time"]), int(r["seed"])))
-    by_time = sorted(rows, key=lambda r: (float(r["tracking_time"]), int(r["seed"])))
-    ranked = [(first[0], "lowest ratio to T*" if corner else "shortest episode"),
-              (by_time[(len(by_time) - 1) // 2], "median episode"), (by_time[-1], "longest episode")]
-    ranked += [(r, "next lowest ratio to T*" if corner else "next shortest") for r in first[1:]]
-    out: list[tuple[dict[str, Any], str]] = []
-    for row, why in ranked:
-        if len(out) < k and all(int(row["seed"]) != int(r["seed"]) for r, _ in out):
-            out.append((row, why))
-    return out
-
-
 def caption(row: dict[str, Any]) -> str:
     return (f"{row['map']}: {short(row['pursuer'])} vs {short(row['evader'])}, seed {row['seed']}, "
             f"{float(row['tracking_time']):.1f} s ({row['winner']} wins)")
@@ -127,15 +114,21 @@ def featured(run: TournamentRun, stats: Sequence[MatchupStats], per_map: int) ->
     return out
 
 
-Job = tuple[dict[str, Any], dict[str, Any], dict[str, str], str, str]
-"""(row, env kwargs, line-up, output file, caption)."""
+Job = tuple[dict[str, Any], dict[str, Any], dict[str, str], str, str, Any]
+"""(row, env kwargs, line-up, output file, caption, the recorded (positions, seen) or None: replay)."""
 
 
 def _render(job: Job) -> tuple[str, bool, int]:
     from vistrack.baselines.figures import episode_gif
 
-    row, env_kwargs, lineup, path, text = job
-    rep = episode_gif.replay(row, env_kwargs, lineup)
+    row, env_kwargs, lineup, path, text, recorded = job
+    if recorded is not None:  # drawn from the play itself (`vistrack.baselines.tournament.recordings`)
+        positions, seen = recorded
+        n = sum(a.startswith("pursuer") for a in lineup)
+        rep = episode_gif.Replay(positions, seen, n, float(env_kwargs.get("radius", GameParams().radius)),
+                                 int(row["steps"]), str(row["winner"]), True)
+    else:
+        rep = episode_gif.replay(row, env_kwargs, lineup)
     Path(path).parent.mkdir(parents=True, exist_ok=True)
     episode_gif.write_gif(rep, env_kwargs["map"], path, caption=text, width=int(STYLE["width"]),
                           max_frames=int(STYLE["max_frames"]), fps=float(STYLE["fps"]))
@@ -152,6 +145,7 @@ def _read_index(folder: Path) -> dict[str, Any]:
 
 def _jobs(run: TournamentRun, todo: Sequence[EpisodeGif]) -> tuple[list[Job], dict[Key, str]]:
     """Render jobs of `todo`, and the problem of each GIF that cannot be rendered."""
+    from vistrack.baselines.tournament import recordings
     from vistrack.baselines.tournament.runner import map_env_kwargs
 
     cfg = run.config
@@ -170,7 +164,8 @@ def _jobs(run: TournamentRun, todo: Sequence[EpisodeGif]) -> tuple[list[Job], di
         if m not in env_kwargs:
             env_kwargs[m] = map_env_kwargs(cfg, spec)
         lineup = spec.lineup(sources[("pursuer", p)], sources[("evader", e)])
-        jobs.append((rows[g.key], env_kwargs[m], lineup, str(run.out / g.path), g.caption))
+        jobs.append((rows[g.key], env_kwargs[m], lineup, str(run.out / g.path), g.caption,
+                     recordings.load(run.out, run.config_hash, rows[g.key])))
     return jobs, problems
 
 

@@ -31,9 +31,11 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from vistrack.baselines.tournament import recordings
 from vistrack.baselines.tournament.store import Key, ResultsStore
+from vistrack.baselines.tournament.telling import ratio
 from vistrack.baselines.tournament.tournament_config import TournamentConfig, TournamentMap
-from vistrack.baselines.tournament.workers import Done, Starts, Task, execute_local
+from vistrack.baselines.tournament.workers import RECORDING, Done, Starts, Task, execute_local
 from vistrack.envs.errors import InputError, check_out_dir
 from vistrack.envs.maps import load_map
 
@@ -75,8 +77,7 @@ def add_t_star(row: dict[str, Any], run: MapRun, horizon: float) -> dict[str, An
     if run.t_star is None:
         return {**row, "t_star": None, "ratio": None}
     t = run.t_star[int(row["seed"])]
-    ratio = float(row["tracking_time"]) / min(t, horizon) if t > 0 else None
-    return {**row, "t_star": "inf" if math.isinf(t) else t, "ratio": ratio}
+    return {**row, "t_star": "inf" if math.isinf(t) else t, "ratio": ratio(row["tracking_time"], t, horizon)}
 
 
 def preflight(cfg: TournamentConfig, runs: Iterable[MapRun], needed: set[tuple[str, str, str]]) -> list[str]:
@@ -125,6 +126,9 @@ def preflight(cfg: TournamentConfig, runs: Iterable[MapRun], needed: set[tuple[s
 
 BATCH_CHUNK = 256
 """Most seeds of one matchup in one batch task (a batch of that many worlds)."""
+KEEP_TELLING = 3
+"""Telling episodes a batch task records for the report's GIFs (the evader's best, the median, the
+pursuer's best: every GIF the default report draws; others are replayed)."""
 
 
 def plan(cfg: TournamentConfig, runs: dict[str, MapRun], done: Callable[[Key], bool], *,
@@ -149,7 +153,8 @@ def plan(cfg: TournamentConfig, runs: dict[str, MapRun], done: Callable[[Key], b
         for i in range(0, len(seeds), size):
             part = tuple(seeds[i:i + size])
             tasks.append(Task(label, p, e, part, run.env_kwargs, {s: run.starts[s] for s in part}, lineup,
-                              batched))
+                              batched, KEEP_TELLING if batched else 0,
+                              None if run.t_star is None else {s: run.t_star[s] for s in part}, cfg.horizon))
     random.Random(0).shuffle(tasks)
     return tasks
 
@@ -205,6 +210,8 @@ def run_tournament(cfg: TournamentConfig, out: str | os.PathLike[str], *, worker
     n_workers = workers if workers is not None and workers > 0 else cfg.n_workers()
     t0 = time.perf_counter()
     store = ResultsStore(check_out_dir(out), cfg.hash, cfg.identity(), fresh=fresh)
+    if fresh:
+        recordings.clear(out)
     try:
         runs = {m.label: prepare_map(cfg, m) for m in cfg.maps}
         total = sum(len(cfg.matchups(m)) for m in cfg.maps) * len(cfg.seeds)
@@ -225,8 +232,11 @@ def run_tournament(cfg: TournamentConfig, out: str | os.PathLike[str], *, worker
             for rows, cpu_s in results:
                 cpu += cpu_s
                 for row in rows:
+                    recorded = row.pop(RECORDING, None)
                     row = add_t_star(row, runs[row["map"]], cfg.horizon)
                     store.append(row)
+                    if recorded is not None:
+                        recordings.save(out, cfg.hash, row, *recorded)
                     played += 1
                     bar.update(1)
                     if on_row is not None:

@@ -36,6 +36,9 @@ class Task:
     starts: Starts
     lineup: dict[str, str]  # agent id -> registry name or resolved model path
     batch: bool = False     # play the seeds as one batch (`vistrack.policies.play_batch`): same rows
+    keep: int = 0           # batch tasks: record this many most telling episodes (`telling`) for the GIFs
+    t_star: dict[int, float] | None = None  # per seed on corner maps (the telling order's ratio)
+    horizon: float = 0.0    # s (the ratio's min(T*, horizon))
 
 
 _THREAD_VARS = ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS")
@@ -63,19 +66,41 @@ def iter_task(task: Task) -> Iterator[dict[str, Any]]:
     from vistrack.policies.play_batch import play_batch
 
     try:
-        results = play_batch(task.lineup, task.seeds, env_kwargs=task.env_kwargs, starts=task.starts) \
+        recs: list[Any] | None = [] if task.batch and task.keep > 0 else None
+        results = play_batch(task.lineup, task.seeds, env_kwargs=task.env_kwargs, starts=task.starts,
+                             recordings=recs) \
             if task.batch else play(task.lineup, task.seeds, env_kwargs=task.env_kwargs, starts=task.starts)
+        rows = []
         for res in results:
             _limit_torch_threads()
             row = res.to_row()
             row.pop("trajectory", None)
-            yield {"pursuer": task.pursuer, "evader": task.evader, "map": task.map_label, **row}
+            rows.append({"pursuer": task.pursuer, "evader": task.evader, "map": task.map_label, **row})
+        if recs is not None:
+            _attach_recordings(task, rows, recs)
+        yield from rows
     except InputError as exc:  # bad input met in a worker (e.g. a model file missing on a Ray node)
         raise InputError(f"{task.pursuer} vs {task.evader} on {task.map_label!r}, seeds {list(task.seeds)}: "
                          f"{exc}") from exc
     except Exception as exc:
         raise RuntimeError(f"{task.pursuer} vs {task.evader} on {task.map_label!r}, seeds "
                            f"{list(task.seeds)}: {type(exc).__name__}: {exc}") from exc
+
+
+RECORDING = "_recording"
+"""Row key of a kept recording ((positions, seen) arrays): the main process takes it out of the row
+and writes it beside the results (`recordings`); it never reaches results.jsonl."""
+
+
+def _attach_recordings(task: Task, rows: list[dict[str, Any]], recs: list[Any]) -> None:
+    """Attach the recordings of the task's `keep` most telling episodes to their rows."""
+    from vistrack.baselines.tournament.telling import ratio, telling
+
+    scored = [{**r, "ratio": ratio(r["tracking_time"], None if task.t_star is None else task.t_star[int(r["seed"])],
+                                   task.horizon), "_i": i} for i, r in enumerate(rows)]
+    for row, _ in telling(scored, task.keep):
+        rec = recs[row["_i"]]
+        rows[row["_i"]][RECORDING] = (rec.positions, rec.seen)
 
 
 Done = tuple[list[dict[str, Any]], float]
