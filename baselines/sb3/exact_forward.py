@@ -122,8 +122,7 @@ def compile_actor(model: Any, deterministic: bool = True) -> ExactActor | None:
     from gymnasium import spaces
 
     policy = getattr(model, "policy", None)
-    if not deterministic or type(policy).__name__ not in ("ActorCriticPolicy", "MultiInputActorCriticPolicy") \
-            or type(policy).__name__ == "MultiInputActorCriticPolicy" or getattr(policy, "squash_output", True) \
+    if not deterministic or type(policy).__name__ != "ActorCriticPolicy" or getattr(policy, "squash_output", True) \
             or not isinstance(model.action_space, spaces.Box) or not isinstance(model.observation_space, spaces.Box) \
             or type(getattr(policy, "action_dist", None)).__name__ != "DiagGaussianDistribution" \
             or len(model.observation_space.shape) != 1:

@@ -208,6 +208,24 @@ def test_batched_matchups_give_the_scalar_rows(tmp_path):
     assert len(rows[True]) == 2 * 3 * 2 * 5 and rows[True] == rows[False]
 
 
+def test_learned_and_max_min_matchups_batch_and_give_the_scalar_rows(tmp_path):
+    """Learned policies (exact_forward) and max-min-escape (its vectorised form) play on the batch
+    too: the whole results file equals the --no-batch run's."""
+    import vistrack.baselines  # noqa: F401  (registers the learned policies)
+    from vistrack.baselines.tournament.runner import plan, prepare_map
+
+    cfg = tconfig.from_dict({**TINY, "episodes": 4, "gifs": 0, "max_cycles": 80, "policies": {
+        "pursuers": ["max-min-escape", "ppo-pursuer-scripted"], "evaders": ["ppo-evader-greedy", "to-corner"]}})
+    runs = {m.label: prepare_map(cfg, m) for m in cfg.maps}
+    assert all(t.batch for t in plan(cfg, runs, lambda key: False, workers=1))
+    rows = {}
+    for batch in (True, False):
+        run_tournament(cfg, tmp_path / str(batch), progress=False, batch=batch)
+        rows[batch] = by_key(read_rows(tmp_path / str(batch) / RESULTS))
+    assert len(rows[True]) == 2 * 2 * 2 * 4 and rows[True] == rows[False]
+    assert {r["winner"] for r in rows[True].values()} == {"pursuer", "evader"}
+
+
 def test_two_runs_into_one_folder_never_write_a_row_twice(reference, tmp_path):
     """Two `vistrack tournament` processes started together into one new folder: one plays, the
     other is refused (naming the first's pid) and writes nothing; the rows are the reference's."""
