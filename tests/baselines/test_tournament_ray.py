@@ -213,4 +213,4 @@ def test_a_lost_task_in_the_cli_is_one_line_that_says_how_to_resume(tmp_path, mo
     code, lines = cli(["tournament", str(tmp_path / "t.toml"), "--backend", "ray", "--out", str(out), "--no-progress"])
     assert code == 1 and "Traceback" not in "\n".join(lines)
     assert lines[-1] == (f"vistrack tournament: error: Ray lost a task of the tournament (NodeDiedError: node gone); "
-                         f"1 episodes are saved in {out / RESULTS}; run the same command to resume")
+                         f"1 episode is saved in {out / RESULTS}; run the same command to resume")
