@@ -34,6 +34,8 @@ class ShippedSpec:
         steps: learner steps.
         seed: the run's seed.
         extra: more `vistrack train` arguments, e.g. ("--starts", "finite").
+        vec: the VecEnv it trains on ("dummy": SB3's DummyVecEnv, on which the models before the
+            recipe were trained; "batch": the batched VecEnv, which the warm start needs).
     """
 
     name: str
@@ -43,31 +45,38 @@ class ShippedSpec:
     steps: int
     seed: int = 0
     extra: tuple[str, ...] = ()
+    vec: str = "dummy"
 
     def argv(self, out: str | Path) -> list[str]:
         """Command-line arguments of `vistrack train` for this spec, writing into `out`."""
         return ["--role", self.role, "--against", *self.against, "--map", self.map, "--steps", str(self.steps),
                 "--seed", str(self.seed), "--out", str(out), "--name", self.name, "--no-progress",
-                "--final-eval-episodes", "200", "--vec", "dummy", *self.extra]
+                "--final-eval-episodes", "200", "--vec", self.vec, *self.extra]
 
 
-# Each trains in at most about 5 minutes on a 2-core machine (they were trained on SB3's
-# DummyVecEnv, so `--vec dummy` keeps their retraining exact; `vistrack train` defaults then: PPO, 8
+# Each trains in at most about 5 minutes on a 2-core machine (the corner evader and the pursuer
+# were trained on SB3's DummyVecEnv, so `--vec dummy` keeps their retraining exact; `vistrack train` defaults then: PPO, 8
 # envs, action repeat 4, observation scaling, shaping; the sidecars hold the measured times and
 # scores). The pursuer (pursuer defaults: the unit vector toward the evader among the features,
 # the shaping potential kept after LOS breaks) is paid 3 per m of closing in and nothing for
 # clearance, explores with a smaller initial noise (std 0.5) and trains longer (~6 minutes).
 # With the evaders' recipe (clearance shaping, Phi = 0 after LOS breaks, no direction features)
 # it learned to hang back and tracked no better than the random pursuer.
+# The pillars evaders follow the evader recipe of docs/learning.md (`EVADER_RECIPE`): a warm
+# start by behaviour cloning of to-corner (32,768 decisions, 30 epochs) on the batched VecEnv
+# (64 worlds), a [128, 128] network, then PPO for `steps` decisions (a step budget, not a time
+# budget, so that a retraining is the same model); each took 3-5 minutes on the shared 2-core
+# machine (the sidecars hold the measured times).
 SCRIPTED_EVADERS = ("random", "to-corner", "waypoints")
+_RECIPE = ("--warm-start", "to-corner", "--warm-start-decisions", "32768", "--warm-start-epochs", "30",
+           "--hyper", 'policy_kwargs={"net_arch": [128, 128]}', "--eval-every", "32768", "--eval-episodes", "50")
 _EVAL = ("--eval-every", "50000", "--eval-episodes", "20")
 SHIPPED: tuple[ShippedSpec, ...] = (
     ShippedSpec("ppo-evader-corner", "evader", ("corner",), "corner", 150_000, extra=("--starts", "finite", *_EVAL)),
-    ShippedSpec("ppo-evader-greedy", "evader", ("greedy",), "pillars", 200_000, extra=_EVAL),
-    ShippedSpec("ppo-evader-field-distance", "evader", ("field-distance",), "pillars", 110_000,
-                extra=("--eval-every", "55000", "--eval-episodes", "10")),
-    ShippedSpec("ppo-evader-field-time", "evader", ("field-time",), "pillars", 110_000,
-                extra=("--eval-every", "55000", "--eval-episodes", "10")),
+    ShippedSpec("ppo-evader-greedy", "evader", ("greedy",), "pillars", 98_304, extra=_RECIPE, vec="batch"),
+    ShippedSpec("ppo-evader-field-distance", "evader", ("field-distance",), "pillars", 98_304, extra=_RECIPE,
+                vec="batch"),
+    ShippedSpec("ppo-evader-field-time", "evader", ("field-time",), "pillars", 98_304, extra=_RECIPE, vec="batch"),
     ShippedSpec("ppo-pursuer-scripted", "pursuer", SCRIPTED_EVADERS, "pillars", 600_000,
                 extra=("--shaping", "0", "--shaping-distance", "3", "--hyper", "n_steps=64",
                        'policy_kwargs={"net_arch": [64, 64], "log_std_init": -0.7}',
