@@ -62,18 +62,20 @@ class ShippedSpec:
 # clearance, explores with a smaller initial noise (std 0.5) and trains longer (~6 minutes).
 # With the evaders' recipe (clearance shaping, Phi = 0 after LOS breaks, no direction features)
 # it learned to hang back and tracked no better than the random pursuer.
-# The pillars evaders follow the evader recipe of docs/learning.md (`EVADER_RECIPE`): a warm
+# The field evaders on pillars follow the evader recipe of docs/learning.md (`EVADER_RECIPE`): a warm
 # start by behaviour cloning of to-corner (32,768 decisions, 30 epochs) on the batched VecEnv
 # (64 worlds), a [128, 128] network, then PPO for `steps` decisions (a step budget, not a time
-# budget, so that a retraining is the same model); each took 3-5 minutes on the shared 2-core
-# machine (the sidecars hold the measured times).
+# budget, so that a retraining is the same model); each took 72-77 s on the 2-core machine at
+# load ~2 (the sidecars hold the measured times). The greedy evader keeps its older recipe: the
+# new one, trained the same way, escaped greedy in 87.5% of its 200 evaluation episodes, the
+# old model in 95%.
 SCRIPTED_EVADERS = ("random", "to-corner", "waypoints")
 _RECIPE = ("--warm-start", "to-corner", "--warm-start-decisions", "32768", "--warm-start-epochs", "30",
            "--hyper", 'policy_kwargs={"net_arch": [128, 128]}', "--eval-every", "32768", "--eval-episodes", "50")
 _EVAL = ("--eval-every", "50000", "--eval-episodes", "20")
 SHIPPED: tuple[ShippedSpec, ...] = (
     ShippedSpec("ppo-evader-corner", "evader", ("corner",), "corner", 150_000, extra=("--starts", "finite", *_EVAL)),
-    ShippedSpec("ppo-evader-greedy", "evader", ("greedy",), "pillars", 98_304, extra=_RECIPE, vec="batch"),
+    ShippedSpec("ppo-evader-greedy", "evader", ("greedy",), "pillars", 200_000, extra=_EVAL),
     ShippedSpec("ppo-evader-field-distance", "evader", ("field-distance",), "pillars", 98_304, extra=_RECIPE,
                 vec="batch"),
     ShippedSpec("ppo-evader-field-time", "evader", ("field-time",), "pillars", 98_304, extra=_RECIPE, vec="batch"),
