@@ -11,8 +11,8 @@ from identical positions and the finite-T* rule is written once:
 * `corner_game(map)`: whether a map is the corner game, from its geometry (one convex wedge
   whose edges run to the bounds, `vistrack.envs.maps.wedge`), as the solver's `Corner`;
 * `corner_t_star(start, corner, ...)`: T* of the corner game (paper §III) from a start on a
-  corner map, the one T* helper; `finite_starts` is `draw_starts` with "T* is finite" as the
-  predicate.
+  corner map, the one T* helper; `finite_starts` is `draw_starts` with "T* is finite and the
+  optimal plan realisable in the arena" as the predicate.
 
 A start maps agent ids to (x, y) positions in m.
 """
@@ -123,20 +123,39 @@ def corner_t_star(start: Mapping[str, Any], corner: Corner, v_p: float, v_e: flo
 
 def finite_starts(env_kwargs: Mapping[str, Any], seeds: Iterable[int], corner: Corner, v_p: float,
                   v_e: float, max_draws: int = 1000) -> tuple[Starts, dict[int, float]]:
-    """`draw_starts` with "T* is finite" (the evader can win) as the predicate; returns
-    (seed -> start, seed -> its T*).
+    """`draw_starts` with "T* is finite (the evader can win) and the optimal plan is realisable"
+    as the predicate; returns (seed -> start, seed -> its T*).
+
+    Realisable (`vistrack.policies.corner_pursuer.plan_realisable`, the stress test's rule): the
+    pursuer's optimal trajectory stays inside the map's bounds and a radius away from the
+    obstacle. The solver's game is in the unbounded plane with point players; from a start whose
+    plan runs into a wall of the arena (e.g. a pursuer near the top edge whose class-1 run heads
+    up) the env's pursuer cannot carry it out, T* is not a guarantee there, and a ratio of
+    tracking time to T* below 1 would be read as a broken one (the 60-episode default tournament
+    had 6 such starts of 60 on the corner map: 0.72 T* against `tangent` from seed 19).
 
     Raises:
-        ValueError: when no draw of a seed has a finite T* (the pursuer wins almost everywhere).
+        ValueError: when no draw of a seed qualifies (the pursuer wins almost everywhere).
     """
-    solved: dict[tuple[float, ...], float] = {}
+    from vistrack.policies.corner import solve
+    from vistrack.policies.corner_pursuer import plan_realisable
 
-    def t_star(start: Start) -> float:
+    solved: dict[tuple[float, ...], tuple[float, bool]] = {}
+    env = _make_env(env_kwargs)
+    tmap, radius = env.map, float(env.config.radius)
+
+    def judge(start: Start) -> tuple[float, bool]:
         key = (*start[PURSUER], *start[EVADER])
         if key not in solved:
-            solved[key] = corner_t_star(start, corner, v_p, v_e)
+            p, e = corner.to_local(np.asarray(start[PURSUER])), corner.to_local(np.asarray(start[EVADER]))
+            sol = solve(p, e, wedge_angle=corner.wedge_angle, v_p=v_p, v_e=v_e)
+            ok = math.isfinite(sol.time) and (sol.strategy == "star" or plan_realisable(sol, corner, tmap, radius))
+            solved[key] = (float(sol.time), ok)
         return solved[key]
 
-    starts = draw_starts(env_kwargs, seeds, lambda st: math.isfinite(t_star(st)), max_draws,
-                         what="start with finite T*")
-    return starts, {seed: t_star(st) for seed, st in starts.items()}
+    try:
+        starts = {int(seed): draw_start(env, int(seed), lambda st: judge(st)[1], max_draws,
+                                        what="start with finite T* and a realisable plan") for seed in seeds}
+    finally:
+        env.close()
+    return starts, {seed: judge(st)[0] for seed, st in starts.items()}

@@ -89,3 +89,23 @@ def test_params_wedge_angle_does_not_make_the_corner_pursuer_play_the_corner_gam
     start = {"pursuer_0": (-3.0, 1.0), "evader_0": (2.0, 2.5)}
     ref, got = episode(plain, start, evader="random"), episode(claims, start, evader="random")
     assert got.steps == ref.steps and all(np.array_equal(got.trajectory[a], ref.trajectory[a]) for a in ref.trajectory)
+
+
+def test_finite_starts_keep_the_guarantee_in_the_arena():
+    """Every finite-T* start the tournament draws is one the env's corner pursuer can carry out:
+    played in the env (walls and disc agents), it tracks `tangent` for at least T* - 2 dt.
+
+    Seed 19's first draw put the pursuer near the top wall with a class-1 run heading up (out of
+    the arena): it lost sight at 0.72 T*; such starts are now redrawn (as the stress test does)."""
+    from vistrack.policies.play import play
+
+    kw = {"map": "corner", "map_params": {"wedge_deg": 90}}
+    seeds = list(range(15, 25))
+    from vistrack.envs.tracking import TrackingEnv
+
+    env = TrackingEnv(**kw)
+    starts, times = finite_starts(kw, seeds, corner_game(env.map), 1.0, 0.8)
+    dt = env.config.dt
+    env.close()
+    for r in play({"pursuer_0": "corner", "evader_0": "tangent"}, seeds, env_kwargs=kw, starts=starts):
+        assert r.tracking_time >= min(times[r.seed], 30.0) - 2 * dt, (r.seed, r.tracking_time, times[r.seed])
