@@ -303,9 +303,20 @@ def _environment() -> Any:
                              undefined=jinja2.StrictUndefined, trim_blocks=True, lstrip_blocks=True,
                              keep_trailing_newline=True)
     env.filters["inline"] = _inline
+    env.filters["text"] = _text
     env.filters["facet_attrs"] = _facet_attrs
     env.globals["px"] = _px
     return env
+
+
+def _text(value: str) -> Any:
+    """`value` escaped for an element's text (``&``, ``<``, ``>``): quotes stay as they are, which
+    autoescape would write as ``&#34;`` (5 bytes each; a results row has ~40 of them)."""
+    import html
+
+    import markupsafe
+
+    return markupsafe.Markup(html.escape(str(value), quote=False))
 
 
 def _px(value: float, scale: float, width: float) -> str:
