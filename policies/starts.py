@@ -126,7 +126,7 @@ def finite_starts(env_kwargs: Mapping[str, Any], seeds: Iterable[int], corner: C
     """`draw_starts` with "T* is finite (the evader can win) and the optimal plan is realisable"
     as the predicate; returns (seed -> start, seed -> its T*).
 
-    Realisable (`vistrack.policies.corner_pursuer.plan_realisable`, the stress test's rule): the
+    Realisable (`vistrack.policies.corner_arena.plan_realisable`, the stress test's rule): the
     pursuer's optimal trajectory stays inside the map's bounds and a radius away from the
     obstacle. The solver's game is in the unbounded plane with point players; from a start whose
     plan runs into a wall of the arena (e.g. a pursuer near the top edge whose class-1 run heads
@@ -138,7 +138,7 @@ def finite_starts(env_kwargs: Mapping[str, Any], seeds: Iterable[int], corner: C
         ValueError: when no draw of a seed qualifies (the pursuer wins almost everywhere).
     """
     from vistrack.policies.corner import solve
-    from vistrack.policies.corner_pursuer import plan_realisable
+    from vistrack.policies.corner_arena import plan_realisable
 
     solved: dict[tuple[float, ...], tuple[float, bool]] = {}
     env = _make_env(env_kwargs)

@@ -16,7 +16,7 @@ requires the optimal strategy to be class 2 (finite or not: the stage-1 run, the
 and its exit are what is played; about 1-2% of env starts). A start that does not qualify is
 redrawn from the seeds (seed, 1), (seed, 2), ... Either way the start must also be *realisable*: the
 solver's optimal plan from it stays inside the arena's walls and at least one agent radius
-from the obstacle (`vistrack.policies.corner_pursuer.plan_realisable`). The corner game is
+from the obstacle (`vistrack.policies.corner_arena.plan_realisable`). The corner game is
 played in the unbounded plane by point players; the env's arena has walls at +-10 m and disc
 agents, and a plan that runs into a wall or through the vertex O cannot be carried out, so
 the guarantee does not apply there. The report counts these redraws (`unrealisable`).
@@ -71,7 +71,8 @@ from vistrack.envs.params import STRICT, Count, GameParams, PositiveCount, Posit
 from vistrack.envs.tracking import TrackingEnv
 from vistrack.policies import starts as shared_starts
 from vistrack.policies.corner import CornerSolution, solve
-from vistrack.policies.corner_pursuer import exact_corner, plan_realisable
+from vistrack.policies.corner_arena import plan_realisable
+from vistrack.policies.corner_pursuer import exact_corner
 from vistrack.policies.play import play
 from vistrack.policies.registry import make
 

@@ -121,7 +121,7 @@ def compile_actor(model: Any, deterministic: bool = True) -> ExactActor | None:
     """The `ExactActor` of an SB3 model, or None where it is not supported (module docstring)."""
     from gymnasium import spaces
 
-    policy = getattr(model, "policy", None)
+    policy: Any = getattr(model, "policy", None)
     if not deterministic or type(policy).__name__ != "ActorCriticPolicy" or getattr(policy, "squash_output", True) \
             or not isinstance(model.action_space, spaces.Box) or not isinstance(model.observation_space, spaces.Box) \
             or type(getattr(policy, "action_dist", None)).__name__ != "DiagGaussianDistribution" \

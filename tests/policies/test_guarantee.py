@@ -9,7 +9,8 @@ import pytest
 
 from vistrack.envs.maps import load_map
 from vistrack.policies.corner import solve
-from vistrack.policies.corner_pursuer import CornerPursuer, exact_corner, plan_realisable
+from vistrack.policies.corner_arena import plan_realisable
+from vistrack.policies.corner_pursuer import CornerPursuer, exact_corner
 from vistrack.policies.fields import FieldPursuer
 from vistrack.policies.play import play
 
