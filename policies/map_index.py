@@ -102,20 +102,26 @@ def _crosses(ax, ay, bx, by, edges, grid):  # pragma: no cover - compiled
     return False
 
 
+@numba.njit(cache=True, inline="always")
+def _in_own_corner(px, py, verts, prev, nxt, m):  # pragma: no cover - compiled
+    """Whether point (px, py) lies strictly inside vertex m's own (obstacle) corner."""
+    vx, vy = verts[m, 0], verts[m, 1]
+    dx, dy = px - vx, py - vy
+    ux, uy = nxt[m, 0] - vx, nxt[m, 1] - vy
+    wx, wy = vx - prev[m, 0], vy - prev[m, 1]
+    return ux * dy - uy * dx > 0 and wx * dy - wy * dx > 0
+
+
 @numba.njit(cache=True)
 def _vertices_visible(points, verts, prev, nxt, edges, grid, out):  # pragma: no cover - compiled
     """out[n, m]: `map_corners.vertices_visible` (not inside the vertex's own corner, no crossing)."""
     for n in range(len(points)):
         px, py = points[n, 0], points[n, 1]
         for m in range(len(verts)):
-            vx, vy = verts[m, 0], verts[m, 1]
-            dx, dy = px - vx, py - vy
-            ux, uy = nxt[m, 0] - vx, nxt[m, 1] - vy
-            wx, wy = vx - prev[m, 0], vy - prev[m, 1]
-            if ux * dy - uy * dx > 0 and wx * dy - wy * dx > 0:
+            if _in_own_corner(px, py, verts, prev, nxt, m):
                 out[n, m] = False
             else:
-                out[n, m] = not _crosses(px, py, vx, vy, edges, grid)
+                out[n, m] = not _crosses(px, py, verts[m, 0], verts[m, 1], edges, grid)
 
 
 @numba.njit(cache=True)
@@ -126,10 +132,7 @@ def _vertices_visible_brute(points, verts, prev, nxt, edges, out):  # pragma: no
         px, py = points[n, 0], points[n, 1]
         for m in range(len(verts)):
             vx, vy = verts[m, 0], verts[m, 1]
-            dx, dy = px - vx, py - vy
-            ux, uy = nxt[m, 0] - vx, nxt[m, 1] - vy
-            wx, wy = vx - prev[m, 0], vy - prev[m, 1]
-            seen = not (ux * dy - uy * dx > 0 and wx * dy - wy * dx > 0)
+            seen = not _in_own_corner(px, py, verts, prev, nxt, m)
             if seen:
                 for e in range(len(edges)):
                     if _proper(px, py, vx, vy, edges[e, 0, 0], edges[e, 0, 1], edges[e, 1, 0], edges[e, 1, 1]):
