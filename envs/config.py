@@ -26,7 +26,7 @@ from typing import Any
 from pydantic import BaseModel, ConfigDict, ValidationError, field_validator, model_validator
 
 from vistrack.envs.errors import InputError
-from vistrack.envs.params import GAME_FIELDS, Count, GameParams, PositiveCount, one_line
+from vistrack.envs.params import GAME_FIELDS, Count, GameFields, GameParams, PositiveCount, one_line
 from vistrack.envs.state import TrackingMap, WorldState
 
 RewardFn = Callable[[WorldState, bool, bool], dict[str, float]]
@@ -43,7 +43,7 @@ class ConfigError(InputError, TypeError):
     TypeError (Python's, for an unexpected keyword)."""
 
 
-class EnvConfig(BaseModel):
+class EnvConfig(GameFields, BaseModel):
     """Arguments of `vistrack.envs.tracking.TrackingEnv` (see its docstring for the semantics).
 
     Attributes:
@@ -123,28 +123,6 @@ class EnvConfig(BaseModel):
         if not callable(value) and value not in REWARDS:
             raise ValueError(f"reward must be one of {REWARDS} or a callable, got {value!r}")
         return value
-
-    # ------------------------------------------------------------ the game, read through
-
-    @property
-    def v_p(self) -> float:
-        return self.game.v_p
-
-    @property
-    def v_e(self) -> float:
-        return self.game.v_e
-
-    @property
-    def dt(self) -> float:
-        return self.game.dt
-
-    @property
-    def radius(self) -> float:
-        return self.game.radius
-
-    @property
-    def max_cycles(self) -> int:
-        return self.game.max_cycles
 
     # ------------------------------------------------------------ helpers
 

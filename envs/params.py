@@ -76,6 +76,41 @@ class GameParams:
 GAME_FIELDS = tuple(GameParams.__dataclass_fields__)
 """The names of the game parameters, in order."""
 
+
+class GameFields:
+    """Mixin: a config that embeds a `GameParams` as ``.game`` reads its fields through.
+
+    ``config.v_p`` is ``config.game.v_p``, and so on for every game parameter and the horizon;
+    a subclass may override one (the stress test's v_e follows its speed ratio).
+    """
+
+    game: GameParams
+
+    @property
+    def v_p(self) -> float:
+        return self.game.v_p
+
+    @property
+    def v_e(self) -> float:
+        return self.game.v_e
+
+    @property
+    def dt(self) -> float:
+        return self.game.dt
+
+    @property
+    def radius(self) -> float:
+        return self.game.radius
+
+    @property
+    def max_cycles(self) -> int:
+        return self.game.max_cycles
+
+    @property
+    def horizon(self) -> float:
+        """Longest possible tracking time in s (an episode truncated at max_cycles)."""
+        return self.game.horizon
+
 _MESSAGES = {
     "float_type": "must be a finite number", "finite_number": "must be a finite number",
     "int_type": "must be an integer", "greater_than": "must be > {gt}", "greater_than_equal": "must be >= {ge}",

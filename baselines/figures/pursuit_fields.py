@@ -32,7 +32,7 @@ from matplotlib.figure import Figure
 from matplotlib.patches import Polygon
 
 from vistrack.envs.errors import InputError
-from vistrack.envs.params import GameParams
+from vistrack.envs.params import GameFields, GameParams
 from vistrack.envs.state import TrackingMap
 from vistrack.policies.base import Policy
 from vistrack.policies.evaders import WaypointEvader
@@ -45,7 +45,7 @@ PURSUER_COLOURS = {"time": "#2e7d32", "distance": "#1565c0"}  # green and blue, 
 
 
 @dataclass(frozen=True)
-class FieldScene:
+class FieldScene(GameFields):
     """What the figures show.
 
     Attributes:
@@ -67,22 +67,6 @@ class FieldScene:
     evader_start: tuple[float, float] = (6.0, 10.0)
     game: GameParams = GameParams(dt=0.1)
     arrows: int = 28
-
-    @property
-    def v_p(self) -> float:
-        return self.game.v_p
-
-    @property
-    def v_e(self) -> float:
-        return self.game.v_e
-
-    @property
-    def dt(self) -> float:
-        return self.game.dt
-
-    @property
-    def max_steps(self) -> int:
-        return self.game.max_cycles
 
     def tracking_map(self) -> TrackingMap:
         from vistrack.envs.maps import load_map
@@ -189,7 +173,7 @@ def trajectory_figure(scene: FieldScene, runs: dict[str, EpisodeResult] | None =
             ax.plot(*r.broke_at, "*", color=PURSUER_COLOURS[weighting], ms=12, mec="black")
     ax.plot(*scene.pursuer, "o", color="#1565c0", ms=8)
     ax.plot(*scene.evader_start, "o", color="#c62828", ms=8)
-    ax.legend(loc="lower left", fontsize=7, framealpha=0.9, title=f"tracking time (of {scene.max_steps * scene.dt:g} s)",
+    ax.legend(loc="lower left", fontsize=7, framealpha=0.9, title=f"tracking time (of {scene.horizon:g} s)",
               title_fontsize=7)
     return fig
 

@@ -63,7 +63,7 @@ from vistrack.baselines.tournament.schema import (
     RawTournament,
 )
 from vistrack.envs.errors import InputError, read_toml
-from vistrack.envs.params import GAME_FIELDS, GameParams, one_line
+from vistrack.envs.params import GAME_FIELDS, GameFields, GameParams, one_line
 
 DEFAULT_CONFIG = Path(__file__).with_name("default.toml")
 STARTS = ("env", "finite")
@@ -140,7 +140,7 @@ class TournamentMap:
 
 
 @dataclass(frozen=True)
-class TournamentConfig:
+class TournamentConfig(GameFields):
     """A validated tournament configuration (see the module docstring for the schema)."""
 
     pursuers: tuple[LineupPolicy, ...]
@@ -152,27 +152,6 @@ class TournamentConfig:
     gifs: int = 2
     source: str = "<default>"
     code: tuple[tuple[str, str], ...] = ()
-
-    @property
-    def v_p(self) -> float:
-        return self.game.v_p
-
-    @property
-    def v_e(self) -> float:
-        return self.game.v_e
-
-    @property
-    def dt(self) -> float:
-        return self.game.dt
-
-    @property
-    def max_cycles(self) -> int:
-        return self.game.max_cycles
-
-    @property
-    def horizon(self) -> float:
-        """Longest possible tracking time in s (an episode truncated at max_cycles)."""
-        return self.game.horizon
 
     def env_kwargs(self) -> dict[str, Any]:
         """The game kwargs shared by every episode (the map is added per map)."""
