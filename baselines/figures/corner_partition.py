@@ -200,13 +200,8 @@ def describe(scene: CornerScene) -> str:
 def evader_partition_figure(scene: CornerScene, grid: GridSolution | None = None) -> Figure:
     """T* over pursuer start positions for the fixed evader."""
     grid = scene.evader_grid() if grid is None else grid
-    fig, ax = _scene_axes(scene, f"Evader-based partition: T* over pursuer starts\n{describe(scene)}")
-    im = _time_map(ax, scene, grid)
-    fig.colorbar(im, ax=ax, label="guaranteed tracking time T* (s)")
-    draw_corner(ax, scene.wedge_angle)
-    draw_dot(ax, scene.evader, EVADER_COLOUR, "evader")
-    _time_legend(fig, [Line2D([], [], marker="o", color=EVADER_COLOUR, linestyle="", label="evader")])
-    return fig
+    return _partition_figure(scene, grid, "Evader-based partition: T* over pursuer starts", scene.evader,
+                             EVADER_COLOUR, "evader")
 
 
 def strategy_figure(scene: CornerScene, grid: GridSolution | None = None, *, quiver: bool = False) -> Figure:
@@ -242,10 +237,17 @@ def _quiver(ax, scene: CornerScene, grid: GridSolution, arrows: int = 24) -> Non
 def pursuer_partition_figure(scene: CornerScene, grid: GridSolution | None = None) -> Figure:
     """T* over evader start positions for the fixed pursuer."""
     grid = scene.pursuer_grid() if grid is None else grid
-    fig, ax = _scene_axes(scene, f"Pursuer-based partition: T* over evader starts\n{describe(scene)}")
+    return _partition_figure(scene, grid, "Pursuer-based partition: T* over evader starts", scene.pursuer,
+                             PURSUER_COLOUR, "pursuer")
+
+
+def _partition_figure(scene: CornerScene, grid: GridSolution, title: str, fixed: Sequence[float] | np.ndarray, colour: str,
+                      label: str) -> Figure:
+    """T* over the grid's starts, with the fixed player (`label`) drawn at `fixed`."""
+    fig, ax = _scene_axes(scene, f"{title}\n{describe(scene)}")
     im = _time_map(ax, scene, grid)
     fig.colorbar(im, ax=ax, label="guaranteed tracking time T* (s)")
     draw_corner(ax, scene.wedge_angle)
-    draw_dot(ax, scene.pursuer, PURSUER_COLOUR, "pursuer")
-    _time_legend(fig, [Line2D([], [], marker="o", color=PURSUER_COLOUR, linestyle="", label="pursuer")])
+    draw_dot(ax, fixed, colour, label)
+    _time_legend(fig, [Line2D([], [], marker="o", color=colour, linestyle="", label=label)])
     return fig
