@@ -236,12 +236,15 @@ def _play_chunk(cfg: StressConfig, chunk: list[tuple[int, Any, CornerSolution, i
 
 
 def _world_errors(form: Any, b: int) -> list[int] | None:
-    """Per world, the solver errors of a batched pursuer's scalar copies (None: it keeps none)."""
+    """Per world, the solver errors of a batched pursuer (its per-world `solver_errors` array, or
+    its scalar copies' counts; None: it keeps none)."""
     from vistrack.policies.batch import ScalarLoop
 
-    loop = form if isinstance(form, ScalarLoop) else getattr(form, "_loop", None)
-    if isinstance(loop, ScalarLoop) and len(loop.policies) == b and not getattr(form, "vectorised", False):
-        return [int(getattr(p, "solver_errors", 0)) for p in loop.policies]
+    counts = getattr(form, "solver_errors", None)
+    if isinstance(counts, np.ndarray) and counts.shape == (b,):
+        return [int(c) for c in counts]
+    if isinstance(form, ScalarLoop) and len(form.policies) == b:
+        return [int(getattr(p, "solver_errors", 0)) for p in form.policies]
     return None
 
 

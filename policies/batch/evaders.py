@@ -17,6 +17,7 @@ shared with the corner pursuer of the same step through `solve_memo`, where the 
 
 from __future__ import annotations
 
+import math
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -30,6 +31,8 @@ from vistrack.policies.batch.base import (
     pick,
 )
 from vistrack.policies.corner import Corner
+from vistrack.policies.corner.grid import CLASS1, STAR
+from vistrack.policies.corner.rows import FALLBACK, solve_rows
 from vistrack.policies.corner.table import table
 from vistrack.policies.corner_pursuer import exact_corner
 from vistrack.policies.evaders import (
@@ -114,14 +117,26 @@ class BatchTangent(BatchPolicyBase):
     @staticmethod
     def _exact(corner: Corner, state: BatchWorldState, p: np.ndarray, e: np.ndarray, near: np.ndarray, v_e: float,
                clearance: float, out: np.ndarray) -> np.ndarray:
-        """The corner map: one table test (`surely_wins`) for all worlds, then the scalar policy's
-        `exact_escape_action` per world (the exact solve only where the table is not sure)."""
+        """The corner map: one table test (`surely_wins`) for all worlds; where it is not sure, the
+        scalar solver's answers for all of them at once (`corner.rows.solve_rows`: `solve`'s own
+        answers where they are straight runs), the scalar `solve` (through the policy's own
+        `exact_escape_action`) only for the rest; then the scalar `escape_action` per world."""
         p_ex = np.array([corner.to_local(x) for x in p]).reshape(-1, 2)  # each point as the scalar policy maps it
         e_ex = np.array([corner.to_local(x) for x in e]).reshape(-1, 2)
         for j in np.unique(near):  # one table per pursuer speed
             sel = np.flatnonzero(near == j)
             v_p = float(state.max_speeds[j])
             sure = table(corner.wedge_angle, v_e / v_p).surely_wins(p_ex[sel], e_ex[sel])
-            for w, i in enumerate(sel):
-                out[i] = exact_escape_action(corner, p[i], e[i], p_ex[i], e_ex[i], v_p, v_e, clearance, bool(sure[w]))
+            unsure = sel[~sure]
+            sol = solve_rows(p_ex[unsure], e_ex[unsure], wedge_angle=corner.wedge_angle, v_p=v_p, v_e=v_e)
+            code = np.full(len(p), STAR)  # surely won: T* = inf, as the scalar policy takes it
+            time = np.full(len(p), np.inf)
+            code[unsure], time[unsure] = sol.code, sol.time
+            for i in sel:
+                if code[i] == FALLBACK:
+                    out[i] = exact_escape_action(corner, p[i], e[i], p_ex[i], e_ex[i], v_p, v_e, clearance, False)
+                    continue
+                t = float(time[i])  # surely won (inf), or solve's straight answer
+                tangent = code[i] == CLASS1 and 0 < t < math.inf
+                out[i] = escape_action([corner], np.array([t]), np.array([tangent]), p[i], e[i], v_e, clearance)
         return out

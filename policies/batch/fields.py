@@ -1,5 +1,6 @@
 """Vectorised pursuit-field pursuers ("field-distance", "field-time"; `vistrack.policies.fields`) and
-the corner pursuer ("corner", `vistrack.policies.corner_pursuer`; vectorised off the corner map).
+the corner pursuer ("corner", `vistrack.policies.corner_pursuer`; off the corner map the
+distance-weighted field, on it `corner_map`).
 
 Frame and units as in `vistrack.envs.batch.snapshot`. All worlds in one call of
 `fields.field_headings` with one evader row per world: the shared convex corners of every world
@@ -23,7 +24,9 @@ from vistrack.policies.batch.base import (
     nearest,
     pick,
 )
-from vistrack.policies.batch.loop import CornerMapFallback
+from vistrack.policies.batch.base import Seed
+from vistrack.policies.batch.corner_map import CornerMapPlans
+from vistrack.policies.corner_pursuer import CornerPursuer, exact_corner
 from vistrack.policies.fields import FieldPursuer, field_headings
 from vistrack.policies.map_corners import MapCorners
 
@@ -73,15 +76,36 @@ class BatchField(BatchPolicyBase):
         return actions
 
 
-class BatchCorner(CornerMapFallback):
-    """`CornerPursuer` in every world.
+class BatchCorner(BatchPolicyBase):
+    """`CornerPursuer` in every world; `solver_errors` (B,) counts its scalar copies' would-be
+    `solver_errors` per world (solves that raised RuntimeError, since the world was seeded).
 
     Off the corner map the scalar policy is the distance-weighted field without the evader term,
-    and so is this one, vectorised. On the corner map it runs one scalar `CornerPursuer` per world
-    (`ScalarLoop`; ``vectorised`` turns False at the first act there): its receding-horizon plans
-    (`CornerSolution` trajectories, realisability checks, committed winning plans) are per-world
-    objects of the exact scalar solver, which has no array form yet.
+    and so is this one, vectorised. On the corner map its receding-horizon plans are kept per world
+    as arrays (`corner_map.CornerMapPlans`: the scalar solver's own answers, `corner.rows`, the
+    scalar `solve` only for class 2).
     """
 
+    def __init__(self, proto: CornerPursuer, name: str) -> None:
+        super().__init__(proto.agent, name)
+        self._plans = CornerMapPlans(proto.agent, bool(proto.commit))
+
+    @property
+    def solver_errors(self) -> np.ndarray:
+        return self._plans.solver_errors
+
+    def reset(self, seed: Seed = None, mask: np.ndarray | None = None) -> None:
+        super().reset(seed, mask)
+        if mask is None and len(self._plans.kind):
+            self._plans.solver_errors[:] = 0
+
+    def _start(self, rows: np.ndarray, seeds: list[int], state: BatchWorldState) -> None:
+        if len(self._plans.kind) != state.num_envs:
+            self._plans.resize(state.num_envs)
+        self._plans.clear(rows)
+
     def _act(self, obs: np.ndarray | None, state: BatchWorldState, rows: np.ndarray) -> np.ndarray:
+        corner = exact_corner(state.map)
+        if corner is not None:
+            return self._plans.act(state, rows, corner)
         return field_actions(state, rows, self.agent, weighting="distance", evader_weight=0.0, exact=False)[0]

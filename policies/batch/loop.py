@@ -15,7 +15,6 @@ import numpy as np
 
 from vistrack.policies.base import Policy
 from vistrack.policies.batch.base import BatchPolicyBase, Seed
-from vistrack.policies.corner_pursuer import exact_corner
 
 if TYPE_CHECKING:
     from vistrack.envs.batch.snapshot import BatchWorldState
@@ -49,26 +48,3 @@ class ScalarLoop(BatchPolicyBase):
             o = None if obs is None else obs[i]
             out[r] = self.policies[int(i)].act(o, state.world(int(i)))  # type: ignore[arg-type]
         return out
-
-
-class CornerMapFallback(BatchPolicyBase):
-    """A vectorised policy that hands the corner map to a `ScalarLoop` of its scalar prototype.
-
-    On the corner map (`exact_corner(state.map)` is not None) the corner pursuer follows the exact
-    scalar solver's per-world plans (`CornerSolution` trajectories), which have no array form;
-    elsewhere the subclass's `_act` runs. ``vectorised`` says which of the two the last `act` used.
-    """
-
-    def __init__(self, proto: Policy, name: str) -> None:
-        super().__init__(proto.agent, name)
-        self._loop = ScalarLoop(proto, name)
-
-    def reset(self, seed: Seed = None, mask: np.ndarray | None = None) -> None:
-        super().reset(seed, mask)
-        self._loop.reset(seed, mask)
-
-    def act(self, obs: np.ndarray | None, state: BatchWorldState) -> np.ndarray:
-        self.vectorised = exact_corner(state.map) is None
-        if not self.vectorised:
-            return self._loop.act(obs, state)
-        return super().act(obs, state)

@@ -111,7 +111,7 @@ def test_corner_pursuer_on_the_corner_map_side_by_side() -> None:
         play_side_by_side({"pursuer_0": "corner", "evader_0": evader},
                           {**MAPS["corner-90"], "n_rays": 8, "max_cycles": 30}, b=3, seed=1, steps=40)
     pol.act(None, batch_env("corner-90", 6).world_state())
-    assert not pol.vectorised  # per-world scalar plans there (see BatchCorner)
+    assert pol.vectorised  # per-world plans as arrays there (see BatchCorner)
     pol.act(None, batch_env("pillars", 6).world_state())
     assert pol.vectorised
     tangent = make_batch("tangent", "evader_0")
