@@ -42,14 +42,17 @@ acted there; after a mask it starts once. A new seeded run needs ``reset(seed=..
   worlds, equal to the scalar actions up to float32 roundoff of the batched matrix products) is
   asked for its batched form;
 * built-in scalar classes with a vectorised form (`VECTORISED`: random, greedy, keep-distance,
-  max-min-escape, waypoints, to-corner, field-distance, field-time, tangent, and off the corner map
-  corner) get it, with the prototype's parameters; their actions equal the scalar policy's exactly;
+  max-min-escape, waypoints, to-corner, field-distance, field-time, tangent, corner) get it, with
+  the prototype's parameters; their actions equal the scalar policy's exactly;
 * everything else runs in `ScalarLoop`: one copy of the scalar policy per world
-  (``vectorised = False``): today the adversary, and on the corner map the
-  corner pursuer (its receding-horizon plans are objects of the exact scalar solver, `solve`).
-  The tangent evader on the corner map tests the table for all worlds at once and solves the exact
-  game (scalar `solve`, as its scalar policy does) only in the worlds where the table is not sure
-  that the pursuer wins.
+  (``vectorised = False``): today the adversary.
+
+On the corner map the corner pursuer keeps its receding-horizon plans per world as arrays
+(`corner_map`): the scalar solver's own answers for all worlds at once where the plan is a straight
+run (`vistrack.policies.corner.rows.solve_rows`, bit for bit `solve`'s), the scalar `solve` only
+for class 2 (its ride has no closed form; these worlds cost the scalar solve, ~40 ms each). The
+tangent evader there tests the table for all worlds at once and, where it is not sure that the
+pursuer wins, takes `solve_rows`'s answers too (scalar `solve` only for class 2).
 
 The pursuit fields' cost is the tabulated game's lookups and the exact solves of its unsure cells
 (`vistrack.policies.corner.table`): all worlds' unsure rows go to `solve_grid` in one call (every
@@ -58,7 +61,8 @@ the scalar call does; the distance-weighted fields solve only the unsure corners
 (`scripts/bench_batch.py` prints the decisions/s).
 
 Modules: `base` (protocol, seeds, helpers), `loop` (the fallback), `scripted`, `waypoints`,
-`fields` (pursuit fields, the corner pursuer), `evaders` (to-corner, tangent).
+`fields` (pursuit fields, the corner pursuer), `corner_map` (the corner pursuer's plans on the
+corner map), `evaders` (to-corner, tangent).
 """
 
 from __future__ import annotations

@@ -11,8 +11,10 @@ The tangent evader off the corner map: every world's local corner games in one
 the unsure rows of all worlds in one `solve_grid` call), then per world the scalar
 `evaders.escape_action` on that world's corners. On the corner map it plays the exact game: one
 table test for all worlds (`CornerTable.surely_wins`: deep inside the pursuer's winning region no
-solve is needed), then per world the scalar `evaders.exact_escape_action` (the exact scalar solve,
-shared with the corner pursuer of the same step through `solve_memo`, where the table is not sure).
+solve is needed), where the table is not sure the scalar solver's answers for all of them at once
+(`corner.rows.solve_rows`), the scalar `evaders.exact_escape_action` (the exact scalar solve,
+shared with the corner pursuer of the same step through `solve_memo`) only for class 2; then per
+world the scalar `evaders.escape_action`.
 """
 
 from __future__ import annotations

@@ -19,12 +19,12 @@ import numpy as np
 
 from vistrack.policies.batch.base import (
     BatchPolicyBase,
+    Seed,
     agent_index,
     headings_to_actions,
     nearest,
     pick,
 )
-from vistrack.policies.batch.base import Seed
 from vistrack.policies.batch.corner_map import CornerMapPlans
 from vistrack.policies.corner_pursuer import CornerPursuer, exact_corner
 from vistrack.policies.fields import FieldPursuer, field_headings

@@ -14,7 +14,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from vistrack.policies.base import Policy
-from vistrack.policies.batch.base import BatchPolicyBase, Seed
+from vistrack.policies.batch.base import BatchPolicyBase
 
 if TYPE_CHECKING:
     from vistrack.envs.batch.snapshot import BatchWorldState
