@@ -2,7 +2,8 @@
 
 Thin CLI over `vistrack.baselines.evaluation.stress` (definitions of violation, ratio, starts there).
 Episodes stream: a tqdm bar on stderr, each violation printed as it happens, then the
-summary (one JSON object with --json).
+summary (one JSON object with --json), with the run's wall time (`wall_s`: drawing the starts
+and playing them).
 """
 
 from __future__ import annotations
@@ -36,6 +37,8 @@ class Args:
 
 
 def run(args: Args) -> int:
+    import time
+
     from tqdm import tqdm
 
     from vistrack.baselines.evaluation.stress import StressSummary, run_stress
@@ -45,6 +48,7 @@ def run(args: Args) -> int:
     make(cfg.pursuer, "pursuer_0")  # unknown names fail here, before any episode
     make(cfg.evader, "evader_0")
     summary = StressSummary(cfg)
+    started = time.perf_counter()
     bar = tqdm(total=cfg.episodes, desc=f"stress {cfg.evader}", unit="ep", file=sys.stderr,
                disable=not args.progress, dynamic_ncols=True)
     with bar:
@@ -55,7 +59,7 @@ def run(args: Args) -> int:
             if ep.violation:
                 bar.write(f"VIOLATION seed {ep.seed}: LOS broken at {ep.escape_time:.3f} s < T* - 2 dt = "
                           f"{ep.t_star - 2 * cfg.dt:.3f} s ({ep.strategy}, start {ep.start})", file=sys.stderr)
-    report = summary.to_dict()
+    report = {**summary.to_dict(), "wall_s": round(time.perf_counter() - started, 3), "batch": args.batch}
     if args.json:
         print(json.dumps(report))
     else:
@@ -82,6 +86,7 @@ def _text(r: dict) -> str:
         f"  pursuer wins    {r['pursuer_wins']}",
         f"  redrawn starts  {r['unrealisable']}   (optimal plan leaves the arena or grazes the obstacle)",
         f"  solver errors   {r['solver_errors']}   (the corner solver raised: a solver bug)",
+        f"  wall time       {r['wall_s']:.1f} s   ({'on the batch' if r['batch'] else 'scalar env, one by one'})",
     ]
     if r["violation_seeds"]:
         lines.append(f"  violation seeds {r['violation_seeds']}")

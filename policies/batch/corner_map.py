@@ -247,7 +247,8 @@ class CornerMapPlans:
             q = self._position(worlds[live], elapsed[live] + dt)
             c = (q - p_loc[live]) / (v_p * dt)
             n = np.hypot(c[:, 0], c[:, 1])
-            out[live] = np.where((n > 1.0)[:, None], c / n[:, None], c)
+            with np.errstate(invalid="ignore", divide="ignore"):
+                out[live] = np.where((n > 1.0)[:, None], c / n[:, None], c)
         for r in np.flatnonzero(kind == OBJECT):
             sol = self.objects[int(worlds[r])]
             assert sol is not None

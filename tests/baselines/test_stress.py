@@ -92,6 +92,7 @@ def test_cli_json(capsys):
     for key in ("episodes", "violations", "min_ratio", "median_ratio", "pursuer_wins"):
         assert key in out
     assert out["episodes"] == 5 and out["violations"] == 0
+    assert out["batch"] is True and 0 < out["wall_s"] < 600  # the run's wall time is reported
 
 
 @pytest.mark.parametrize("argv, match", [

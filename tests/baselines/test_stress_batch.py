@@ -43,3 +43,27 @@ def test_a_pursuer_without_per_world_error_counts_hands_back_to_the_scalar_path(
     monkeypatch.setattr(stress, "_world_errors", lambda form, b: None)
     cfg = config("tangent", 90.0, 0.8, "finite", episodes=5)
     assert list(run_stress(cfg, batch=True)) == list(run_stress(cfg, batch=False))
+
+
+def test_the_corner_pursuer_plays_vectorised_and_counts_errors_per_world(monkeypatch):
+    """On the batch the corner pursuer is its vectorised form (no scalar copies), whose per-world
+    solver-error counts reach the episodes (the scalar path counts them per episode)."""
+    import numpy as np
+
+    from vistrack.policies.batch import make_batch
+
+    forms = []
+    real = make_batch
+
+    def spy(name, agent, **kw):
+        forms.append(real(name, agent, **kw))
+        return forms[-1]
+
+    monkeypatch.setattr("vistrack.policies.batch.make_batch", spy)
+    cfg = config("tangent", 90.0, 0.8, "finite", episodes=4)
+    assert list(run_stress(cfg, batch=True)) == list(run_stress(cfg, batch=False))
+    pursuers = [f for f in forms if f.agent == "pursuer_0"]
+    assert pursuers and all(f.vectorised and not hasattr(f, "policies") for f in pursuers)
+    form = pursuers[-1]
+    form.solver_errors[:] = np.arange(len(form.solver_errors))
+    assert stress._world_errors(form, len(form.solver_errors)) == list(range(len(form.solver_errors)))
