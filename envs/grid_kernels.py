@@ -66,13 +66,14 @@ def _is_far(x, y, meta):  # pragma: no cover - compiled
     return abs(x) > m or abs(y) > m
 
 
-@numba.njit(cache=True)
-def segment_cells(ax, ay, bx, by, meta, dims, out):  # pragma: no cover - compiled
-    """Writes into `out` the cells within tol of segment a-b; returns how many.
+@numba.njit(cache=True, inline="always")
+def slab_walk(ax, ay, bx, by, meta, dims):  # pragma: no cover - compiled
+    """The grid's slab traversal of segment a-b (every kernel that walks a segment's cells uses it).
 
-    Slabs along the segment's major axis: in each, the minor coordinate's range over the slab's
-    window widened by tol (parameters clipped to [0, 1]), widened by tol again; at most 3 cells
-    per slab (`out` needs 3 (nx + ny) + 8 entries).
+    Slabs are the grid columns along the segment's major axis u (x if |dx| >= |dy|, else y), the
+    minor axis v. Returns (walk, c0, c1): the slabs c0..c1 (those within tol of the segment's u
+    range) and `walk`, the parameters `slab_rows` reads: (xmajor, au, av, du, dv, ulo, uhi, uo, vo,
+    nv, h, tol, 1 / h). ``walk[3] >= 0`` (du) says that slab c0 is at a's end.
     """
     x0, y0, h, tol = meta[0], meta[1], meta[2], meta[3]
     nx, ny = dims[0], dims[1]
@@ -82,22 +83,38 @@ def segment_cells(ax, ay, bx, by, meta, dims, out):  # pragma: no cover - compil
     else:
         au, av, bu, bv, uo, vo, nu, nv = ay, ax, by, bx, y0, x0, ny, nx
     ulo, uhi = min(au, bu), max(au, bu)
-    du, dv = bu - au, bv - av
-    inv_h = 1.0 / h
     c0, c1 = _cell_range(ulo - tol, uhi + tol, uo, h, nu)
+    return (xmajor, au, av, bu - au, bv - av, ulo, uhi, uo, vo, nv, h, tol, 1.0 / h), c0, c1
+
+
+@numba.njit(cache=True, inline="always")
+def slab_rows(walk, c):  # pragma: no cover - compiled
+    """Rows r0..r1 (minor-axis cells) of slab c within tol of the segment: the minor coordinate's
+    range over the slab's window widened by tol (parameters clipped to [0, 1]), widened by tol
+    again; at most 3 rows. Cell id: ``r * nx + c`` if walk[0] (x major), else ``c * nx + r``."""
+    xmajor, au, av, du, dv, ulo, uhi, uo, vo, nv, h, tol, inv_h = walk
+    w0 = max(uo + c * h - tol, ulo)
+    w1 = min(uo + (c + 1) * h + tol, uhi)
+    if du != 0.0:
+        ta = min(max((w0 - au) / du, 0.0), 1.0)
+        tb = min(max((w1 - au) / du, 0.0), 1.0)
+    else:
+        ta, tb = 0.0, 1.0
+    va, vb = av + ta * dv, av + tb * dv
+    return _rows_mul(va, vb, tol, vo, inv_h, nv)
+
+
+@numba.njit(cache=True)
+def segment_cells(ax, ay, bx, by, meta, dims, out):  # pragma: no cover - compiled
+    """Writes into `out` the cells within tol of segment a-b (`slab_walk`, `slab_rows`); returns
+    how many (`out` needs 3 (nx + ny) + 8 entries)."""
+    walk, c0, c1 = slab_walk(ax, ay, bx, by, meta, dims)
+    nx = dims[0]
     m = 0
     for c in range(c0, c1 + 1):
-        w0 = max(uo + c * h - tol, ulo)
-        w1 = min(uo + (c + 1) * h + tol, uhi)
-        if du != 0.0:
-            ta = min(max((w0 - au) / du, 0.0), 1.0)
-            tb = min(max((w1 - au) / du, 0.0), 1.0)
-        else:
-            ta, tb = 0.0, 1.0
-        va, vb = av + ta * dv, av + tb * dv
-        r0, r1 = _rows_mul(va, vb, tol, vo, inv_h, nv)
+        r0, r1 = slab_rows(walk, c)
         for r in range(r0, r1 + 1):
-            out[m] = r * nx + c if xmajor else c * nx + r
+            out[m] = r * nx + c if walk[0] else c * nx + r
             m += 1
     return m
 

@@ -31,7 +31,7 @@ import numba
 import numpy as np
 
 from vistrack.envs import spatial
-from vistrack.envs.grid_kernels import _cell_range, _is_far, _rows_mul
+from vistrack.envs.grid_kernels import _is_far, slab_rows, slab_walk
 
 _EPS = 1e-12  # map_corners._EPS: the floor of |cd|^2 in the point-edge distance
 BRUTE_EDGES = 128
@@ -65,39 +65,22 @@ def _cell_crosses(c, ax, ay, bx, by, edges, start, items):  # pragma: no cover -
 @numba.njit(cache=True)
 def _crosses(ax, ay, bx, by, edges, grid):  # pragma: no cover - compiled
     """Whether segment a-b properly crosses some edge. Candidates: the cells within tol of the
-    segment, exactly those of `grid_kernels.segment_cells` (the same slab arithmetic), walked slab
-    by slab from a's end (blockers of a vertex's sight tend to lie near the point), stopping at
-    the first crossing."""
+    segment, exactly those of `grid_kernels.segment_cells` (its slab walk, `slab_walk` and
+    `slab_rows`), walked slab by slab from a's end (blockers of a vertex's sight tend to lie near
+    the point), stopping at the first crossing."""
     meta, dims, start, items = grid
     if _is_far(ax, ay, meta) or _is_far(bx, by, meta):
         for e in range(len(edges)):
             if _proper(ax, ay, bx, by, edges[e, 0, 0], edges[e, 0, 1], edges[e, 1, 0], edges[e, 1, 1]):
                 return True
         return False
-    x0, y0, h, tol = meta[0], meta[1], meta[2], meta[3]
-    nx, ny = dims[0], dims[1]
-    xmajor = abs(bx - ax) >= abs(by - ay)
-    if xmajor:
-        au, av, bu, bv, uo, vo, nu, nv = ax, ay, bx, by, x0, y0, nx, ny
-    else:
-        au, av, bu, bv, uo, vo, nu, nv = ay, ax, by, bx, y0, x0, ny, nx
-    ulo, uhi = min(au, bu), max(au, bu)
-    du, dv = bu - au, bv - av
-    inv_h = 1.0 / h
-    c0, c1 = _cell_range(ulo - tol, uhi + tol, uo, h, nu)
+    walk, c0, c1 = slab_walk(ax, ay, bx, by, meta, dims)
+    nx = dims[0]
     for k in range(c1 - c0 + 1):
-        c = c0 + k if bu >= au else c1 - k
-        w0 = max(uo + c * h - tol, ulo)
-        w1 = min(uo + (c + 1) * h + tol, uhi)
-        if du != 0.0:
-            ta = min(max((w0 - au) / du, 0.0), 1.0)
-            tb = min(max((w1 - au) / du, 0.0), 1.0)
-        else:
-            ta, tb = 0.0, 1.0
-        va, vb = av + ta * dv, av + tb * dv
-        r0, r1 = _rows_mul(va, vb, tol, vo, inv_h, nv)
+        c = c0 + k if walk[3] >= 0.0 else c1 - k  # du >= 0: slab c0 is at a's end
+        r0, r1 = slab_rows(walk, c)
         for r in range(r0, r1 + 1):
-            if _cell_crosses(r * nx + c if xmajor else c * nx + r, ax, ay, bx, by, edges, start, items):
+            if _cell_crosses(r * nx + c if walk[0] else c * nx + r, ax, ay, bx, by, edges, start, items):
                 return True
     return False
 
