@@ -141,9 +141,12 @@ def ride(game: Game, t1: float, rho: float) -> tuple[float, bool, RideCurve]:
             return rho
     else:
         sol = solve_ivp(rhs, (t1, t_stop), [rho], events=(fail, apex), rtol=1e-11, atol=1e-13, dense_output=True)
+        last = [math.nan, 0.0]  # the latest (t, radius): the exit search asks position and velocity at one t
 
         def radius(t: float) -> float:
-            return max(float(sol.sol(t)[0]), 0.0)
+            if not t == last[0]:
+                last[0], last[1] = t, max(float(sol.sol(t)[0]), 0.0)
+            return last[1]
 
     def position(t: float) -> np.ndarray:
         r, ang = radius(t), game.sweep(t)

@@ -31,6 +31,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from numpy.linalg import _umath_linalg
 from scipy.optimize import brentq
 
 from vistrack.policies.corner.geometry import ANGLE_TOL, HALF_PI, TWO_PI, canonical_angle
@@ -216,9 +217,21 @@ def _roots_in_unit(coeffs: tuple[float, ...]) -> list[float]:
     comp = np.zeros((4, 4))
     comp[0] = [-c / lead for c in coeffs[1:]]
     comp[1, 0] = comp[2, 1] = comp[3, 2] = 1.0
-    with np.errstate(all="ignore"):
-        roots = np.linalg.eigvals(comp)
-    return [min(max(float(r), 0.0), 1.0) for r in roots.real if math.isfinite(r)]
+    return [min(max(float(r), 0.0), 1.0) for r in _eigvals(comp).real if math.isfinite(r)]
+
+
+def _eigvals(comp: np.ndarray) -> np.ndarray:
+    """`np.linalg.eigvals` of one real 4x4 matrix: the same LAPACK call (numpy's gufunc) under the
+    same error state (non-convergence raises LinAlgError), without the wrapper's checks, which
+    cost more than the eigenvalues of a 4x4 (`first_loss` asks for them a thousand times a solve)."""
+    if not np.isfinite(comp).all():
+        raise np.linalg.LinAlgError("Array must not contain infs or NaNs")
+    with np.errstate(call=_no_convergence, invalid="call", over="ignore", divide="ignore", under="ignore"):
+        return _umath_linalg.eigvals(comp, signature="d->D")
+
+
+def _no_convergence(err: object, flag: object) -> None:
+    raise np.linalg.LinAlgError("Eigenvalues did not converge")
 
 
 def star_entry(x: np.ndarray, w: np.ndarray, wedge_angle: float) -> float:
