@@ -26,21 +26,26 @@ def plan_polyline(sol: CornerSolution, samples: int = 65) -> tuple[np.ndarray, f
 
     Straight pieces (the stage-1 run, the class-1 or race run, the exit run) are exact: their
     end points. The class-2 ride on l_t is curved: `samples` points, and the largest distance of
-    the curve from the chord at the midpoints between them is returned as the stray margin.
+    the curve from the chord at the midpoints between them is returned as the stray margin. The
+    ride's points and midpoints are evaluated in one pass (`Class2Path.ride_positions`: the same
+    curve as `sol.position` to the last bits of its dense output).
     """
     stage2 = sol._stage2
     if stage2 is None or not math.isfinite(sol.switch_time):
         return np.array([sol.position(0.0), sol.position(sol.end_time())]), 0.0
     t1, t_x = stage2.t1, min(stage2.t_x, sol.end_time())
     ride_t = np.linspace(t1, t_x, samples) if t_x > t1 else np.array([t1])
-    times = np.concatenate([[0.0], ride_t, [sol.end_time()] if sol.end_time() > t_x else []])
-    pts = np.array([sol.position(float(t)) for t in times])
+    mid_t = 0.5 * (ride_t[:-1] + ride_t[1:])
+    on_ride = stage2.ride_positions(np.concatenate([ride_t, mid_t]))
+    if sol._mirror is not None:
+        on_ride = on_ride @ sol._mirror.T
+    ride, mids = on_ride[:len(ride_t)], on_ride[len(ride_t):]
+    tail = [sol.position(sol.end_time())] if sol.end_time() > t_x else []
+    pts = np.concatenate([[sol.position(0.0)], ride, np.reshape(tail, (-1, 2))])
     stray = 0.0
     if len(ride_t) > 1:
-        mids = np.array([sol.position(float(t)) for t in 0.5 * (ride_t[:-1] + ride_t[1:])])
-        ends = pts[1:1 + len(ride_t)]
-        chord = ends[1:] - ends[:-1]
-        off = mids - ends[:-1]
+        chord = ride[1:] - ride[:-1]
+        off = mids - ride[:-1]
         length = np.maximum(np.hypot(*chord.T), 1e-300)
         stray = float(np.max(np.abs(chord[:, 0] * off[:, 1] - chord[:, 1] * off[:, 0]) / length, initial=0.0))
     return pts, stray

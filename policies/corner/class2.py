@@ -53,6 +53,12 @@ class Game:
         alpha = math.asin(min(max(self.v_e * t / self.r_e, 0.0), 1.0))
         return min(self.psi_e + alpha, 2 * math.pi - self.wedge) - math.pi
 
+    def sweep_many(self, t: np.ndarray) -> np.ndarray:
+        """`sweep` of an array of times (numpy's functions: the same angles to the last bits)."""
+        alpha = np.arcsin(np.clip(self.v_e * t / self.r_e, 0.0, 1.0))
+        c = np.minimum(self.psi_e + alpha, 2 * math.pi - self.wedge) - math.pi
+        return np.where(t > self.t_e, math.pi - self.wedge, c)
+
     def run_loss(self, x: np.ndarray, target: np.ndarray, t0: float, t1: float) -> float:
         """Tracking time of the full-speed run x -> target leaving at t0 (then holding there),
         checked exactly on [t0, min(t1, t_c)]: ``inf`` if it keeps the disc visible throughout."""
@@ -106,10 +112,14 @@ def junction_roots(alpha_p: float, lam: float, alpha_end: float) -> list[float]:
 
 
 class RideCurve:
-    """The ride of stage 2: ``curve(t)`` is the position, ``curve.velocity(t)`` the unit direction."""
+    """The ride of stage 2: ``curve(t)`` is the position, ``curve.velocity(t)`` the unit direction,
+    ``curve.many(ts)`` the positions (n, 2) at an array of times in one pass (the ride's dense
+    output evaluated on the array: the same curve to the last bits, not bit for bit `curve(t)`)."""
 
-    def __init__(self, position: Callable[[float], np.ndarray], velocity: Callable[[float], np.ndarray]) -> None:
+    def __init__(self, position: Callable[[float], np.ndarray], velocity: Callable[[float], np.ndarray],
+                 many: Callable[[np.ndarray], np.ndarray] | None = None) -> None:
         self._position, self.velocity = position, velocity
+        self.many = many if many is not None else (lambda ts: np.array([position(float(t)) for t in ts]))
 
     def __call__(self, t: float) -> np.ndarray:
         return self._position(t)
@@ -160,7 +170,13 @@ def ride(game: Game, t1: float, rho: float) -> tuple[float, bool, RideCurve]:
         c, s = math.cos(ang), math.sin(ang)
         return np.array([radial * c - tangential * s, radial * s + tangential * c])
 
-    curve = RideCurve(position, velocity)
+    def many(ts: np.ndarray) -> np.ndarray:
+        ts = np.asarray(ts, dtype=np.float64)
+        r = np.full(len(ts), rho) if immediate else np.maximum(sol.sol(ts)[0], 0.0)
+        ang = game.sweep_many(ts)
+        return np.stack([r * np.cos(ang), r * np.sin(ang)], axis=1)
+
+    curve = RideCurve(position, velocity, many)
     if immediate:
         return t1, False, curve
     if len(sol.t_events[0]):
@@ -180,6 +196,11 @@ class Class2Path:
         self.exits = exit_target is not None
         self._target = self._x if exit_target is None else np.asarray(exit_target)
         self.t_end = t_x + float(np.hypot(*(self._target - self._x))) / v_p
+
+    def ride_positions(self, ts: np.ndarray) -> np.ndarray:
+        """Positions (n, 2) on the ride at times ts (each in [t1, t_x]), in one pass (`RideCurve.many`)."""
+        many = getattr(self._ride, "many", None)
+        return many(ts) if many is not None else np.array([self._ride(float(t)) for t in ts])
 
     def __call__(self, t: float) -> np.ndarray:
         if t <= self.t_x:
