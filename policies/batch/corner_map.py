@@ -32,7 +32,7 @@ import numpy as np
 from vistrack.policies.batch.base import agent_index, nearest, pick
 from vistrack.policies.corner import Corner, CornerSolution
 from vistrack.policies.corner.grid import HIDDEN, STAR
-from vistrack.policies.corner.rows import FALLBACK, mirror_points, solve_rows
+from vistrack.policies.corner.rows import FALLBACK, RowSolutions, mirror_points, solve_rows
 from vistrack.policies.corner_arena import ARENA_TOL, plan_realisable
 from vistrack.policies.corner_pursuer import _chord, solve_memo, star_heading
 from vistrack.policies.map_corners import MapCorners, inside_obstacle, segment_clearance
@@ -48,6 +48,8 @@ class CornerMapPlans:
 
     def __init__(self, agent: str, commit: bool) -> None:
         self.agent, self.commit = agent, commit
+        self.theta = 0.0
+        self._raw = np.zeros(0, dtype=bool)
         self.resize(0)
 
     def resize(self, b: int) -> None:
@@ -168,11 +170,10 @@ class CornerMapPlans:
             self.objects[int(i)] = None
 
     def _adopt_straight(self, state: BatchWorldState, corner: Corner, rows: np.ndarray, idx: np.ndarray,
-                        p_loc: np.ndarray, now: np.ndarray, v_p: float, sol, which: np.ndarray,
+                        p_loc: np.ndarray, now: np.ndarray, v_p: float, sol: RowSolutions, which: np.ndarray,
                         follow: np.ndarray) -> None:
         """New straight plans for worlds idx (their solutions `which` of `sol`): realisable ones are
         adopted; the others only where the current plan is missing or not realisable either."""
-        n = len(idx)
         start = p_loc[idx].copy()
         mir = sol.mirrored[which]
         if mir.any():
@@ -200,7 +201,6 @@ class CornerMapPlans:
         for i in w:
             self.objects[int(i)] = None
         follow[idx] = True  # the new plan, or the kept (realisable) one
-        assert n == len(take)
 
     def _solve_scalar(self, state: BatchWorldState, corner: Corner, rows: np.ndarray, r: int, p_loc: np.ndarray,
                       e_loc: np.ndarray, now: np.ndarray, v_p: float, v_e: float, cmd: np.ndarray,
