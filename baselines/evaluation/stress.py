@@ -41,9 +41,10 @@ each world with its own horizon (`BatchTrackingEnv`'s per-world ``max_cycles``);
 are the scalar path's, so every `StressEpisode`, and the summary, equals ``batch=False``'s
 (``tests/baselines/test_stress_batch.py``). A policy whose batched form is not exact (a learned
 model outside `vistrack.baselines.sb3.exact_forward`'s support) plays the scalar path. Solver
-errors are counted per world in the pursuer's scalar copies (the corner map's corner pursuer
-plays its exact per-world plans); a vectorised pursuer form that keeps no per-world count hands
-the run back to the scalar path (its first chunk replayed there), so that the count is never lost.
+errors are counted per world: the batched corner pursuer keeps a (B,) `solver_errors` array (its
+plans are per-world arrays, `vistrack.policies.batch.corner_map`), a scalar loop its copies'
+counts; a pursuer form that keeps no per-world count hands the run back to the scalar path (its
+first chunk replayed there), so that the count is never lost.
 
 `run_stress` streams `StressEpisode`s; `StressSummary` folds them into the report whose
 `to_dict()` has the keys episodes, violations, min_ratio, median_ratio, pursuer_wins (and
