@@ -94,6 +94,9 @@ class BatchVecEnv(VecEnv):
         self.action_repeat, self.action_gain, self.horizon = int(action_repeat), float(action_gain), int(horizon)
         self.starts = starts
         self._wedge = _finite_wedge(self.engine) if starts == "finite" else None
+        self.t_star_max = math.inf
+        """starts="finite": a start is also redrawn while its T* exceeds this cap (s); a curriculum
+        (`vistrack.baselines.sb3.callbacks.TStarCurriculum`) raises it as training goes on."""
         self.shaping, self.shaping_distance = float(shaping), float(shaping_distance)
         self.gamma, self.shaping_terminal = float(gamma), shaping_terminal
         self._vertices = _convex_vertices(self.engine.map) if (self.shaping or self.shaping_distance) else None
@@ -164,8 +167,8 @@ class BatchVecEnv(VecEnv):
         todo = rows
         for _ in range(MAX_REDRAWS):
             state = self.engine.world_state()
-            bad = [int(i) for i in todo if not math.isfinite(
-                corner_t_star(state.world(int(i)).positions, self._wedge, cfg.v_p, cfg.v_e))]
+            t_star = [corner_t_star(state.world(int(i)).positions, self._wedge, cfg.v_p, cfg.v_e) for i in todo]
+            bad = [int(i) for i, t in zip(todo, t_star, strict=True) if not (math.isfinite(t) and t <= self.t_star_max)]
             if not bad:
                 return
             mask = np.zeros(self.num_envs, dtype=bool)
@@ -174,6 +177,19 @@ class BatchVecEnv(VecEnv):
             todo = np.array(bad)
         raise ValueError(f"no corner start with finite T* in {MAX_REDRAWS} draws at wedge angle "
                          f"{self._wedge.wedge_angle} rad, v_e/v_p = {cfg.v_e / cfg.v_p}: the pursuer wins everywhere")
+
+    @property
+    def t_star_bound(self) -> float:
+        """starts="finite": an upper bound of every start's finite T* (s): the farthest evader start
+        from the corner over v_e (a finite T* is at most R_e / v_e, when the evader runs to the corner)."""
+        if self._wedge is None:
+            raise ValueError("t_star_bound needs starts='finite'")
+        bounds = self.engine.map.bounds
+        if bounds is None:
+            return math.inf
+        x0, y0, x1, y1 = bounds
+        far = max(math.dist(self._wedge.vertex, (x, y)) for x in (x0, x1) for y in (y0, y1))
+        return far / self.engine.config.v_e
 
     def _begin(self, rows: np.ndarray) -> None:
         """Episodes start in worlds `rows` (already placed): opponents drawn, bookkeeping zeroed."""

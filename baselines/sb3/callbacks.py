@@ -193,3 +193,36 @@ class Deadline(BaseCallback):
     def _on_step(self) -> bool:
         spent = time.perf_counter() - self._t0 - (self.excluded() if self.excluded else 0.0)
         return spent < self.seconds
+
+
+class TStarCurriculum(BaseCallback):
+    """A curriculum over finite-T* starts (corner map, ``starts="finite"``, the batched VecEnv).
+
+    Training starts only from starts whose guaranteed tracking time T* is at most a cap (s) that
+    grows linearly with the learner's decisions, from `first` at step 0 to the VecEnv's
+    `t_star_bound` (the largest finite T* of the map) at `steps`, after which every finite-T*
+    start is drawn: short escapes (the evader near the corner, the sight line about to cross
+    it) first, long runs later. The cap is a function of ``model.num_timesteps`` alone, so a
+    resumed run continues where it was. `apply` sets it on the VecEnv (`BatchVecEnv.t_star_max`).
+    """
+
+    def __init__(self, venv: Any, first: float, steps: int) -> None:
+        super().__init__()
+        if not first > 0 or steps < 1:
+            raise ValueError(f"curriculum: first cap must be > 0 s and steps >= 1, got {first!r}, {steps!r}")
+        self.venv, self.first, self.steps = venv, float(first), int(steps)
+        self.end = float(venv.t_star_bound)
+
+    def cap(self, num_timesteps: int) -> float:
+        """The T* cap (s) after `num_timesteps` decisions (inf once the curriculum is over)."""
+        if num_timesteps >= self.steps:
+            return float("inf")
+        return self.first + (self.end - self.first) * num_timesteps / self.steps
+
+    def apply(self, num_timesteps: int) -> float:
+        self.venv.t_star_max = self.cap(num_timesteps)
+        return self.venv.t_star_max
+
+    def _on_step(self) -> bool:
+        self.apply(self.model.num_timesteps)
+        return True

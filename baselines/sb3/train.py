@@ -239,7 +239,7 @@ def train(config: TrainConfig, out: str | Path, *, resume: bool = False, progres
     use_one_torch_thread()
     cls = algo_class(config.algo)
     # the warm start plays the batched worlds: no fallback to DummyVecEnv with one
-    venv = training_vec_env(config, fallback=fallback and not config.warm_start)
+    venv = training_vec_env(config, fallback=fallback and not config.warm_start and config.curriculum_t_star is None)
     vec_env = type(venv).__name__
     t0 = time.perf_counter()
     try:
@@ -260,7 +260,7 @@ def train(config: TrainConfig, out: str | Path, *, resume: bool = False, progres
         budget = None if max_seconds is None else max(1e-3, max_seconds - (warm.seconds if warm else 0.0))
         remaining = config.steps - model.num_timesteps
         if remaining > 0:
-            model.learn(total_timesteps=remaining, callback=[bar, checkpoint, evaluation,
+            model.learn(total_timesteps=remaining, callback=[bar, checkpoint, evaluation, *_curriculum(venv, config, model),
                                                                        *_deadline(budget, evaluation)],
                         reset_num_timesteps=found is None, tb_log_name=config.model_name, progress_bar=False)
             checkpoint.save()
@@ -305,6 +305,18 @@ def _warm_start(model: Any, venv: Any, config: TrainConfig, out: Path, evaluatio
 def _read_warm(out: Path) -> dict[str, Any] | None:
     path = out / WARM_FILE
     return json.loads(path.read_text()) if path.is_file() else None
+
+
+def _curriculum(venv: Any, config: TrainConfig, model: Any) -> list[Any]:
+    """The `TStarCurriculum` callback of `config` (none without one), its cap already set on `venv`
+    for the episodes that learning starts with."""
+    if config.curriculum_t_star is None:
+        return []
+    from vistrack.baselines.sb3.callbacks import TStarCurriculum
+
+    curriculum = TStarCurriculum(venv, config.curriculum_t_star, config.curriculum_steps)
+    curriculum.apply(model.num_timesteps)
+    return [curriculum]
 
 
 def _deadline(seconds: float | None, evaluation: Any = None) -> list[Any]:

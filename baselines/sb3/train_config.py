@@ -90,6 +90,11 @@ class TrainConfig:
             has no vectorised form, which then runs in its scalar-loop fallback); None: no warm start.
         warm_start_decisions: learner decisions the teacher plays for the warm start.
         warm_start_epochs: regression epochs over them.
+        curriculum_t_star: ``starts="finite"`` on the batched VecEnv only: a curriculum over the
+            starts (`vistrack.baselines.sb3.callbacks.TStarCurriculum`): learning begins with the
+            starts whose T* is at most this many seconds, and the cap grows linearly to the map's
+            largest finite T* over `curriculum_steps` decisions; None (default): no curriculum.
+        curriculum_steps: decisions until the curriculum's cap is lifted.
         shaping_terminal: the shaping potential after a terminating step: "zero" (Ng et al.'s
             convention, the shaping sums to -Phi(s0) and leaves the optimal policies unchanged)
             or "keep" (Phi of the final state: a pursuer's -distance_weight * |p - e| at the
@@ -126,6 +131,8 @@ class TrainConfig:
     warm_start: str | None = None
     warm_start_decisions: PositiveCount = 32_768
     warm_start_epochs: PositiveCount = 30
+    curriculum_t_star: PositiveFloat | None = None
+    curriculum_steps: PositiveCount = 200_000
 
     def __post_init__(self) -> None:
         if "map" in self.env:
@@ -134,6 +141,9 @@ class TrainConfig:
         if game:  # game fields given as env arguments (older configs): they belong to `game`
             object.__setattr__(self, "game", dataclasses.replace(self.game, **game))
             object.__setattr__(self, "env", {k: v for k, v in self.env.items() if k not in game})
+        if self.curriculum_t_star is not None and (self.starts != "finite" or self.vec != "batch"):
+            raise InputError("curriculum_t_star: a curriculum over finite-T* starts needs starts='finite' and "
+                             f"vec='batch', got starts={self.starts!r}, vec={self.vec!r}")
         if self.n_envs is None:
             object.__setattr__(self, "n_envs", DEFAULT_NUM_ENVS[self.vec])
         for name, evader, pursuer in (("shaping", 1.0, -1.0), ("shaping_distance", 0.0, 1.0),
