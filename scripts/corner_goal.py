@@ -45,7 +45,10 @@ def measure(evader: str, episodes: int, seed: int, progress: bool) -> dict[str, 
             ratios.append(ep.ratio)
     r = np.asarray(ratios)
     lo, hi = wilson(len(r), episodes)
-    q = (lambda p: float(np.percentile(r, p)) if len(r) else math.inf)
+
+    def q(p: float) -> float:
+        return float(np.percentile(r, p)) if len(r) else math.inf
+
     return {"evader": evader, "episodes": episodes, "escapes": len(r), "escapes_ci": [lo, hi],
             "median_ratio": q(50), "ratio_p25": q(25), "ratio_p75": q(75),
             "within_goal": float(np.sum(r <= GOAL_MEDIAN)) / episodes,

@@ -15,7 +15,7 @@ checked to 1e-5 against `model.predict`).
 
 Supported (else `compile_actor` returns None and the caller keeps `model.predict`): SB3
 on-policy actor-critic policies (PPO, A2C) acting deterministically, a `FlattenExtractor` or
-`vistrack.baselines.sb3.features.ScaledObs` in front, a policy net of Linear layers with Tanh,
+`vistrack.baselines.sb3.features.ScaledObs` without sight-line features in front, a policy net of Linear layers with Tanh,
 ReLU or no activation, a linear Gaussian mean head, no output squashing; actions clipped to the
 action space as `predict` does. The weights are re-read whenever torch's version counter of a
 parameter moves (an optimiser step in place), so a policy wrapping a model in training follows it.
@@ -111,7 +111,7 @@ def _features(extractor: Any, obs_dim: int) -> tuple[np.ndarray, np.ndarray] | N
     name = type(extractor).__name__
     if name == "FlattenExtractor":
         return np.ones(obs_dim), np.zeros(0, dtype=np.int64)
-    if name == "ScaledObs":
+    if name == "ScaledObs" and getattr(extractor, "sightline", None) is None:  # sight-line features: not compiled
         scale = extractor.get_buffer("scale").detach().cpu().numpy().astype(np.float32).astype(np.float64)
         return scale, np.asarray(extractor.directions, dtype=np.int64)
     return None
@@ -142,4 +142,6 @@ def compile_actor(model: Any, deterministic: bool = True) -> ExactActor | None:
             return None
     if type(policy.action_net).__name__ != "Linear":
         return None
+    if not layers or layers[0][0].in_features != len(features[0]) + 2 * len(features[1]):
+        return None  # the extractor makes features the kernel does not (their count says so)
     return ExactActor(model, features, layers)

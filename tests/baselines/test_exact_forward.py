@@ -96,3 +96,24 @@ def test_learned_episodes_on_the_batch_equal_the_scalar_path(pursuer: str, evade
     scalar = [r.to_row() for r in play(lineup, seeds, env_kwargs=env, starts=starts)]
     batch = [r.to_row() for r in play_batch(lineup, seeds, env_kwargs=env, starts=starts)]
     assert batch == scalar
+
+
+def test_a_model_with_features_the_kernel_lacks_is_not_compiled() -> None:
+    """Sight-line features (and any extractor whose feature count the kernel does not make) keep
+    `predict`: a compiled actor would read the first layer's weights misaligned."""
+    from stable_baselines3 import PPO
+
+    from vistrack.baselines import make_vec_env
+    from vistrack.baselines.sb3.adapters import observation_signature
+    from vistrack.baselines.sb3.features import ScaledObs, sightline_indices
+
+    venv = make_vec_env("evader", "greedy", 2, map="pillars")
+    layout = observation_signature({"map": "pillars"}, "evader_0")["layout"]
+    kwargs = {"features_extractor_class": ScaledObs,
+              "features_extractor_kwargs": {"scale": [1.0] * 34, "sightline": sightline_indices(layout)}}
+    model = PPO("MlpPolicy", venv, policy_kwargs=kwargs, device="cpu", seed=0, n_steps=8, batch_size=8)
+    assert compile_actor(model) is None
+    policy = make("ppo-evader-greedy", "evader_0")  # the check by count: a widened first layer is refused
+    first = policy.model.policy.mlp_extractor.policy_net[0]
+    policy.model.policy.mlp_extractor.policy_net[0] = torch.nn.Linear(first.in_features + 5, first.out_features)
+    assert compile_actor(policy.model) is None
