@@ -6,7 +6,10 @@
 Each model is trained by exactly the `vistrack train` command that `ShippedSpec.argv`
 prints (its run folder goes to ``--out/NAME``), so the shipped zips are reproducible from
 their specs in `vistrack.baselines.sb3.shipped.SHIPPED` (same seed, same machine type and
-library versions give the same weights; see the sidecars for the versions used). The pursuer
+library versions give the same weights; see the sidecars for the versions used). With
+``--keep-better`` a retrained model replaces the shipped one only if it wins more of the same
+held-out episodes (the final evaluation's: 200 seeds from 2,000,000, finite-T* starts for a
+corner-map model): both are played there and printed side by side. The pursuer
 of `POPULATION_SHIPPED` is the final generation of the `vistrack population` command that
 `PopulationSpec.argv` prints (a wall-time budget per model: the same recipe, not the same
 weights, on a machine with another load).
@@ -19,9 +22,37 @@ import shlex
 import shutil
 import sys
 from pathlib import Path
+from typing import Any
 
 from vistrack.baselines.cli import main as vistrack_main
 from vistrack.baselines.sb3.shipped import MODELS_DIR, POPULATION_SHIPPED, SHIPPED, export_model
+
+
+def held_out_score(model: Path) -> dict[str, Any]:
+    """`model` against its training opponents on the final evaluation's held-out episodes
+    (`vistrack.baselines.sb3.train`: 200 seeds from 2,000,000, the run's kind of starts)."""
+    from vistrack.baselines.evaluation.scoring import eval_seeds, evaluate
+    from vistrack.baselines.sb3.adapters import live_env_kwargs, load_policy, read_sidecar
+    from vistrack.baselines.sb3.train import TrainConfig, eval_starts
+
+    meta = read_sidecar(model)
+    config = TrainConfig.from_dict(meta["config"])
+    live = live_env_kwargs(meta["env_kwargs"])
+    seeds = eval_seeds(200, base=2_000_000)
+    return evaluate(load_policy(model, meta["agent"]), meta["opponents"], live, seeds, eval_starts(config, live, seeds))
+
+
+def _beats_shipped(new: Path, shipped: Path) -> bool:
+    """Whether `new` wins more held-out episodes than `shipped` (printed side by side); True if none is shipped."""
+    if not shipped.is_file():
+        return True
+    scores = {label: held_out_score(path) for label, path in (("retrained", new), ("shipped", shipped))}
+    for label, score in scores.items():
+        parts = ", ".join(f"{o}: {s['wins']}/{s['episodes']} ({100 * s['win_rate']:.1f}%, "
+                          f"[{100 * s['win_rate_ci'][0]:.0f}, {100 * s['win_rate_ci'][1]:.0f}])"
+                          for o, s in score["opponents"].items())
+        print(f"{label} {shipped.stem} on the same 200 held-out episodes: {parts}", flush=True)
+    return scores["retrained"]["win_rate"] > scores["shipped"]["win_rate"]
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -30,6 +61,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--only", nargs="+", default=None, metavar="NAME", help="train only these models")
     parser.add_argument("--no-export", action="store_true", help="do not copy the models into the package")
     parser.add_argument("--fresh", action="store_true", help="delete existing run folders first")
+    parser.add_argument("--keep-better", action="store_true",
+                        help="export a retrained model only if it beats the shipped one on the same held-out episodes")
     args = parser.parse_args(argv)
     names = [s.name for s in (*SHIPPED, *POPULATION_SHIPPED)]
     unknown = sorted(set(args.only or []) - set(names))
@@ -46,8 +79,11 @@ def main(argv: list[str] | None = None) -> int:
         rc = vistrack_main(["train", *argv_train])
         if rc != 0:
             return rc
-        if not args.no_export:
-            dest = export_model(run_dir / f"{spec.name}.zip", MODELS_DIR)
+        new_model = run_dir / f"{spec.name}.zip"
+        if args.keep_better and not _beats_shipped(new_model, MODELS_DIR / f"{spec.name}.zip"):
+            print(f"kept the shipped {spec.name}", flush=True)
+        elif not args.no_export:
+            dest = export_model(new_model, MODELS_DIR)
             print(f"exported {dest}", flush=True)
     for pop in POPULATION_SHIPPED:
         if args.only and pop.name not in args.only:
