@@ -200,16 +200,25 @@ minutes of learning on the shared 2-core machine: 82% [69, 90] escapes on 50 fix
 seeds, where the defaults alone reach 54% [40, 67] and `to-corner` escapes 58%."""
 
 
+CORNER_RECIPE: dict[str, Any] = {"obs_sightline": True}
+"""What the recipe adds on the corner map: the sight-line features (where the sight line lies
+relative to the corner). Against the corner pursuer, 4 minutes each, warm-started from the
+adversary: 195 of the 300 finite-T* stress starts escaped with them, 181 without (docs/learning.md)."""
+
+
 def default_teacher(map_name: str) -> str:
     """The recipe's warm-start teacher: the strongest scripted attacker in the measured tables,
-    `tangent` on the corner map, `to-corner` elsewhere."""
-    return "tangent" if Path(map_name).stem == "corner" else "to-corner"
+    the adversary on the corner map (219 of the 300 finite-T* stress starts against the corner
+    pursuer, `tangent` 157), `to-corner` elsewhere."""
+    return "adversary" if Path(map_name).stem == "corner" else "to-corner"
 
 
 def evader_recipe(map_name: str) -> dict[str, Any]:
-    """`TrainConfig` fields of the evader recipe on `map_name` (`EVADER_RECIPE` and its teacher):
+    """`TrainConfig` fields of the evader recipe on `map_name` (`EVADER_RECIPE`, its teacher, and on
+    the corner map `CORNER_RECIPE`):
     ``TrainConfig(role="evader", against=..., map=map_name, **evader_recipe(map_name))``."""
-    return {**EVADER_RECIPE, "hyper": dict(EVADER_RECIPE["hyper"]), "warm_start": default_teacher(map_name)}
+    extra = CORNER_RECIPE if Path(map_name).stem == "corner" else {}
+    return {**EVADER_RECIPE, "hyper": dict(EVADER_RECIPE["hyper"]), **extra, "warm_start": default_teacher(map_name)}
 
 
 def hyperparameters(config: TrainConfig) -> dict[str, Any]:

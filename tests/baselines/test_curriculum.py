@@ -86,3 +86,13 @@ def test_train_applies_the_curriculum(tmp_path):
 def test_curriculum_needs_finite_starts_on_the_batch(fields):
     with pytest.raises(ValueError, match="curriculum_t_star"):  # pydantic wraps the InputError
         TrainConfig(role="evader", against=("greedy",), map="corner", curriculum_t_star=2.0, **fields)
+
+
+def test_the_corner_recipe_clones_the_adversary_with_sightline_features():
+    from vistrack.baselines.sb3.train_config import EVADER_RECIPE, evader_recipe
+
+    corner, pillars = evader_recipe("corner"), evader_recipe("pillars")
+    assert (corner["warm_start"], corner["obs_sightline"]) == ("adversary", True)
+    assert pillars["warm_start"] == "to-corner" and "obs_sightline" not in pillars
+    assert corner["hyper"] == pillars["hyper"] == EVADER_RECIPE["hyper"]
+    TrainConfig(role="evader", against=("corner",), map="corner", starts="finite", **corner)  # a valid run
