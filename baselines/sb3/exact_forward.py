@@ -15,7 +15,7 @@ checked to 1e-5 against `model.predict`).
 
 Supported (else `compile_actor` returns None and the caller keeps `model.predict`): SB3
 on-policy actor-critic policies (PPO, A2C) acting deterministically, a `FlattenExtractor` or
-`vistrack.baselines.sb3.features.ScaledObs` without sight-line features in front, a policy net of Linear layers with Tanh,
+`vistrack.baselines.sb3.features.ScaledObs` (directions and sight-line features included) in front, a policy net of Linear layers with Tanh,
 ReLU or no activation, a linear Gaussian mean head, no output squashing; actions clipped to the
 action space as `predict` does. The weights are re-read whenever torch's version counter of a
 parameter moves (an optimiser step in place), so a policy wrapping a model in training follows it.
@@ -28,15 +28,18 @@ from typing import Any
 import numba
 import numpy as np
 
+RELATIVE_SCALE = 5.0
+"""`vistrack.baselines.sb3.features.RELATIVE_SCALE` (not imported: that module imports torch; a test checks they agree)."""
+
 _ACTS = {"Tanh": 1, "ReLU": 2, "Identity": 0}
 
 
 @numba.njit(cache=True)
-def _forward(obs: np.ndarray, scale: np.ndarray, dirs: np.ndarray, w: np.ndarray, bias: np.ndarray,
-             shapes: np.ndarray, acts: np.ndarray, low: np.ndarray, high: np.ndarray,
+def _forward(obs: np.ndarray, scale: np.ndarray, dirs: np.ndarray, line: np.ndarray, w: np.ndarray,
+             bias: np.ndarray, shapes: np.ndarray, acts: np.ndarray, low: np.ndarray, high: np.ndarray,
              out: np.ndarray) -> None:  # pragma: no cover - compiled
     n_rows, d = obs.shape
-    width = d + 2 * len(dirs)
+    width = d + 2 * len(dirs) + 5 * line[2]
     for k in range(len(shapes)):
         width = max(width, shapes[k, 0])
     x = np.empty(width)
@@ -50,6 +53,8 @@ def _forward(obs: np.ndarray, scale: np.ndarray, dirs: np.ndarray, w: np.ndarray
             norm = max(np.sqrt(px * px + py * py), 1e-6)
             x[d + 2 * q] = px / norm
             x[d + 2 * q + 1] = py / norm
+        if line[2] > 0:
+            _sightline(obs[r], line[0], line[1], line[2], x, d + 2 * len(dirs))
         wo, bo = 0, 0
         for k in range(len(shapes)):
             n_out, n_in = shapes[k, 0], shapes[k, 1]
@@ -70,15 +75,37 @@ def _forward(obs: np.ndarray, scale: np.ndarray, dirs: np.ndarray, w: np.ndarray
             out[r, o] = min(max(np.float32(x[o]), low[o]), high[o])
 
 
+@numba.njit(cache=True)
+def _sightline(o: np.ndarray, other: int, corners: int, k: int, x: np.ndarray,
+               at: int) -> None:  # pragma: no cover - compiled
+    """`vistrack.baselines.sb3.features.sightline_features` of one row into x[at : at + 5 k] (float64)."""
+    rx, ry = np.float64(o[other]), np.float64(o[other + 1])
+    rr = max(rx * rx + ry * ry, 1e-12)
+    n = np.sqrt(rr)
+    ux, uy = rx / n, ry / n
+    for m in range(k):
+        cx, cy = np.float64(o[corners + 2 * m]), np.float64(o[corners + 2 * m + 1])
+        t = (rx * cx + ry * cy) / rr
+        tc = min(max(t, 0.0), 1.0)
+        gx, gy = cx - tc * rx, cy - tc * ry
+        cn = max(np.sqrt(cx * cx + cy * cy), 1e-6)
+        x[at + 5 * m] = RELATIVE_SCALE * (ux * cy - uy * cx)
+        x[at + 5 * m + 1] = min(max(t, -4.0), 4.0)
+        x[at + 5 * m + 2] = RELATIVE_SCALE * np.sqrt(gx * gx + gy * gy)
+        x[at + 5 * m + 3] = cx / cn
+        x[at + 5 * m + 4] = cy / cn
+
+
 class ExactActor:
     """The deterministic actor of an SB3 model as a batch-size-independent kernel (module docstring).
 
     Call with (N, d) float32 observations; returns (N, action_dim) float32 actions.
     """
 
-    def __init__(self, model: Any, features: tuple[np.ndarray, np.ndarray], layers: list[tuple[Any, int]]) -> None:
+    def __init__(self, model: Any, features: tuple[np.ndarray, np.ndarray, np.ndarray],
+                 layers: list[tuple[Any, int]]) -> None:
         self._model = model
-        self._scale, self._dirs = features
+        self._scale, self._dirs, self._line = features
         self._layers = layers
         space = model.action_space
         self._low = np.asarray(space.low, dtype=np.float32)
@@ -103,17 +130,19 @@ class ExactActor:
         x = np.ascontiguousarray(obs, dtype=np.float32).reshape(len(obs), -1)
         self._params()
         out = np.empty((len(x), len(self._low)), dtype=np.float32)
-        _forward(x, self._scale, self._dirs, self._w, self._b, self._shapes, self._acts, self._low, self._high, out)
+        _forward(x, self._scale, self._dirs, self._line, self._w, self._b, self._shapes, self._acts, self._low, self._high, out)
         return out
 
 
-def _features(extractor: Any, obs_dim: int) -> tuple[np.ndarray, np.ndarray] | None:
+def _features(extractor: Any, obs_dim: int) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+    """(scale, direction indices, sight line (other, corners, k; k = 0: none)) of a supported extractor."""
     name = type(extractor).__name__
     if name == "FlattenExtractor":
-        return np.ones(obs_dim), np.zeros(0, dtype=np.int64)
-    if name == "ScaledObs" and getattr(extractor, "sightline", None) is None:  # sight-line features: not compiled
+        return np.ones(obs_dim), np.zeros(0, dtype=np.int64), np.zeros(3, dtype=np.int64)
+    if name == "ScaledObs":
         scale = extractor.get_buffer("scale").detach().cpu().numpy().astype(np.float32).astype(np.float64)
-        return scale, np.asarray(extractor.directions, dtype=np.int64)
+        line = np.asarray(extractor.sightline if extractor.sightline is not None else (0, 0, 0), dtype=np.int64)
+        return scale, np.asarray(extractor.directions, dtype=np.int64), line
     return None
 
 
@@ -142,6 +171,6 @@ def compile_actor(model: Any, deterministic: bool = True) -> ExactActor | None:
             return None
     if type(policy.action_net).__name__ != "Linear":
         return None
-    if not layers or layers[0][0].in_features != len(features[0]) + 2 * len(features[1]):
+    if not layers or layers[0][0].in_features != len(features[0]) + 2 * len(features[1]) + 5 * int(features[2][2]):
         return None  # the extractor makes features the kernel does not (their count says so)
     return ExactActor(model, features, layers)

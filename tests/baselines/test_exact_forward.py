@@ -98,21 +98,43 @@ def test_learned_episodes_on_the_batch_equal_the_scalar_path(pursuer: str, evade
     assert batch == scalar
 
 
-def test_a_model_with_features_the_kernel_lacks_is_not_compiled() -> None:
-    """Sight-line features (and any extractor whose feature count the kernel does not make) keep
-    `predict`: a compiled actor would read the first layer's weights misaligned."""
+@pytest.mark.parametrize("directions", [(), (5,)])
+def test_sightline_features_compile_and_match_predict(directions) -> None:
+    """A model with sight-line features (`ScaledObs(sightline=...)`, with and without direction
+    features): the compiled actor equals torch's forward to roundoff, row by row in any batch."""
     from stable_baselines3 import PPO
 
     from vistrack.baselines import make_vec_env
+    from vistrack.baselines.sb3 import exact_forward, features
     from vistrack.baselines.sb3.adapters import observation_signature
-    from vistrack.baselines.sb3.features import ScaledObs, sightline_indices
+    from vistrack.baselines.sb3.features import ScaledObs, observation_scale, sightline_indices
 
+    assert exact_forward.RELATIVE_SCALE == features.RELATIVE_SCALE
     venv = make_vec_env("evader", "greedy", 2, map="pillars")
     layout = observation_signature({"map": "pillars"}, "evader_0")["layout"]
-    kwargs = {"features_extractor_class": ScaledObs,
-              "features_extractor_kwargs": {"scale": [1.0] * 34, "sightline": sightline_indices(layout)}}
+    kwargs = {"features_extractor_class": ScaledObs, "net_arch": [32, 32],
+              "features_extractor_kwargs": {"scale": observation_scale(layout), "directions": list(directions),
+                                            "sightline": sightline_indices(layout)}}
     model = PPO("MlpPolicy", venv, policy_kwargs=kwargs, device="cpu", seed=0, n_steps=8, batch_size=8)
-    assert compile_actor(model) is None
+    with torch.no_grad():  # weights of order 1 so that every feature moves the action
+        for p in model.policy.parameters():
+            p.normal_(0.0, 0.5)
+    actor = compile_actor(model)
+    assert actor is not None
+    rng = np.random.default_rng(4)
+    x = rng.uniform(-0.6, 0.6, size=(200, 34)).astype(np.float32)
+    x[:3, 5:7] = 0.0      # the opponent on top of the learner: |r| clamped
+    x[3:6, 26:34] = 0.0   # vertices at the learner: |c| clamped
+    want, _ = model.predict(x, deterministic=True)
+    got = actor(x)
+    np.testing.assert_allclose(got, want, rtol=0, atol=1e-5)
+    assert np.array_equal(np.stack([actor(x[i:i + 1])[0] for i in range(len(x))]), got)
+    assert np.abs(want).max() > 0.1 and not np.allclose(want, want[0])  # the check can fail
+
+
+def test_a_model_with_features_the_kernel_lacks_is_not_compiled() -> None:
+    """An extractor whose feature count the kernel does not make keeps `predict`: a compiled
+    actor would read the first layer's weights misaligned."""
     policy = make("ppo-evader-greedy", "evader_0")  # the check by count: a widened first layer is refused
     first = policy.model.policy.mlp_extractor.policy_net[0]
     policy.model.policy.mlp_extractor.policy_net[0] = torch.nn.Linear(first.in_features + 5, first.out_features)
