@@ -175,7 +175,8 @@ class BatchVecEnv(VecEnv):
             mask[bad] = True
             self._obs = self.engine.reset(options={"reset_mask": mask})[0]
             todo = np.array(bad)
-        raise ValueError(f"no corner start with finite T* in {MAX_REDRAWS} draws at wedge angle "
+        cap = f" <= the curriculum's cap {self.t_star_max:g} s" if math.isfinite(self.t_star_max) else ""
+        raise ValueError(f"no corner start with finite T*{cap} in {MAX_REDRAWS} draws at wedge angle "
                          f"{self._wedge.wedge_angle} rad, v_e/v_p = {cfg.v_e / cfg.v_p}: the pursuer wins everywhere")
 
     @property
