@@ -54,8 +54,8 @@ class ShippedSpec:
                 "--final-eval-episodes", "200", "--vec", self.vec, *self.extra]
 
 
-# Each trains in at most about 5 minutes on a 2-core machine (the corner evader and the pursuer
-# were trained on SB3's DummyVecEnv, so `--vec dummy` keeps their retraining exact; `vistrack train` defaults then: PPO, 8
+# Each trains in at most about 15 minutes on a 2-core machine (the pursuer
+# was trained on SB3's DummyVecEnv, so `--vec dummy` keeps its retraining exact; `vistrack train` defaults then: PPO, 8
 # envs, action repeat 4, observation scaling, shaping; the sidecars hold the measured times and
 # scores). The pursuer (pursuer defaults: the unit vector toward the evader among the features,
 # the shaping potential kept after LOS breaks) is paid 3 per m of closing in and nothing for
@@ -66,16 +66,23 @@ class ShippedSpec:
 # start by behaviour cloning of to-corner (32,768 decisions, 30 epochs) on the batched VecEnv
 # (64 worlds), a [128, 128] network, then PPO for `steps` decisions (a step budget, not a time
 # budget, so that a retraining is the same model); each took 72-77 s on the 2-core machine at
-# load ~2 (the sidecars hold the measured times). The greedy evader keeps its older recipe: the
-# new one, trained the same way, escaped greedy in 87.5% of its 200 evaluation episodes, the
-# old model in 95%.
+# load ~2 (the sidecars hold the measured times). The greedy evader follows the same recipe with
+# 327,680 PPO decisions (`scripts/train_shipped.py --keep-better` ships it only if it beats the
+# model before on the same 200 held-out episodes; with 98,304 decisions it escaped 87.5%, the
+# older model, 200k decisions of `vistrack train`'s defaults, 95%).
 SCRIPTED_EVADERS = ("random", "to-corner", "waypoints")
 _RECIPE = ("--warm-start", "to-corner", "--warm-start-decisions", "32768", "--warm-start-epochs", "30",
            "--hyper", 'policy_kwargs={"net_arch": [128, 128]}', "--eval-every", "32768", "--eval-episodes", "50")
-_EVAL = ("--eval-every", "50000", "--eval-episodes", "20")
+# The corner evader follows the recipe on the corner map (`evader_recipe("corner")`): a warm start
+# by behaviour cloning of the adversary (the strongest script there), sight-line features, then PPO
+# for `steps` decisions against the vectorised corner pursuer on finite-T* starts (~12 minutes on
+# the 2-core machine at load ~5; the sidecar holds the measured time).
+_CORNER = ("--starts", "finite", "--warm-start", "adversary", "--warm-start-decisions", "32768",
+           "--warm-start-epochs", "30", "--obs-sightline", "--hyper", 'policy_kwargs={"net_arch": [128, 128]}',
+           "--eval-every", "131072", "--eval-episodes", "50")
 SHIPPED: tuple[ShippedSpec, ...] = (
-    ShippedSpec("ppo-evader-corner", "evader", ("corner",), "corner", 150_000, extra=("--starts", "finite", *_EVAL)),
-    ShippedSpec("ppo-evader-greedy", "evader", ("greedy",), "pillars", 200_000, extra=_EVAL),
+    ShippedSpec("ppo-evader-corner", "evader", ("corner",), "corner", 786_432, extra=_CORNER, vec="batch"),
+    ShippedSpec("ppo-evader-greedy", "evader", ("greedy",), "pillars", 327_680, extra=_RECIPE, vec="batch"),
     ShippedSpec("ppo-evader-field-distance", "evader", ("field-distance",), "pillars", 98_304, extra=_RECIPE,
                 vec="batch"),
     ShippedSpec("ppo-evader-field-time", "evader", ("field-time",), "pillars", 98_304, extra=_RECIPE, vec="batch"),
