@@ -9,15 +9,15 @@ pursuer i, evader e and a convex corner c that both see, T[i, e, c] is the corne
 tracking time at c (the tabulated game; inf: i wins around c). Corners whose local game is
 hidden or on an obstacle are not escape corners of that pair, as in the fields.
 
-Stage 1, pursuers to evaders. g[i, e] = min over e's escape corners (those with a local game
-for i) of min(T[i, e, c], horizon): the time i can guarantee against e's best escape; horizon
-when i has no local game with e but sees it (no escape corner in sight), 0 when it does not see
-e; ties (e.g. several pursuers that win everywhere, all at the horizon) go to the nearer
-pursuer: g is lowered by `NEAR` s per metre between them. The assignment is balanced (the evaders' pursuer counts differ by at most one; with fewer
-pursuers than evaders each evader gets at most one) and, among balanced ones, maximises the
-sum of g: `scipy.optimize.linear_sum_assignment` on ceil(n / m) slots per evader, slot r
-weighted by a bonus (R - r) * B with B larger than any possible sum of g, so filling every
-evader's r-th slot before any (r+1)-th one always wins.
+Stage 1, pursuers to evaders: balanced (the evaders' pursuer counts differ by at most one; with
+fewer pursuers than evaders each evader gets at most one) and, among balanced assignments, the
+least total distance from each pursuer to its evader (`team_solve.assign_evaders`). Why not the
+corner game here: the first version scored a pursuer by its worst local game against the evader
+and assigned by the largest sum; that score is blind to the corners the evader sees and no pursuer
+does (no local game), which most evaders have (in 146 of 200 pillars starts `team-split` picks
+one), and in 3 x 2 on pillars it sent the pursuer nearest to an evader to the other one: 13 points
+fewer evaders tracked at the end than independent pursuers against `team-split`, where the
+distance keeps 3.5-4 points more (100 paired starts, `scripts/team_goals.py`; docs/teams.md).
 
 Stage 2, each evader's pursuers to its corners. The evader's escape corners are the convex
 corners it sees: those with a local game for some of its pursuers, ranked by danger D[c] = max
@@ -38,25 +38,21 @@ clear (they see each other) and its end sees that corner.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import linear_sum_assignment
 
 from vistrack.envs.state import WorldState
+from vistrack.policies import team_solve
 from vistrack.policies.fields import solve_local
 from vistrack.policies.map_corners import MapCorners, vertices_visible
+from vistrack.policies.team_solve import NEAR, NO_GAME, UNSEEN
+
+__all__ = ["HORIZON", "NEAR", "NO_GAME", "UNSEEN", "Assignment", "assign", "assign_shared", "evader_arrival",
+           "tracking_times"]
 
 HORIZON = 60.0
-"""s: tracking times are capped here (inf = the pursuer wins around that corner)."""
-NEAR = 1e-3
-"""s per m: stage 1's tie-break towards the nearer pursuer."""
-NO_GAME = 1e9
-"""Stage-2 cost of a corner a pursuer has no local game at (it does not see the corner)."""
-UNSEEN = 1e6
-"""Stage-2 cost of covering a corner none of the evader's pursuers sees (above any 1 / T of a
-game, below `NO_GAME`), plus `NEAR` per metre to the evader."""
+"""s: kept for the policies' `horizon` parameter (the assignment no longer caps times with it)."""
 
 
 @dataclass(frozen=True)
@@ -93,62 +89,6 @@ def tracking_times(state: WorldState, mc: MapCorners, evader: str) -> np.ndarray
     return out
 
 
-def guarantee(times: np.ndarray, sees: np.ndarray, horizon: float = HORIZON) -> np.ndarray:
-    """Stage 1's g[i] for one evader: (n, M) times and (n,) sight -> (n,) capped guarantees."""
-    capped = np.minimum(times, horizon)
-    has = times > 0
-    worst = np.where(has, capped, np.inf).min(axis=1)
-    return np.where(has.any(axis=1), worst, np.where(sees, horizon, 0.0))
-
-
-def assign_evaders(g: np.ndarray) -> np.ndarray:
-    """Stage 1: (n, m) guarantees -> (n,) evader index of each pursuer (balanced, max sum g)."""
-    n, m = g.shape
-    slots = math.ceil(n / m)
-    bonus = (float(np.abs(g).sum()) + 1.0) * 2.0
-    score = np.concatenate([g + (slots - r) * bonus for r in range(slots)], axis=1)  # column r*m + e
-    rows, cols = linear_sum_assignment(score, maximize=True)
-    out = np.empty(n, dtype=np.int64)
-    out[rows] = cols % m
-    return out
-
-
-def assign_corners(times: np.ndarray, arrival: np.ndarray | None = None,
-                   dist: np.ndarray | None = None) -> tuple[np.ndarray, int, np.ndarray]:
-    """Stage 2 for one evader: (k, M) times of its pursuers -> (k,) corner of each (or -1), the
-    row of the lead, and (k,) which rows cover an unseen corner.
-
-    Args:
-        times: (k, M) T[i, c] of its pursuers (0: no local game).
-        arrival: (M,) the evader's time to reach each corner it sees (s), inf where it does not
-            see the corner; None: no unseen corners are considered (only the games).
-        dist: (k,) m between each pursuer and the evader (for the unseen corners' tie-break).
-    """
-    k = len(times)
-    has = np.asarray((times > 0).any(axis=0), dtype=bool)
-    danger = np.where(has, times.max(axis=0), np.inf)
-    if arrival is not None:
-        danger = np.where(has, danger, arrival)
-    corners = np.flatnonzero(np.isfinite(danger) | has)
-    out = np.full(k, -1, dtype=np.int64)
-    chase = np.zeros(k, dtype=bool)
-    if not len(corners) or not k:
-        return out, 0, chase
-    chosen = corners[np.lexsort((corners, danger[corners]))[:k]]
-    t = times[:, chosen]
-    with np.errstate(divide="ignore"):
-        cost = np.where(t > 0, 1.0 / t, NO_GAME)          # 1 / inf = 0
-    unseen = ~has[chosen]
-    near = np.zeros(k) if dist is None else NEAR * np.asarray(dist, dtype=np.float64)
-    cost[:, unseen] = UNSEEN + near[:, None]
-    rows, cols = linear_sum_assignment(cost)
-    out[rows] = chosen[cols]
-    chase[rows] = unseen[cols]
-    games = chosen[~unseen]
-    lead = int(np.flatnonzero(out == games[0])[0]) if len(games) else 0
-    return out, lead, chase
-
-
 _last: list[tuple[WorldState, float, Assignment]] = []
 
 
@@ -163,31 +103,30 @@ def assign_shared(state: WorldState, horizon: float = HORIZON) -> Assignment:
 
 
 def assign(state: WorldState, horizon: float = HORIZON) -> Assignment:
-    """The team decision for `state` (see the module docstring); the same for every pursuer."""
+    """The team decision for `state` (see the module docstring); the same for every pursuer.
+
+    Runs the batched module's arrays with one world (`team_solve`), so scalar and batched
+    assignments break ties the same way."""
     mc = MapCorners.of(state.map)
-    pursuers, evaders = state.pursuers, state.evaders
-    times = {e: tracking_times(state, mc, e) for e in evaders}
-    sees = {e: np.array([state.sees.get((p, e), True) for p in pursuers]) for e in evaders}
-    p = np.array([state.positions[a] for a in pursuers], dtype=np.float64)
-    dist = np.stack([np.hypot(*(p - state.positions[e]).T) for e in evaders], axis=1)
-    g = np.stack([guarantee(times[e], sees[e], horizon) for e in evaders], axis=1) - NEAR * dist
-    who = assign_evaders(g)
-    evader = {p: evaders[who[i]] for i, p in enumerate(pursuers)}
-    corner: dict[str, int] = {}
-    lead: dict[str, str] = {}
-    chase: set[str] = set()
-    for j, e in enumerate(evaders):
-        group = np.flatnonzero(who == j)
-        if not len(group):
-            continue
-        arrival = evader_arrival(mc, state.positions[e], float(state.max_speeds[e]))
-        got, first, chasing = assign_corners(times[e][group], arrival, dist[group, j])
-        for i, c, ch in zip(group, got, chasing, strict=True):
-            corner[pursuers[i]] = int(c)
-            if ch:
-                chase.add(pursuers[i])
-        lead[e] = pursuers[group[first]]
-    return Assignment(evader, corner, times, lead, frozenset(chase))
+    pursuers = state.pursuers
+    every = [a for a in state.positions if a.startswith("evader")]      # agent order, escaped ones too
+    live = np.array([e not in state.escaped for e in every])
+    times = {e: tracking_times(state, mc, e) for e in state.evaders}
+    blank = np.zeros((len(pursuers), len(mc.vertices)))
+    t_all = np.stack([times.get(e, blank) for e in every], axis=0)               # (m, n, M)
+    p = np.array([state.positions[a] for a in pursuers], dtype=np.float64).reshape(-1, 2)
+    dist = np.stack([np.hypot(*(p - state.positions[e]).T) for e in every], axis=0)   # (m, n)
+    who = team_solve.assign_evaders(dist.T[None], live[None])[0]
+    arrival = np.stack([evader_arrival(mc, state.positions[e], float(state.max_speeds[e])) for e in every])
+    group = (who[None, :] == np.arange(len(every))[:, None]) & live[:, None]      # (m, n)
+    corner, lead, chase = team_solve.assign_corners(t_all, group, arrival, dist)
+    return Assignment(
+        evader={a: every[who[i]] for i, a in enumerate(pursuers)},
+        corner={a: int(np.where(group[:, i], corner[:, i], -1).max()) for i, a in enumerate(pursuers)},
+        times=times,
+        lead={e: pursuers[int(np.flatnonzero(lead[j])[0])] for j, e in enumerate(every) if lead[j].any()},
+        chase=frozenset(a for i, a in enumerate(pursuers) if chase[:, i].any()),
+    )
 
 
 def evader_arrival(mc: MapCorners, evader: np.ndarray, v_e: float) -> np.ndarray:

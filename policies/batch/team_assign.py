@@ -1,13 +1,14 @@
 """The team assignment (`vistrack.policies.team.assign`) for every world of a batch at once.
 
-Frame and units as in `vistrack.envs.batch.snapshot`. The expensive part, the local corner games
-of every (pursuer, evader, corner) triple of every world, is one `fields.solve_local` call over
-all worlds (one row per (world, pursuer, evader) pair, the evader of its row given per row, as the
-batched fields do); stage 1's guarantees are array operations with the scalar `guarantee`'s
-formulas. The two small assignment problems per world (stage 1 when two or more evaders are in
-play, stage 2 for each evader with two or more pursuers) call the scalar module's own
-`assign_evaders` / `assign_corners` on that world's rows, so every world's assignment is the
-scalar one (tested: `tests/policies/test_batch_team.py`).
+Frame and units as in `vistrack.envs.batch.snapshot`. Stage 1 needs only distances; then the
+expensive part, the local corner games of every pursuer against the evader it was assigned, is
+one `fields.solve_local` call over all worlds (one row per (world, pursuer), the evader of its row
+given per row, as the batched fields do): n rows per world, as n independent field pursuers
+need, not n * m. The two small assignment problems of every world (stage 1, and stage 2 for
+every (world, evader) pair) are array operations over all worlds at once (`team_solve`: for
+small teams every assignment is enumerated as an array; the scalar `assign` runs the same
+functions with one world), so every world's assignment is the scalar one, ties included
+(tested: `tests/policies/test_batch_team.py`).
 
 Teammates handed the same `BatchWorldState` object (as every batch loop of this package does)
 share one computation (`batch_assign_shared`), as the scalar pursuers share `assign_shared`.
@@ -20,9 +21,10 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from vistrack.policies import team_solve
 from vistrack.policies.fields import LocalSolutions, solve_local
 from vistrack.policies.map_corners import MapCorners, vertices_visible
-from vistrack.policies.team import HORIZON, NEAR, assign_corners, assign_evaders
+from vistrack.policies.team import HORIZON
 
 if TYPE_CHECKING:
     from vistrack.envs.batch.snapshot import BatchWorldState
@@ -38,8 +40,8 @@ class BatchAssignment:
         corner: (R, n) convex-corner index each pursuer covers, -1: none.
         lead: (R, n) bool, the pursuer is its evader's lead.
         chase: (R, n) bool, the pursuer covers a corner none of its evader's pursuers sees.
-        times: (R, n, m, M) T[i, e, c] (0: no local game; evaders in agent order, 0 for those out).
-        local: the local solutions behind `times` (point = (r * n + i) * m + j).
+        times: (R, n, M) T[i, c] of each pursuer against its own evader (0: no local game).
+        local: the local solutions behind `times` (point = r * n + i).
     """
 
     rows: np.ndarray
@@ -51,61 +53,61 @@ class BatchAssignment:
     local: LocalSolutions
 
 
-def pair_times(state: BatchWorldState, rows: np.ndarray, mc: MapCorners) -> tuple[np.ndarray, LocalSolutions]:
-    """(R, n, m, M) tracking times of every pursuer against every evader in play, and the local
-    solutions (one row per (world, pursuer, evader); rows of evaders out of play are skipped)."""
-    pur, evs = state.pursuers, state.evaders
-    n, m, r_count = len(pur), len(evs), len(rows)
+def pair_times(state: BatchWorldState, rows: np.ndarray, mc: MapCorners,
+               evader: np.ndarray | None = None) -> tuple[np.ndarray, LocalSolutions]:
+    """Tracking times of pursuers against evaders, and the local solutions behind them.
+
+    Args:
+        state, rows, mc: the snapshot, its worlds, the map's corners.
+        evader: (R, n) agent index of the evader of each pursuer: times (R, n, M), one local-game
+            row per (world, pursuer), point r * n + i. None: every pursuer against every evader
+            in play, times (R, n, m, M) (0 for evaders out of play), point (r * n + i) * m + j.
+    """
+    pur = state.pursuers
+    n, r_count = len(pur), len(rows)
     pos = state.positions[rows]
-    p = np.repeat(pos[:, pur], m, axis=1).reshape(-1, 2)             # (R * n * m, 2), order (r, i, j)
-    e = np.tile(pos[:, evs], (1, n, 1)).reshape(-1, 2)
-    inside = np.repeat(state.in_play[rows][:, None, :], n, axis=1).reshape(-1)
+    if evader is None:
+        evs = state.evaders
+        m = len(evs)
+        p = np.repeat(pos[:, pur], m, axis=1).reshape(-1, 2)             # (R * n * m, 2), order (r, i, j)
+        e = np.tile(pos[:, evs], (1, n, 1)).reshape(-1, 2)
+        inside = np.repeat(state.in_play[rows][:, None, :], n, axis=1).reshape(-1)
+        shape: tuple[int, ...] = (r_count, n, m, -1)
+    else:
+        p = pos[:, pur].reshape(-1, 2)
+        e = np.take_along_axis(pos, np.asarray(evader)[:, :, None], axis=1).reshape(-1, 2)
+        inside = np.ones(len(p), dtype=bool)
+        shape = (r_count, n, -1)
     mask = np.broadcast_to(inside[:, None], (len(p), len(mc.vertices)))
-    speeds = {float(state.max_speeds[k]) for k in evs}
+    evs_all = state.evaders
+    speeds = {float(state.max_speeds[k]) for k in evs_all}
     if len(speeds) != 1 or len({float(state.max_speeds[k]) for k in pur}) != 1:
         raise ValueError("team pursuers: every pursuer needs one speed and every evader one speed")
     loc = solve_local(mc, p, e, v_p=float(state.max_speeds[pur[0]]), v_e=speeds.pop(), mask=mask)
-    times = np.zeros((r_count * n * m, len(mc.vertices)))
+    times = np.zeros((len(p), len(mc.vertices)))
     times[loc.point, loc.corner] = loc.time
-    return times.reshape(r_count, n, m, -1), loc
-
-
-def guarantees(times: np.ndarray, sees: np.ndarray, dist: np.ndarray, horizon: float) -> np.ndarray:
-    """Stage 1's g (R, n, m): `team.guarantee` of every (world, evader), minus `NEAR` * distance."""
-    capped = np.minimum(times, horizon)
-    has = times > 0
-    worst = np.where(has, capped, np.inf).min(axis=3)
-    return np.where(has.any(axis=3), worst, np.where(sees, horizon, 0.0)) - NEAR * dist
+    return times.reshape(shape), loc
 
 
 def batch_assign(state: BatchWorldState, rows: np.ndarray, horizon: float = HORIZON) -> BatchAssignment:
     """The scalar `assign` of each world in `rows` (see the module docstring)."""
     mc = MapCorners.of(state.map)
     pur, evs = state.pursuers, state.evaders
-    n = len(pur)
-    times, loc = pair_times(state, rows, mc)
+    n, m, r_count = len(pur), len(evs), len(rows)
     pos = state.positions[rows]
     d = pos[:, pur][:, :, None, :] - pos[:, evs][:, None, :, :]
-    dist = np.hypot(d[..., 0], d[..., 1])
-    sees = state.los[rows][:, pur][:, :, evs]
-    g = guarantees(times, sees, dist, horizon)
+    dist = np.hypot(d[..., 0], d[..., 1])                                   # (R, n, m)
     inside = state.in_play[rows]
-    arrival = evader_arrivals(state, rows, mc)
-    who = np.zeros((len(rows), n), dtype=np.int64)       # position among the evaders (agent order)
-    corner = np.full((len(rows), n), -1, dtype=np.int64)
-    lead = np.zeros((len(rows), n), dtype=bool)
-    chase = np.zeros((len(rows), n), dtype=bool)
-    for r in range(len(rows)):
-        live = np.flatnonzero(inside[r])
-        who[r] = live[assign_evaders(g[r][:, live])] if len(live) > 1 else live[0]
-        for j in live:
-            group = np.flatnonzero(who[r] == j)
-            if not len(group):
-                continue
-            got, first, chasing = assign_corners(times[r, group, j], arrival[r, j], dist[r, group, j])
-            corner[r, group] = got
-            chase[r, group] = chasing
-            lead[r, group[first]] = True
+    who = team_solve.assign_evaders(dist, inside)                           # position among the evaders
+    times, loc = pair_times(state, rows, mc, np.asarray(evs)[who])          # (R, n, M), against its evader
+    group = (who[:, None, :] == np.arange(m)[None, :, None]) & inside[:, :, None]      # (R, m, n)
+    arrival = evader_arrivals(state, rows, mc)                              # (R, m, M)
+    corner, lead, chase = team_solve.assign_corners(
+        np.where(group[..., None], times[:, None], 0.0).reshape(r_count * m, n, -1), group.reshape(r_count * m, n),
+        arrival.reshape(r_count * m, -1), dist.transpose(0, 2, 1).reshape(r_count * m, n))
+    corner = np.where(group, corner.reshape(r_count, m, n), -1).max(axis=1)
+    lead = lead.reshape(r_count, m, n).any(axis=1)
+    chase = chase.reshape(r_count, m, n).any(axis=1)
     return BatchAssignment(rows, np.asarray(evs)[who], corner, lead, chase, times, loc)
 
 

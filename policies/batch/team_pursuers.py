@@ -69,23 +69,22 @@ class BatchTeamPursuer(BatchPolicyBase):
         mask[r, a.corner[r, j]] = False                           # teammates' corners, unless the lead
         sel = np.flatnonzero(todo)
         if len(sel):
-            j = np.searchsorted(state.evaders, ev[sel])
-            h = cached_field(a, sel, i, j, me[sel], e[sel], mask[sel], self.evader_weight)
+            h = cached_field(a, sel, i, me[sel], e[sel], mask[sel], self.evader_weight)
             out[sel] = headings_to_actions(h)
         return out
 
 
-def cached_field(a: BatchAssignment, sel: np.ndarray, i: int, j: np.ndarray, me: np.ndarray, e: np.ndarray,
+def cached_field(a: BatchAssignment, sel: np.ndarray, i: int, me: np.ndarray, e: np.ndarray,
                  mask: np.ndarray, evader_weight: float) -> np.ndarray:
-    """`fields.field_headings(weighting="time", mask=mask)` of pursuer i against evader j (position
-    among the evaders) in assignment rows `sel`, from the assignment's local solutions instead of
+    """`fields.field_headings(weighting="time", mask=mask)` of pursuer i against its evader in
+    assignment rows `sel`, from the assignment's local solutions instead of
     solving them again: the same triples in the same order (by point, then corner), with the same
     times and headings (a table row's answer does not depend on the rows beside it), then the
     field's own arithmetic (`field_headings`' tail), so the same headings bit for bit."""
-    n, m = a.evader.shape[1], a.times.shape[2]
+    n = a.evader.shape[1]
     loc = a.local
-    want = np.full(len(a.rows) * n * m, -1, dtype=np.int64)
-    want[(sel * n + i) * m + j] = np.arange(len(sel))
+    want = np.full(len(a.rows) * n, -1, dtype=np.int64)
+    want[sel * n + i] = np.arange(len(sel))
     row = want[loc.point]
     keep = row >= 0
     row, corner = row[keep], loc.corner[keep]

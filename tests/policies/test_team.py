@@ -1,5 +1,6 @@
 """Team assignment: every pursuer computes the same one, each stage is optimal (brute force over
-every assignment), and coordinated pursuers beat independent ones on a fixed seed set."""
+every assignment, for the enumerated small teams and the `linear_sum_assignment` path of large
+ones alike), and relabelling pursuers gives an equally good assignment."""
 
 from __future__ import annotations
 
@@ -13,8 +14,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from vistrack.envs.tracking import TrackingEnv
+from vistrack.policies import team_solve
 from vistrack.policies.registry import make
-from vistrack.policies.team import NEAR, NO_GAME, UNSEEN, assign, assign_corners, assign_evaders, guarantee
+from vistrack.policies.team import NEAR, NO_GAME, UNSEEN, assign
 
 
 def random_states(map_name: str, n: int, m: int, count: int):
@@ -37,10 +39,9 @@ def test_every_pursuer_computes_the_same_assignment(map_name, n, m):
 
 
 def objective(state, a):
-    """Stage 1's sum of g and stage 2's sum of 1/T of an assignment (recomputed from its times)."""
+    """Stage 1's total distance and stage 2's sum of 1/T of an assignment (recomputed from its times)."""
     pursuers = state.pursuers
-    g = {e: guarantee(a.times[e], np.array([state.sees[(p, e)] for p in pursuers])) for e in state.evaders}
-    s1 = sum(g[a.evader[p]][i] for i, p in enumerate(pursuers))
+    s1 = sum(float(np.hypot(*(state.positions[p] - state.positions[a.evader[p]]))) for p in pursuers)
     s2 = 0.0
     for i, p in enumerate(pursuers):
         c = a.corner[p]
@@ -65,42 +66,54 @@ def balanced(counts: list[int], n: int, m: int) -> bool:
     return max(counts) <= 1 if n < m else max(counts) - min(counts) <= 1
 
 
-@settings(max_examples=60, deadline=None)
-@given(st.integers(1, 5), st.integers(1, 3), st.data())
+@settings(max_examples=80, deadline=None)
+@given(st.integers(1, 5), st.integers(1, 4), st.data())
 def test_stage_one_is_the_best_balanced_assignment(n, m, data):
-    g = np.array(data.draw(st.lists(st.lists(st.sampled_from([0.0, 0.5, 1.0, 2.5, 7.0, 60.0]),
-                                             min_size=m, max_size=m), min_size=n, max_size=n)))
-    who = assign_evaders(g)
-    counts = [int((who == e).sum()) for e in range(m)]
-    assert balanced(counts, n, m)
-    best = max(sum(g[i, f[i]] for i in range(n)) for f in itertools.product(range(m), repeat=n)
-               if balanced([f.count(e) for e in range(m)], n, m))
-    assert sum(g[i, who[i]] for i in range(n)) == pytest.approx(best)
+    cost = np.array(data.draw(st.lists(st.lists(st.sampled_from([0.0, 0.5, 1.0, 2.5, 7.0, 60.0]),
+                                                min_size=m, max_size=m), min_size=n, max_size=n)))
+    live = np.array(data.draw(st.lists(st.booleans(), min_size=m, max_size=m)))
+    live[data.draw(st.integers(0, m - 1))] = True
+    cols = [e for e in range(m) if live[e]]
+    best = min(sum(cost[i, f[i]] for i in range(n)) for f in itertools.product(cols, repeat=n)
+               if balanced([f.count(e) for e in cols], n, len(cols)))
+    for solve in (team_solve.assign_evaders, team_solve.assign_evaders_lsa):   # enumerated and large-team forms
+        who = solve(cost[None], live[None])[0]
+        assert set(who.tolist()) <= set(cols), solve
+        assert balanced([int((who == e).sum()) for e in cols], n, len(cols)), solve
+        assert sum(cost[i, who[i]] for i in range(n)) == pytest.approx(best), solve
 
 
-@settings(max_examples=60, deadline=None)
-@given(st.integers(1, 4), st.integers(0, 5), st.data())
-def test_stage_two_covers_the_most_dangerous_corners_at_least_cost(k, corners, data):
+@settings(max_examples=80, deadline=None)
+@given(st.integers(1, 5), st.integers(0, 5), st.data())
+def test_stage_two_covers_the_most_dangerous_corners_at_least_cost(n, corners, data):
     times = np.array(data.draw(st.lists(st.lists(st.sampled_from([0.0, 0.3, 1.0, 4.0, math.inf]),
                                                  min_size=corners, max_size=corners),
-                                        min_size=k, max_size=k))).reshape(k, corners)
+                                        min_size=n, max_size=n))).reshape(n, corners)
+    group = np.array(data.draw(st.lists(st.booleans(), min_size=n, max_size=n)))
     with_unseen = data.draw(st.booleans())
     arrival = np.array(data.draw(st.lists(st.sampled_from([0.5, 2.0, 6.0, math.inf]), min_size=corners,
                                           max_size=corners))) if with_unseen else None
-    dist = np.array(data.draw(st.lists(st.sampled_from([1.0, 3.0, 8.0]), min_size=k, max_size=k)))
-    got, lead, chase = assign_corners(times, arrival, dist)
-    games = [c for c in range(corners) if (times[:, c] > 0).any()]
+    dist = np.array(data.draw(st.lists(st.sampled_from([1.0, 3.0, 8.0]), min_size=n, max_size=n)))
+    got, lead, chase = team_solve.assign_corners(times[None], group[None], None if arrival is None else arrival[None],
+                                                 dist[None])
+    got, lead, chase = got[0], lead[0], chase[0]
+    members = [i for i in range(n) if group[i]]
+    k = len(members)
+    sub = times[members]
+    games = [c for c in range(corners) if (sub[:, c] > 0).any()]
     unseen = [] if arrival is None else [c for c in range(corners) if c not in games and np.isfinite(arrival[c])]
 
     def danger_of(c):
-        return times[:, c].max() if c in games else arrival[c]
+        return sub[:, c].max() if c in games else arrival[c]
 
     danger = sorted(games + unseen, key=lambda c: (danger_of(c), c))[:k]
-    assert sorted(c for c in got if c >= 0) == sorted(danger)     # each dangerous corner exactly once
-    assert (got == -1).sum() == k - len(danger)
-    assert [bool(ch) for ch in chase] == [bool(c >= 0 and c in unseen) for c in got]
+    assert (got[~group] == -1).all() and not lead[~group].any() and not chase[~group].any()
+    assert sorted(int(c) for c in got if c >= 0) == sorted(danger)     # each dangerous corner exactly once
+    assert (got[group] == -1).sum() == k - len(danger)
+    assert [bool(ch) for ch in chase[group]] == [bool(c >= 0 and c in unseen) for c in got[group]]
     first_game = [c for c in danger if c in games]
-    assert lead == (int(np.flatnonzero(got == first_game[0])[0]) if first_game else 0)
+    want = int(np.flatnonzero(got == first_game[0])[0]) if first_game else (members[0] if members else None)
+    assert np.flatnonzero(lead).tolist() == ([] if want is None else [want])
 
     def cost(i, c):
         if c in unseen:
@@ -109,7 +122,7 @@ def test_stage_two_covers_the_most_dangerous_corners_at_least_cost(k, corners, d
         return NO_GAME if t == 0 else 1.0 / t
 
     best = min((sum(cost(i, c) for i, c in zip(rows, perm, strict=True))
-                for rows in itertools.combinations(range(k), len(danger))
+                for rows in itertools.combinations(members, len(danger))
                 for perm in itertools.permutations(danger)), default=0.0)
     assert sum(cost(i, c) for i, c in enumerate(got) if c >= 0) == pytest.approx(best)
 
