@@ -121,7 +121,7 @@ def danger_order(times: np.ndarray, group: np.ndarray, arrival: np.ndarray | Non
     cand = np.isfinite(danger) | has
     idx = np.broadcast_to(np.arange(big_m), (w, big_m))
     order = np.lexsort((idx, danger, ~cand), axis=-1)
-    return order, cand.sum(axis=1), has
+    return np.asarray(order), np.asarray(cand.sum(axis=1)), np.asarray(has)
 
 
 def assign_corners(times: np.ndarray, group: np.ndarray, arrival: np.ndarray | None = None,
