@@ -86,6 +86,12 @@ SHIPPED: tuple[ShippedSpec, ...] = (
     ShippedSpec("ppo-evader-field-distance", "evader", ("field-distance",), "pillars", 98_304, extra=_RECIPE,
                 vec="batch"),
     ShippedSpec("ppo-evader-field-time", "evader", ("field-time",), "pillars", 98_304, extra=_RECIPE, vec="batch"),
+    # The team evader (issue #14): evader_0 of pillars 2 x 1 against two coordinated team-field-time
+    # pursuers (it observes the 2 x 1 layout, 39 values, and plays only that setting); the evader
+    # recipe with the team's strongest script, team-split, as the warm start's teacher; 457 s on the
+    # 2-core machine at load ~4 (docs/teams.md).
+    ShippedSpec("ppo-evader-team-field-time", "evader", ("team-field-time",), "pillars", 98_304,
+                extra=("--env", "n_pursuers=2", "--warm-start", "team-split", *_RECIPE[2:]), vec="batch"),
     ShippedSpec("ppo-pursuer-scripted", "pursuer", SCRIPTED_EVADERS, "pillars", 600_000,
                 extra=("--shaping", "0", "--shaping-distance", "3", "--hyper", "n_steps=64",
                        'policy_kwargs={"net_arch": [64, 64], "log_std_init": -0.7}',
@@ -165,6 +171,19 @@ def describe(meta: dict[str, Any]) -> str:
     if score is not None:
         text += f", wins {100 * score:.0f}% of {evaluation.get('episodes')} eval episodes"
     return text
+
+
+def team_layout(meta: dict[str, Any]) -> tuple[int, int]:
+    """(n_pursuers, n_evaders) of the game a model was trained in, from its sidecar: the only
+    team size its observation layout fits (a 2 x 1 evader cannot play 1 x 1, and back)."""
+    env = {**(meta.get("config", {}).get("env") or {}), **(meta.get("env_kwargs") or {})}
+    return int(env.get("n_pursuers", 1)), int(env.get("n_evaders", 1))
+
+
+def shipped_layouts() -> dict[str, tuple[int, int]]:
+    """Shipped model name -> `team_layout` (what tournaments and tests use to pick the settings a
+    shipped model can play)."""
+    return {path.stem: team_layout(meta) for path, meta in shipped_models()}
 
 
 def _build(path: Path, agent: str, **kwargs: Any) -> Policy:
