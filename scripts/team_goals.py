@@ -32,8 +32,22 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
-EVADERS = ["tangent", "to-corner", "team-split"]
-"""The adversary is left out: off the corner map it plays `tangent` exactly (`vistrack.policies.adversary`)."""
+EVADERS = ["tangent", "to-corner", "adversary", "team-split", "ppo-evader-team-field-time"]
+"""Every evader of the worst case. The adversary plays `tangent` off the corner map
+(`vistrack.policies.adversary`), measured all the same; a learned evader plays only the settings
+whose layout it was trained on (`fits`)."""
+
+
+def fits(evader: str, n: int, m: int) -> bool:
+    """Whether `evader` can play an n x m setting: a shipped learned evader observes the layout of
+    the team it was trained in (its sidecar's env n_pursuers / n_evaders); scripts play any."""
+    from vistrack.baselines.sb3.shipped import MODELS_DIR
+
+    side = MODELS_DIR / f"{evader}.json"
+    if not side.exists():
+        return True
+    env = json.loads(side.read_text()).get("config", {}).get("env", {})
+    return (int(env.get("n_pursuers", 1)), int(env.get("n_evaders", 1))) == (n, m)
 
 
 def lineups(n: int, m: int) -> list[tuple[str, int, str]]:
@@ -166,7 +180,7 @@ def main() -> None:
                     continue
                 for ev in args.evaders:
                     horizon = args.max_cycles * 0.05
-                    if (label, lab, ev, args.episodes, horizon) in done:
+                    if (label, lab, ev, args.episodes, horizon) in done or not fits(ev, n_play, m):
                         continue
                     t0 = time.time()
                     with tqdm(total=args.max_cycles, desc=f"{label} {lab} vs {ev}", leave=False) as bar:

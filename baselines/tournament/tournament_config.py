@@ -254,6 +254,19 @@ def _resolve_policy(item: RawPolicy, role: str, where: str, base: Path) -> Lineu
                      f"{valid} (or a path to a saved model .zip)")
 
 
+def _learned_on(name: str, maps: list[TournamentMap]) -> list[LineupPolicy]:
+    """`learned = true`'s entry for a learned policy: every map when its trained team layout
+    (`shipped.team_layout`; 1 x 1 for models that are not shipped) is every map's, else only the
+    maps of that layout, and none (left out) when no map has it."""
+    from vistrack.baselines.sb3.shipped import shipped_layouts
+
+    layout = shipped_layouts().get(name, (1, 1))
+    fit = [m.label for m in maps if (m.n_pursuers, m.n_evaders) == layout]
+    if len(fit) == len(maps):
+        return [LineupPolicy(name)]
+    return [LineupPolicy(name, tuple(fit))] if fit else []
+
+
 def _lineup(raw: RawPolicies, role: str, maps: list[TournamentMap], base: Path) -> list[LineupPolicy]:
     from vistrack.policies import registry
 
@@ -261,7 +274,8 @@ def _lineup(raw: RawPolicies, role: str, maps: list[TournamentMap], base: Path) 
     specs = [_resolve_policy(item, role, f"{where}[{i}]", base) for i, item in enumerate(getattr(raw, f"{role}s"))]
     if raw.learned:
         taken = {p.name for p in specs}
-        specs += [LineupPolicy(e.name) for e in registry.entries(role) if e.kind == "learned" and e.name not in taken]
+        specs += [s for e in registry.entries(role) if e.kind == "learned" and e.name not in taken
+                  for s in _learned_on(e.name, maps)]
     names = [s.name for s in specs]
     dupes = sorted({n for n in names if names.count(n) > 1})
     if dupes:

@@ -9,9 +9,12 @@ pytest.importorskip("stable_baselines3")
 
 from vistrack.baselines.evaluation.stress import StressConfig, summarise  # noqa: E402
 from vistrack.policies.play import play  # noqa: E402
+from vistrack.baselines.sb3.shipped import shipped_layouts  # noqa: E402
 from vistrack.policies.registry import entries  # noqa: E402
 
-LEARNED_EVADERS = [e.name for e in entries("evader") if e.kind == "learned" and e.name.startswith("ppo-")]
+LEARNED_EVADERS = [e.name for e in entries("evader") if e.kind == "learned" and e.name.startswith("ppo-")
+                   and shipped_layouts().get(e.name, (1, 1)) == (1, 1)]
+"""The one-pursuer learned evaders (a team-trained evader observes a team layout; the stress test is 1 x 1)."""
 
 
 def stress(**kw) -> dict:

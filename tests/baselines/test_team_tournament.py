@@ -58,3 +58,20 @@ def test_team_rows_and_leaderboard(tmp_path):
             half = sstats.t.ppf(0.975, len(xs) - 1) * statistics.stdev(xs) / math.sqrt(len(xs))
             assert got == pytest.approx((mean, max(mean - half, 0.0), min(mean + half, top)))
     assert rep.gifs  # the team setting's GIF renders with every agent
+
+
+def test_shipped_team_config_plays_the_learned_team_evader_on_its_settings_only(tmp_path):
+    from pathlib import Path
+
+    cfg = tconfig.load(Path(__file__).parents[2] / "configs" / "teams.toml")
+    assert [m.label for m in cfg.maps] == ["pillars-2x1", "office-2x1", "pillars-3x2", "office-3x2"]
+    learned = next(e for e in cfg.evaders if e.name == "ppo-evader-team-field-time")
+    assert learned.maps == ("pillars-2x1", "office-2x1")
+    small = tconfig.from_dict({"episodes": 2, "max_cycles": 40, "workers": 1, "gifs": 0,
+                               "policies": {"pursuers": ["team-field-time"],
+                                            "evaders": [{"name": learned.name, "maps": ["pillars-2x1"]}]},
+                               "maps": [{"name": "pillars", "n_pursuers": 2}, {"name": "pillars", "n_pursuers": 3,
+                                                                               "n_evaders": 2}]})
+    run_tournament(small, tmp_path, progress=False)
+    rows = read_rows(tmp_path / RESULTS)
+    assert {r["map"] for r in rows} == {"pillars-2x1"} and len(rows) == 2   # not played where it does not fit

@@ -37,8 +37,14 @@ def test_default_config_is_the_main_job():
     evaders = {e.name for e in cfg.evaders}
     assert {"corner", "field-time", "field-distance", "greedy"} <= pursuers
     assert {"tangent", "to-corner", "waypoints", "random"} <= evaders
+    from vistrack.baselines.sb3.shipped import shipped_layouts
+
+    layouts = shipped_layouts()
     learned = {(e.role, e.name) for e in registry.entries() if e.kind == "learned"}
-    assert learned <= {("pursuer", p) for p in pursuers} | {("evader", e) for e in evaders}
+    one = {x for x in learned if layouts.get(x[1], (1, 1)) == (1, 1)}
+    assert one <= {("pursuer", p) for p in pursuers} | {("evader", e) for e in evaders}
+    # a team-trained model observes a team layout: no 1 x 1 map of the default fits it
+    assert not (learned - one) & ({("pursuer", p) for p in pursuers} | {("evader", e) for e in evaders})
     corner = next(m for m in cfg.maps if m.name == "corner")
     assert corner.params == {"wedge_deg": 90}
 
@@ -164,7 +170,11 @@ def test_hash_covers_the_code_and_learned_models():
         cfg = tconfig.from_dict(with_("policies.evaders", ["random", "test-learned"]))
         assert set(cfg.identity()["code"]) == {"envs", "policies", "baselines"}
         learned = tconfig.from_dict({**BASE, "policies": {**BASE["policies"], "learned": True}})
-        shipped = [e.name for e in registry.entries("evader") if e.kind == "learned"]
+        from vistrack.baselines.sb3.shipped import shipped_layouts
+
+        layouts = shipped_layouts()   # the maps here are 1 x 1: team-trained models are left out
+        shipped = [e.name for e in registry.entries("evader") if e.kind == "learned"
+                   and layouts.get(e.name, (1, 1)) == (1, 1)]
         assert "test-learned" in shipped
         assert [e.name for e in learned.evaders] == ["random", *shipped]
     finally:
@@ -245,3 +255,19 @@ def test_a_misspelt_key_is_named_before_the_key_it_hides(tmp_path):
     """`episdes` and no `maps`: the unknown key is the error shown, not 'maps is required'."""
     with pytest.raises(ValueError, match=r"config field 'episdes' is not a field, got 3"):
         tconfig.from_dict({"episdes": 3})
+
+
+def test_learned_true_plays_a_team_trained_model_only_on_its_team_setting():
+    from vistrack.baselines.sb3.shipped import shipped_layouts
+
+    team = [name for name, layout in shipped_layouts().items() if layout == (2, 1)]
+    assert team, "no shipped 2 x 1 model"
+    cfg = tconfig.from_dict({**BASE, "maps": ["pillars", {"name": "pillars", "n_pursuers": 2},
+                                              {"name": "office", "n_pursuers": 3, "n_evaders": 2}],
+                             "policies": {**BASE["policies"], "learned": True}})
+    got = {e.name: e.maps for e in cfg.evaders}
+    labels = [m.label for m in cfg.maps]
+    for name in team:
+        assert got[name] == (labels[1],)                    # pillars-2x1 only
+    one = [n for n, layout in shipped_layouts().items() if layout == (1, 1) and n in got]
+    assert one and all(got[n] == (labels[0],) for n in one)  # the 1 x 1 models: the 1 x 1 map only

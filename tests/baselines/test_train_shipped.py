@@ -53,9 +53,10 @@ def test_vistrack_policies_lists_them(capsys):
 @pytest.mark.parametrize("spec", SHIPPED, ids=NAMES)
 def test_shipped_model_plays_an_episode_by_name(spec):
     meta = read_sidecar(MODELS_DIR / f"{spec.name}.zip")
-    other = "pursuer_0" if spec.role == "evader" else "evader_0"
-    lineup = {meta["agent"]: spec.name, other: "random"}
     env = {**live_env_kwargs(meta["env_kwargs"]), "max_cycles": 60}
+    n, m = env.get("n_pursuers", 1), env.get("n_evaders", 1)   # a team-trained model plays its team layout
+    lineup = {a: "random" for a in [*(f"pursuer_{i}" for i in range(n)), *(f"evader_{k}" for k in range(m))]}
+    lineup[meta["agent"]] = spec.name
     result = next(play(lineup, [0], env_kwargs=env))
     assert result.winner in ("evader", "pursuer") and result.steps <= 60
     policy = make(spec.name, meta["agent"])
