@@ -8,8 +8,8 @@ import pytest
 pytest.importorskip("stable_baselines3")
 
 from vistrack.baselines.evaluation.stress import StressConfig, summarise  # noqa: E402
-from vistrack.policies.play import play  # noqa: E402
 from vistrack.baselines.sb3.shipped import shipped_layouts  # noqa: E402
+from vistrack.policies.play import play  # noqa: E402
 from vistrack.policies.registry import entries  # noqa: E402
 
 LEARNED_EVADERS = [e.name for e in entries("evader") if e.kind == "learned" and e.name.startswith("ppo-")
