@@ -16,6 +16,7 @@ from functools import partial
 from pathlib import Path
 from typing import Any
 
+from vistrack.baselines.layouts import shipped_layouts, team_layout  # noqa: F401  (re-exported)
 from vistrack.policies.base import Policy
 from vistrack.policies.registry import register
 
@@ -171,19 +172,6 @@ def describe(meta: dict[str, Any]) -> str:
     if score is not None:
         text += f", wins {100 * score:.0f}% of {evaluation.get('episodes')} eval episodes"
     return text
-
-
-def team_layout(meta: dict[str, Any]) -> tuple[int, int]:
-    """(n_pursuers, n_evaders) of the game a model was trained in, from its sidecar: the only
-    team size its observation layout fits (a 2 x 1 evader cannot play 1 x 1, and back)."""
-    env = {**(meta.get("config", {}).get("env") or {}), **(meta.get("env_kwargs") or {})}
-    return int(env.get("n_pursuers", 1)), int(env.get("n_evaders", 1))
-
-
-def shipped_layouts() -> dict[str, tuple[int, int]]:
-    """Shipped model name -> `team_layout` (what tournaments and tests use to pick the settings a
-    shipped model can play)."""
-    return {path.stem: team_layout(meta) for path, meta in shipped_models()}
 
 
 def _build(path: Path, agent: str, **kwargs: Any) -> Policy:

@@ -258,7 +258,7 @@ def _learned_on(name: str, maps: list[TournamentMap]) -> list[LineupPolicy]:
     """`learned = true`'s entry for a learned policy: every map when its trained team layout
     (`shipped.team_layout`; 1 x 1 for models that are not shipped) is every map's, else only the
     maps of that layout, and none (left out) when no map has it."""
-    from vistrack.baselines.sb3.shipped import shipped_layouts
+    from vistrack.baselines.layouts import shipped_layouts
 
     layout = shipped_layouts().get(name, (1, 1))
     fit = [m.label for m in maps if (m.n_pursuers, m.n_evaders) == layout]

@@ -102,12 +102,12 @@ def batch_assign(state: BatchWorldState, rows: np.ndarray, horizon: float = HORI
     times, loc = pair_times(state, rows, mc, np.asarray(evs)[who])          # (R, n, M), against its evader
     group = (who[:, None, :] == np.arange(m)[None, :, None]) & inside[:, :, None]      # (R, m, n)
     arrival = evader_arrivals(state, rows, mc)                              # (R, m, M)
-    corner, lead, chase = team_solve.assign_corners(
+    corner, lead_, chase_ = team_solve.assign_corners(
         np.where(group[..., None], times[:, None], 0.0).reshape(r_count * m, n, -1), group.reshape(r_count * m, n),
         arrival.reshape(r_count * m, -1), dist.transpose(0, 2, 1).reshape(r_count * m, n))
     corner = np.where(group, corner.reshape(r_count, m, n), -1).max(axis=1)
-    lead = lead.reshape(r_count, m, n).any(axis=1)
-    chase = chase.reshape(r_count, m, n).any(axis=1)
+    lead = np.asarray(lead_.reshape(r_count, m, n).any(axis=1))
+    chase = np.asarray(chase_.reshape(r_count, m, n).any(axis=1))
     return BatchAssignment(rows, np.asarray(evs)[who], corner, lead, chase, times, loc)
 
 
