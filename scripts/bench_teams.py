@@ -7,7 +7,8 @@ is one batched `field-time` pursuer's decision in all B worlds of the 1 x 1 env 
 and, for reference, the n independent `field-time` pursuers of the same team worlds. States:
 starts of seeded batches, advanced `--warm` steps with the team playing `to-corner` evaders
 (so the assignment meets mid-episode states, not only starts). Rounds interleave the forms so
-every one sees the same machine load; the best round counts; the ratio is team / single.
+every one sees the same machine load; the best round counts; the ratio is team / single, and per
+pursuer team / (n x single) (a team of n pursuers makes n decisions: each needs its own field).
 
     python scripts/bench_teams.py --b 1024 --rounds 3 --settings pillars:2x1 office:2x1 pillars:3x2
 """
@@ -66,8 +67,9 @@ def main() -> None:
     print(f"B = {args.b}, rounds = {args.rounds} (best counts), CPU seconds per decision of all B worlds; "
           f"load average {os.getloadavg()[0]:.1f}")
     print("| setting | team-field-time (all n pursuers) | team-corner | n x field-time (independent) "
-          "| 1 x field-time (1x1 env, same map) | team-field-time / single | team-corner / single |")
-    print("|---|---|---|---|---|---|---|")
+          "| 1 x field-time (1x1 env, same map) | team-field-time / single | team-corner / single "
+          "| team-field-time / (n x single) |")
+    print("|---|---|---|---|---|---|---|---|")
     for setting in args.settings:
         map_name, nm = setting.split(":")
         n, m = (int(x) for x in nm.split("x"))
@@ -81,7 +83,8 @@ def main() -> None:
             best["indep"] = min(best["indep"], team_decision("field-time", n, obs, st))
         s = best["single"]
         print(f"| {map_name} {n}x{m} | {best['team']:.3f} s | {best['corner']:.3f} s | {best['indep']:.3f} s "
-              f"| {s:.3f} s | {best['team'] / s:.2f}x | {best['corner'] / s:.2f}x |", flush=True)
+              f"| {s:.3f} s | {best['team'] / s:.2f}x | {best['corner'] / s:.2f}x | {best['team'] / (n * s):.2f}x |",
+              flush=True)
     print(f"load average at the end {os.getloadavg()[0]:.1f}")
 
 
