@@ -154,9 +154,26 @@ def paired(sub: list[dict]) -> list[str]:
     return out
 
 
+
+def setting_arg(text: str) -> str:
+    """argparse type of a MAP:NxM team setting (a built-in map, n >= 1 pursuers, m >= 1 evaders):
+    a bad one is a one-line usage error naming it, not a traceback."""
+    import argparse
+
+    from vistrack.envs.maps.catalog import BUILTIN_MAPS
+
+    map_name, _, nm = text.partition(":")
+    n, _, m = nm.partition("x")
+    if map_name not in BUILTIN_MAPS:
+        raise argparse.ArgumentTypeError(f"setting {text!r}: unknown map {map_name!r} (built-in maps: "
+                                         f"{', '.join(sorted(BUILTIN_MAPS))})")
+    if not (n.isdigit() and m.isdigit() and int(n) >= 1 and int(m) >= 1):
+        raise argparse.ArgumentTypeError(f"setting {text!r}: expected MAP:NxM with N, M >= 1 (e.g. pillars:2x1)")
+    return text
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--settings", nargs="+", default=["pillars:2x1", "office:2x1", "pillars:3x2", "office:3x2"])
+    ap.add_argument("--settings", nargs="+", type=setting_arg, default=["pillars:2x1", "office:2x1", "pillars:3x2", "office:3x2"])
     ap.add_argument("--evaders", nargs="+", default=EVADERS)
     ap.add_argument("--pursuers", nargs="*", default=None, help="only these line-up labels")
     ap.add_argument("--episodes", type=int, default=200)
@@ -165,6 +182,11 @@ def main() -> None:
     ap.add_argument("--report", action="store_true", help="print the tables of --out and stop")
     args = ap.parse_args()
     import vistrack.baselines  # noqa: F401  (registers the learned policies and model loader)
+    from vistrack.policies.registry import names
+
+    bad = [e for e in args.evaders if e not in names("evader")]
+    if bad:
+        ap.error(f"--evaders: unknown evader policy {bad[0]!r} (evaders: {', '.join(names('evader'))})")
 
     args.out.parent.mkdir(parents=True, exist_ok=True)
     rows = [json.loads(x) for x in args.out.read_text().splitlines()] if args.out.exists() else []
