@@ -121,3 +121,27 @@ def test_single_pursuers_skip_the_evaders_that_left(name):
         scalar = make(name, "pursuer_1")
         scalar.reset(0)
         np.testing.assert_array_equal(got[w], scalar.act(obs["pursuer_1"][w], state.world(w)), err_msg=f"world {w}")
+
+
+def kept_at_end(pursuer: str, evader: str, seeds: int, n: int = 3, m: int = 2) -> int:
+    """Evaders still tracked at the 30 s horizon, summed over pillars n x m episodes of seeds
+    0..seeds-1 played as one batch (the starts and play of `scripts/team_goals.py`)."""
+    env = BatchTrackingEnv(seeds, autoreset=False, map="pillars", n_pursuers=n, n_evaders=m, max_cycles=600)
+    obs, _ = env.reset(seed=list(range(seeds)))
+    pols = {a: make_batch(pursuer if a.startswith("pursuer") else evader, a) for a in env.possible_agents}
+    for p in pols.values():
+        p.reset(seed=list(range(seeds)))
+    while not env.done.all():
+        state = env.world_state()
+        obs = env.step({a: p.act(obs[a], state) for a, p in pols.items()})[0]
+    return int((~env.world_state().escaped).sum())
+
+
+@pytest.mark.slow
+def test_coordinated_team_keeps_more_evaders_than_independent_pursuers_in_3x2():
+    """Pillars 3 x 2 against to-corner, the 40 starts of seeds 0..39: measured 59 of 80 evaders
+    kept by team-field-time, 48 by three independent field-time pursuers (200 starts: 76.2% and
+    64.5%, docs/teams.md); the claim, with half that margin: at least 6 more."""
+    team = kept_at_end("team-field-time", "to-corner", 40)
+    indep = kept_at_end("field-time", "to-corner", 40)
+    assert team >= indep + 6, (team, indep)
