@@ -48,11 +48,7 @@ from vistrack.policies.fields import solve_local
 from vistrack.policies.map_corners import MapCorners, vertices_visible
 from vistrack.policies.team_solve import NEAR, NO_GAME, UNSEEN
 
-__all__ = ["HORIZON", "NEAR", "NO_GAME", "UNSEEN", "Assignment", "assign", "assign_shared", "evader_arrival",
-           "tracking_times"]
-
-HORIZON = 60.0
-"""s: kept for the policies' `horizon` parameter (the assignment no longer caps times with it)."""
+__all__ = ["NEAR", "NO_GAME", "UNSEEN", "Assignment", "assign", "assign_shared", "evader_arrival", "tracking_times"]
 
 
 @dataclass(frozen=True)
@@ -89,20 +85,20 @@ def tracking_times(state: WorldState, mc: MapCorners, evader: str) -> np.ndarray
     return out
 
 
-_last: list[tuple[WorldState, float, Assignment]] = []
+_last: list[tuple[WorldState, Assignment]] = []
 
 
-def assign_shared(state: WorldState, horizon: float = HORIZON) -> Assignment:
+def assign_shared(state: WorldState) -> Assignment:
     """`assign`, computed once per snapshot: teammates handed the same `WorldState` object (as
     `vistrack.policies.play` does) reuse the last answer instead of recomputing the same one."""
-    if _last and _last[0][0] is state and _last[0][1] == horizon:
-        return _last[0][2]
-    out = assign(state, horizon)
-    _last[:] = [(state, horizon, out)]
+    if _last and _last[0][0] is state:
+        return _last[0][1]
+    out = assign(state)
+    _last[:] = [(state, out)]
     return out
 
 
-def assign(state: WorldState, horizon: float = HORIZON) -> Assignment:
+def assign(state: WorldState) -> Assignment:
     """The team decision for `state` (see the module docstring); the same for every pursuer.
 
     Runs the batched module's arrays with one world (`team_solve`), so scalar and batched

@@ -29,7 +29,7 @@ from vistrack.envs.state import WorldState
 from vistrack.policies.base import heading_to_action
 from vistrack.policies.fields import field_headings, solve_local
 from vistrack.policies.map_corners import MapCorners
-from vistrack.policies.team import HORIZON, Assignment, assign_shared
+from vistrack.policies.team import Assignment, assign_shared
 
 MODES = ("field-time", "corner")
 
@@ -42,14 +42,12 @@ class TeamPursuer:
         agent: the pursuer it drives.
         mode: "field-time" or "corner" (what it does with its (evader, corner) pair).
         evader_weight: lam of the field, weight of the unit vector towards the evader.
-        horizon: s, cap on tracking times in the assignment.
         last: the assignment of the last `act` (for inspection and tests).
     """
 
     agent: str
     mode: str = "field-time"
     evader_weight: float = 0.5
-    horizon: float = HORIZON
     last: Assignment | None = field(default=None, init=False, repr=False)
 
     def __post_init__(self) -> None:
@@ -57,14 +55,12 @@ class TeamPursuer:
             raise ValueError(f"mode must be one of {MODES}, got {self.mode!r}")
         if not np.isfinite(self.evader_weight) or self.evader_weight < 0:
             raise ValueError(f"evader_weight must be a finite number >= 0, got {self.evader_weight!r}")
-        if not self.horizon > 0:
-            raise ValueError(f"horizon must be > 0 s, got {self.horizon!r}")
 
     def reset(self, seed: int | None = None) -> None:
         self.last = None
 
     def act(self, obs: np.ndarray, state: WorldState) -> np.ndarray:
-        a = self.last = assign_shared(state, self.horizon)
+        a = self.last = assign_shared(state)
         mc = MapCorners.of(state.map)
         me = np.asarray(state.positions[self.agent], dtype=np.float64)
         evader = a.evader[self.agent]

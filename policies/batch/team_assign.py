@@ -24,7 +24,6 @@ import numpy as np
 from vistrack.policies import team_solve
 from vistrack.policies.fields import LocalSolutions, solve_local
 from vistrack.policies.map_corners import MapCorners, vertices_visible
-from vistrack.policies.team import HORIZON
 
 if TYPE_CHECKING:
     from vistrack.envs.batch.snapshot import BatchWorldState
@@ -89,7 +88,7 @@ def pair_times(state: BatchWorldState, rows: np.ndarray, mc: MapCorners,
     return times.reshape(shape), loc
 
 
-def batch_assign(state: BatchWorldState, rows: np.ndarray, horizon: float = HORIZON) -> BatchAssignment:
+def batch_assign(state: BatchWorldState, rows: np.ndarray) -> BatchAssignment:
     """The scalar `assign` of each world in `rows` (see the module docstring)."""
     mc = MapCorners.of(state.map)
     pur, evs = state.pursuers, state.evaders
@@ -121,15 +120,15 @@ def evader_arrivals(state: BatchWorldState, rows: np.ndarray, mc: MapCorners) ->
     return np.where(seen, d / v_e, np.inf).reshape(len(rows), len(evs), -1)
 
 
-_last: list[tuple[BatchWorldState, float, bytes, BatchAssignment]] = []
+_last: list[tuple[BatchWorldState, bytes, BatchAssignment]] = []
 
 
-def batch_assign_shared(state: BatchWorldState, rows: np.ndarray, horizon: float = HORIZON) -> BatchAssignment:
+def batch_assign_shared(state: BatchWorldState, rows: np.ndarray) -> BatchAssignment:
     """`batch_assign`, computed once per snapshot and rows: teammates handed the same
     `BatchWorldState` object reuse the answer."""
     key = np.asarray(rows, dtype=np.int64).tobytes()
-    if _last and _last[0][0] is state and _last[0][1] == horizon and _last[0][2] == key:
-        return _last[0][3]
-    out = batch_assign(state, rows, horizon)
-    _last[:] = [(state, horizon, key, out)]
+    if _last and _last[0][0] is state and _last[0][1] == key:
+        return _last[0][2]
+    out = batch_assign(state, rows)
+    _last[:] = [(state, key, out)]
     return out

@@ -33,11 +33,10 @@ class BatchTeamPursuer(BatchPolicyBase):
         super().__init__(proto.agent, name)
         self.mode = proto.mode
         self.evader_weight = float(proto.evader_weight)
-        self.horizon = float(proto.horizon)
         self.last: BatchAssignment | None = None
 
     def _act(self, obs: np.ndarray | None, state: BatchWorldState, rows: np.ndarray) -> np.ndarray:
-        a = self.last = batch_assign_shared(state, rows, self.horizon)
+        a = self.last = batch_assign_shared(state, rows)
         mc = MapCorners.of(state.map)
         k = agent_index(state, self.agent)
         i = int(np.flatnonzero(state.pursuers == k)[0])
