@@ -75,8 +75,14 @@ def main() -> None:
     los = best_cpu_per_call(lambda s: line_of_sight(s.positions["pursuer_0"], s.positions["evader_0"], occ),
                             sts, args.repeats)
     rows = [("peer: line_of_sight query", "-", los)]
+    from vistrack.baselines.layouts import shipped_layouts
+
+    layouts = shipped_layouts()
     for entry in entries():
         agent = f"{entry.role}_0"
+        if layouts.get(entry.name, (1, 1)) != (1, 1):  # a team-trained model observes a team layout
+            print(f"skipped {entry.name}: trained for the {'x'.join(map(str, layouts[entry.name]))} team game")
+            continue
         pol = make(entry.name, agent)
         pol.reset(seed=0)
         if entry.kind == "learned":

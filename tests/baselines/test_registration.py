@@ -63,7 +63,19 @@ def test_every_pair_plays():
             base.pop("n_rays")
         return base
 
+    from vistrack.baselines.layouts import shipped_layouts
+
+    layouts = shipped_layouts()
     assert any(e.kind == "learned" for e in entries())
+    played = set()
     for p, e in itertools.product(entries("pursuer"), entries("evader")):
-        (r,) = play({"pursuer_0": p.name, "evader_0": e.name}, [1], env_kwargs=kwargs(p.kind, e.kind))
+        fixed = {layouts.get(x.name, (1, 1)) for x in (p, e) if x.kind == "learned"}  # learned: their layout
+        if len(fixed) > 1:
+            continue  # two learned models of different team layouts cannot share a game
+        n, m = fixed.pop() if fixed else (1, 1)   # a team-trained model plays its own team layout
+        lineup = {**{f"pursuer_{i}": p.name for i in range(n)}, **{f"evader_{k}": e.name for k in range(m)}}
+        (r,) = play(lineup, [1], env_kwargs={**kwargs(p.kind, e.kind), "n_pursuers": n, "n_evaders": m})
         assert r.winner in ("evader", "pursuer") and 0 <= r.steps <= 8
+        played.add(e.name)
+        played.add(p.name)
+    assert {x.name for x in entries()} <= played   # every policy played some pair

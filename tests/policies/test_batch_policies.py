@@ -222,12 +222,15 @@ def test_bad_inputs_raise_one_clear_error() -> None:
 @pytest.mark.parametrize("role", ["pursuer", "evader"])
 def test_every_registered_policy_through_make_batch(role: str) -> None:
     import vistrack.baselines  # noqa: F401  (registers the learned policies)
+    from vistrack.baselines.layouts import shipped_layouts
 
     agent = f"{role}_0"
     env = batch_env("pillars", 4)
-    env_full = BatchTrackingEnv(4, map="pillars")  # the learned models' observation layout
-    obs, _ = env_full.reset(seed=4)
+    layouts = shipped_layouts()
     for name in names(role):
+        n, m = layouts.get(name, (1, 1))  # a team-trained model plays in its team layout
+        env_full = BatchTrackingEnv(4, map="pillars", n_pursuers=n, n_evaders=m)  # the models' observation layout
+        obs, _ = env_full.reset(seed=4)
         pol = make_batch(name, agent)
         pol.reset(seed=4)
         state = env_full.world_state()
