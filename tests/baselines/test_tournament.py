@@ -237,14 +237,20 @@ def test_two_runs_into_one_folder_never_write_a_row_twice(reference, tmp_path):
     env = {**os.environ, "SDL_VIDEODRIVER": "dummy", "MPLBACKEND": "Agg"}
     procs = [subprocess.Popen(cmd, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
              for _ in range(2)]
-    errs = [p.communicate(timeout=180)[1] for p in procs]
+    errs = [p.communicate(timeout=300)[1] for p in procs]
     codes = sorted(p.returncode for p in procs)
-    assert codes == [0, 2], errs
-    winner, loser = (0, 1) if procs[0].returncode == 0 else (1, 0)
-    line = errs[loser].strip().splitlines()[-1]
-    assert line.startswith("vistrack tournament: error: results folder") and "Traceback" not in errs[loser]
-    assert f"in use by another tournament (pid {procs[winner].pid} on " in line
     rows = read_rows(out / RESULTS)
-    assert len(rows) == TOTAL and by_key(rows) == reference[2]
+    assert len(rows) == TOTAL and by_key(rows) == reference[2], errs  # never a row twice, whatever the timing
+    if codes == [0, 0]:
+        # on a loaded machine the second may only reach the folder after the first has finished and
+        # released it: then it is a resume that finds everything done (the refusal itself is tested
+        # deterministically in test_tournament_store.py)
+        assert any(f"resumed: {TOTAL} episodes were already done, played 0" in e for e in errs), errs
+    else:
+        assert codes == [0, 2], errs
+        winner, loser = (0, 1) if procs[0].returncode == 0 else (1, 0)
+        line = errs[loser].strip().splitlines()[-1]
+        assert line.startswith("vistrack tournament: error: results folder") and "Traceback" not in errs[loser]
+        assert f"in use by another tournament (pid {procs[winner].pid} on " in line
     again = subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=120, check=False)
     assert again.returncode == 0 and f"resumed: {TOTAL} episodes were already done, played 0" in again.stderr
