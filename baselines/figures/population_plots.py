@@ -48,3 +48,39 @@ def worst_case_figure(generations: Sequence[Mapping[str, Any]], path: Path, titl
     fig.tight_layout()
     fig.savefig(path)
     plt.close(fig)
+
+
+def pursuer_curves_figure(curves: Sequence[Mapping[str, Any]], peers: Sequence[Mapping[str, Any]], path: Path,
+                          title: str) -> Path:
+    """Learning curves of pursuers: worst case over an evader pool against env steps and wall time.
+
+    Args:
+        curves: one mapping per run: "label", "env_steps", "seconds" (learning seconds, warm start
+            included), "worst" (mean tracking time of the worst matchup at each evaluation, s),
+            "lo", "hi" (its 95% Student-t interval).
+        peers: fixed pursuers on the same evaluation seeds and pool: "label", "worst", "lo", "hi"
+            (drawn as horizontal lines with their intervals as bands).
+        path: the PNG to write.
+        title: the figure's title.
+    """
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, 2, figsize=(10.5, 4.0), dpi=110, sharey=True)
+    colours = plt.get_cmap("tab10")
+    for ax, key, xlabel in ((axes[0], "env_steps", "env steps"), (axes[1], "seconds", "learning wall time (s)")):
+        for i, c in enumerate(curves):
+            ax.plot(c[key], c["worst"], "o-", color=colours(i), ms=3, label=c["label"])
+            ax.fill_between(c[key], c["lo"], c["hi"], color=colours(i), alpha=0.15)
+        for j, p in enumerate(peers):
+            colour = colours(len(curves) + j)
+            ax.axhline(p["worst"], color=colour, ls=("--", ":", "-.")[j % 3], lw=1.2, label=f"{p['label']} (same seeds)")
+            ax.axhspan(p["lo"], p["hi"], color=colour, alpha=0.05)
+        ax.set_xlabel(xlabel)
+        ax.grid(alpha=0.3)
+    axes[0].set_ylabel("worst case over the pool: mean tracking time (s)")
+    axes[1].legend(fontsize=7, loc="best")
+    fig.suptitle(title, fontsize=9)
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+    return path

@@ -40,9 +40,14 @@ ANALYTIC_PURSUERS = ("corner", "field-distance", "field-time")
 """The analytic pursuers the learned ones are compared with, on the same paired starts."""
 
 # The shipped pursuer's recipe (baselines/sb3/shipped.py): paid 3 per m of closing in, no
-# clearance shaping, a smaller initial exploration noise (std 0.5).
+# clearance shaping, a smaller initial exploration noise (std 0.5), and a PPO update every 16
+# decisions of each world (1,024 decisions per update on the 64 batched worlds): with
+# `vistrack train`'s 128 (8,192 per update) a pursuer, at a few hundred to a thousand decisions
+# per second, got ~35 updates in 8 minutes and its worst case over learned evaders stayed flat
+# at ~4.4 s; with 16 it reached ~7.6 s in 150k decisions (docs/population.md, learning curves).
 PURSUER_RECIPE: dict[str, Any] = {"shaping": 0.0, "shaping_distance": 3.0,
-                                  "hyper": {"policy_kwargs": {"net_arch": [64, 64], "log_std_init": -0.7}}}
+                                  "hyper": {"n_steps": 16,
+                                            "policy_kwargs": {"net_arch": [64, 64], "log_std_init": -0.7}}}
 EVADER_RECIPES = ("measured", "defaults")
 """The best-response evaders' recipe: "measured" (`vistrack.baselines.sb3.train_config.evader_recipe`,
 docs/learning.md: [128, 128] and a behaviour-cloning warm start from the map's strongest script, for
@@ -73,6 +78,10 @@ class PopulationConfig:
         max_steps: a step cap per model (the time budget usually ends training first).
         checkpoint_every: steps between checkpoints (an interrupted training resumes from the last).
         pursuer_hyper: PPO arguments of the pursuers over `PURSUER_RECIPE`'s.
+        pursuer_warm_start: a pursuer policy (e.g. "field-time") that the pursuers trained from
+            scratch (generation 1's; every one with ``--no-warm-start``) first clone by behaviour
+            cloning (`TrainConfig.warm_start`: the teacher plays the training worlds against the
+            pool); None: from random weights.
         evader_recipe: "measured" (default: the evader recipe of docs/learning.md; an evader
             warm-started from the previous generation's skips its behaviour cloning) or "defaults"
             (`vistrack train`'s evader defaults; the shipped pursuer's run used them).
@@ -94,6 +103,7 @@ class PopulationConfig:
     max_steps: PositiveCount = 20_000_000
     checkpoint_every: Count = 20_000
     pursuer_hyper: KeyValues = dataclasses.field(default_factory=dict)
+    pursuer_warm_start: str | None = None
     evader_recipe: Literal["measured", "defaults"] = "measured"
     evader_hyper: KeyValues = dataclasses.field(default_factory=dict)
     env: KeyValues = dataclasses.field(default_factory=dict)

@@ -238,3 +238,23 @@ def test_evaders_train_with_the_measured_recipe_unless_warm_started_from_the_las
     assert plain.warm_start is None and "policy_kwargs" not in plain.hyper
     pursuer = pop.train_config(config, pop.stages(config, tmp_path, 1)[0])
     assert (pursuer.shaping, pursuer.shaping_distance, pursuer.warm_start) == (0.0, 3.0, None)
+
+
+def test_pursuer_recipe_updates_often_and_clones_its_teacher_only_without_weights(tmp_path):
+    from vistrack.baselines.sb3.population_config import PURSUER_RECIPE
+
+    config = PopulationConfig(map="pillars", pursuer_warm_start="field-time", pursuer_hyper={"n_epochs": 5})
+    first, second = pop.stages(config, tmp_path, 1)[0], pop.stages(config, tmp_path, 2)[0]
+    a, b = pop.train_config(config, first), pop.train_config(config, second)
+    assert first.init_from is None and a.warm_start == "field-time"
+    assert second.init_from and b.warm_start is None  # generation 2 starts from generation 1's weights
+    for cfg in (a, b):
+        assert cfg.hyper["n_steps"] == PURSUER_RECIPE["hyper"]["n_steps"] == 16 and cfg.hyper["n_epochs"] == 5
+    cold = PopulationConfig(map="pillars", pursuer_warm_start="field-time", warm_start=False)
+    assert all(pop.train_config(cold, pop.stages(cold, tmp_path, g)[0]).warm_start == "field-time" for g in (1, 2))
+
+
+def test_bad_pursuer_teacher_is_refused_before_training(tmp_path, tiny_map):
+    with pytest.raises(InputError, match="nobody"):
+        pop.run_population(step_capped(tiny_map, pursuer_warm_start="nobody"), tmp_path / "x", progress=False)
+    assert not (tmp_path / "x" / "gen-1").exists()
