@@ -6,7 +6,8 @@
 Every matchup plays the seeds `vistrack population` evaluates on (4,000,000 on, never a training
 seed) from the same starts, as one batch (`vistrack.baselines.sb3.population_eval.play_matchup`).
 Prints, per pursuer, the mean tracking time [95% t interval] and the escape rate [95% Wilson
-interval] against each evader, and its worst case over them.
+interval] against each evader, and its worst case over them (with its interval), then how the
+first pursuer's worst case compares with each other's ("better, intervals separated", ...).
 """
 
 from __future__ import annotations
@@ -16,6 +17,7 @@ import sys
 
 import torch
 
+from vistrack.baselines.reports.population_report import verdict
 from vistrack.baselines.sb3.adapters import live_env_kwargs
 from vistrack.baselines.sb3.population_config import PopulationConfig, eval_seeds
 from vistrack.baselines.sb3.population_eval import display_name, play_matchup, stats_of
@@ -40,19 +42,25 @@ def main(argv: list[str] | None = None) -> int:
     starts = sample_starts(live, seeds)
     print(f"{args.map}, {len(seeds)} held-out paired starts (seeds {seeds[0]}..{seeds[-1]}): mean tracking time s "
           "[95% t] / escapes [95% Wilson]")
-    print("| pursuer | " + " | ".join(f"`{e}`" for e in args.evaders) + " | worst case |")
+    print("| pursuer | " + " | ".join(f"`{display_name(e)}`" for e in args.evaders) + " | worst case |")
     print("|---|" + "---|" * (len(args.evaders) + 1))
+    worsts = {}
     for p in args.pursuers:
         cells, worst = [], None
         for e in args.evaders:
             times, escaped = play_matchup(p, e, live, seeds, starts)
-            s = stats_of({"pursuer": display_name(p), "evader": e, "times": times, "escaped": escaped})
+            s = stats_of({"pursuer": display_name(p), "evader": display_name(e), "times": times, "escaped": escaped})
             lo, hi = s.tracking_time_ci
             cells.append(f"{s.tracking_time:.2f} [{lo:.2f}, {hi:.2f}] / {100 * s.escape_rate:.0f}%")
             worst = s if worst is None or s.tracking_time < worst.tracking_time else worst
         assert worst is not None
-        print(f"| `{display_name(p)}` | " + " | ".join(cells) + f" | {worst.tracking_time:.2f} (`{worst.evader}`) |",
-              flush=True)
+        worsts[p] = worst
+        lo, hi = worst.tracking_time_ci
+        print(f"| `{display_name(p)}` | " + " | ".join(cells) + f" | **{worst.tracking_time:.2f}** [{lo:.2f}, {hi:.2f}] "
+              f"(`{worst.evader}`) |", flush=True)
+    first, *others = args.pursuers
+    for p in others:  # the first pursuer's worst case against each other's (intervals)
+        print(f"{display_name(first)} vs {display_name(p)}: {verdict(worsts[first].to_dict(), worsts[p].to_dict())}")
     return 0
 
 

@@ -55,14 +55,9 @@ class ShippedSpec:
                 "--final-eval-episodes", "200", "--vec", self.vec, *self.extra]
 
 
-# Each trains in at most about 15 minutes on a 2-core machine (the pursuer
-# was trained on SB3's DummyVecEnv, so `--vec dummy` keeps its retraining exact; `vistrack train` defaults then: PPO, 8
-# envs, action repeat 4, observation scaling, shaping; the sidecars hold the measured times and
-# scores). The pursuer (pursuer defaults: the unit vector toward the evader among the features,
-# the shaping potential kept after LOS breaks) is paid 3 per m of closing in and nothing for
-# clearance, explores with a smaller initial noise (std 0.5) and trains longer (~6 minutes).
-# With the evaders' recipe (clearance shaping, Phi = 0 after LOS breaks, no direction features)
-# it learned to hang back and tracked no better than the random pursuer.
+# Each trains in at most about 15 minutes on a 2-core machine (`vistrack train`: PPO, action repeat
+# 4, observation scaling, shaping; the sidecars hold the measured times and scores). The shipped
+# pursuer is trained by `vistrack population` (`POPULATION_SHIPPED` below).
 # The field evaders on pillars follow the evader recipe of docs/learning.md (`EVADER_RECIPE`): a warm
 # start by behaviour cloning of to-corner (32,768 decisions, 30 epochs) on the batched VecEnv
 # (64 worlds), a [128, 128] network, then PPO for `steps` decisions (a step budget, not a time
@@ -71,7 +66,6 @@ class ShippedSpec:
 # 327,680 PPO decisions (`scripts/train_shipped.py --keep-better` ships it only if it beats the
 # model before on the same 200 held-out episodes; with 98,304 decisions it escaped 87.5%, the
 # older model, 200k decisions of `vistrack train`'s defaults, 95%).
-SCRIPTED_EVADERS = ("random", "to-corner", "waypoints")
 _RECIPE = ("--warm-start", "to-corner", "--warm-start-decisions", "32768", "--warm-start-epochs", "30",
            "--hyper", 'policy_kwargs={"net_arch": [128, 128]}', "--eval-every", "32768", "--eval-episodes", "50")
 # The corner evader follows the recipe on the corner map (`evader_recipe("corner")`): a warm start
@@ -93,10 +87,6 @@ SHIPPED: tuple[ShippedSpec, ...] = (
     # 2-core machine at load ~4 (docs/teams.md).
     ShippedSpec("ppo-evader-team-field-time", "evader", ("team-field-time",), "pillars", 98_304,
                 extra=("--env", "n_pursuers=2", "--warm-start", "team-split", *_RECIPE[2:]), vec="batch"),
-    ShippedSpec("ppo-pursuer-scripted", "pursuer", SCRIPTED_EVADERS, "pillars", 600_000,
-                extra=("--shaping", "0", "--shaping-distance", "3", "--hyper", "n_steps=64",
-                       'policy_kwargs={"net_arch": [64, 64], "log_std_init": -0.7}',
-                       "--eval-every", "150000", "--eval-episodes", "10")),
 )
 """The shipped models and how `scripts/train_shipped.py` retrains them."""
 
@@ -114,7 +104,9 @@ class PopulationSpec:
         pursuer_minutes: the wall-time training budget of every pursuer of the run.
         episodes: held-out episodes per matchup of the run's report.
         seed: the run's seed.
-        evader_recipe: the run's ``--evader-recipe`` (the shipped run used `vistrack train`'s defaults).
+        evader_recipe: the run's ``--evader-recipe``.
+        pool: the run's ``--pool`` (generation 0's evaders; None: `vistrack population`'s default).
+        pursuer_warm_start: the run's ``--pursuer-warm-start`` (the first pursuer's teacher), if any.
     """
 
     name: str
@@ -126,12 +118,17 @@ class PopulationSpec:
     seed: int = 0
     evader_recipe: str = "defaults"
     role: str = "pursuer"
+    pool: tuple[str, ...] | None = None
+    pursuer_warm_start: str | None = None
 
     def argv(self, out: str | Path) -> list[str]:
         """Command-line arguments of `vistrack population` for this spec, writing into `out`."""
         return ["--map", self.map, "--generations", str(self.generations), "--minutes-per-model",
-                f"{self.minutes_per_model:g}", "--pursuer-minutes", f"{self.pursuer_minutes:g}", "--episodes", str(self.episodes), "--seed", str(self.seed),
-                "--evader-recipe", self.evader_recipe, "--out", str(out), "--no-progress"]
+                f"{self.minutes_per_model:g}", "--pursuer-minutes", f"{self.pursuer_minutes:g}",
+                "--episodes", str(self.episodes), "--seed", str(self.seed), "--evader-recipe", self.evader_recipe,
+                *(["--pool", *self.pool] if self.pool else []),
+                *(["--pursuer-warm-start", self.pursuer_warm_start] if self.pursuer_warm_start else []),
+                "--out", str(out), "--no-progress"]
 
     def model(self, out: str | Path) -> Path:
         """The run's final pursuer (the model that is shipped)."""
@@ -139,18 +136,20 @@ class PopulationSpec:
         return Path(out) / f"gen-{g}" / "pursuer" / f"ppo-pursuer-gen{g}.zip"
 
 
-# The candidate: the last of 3 generations of `vistrack population` on pillars (pool: tangent,
-# to-corner, waypoints, the adversary, then one best-response evader per generation), 8 minutes of
-# wall time per pursuer and 3 per evader on the 2-core machine (a time budget: the steps reached
-# depend on the load, so a retrained model is the same recipe, not the same weights). It is NOT
-# shipped: measured on 100 held-out paired starts (docs/population.md) its worst case over the
-# scripted evaders and the best responses, 4.93 s [4.14, 5.71], is below ppo-pursuer-scripted's
-# over the same evaders, 7.32 s [5.31, 9.32], and a best response trained against
-# ppo-pursuer-scripted (598k decisions) leaves it 7.98 s [5.98, 9.98]: replacing it would ship a
-# weaker worst case. Shipping a population pursuer is adding its spec to POPULATION_SHIPPED.
-POPULATION_CANDIDATE = PopulationSpec("ppo-pursuer-population", "pillars", 3, 3.0, 8.0)
-POPULATION_SHIPPED: tuple[PopulationSpec, ...] = ()
-"""The shipped models trained by `vistrack population`, retrained by `scripts/train_shipped.py` (none yet)."""
+# The shipped pursuer: the last of 3 generations of `vistrack population` on pillars (pool: tangent,
+# to-corner, waypoints (the adversary plays tangent exactly off the corner game), then one
+# best-response evader per generation with the evader recipe), 5 minutes of wall time per pursuer
+# (generation 1's includes its behaviour cloning of field-time, ~80 s) and 3 per evader on the
+# 2-core machine at load ~4-6: a time budget, so the steps reached depend on the load and a
+# retrained model is the same recipe, not the same weights (the shipped one reached 363,968
+# decisions in its 300 s; the run, 29 minutes in all). It replaced ppo-pursuer-scripted (600k
+# decisions against random, to-corner, waypoints), whose worst case over the same evaders on the
+# same 200 held-out starts was lower (docs/population.md).
+POPULATION_SHIPPED: tuple[PopulationSpec, ...] = (
+    PopulationSpec("ppo-pursuer-population", "pillars", 3, 3.0, 5.0, episodes=200, evader_recipe="measured",
+                   pool=("tangent", "to-corner", "waypoints"), pursuer_warm_start="field-time"),
+)
+"""The shipped models trained by `vistrack population`, retrained by `scripts/train_shipped.py`."""
 
 
 def shipped_models() -> list[tuple[Path, dict[str, Any]]]:
