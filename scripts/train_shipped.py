@@ -25,7 +25,13 @@ from pathlib import Path
 from typing import Any
 
 from vistrack.baselines.cli import main as vistrack_main
-from vistrack.baselines.sb3.shipped import MODELS_DIR, POPULATION_SHIPPED, SHIPPED, export_model
+from vistrack.baselines.sb3.shipped import (
+    MODELS_DIR,
+    POPULATION_SHIPPED,
+    SHIPPED,
+    annotate_population_model,
+    export_model,
+)
 
 
 def held_out_score(model: Path) -> dict[str, Any]:
@@ -97,7 +103,9 @@ def main(argv: list[str] | None = None) -> int:
         if rc != 0:
             return rc
         if not args.no_export:
-            print(f"exported {export_model(pop.model(run_dir), MODELS_DIR, pop.name)}", flush=True)
+            dest = export_model(pop.model(run_dir), MODELS_DIR, pop.name)
+            annotate_population_model(dest, run_dir)
+            print(f"exported {dest}", flush=True)
     return 0
 
 

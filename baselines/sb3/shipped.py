@@ -163,14 +163,34 @@ def shipped_models() -> list[tuple[Path, dict[str, Any]]]:
 
 
 def describe(meta: dict[str, Any]) -> str:
-    """One line for `vistrack policies`: algorithm, opponents, map, steps and evaluation."""
+    """One line for `vistrack policies`: algorithm, opponents, map, steps and evaluation (for a
+    population pursuer: its worst case over the run's final pool, `annotate_population_model`)."""
     evaluation = meta.get("eval") or {}
     score = evaluation.get("win_rate")
-    text = (f"{meta['algo'].upper()} {meta['role']} vs {'/'.join(meta.get('opponents', []))} "
-            f"on {meta.get('map')}, {meta.get('steps')} steps")
-    if score is not None:
+    population = meta.get("population")
+    against = "/".join(Path(o).stem if o.endswith(".zip") else o for o in meta.get("opponents", []))
+    text = f"{meta['algo'].upper()} {meta['role']} vs {against} on {meta.get('map')}, {meta.get('steps')} steps"
+    if population:
+        w = population["worst_case"]
+        text += (f" (generation {population['generations']} of vistrack population), worst case "
+                 f"{w['tracking_time']:.1f} s over {population['pool']} evaders ({w['episodes']} held-out episodes)")
+    elif score is not None:
         text += f", wins {100 * score:.0f}% of {evaluation.get('episodes')} eval episodes"
     return text
+
+
+def annotate_population_model(target: str | Path, run_dir: str | Path) -> None:
+    """Add the population run's verdict to an exported pursuer's sidecar (``population``: the
+    generations, the final pool's size and the final worst case from the run's ``report.json``)."""
+    from vistrack.baselines.sb3.adapters import sidecar_path
+
+    report = json.loads((Path(run_dir) / "report.json").read_text())
+    side = sidecar_path(Path(target))
+    meta = json.loads(side.read_text())
+    meta["population"] = {"generations": len(report["generations"]), "map": report["map"],
+                          "pool": len(report["generations"][-1]["evader_pool"]),
+                          "worst_case": report["final_worst_case"], "goal": report["goal"]}
+    side.write_text(json.dumps(meta, indent=2, sort_keys=True) + "\n")
 
 
 def _build(path: Path, agent: str, **kwargs: Any) -> Policy:
