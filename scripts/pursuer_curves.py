@@ -8,7 +8,7 @@
         --variant bc-field-time 'hyper={"n_steps": 16}' warm_start=field-time --out runs/pcurves
     # plot run folders (LABEL=FOLDER) with fixed pursuers played on the same seeds as reference lines
     python scripts/pursuer_curves.py plot base=runs/pcurves/base n16=runs/pcurves/n16 \\
-        --peers corner field-distance field-time ppo-pursuer-scripted --out docs/figures/pursuer_curves.png
+        --peers corner field-distance field-time ppo-pursuer-population --out docs/figures/pursuer_curves.png
 
 ``run`` trains each variant with `scripts/learning_curves.py` (``run --role pursuer``: one process
 per variant, resumable, every variant evaluated on the same fixed seeds, 1,000,000 on), its fields

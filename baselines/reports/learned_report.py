@@ -43,7 +43,7 @@ class ReportConfig:
     speed_ratio: float = GameParams().speed_ratio
     map: str = "pillars"
     pursuers: tuple[str, ...] = ("greedy", "field-distance", "field-time", "max-min-escape", "keep-distance",
-                                 "ppo-pursuer-scripted")
+                                 "ppo-pursuer-population")
     evaders: tuple[str, ...] = ("ppo-evader-greedy", "ppo-evader-field-distance", "ppo-evader-field-time",
                                 "tangent", "to-corner", "waypoints", "random")
     episodes: int = 60

@@ -18,7 +18,7 @@ from vistrack.policies.play_batch import exact_batch, play_batch
 from vistrack.policies.starts import sample_starts
 
 torch.set_num_threads(1)
-SHIPPED = [("ppo-evader-greedy", "evader_0"), ("ppo-pursuer-scripted", "pursuer_0")]
+SHIPPED = [("ppo-evader-greedy", "evader_0"), ("ppo-pursuer-population", "pursuer_0")]
 
 
 @pytest.mark.parametrize("name, agent", SHIPPED)
@@ -86,8 +86,8 @@ def test_scalar_and_batched_learned_policy_agree_bit_for_bit_over_steps(name: st
 
 
 @pytest.mark.parametrize("pursuer, evader, map_name", [("greedy", "ppo-evader-greedy", "pillars"),
-                                                       ("ppo-pursuer-scripted", "to-corner", "office"),
-                                                       ("ppo-pursuer-scripted", "ppo-evader-field-time", "pillars")])
+                                                       ("ppo-pursuer-population", "to-corner", "office"),
+                                                       ("ppo-pursuer-population", "ppo-evader-field-time", "pillars")])
 def test_learned_episodes_on_the_batch_equal_the_scalar_path(pursuer: str, evader: str, map_name: str) -> None:
     env = {"map": map_name, "max_cycles": 200}
     seeds = [0, 5, 2, 7, 7, 11]

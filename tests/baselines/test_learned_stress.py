@@ -65,5 +65,5 @@ def test_greedy_trained_evader_beats_greedy_and_random_evader_does_not():
 @pytest.mark.slow
 def test_learned_pursuer_tracks_the_scripted_evaders_better_than_the_random_pursuer():
     for evader, margin in (("waypoints", 0.2), ("to-corner", 0.025), ("random", 0.0)):  # 0.025: 1 of 40
-        learned, random = _escape_rate("ppo-pursuer-scripted", evader, 40), _escape_rate("random", evader, 40)
+        learned, random = _escape_rate("ppo-pursuer-population", evader, 40), _escape_rate("random", evader, 40)
         assert learned + margin <= random + 1e-9, (evader, learned, random)

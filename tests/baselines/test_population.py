@@ -213,15 +213,18 @@ def test_bad_input_is_one_line_naming_the_culprit(tmp_path, tiny_map, capsys):
 
 def test_shipped_population_spec_is_a_population_command_line():
     from vistrack.baselines.cli.main import parse
-    from vistrack.baselines.sb3.shipped import POPULATION_CANDIDATE, POPULATION_SHIPPED, SHIPPED
+    from vistrack.baselines.sb3.shipped import MODELS_DIR, POPULATION_SHIPPED, SHIPPED
 
-    assert not {s.name for s in (*POPULATION_SHIPPED, POPULATION_CANDIDATE)} & {s.name for s in SHIPPED}
-    for spec in (*POPULATION_SHIPPED, POPULATION_CANDIDATE):
+    assert POPULATION_SHIPPED and not {s.name for s in POPULATION_SHIPPED} & {s.name for s in SHIPPED}
+    for spec in POPULATION_SHIPPED:
+        assert (MODELS_DIR / f"{spec.name}.zip").is_file()
         assert spec.name.startswith("ppo-pursuer-") and spec.generations >= 3
         _, _, args = parse(["population", *spec.argv("runs/x")])
         assert (args.config.map, args.config.generations, args.config.minutes("pursuer"),
                 args.config.minutes("evader"), args.config.evader_recipe, args.out) == \
             (spec.map, spec.generations, spec.pursuer_minutes, spec.minutes_per_model, spec.evader_recipe, "runs/x")
+        assert args.config.pursuer_warm_start == spec.pursuer_warm_start
+        assert args.config.pool == (spec.pool or PopulationConfig().pool)
         assert spec.model("runs/x").name == f"ppo-pursuer-gen{spec.generations}.zip"
 
 

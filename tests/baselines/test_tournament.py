@@ -215,7 +215,7 @@ def test_learned_and_max_min_matchups_batch_and_give_the_scalar_rows(tmp_path):
     from vistrack.baselines.tournament.runner import plan, prepare_map
 
     cfg = tconfig.from_dict({**TINY, "episodes": 4, "gifs": 0, "max_cycles": 80, "policies": {
-        "pursuers": ["max-min-escape", "ppo-pursuer-scripted"], "evaders": ["ppo-evader-greedy", "to-corner"]}})
+        "pursuers": ["max-min-escape", "ppo-pursuer-population"], "evaders": ["ppo-evader-greedy", "to-corner"]}})
     runs = {m.label: prepare_map(cfg, m) for m in cfg.maps}
     assert all(t.batch for t in plan(cfg, runs, lambda key: False, workers=1))
     rows = {}

@@ -341,7 +341,7 @@ def test_a_long_caption_wraps_and_is_never_cut(run, tmp_path):
     row = read_rows(out / RESULTS)[0]
     kw = map_env_kwargs(cfg, next(m for m in cfg.maps if m.label == row["map"]))
     rep = replay(row, kw, {"pursuer_0": row["pursuer"], "evader_0": row["evader"]})
-    text = "office: ppo-pursuer-scripted vs ppo-evader-field-distance, seed 12, 30.0 s (pursuer wins)"
+    text = "office: ppo-pursuer-population vs ppo-evader-field-distance, seed 12, 30.0 s (pursuer wins)"
     sizes = {}
     for caption in ("", "short", text):
         write_gif(rep, kw["map"], tmp_path / "g.gif", caption=caption, width=288, max_frames=3)

@@ -11,15 +11,17 @@ pytest.importorskip("stable_baselines3")
 
 from vistrack.baselines.cli.main import main, parse  # noqa: E402
 from vistrack.baselines.sb3.adapters import live_env_kwargs, observation_signature, read_sidecar  # noqa: E402
-from vistrack.baselines.sb3.shipped import MODELS_DIR, SHIPPED, shipped_models  # noqa: E402
+from vistrack.baselines.sb3.shipped import MODELS_DIR, POPULATION_SHIPPED, SHIPPED, shipped_models  # noqa: E402
 from vistrack.policies.play import play  # noqa: E402
 from vistrack.policies.registry import entries, make  # noqa: E402
 
 NAMES = [s.name for s in SHIPPED]
+ALL = [*SHIPPED, *POPULATION_SHIPPED]  # `vistrack train` specs and `vistrack population` specs
+ALL_NAMES = [s.name for s in ALL]
 
 
 def test_every_spec_has_a_shipped_model_and_nothing_else_is_shipped():
-    assert sorted(p.stem for p, _ in shipped_models()) == sorted(NAMES)
+    assert sorted(p.stem for p, _ in shipped_models()) == sorted(ALL_NAMES)
     for path, _ in shipped_models():
         assert path.stat().st_size < 650_000, f"{path.name} is too large to ship"  # [128, 128] + sight-line features: 618 KB
 
@@ -38,19 +40,30 @@ def test_sidecar_matches_its_spec_and_the_installed_env(spec):
     assert args.config.role == spec.role and args.config.steps == spec.steps
 
 
+@pytest.mark.parametrize("spec", POPULATION_SHIPPED, ids=[s.name for s in POPULATION_SHIPPED])
+def test_population_sidecar_matches_its_spec_and_the_installed_env(spec):
+    meta = read_sidecar(MODELS_DIR / f"{spec.name}.zip")
+    assert (meta["role"], meta["map"], meta["name"], meta["trained_as"]) == \
+        (spec.role, spec.map, spec.name, f"ppo-pursuer-gen{spec.generations}")
+    assert meta["observation"] == observation_signature(live_env_kwargs(meta["env_kwargs"]), meta["agent"])
+    pop = meta["population"]  # the run's verdict, from its report
+    assert pop["generations"] == spec.generations and pop["worst_case"]["episodes"] == spec.episodes
+    assert tuple(meta["opponents"][:len(spec.pool or ())]) == tuple(spec.pool or ())
+
+
 def test_shipped_models_are_listed_as_learned():
     learned = {(e.name, e.role) for e in entries() if e.kind == "learned"}
-    assert {(s.name, s.role) for s in SHIPPED} <= learned
+    assert {(s.name, s.role) for s in ALL} <= learned
 
 
 def test_vistrack_policies_lists_them(capsys):
     assert main(["policies", "--json"]) == 0
     rows = {r["name"]: r for r in json.loads(capsys.readouterr().out)}
-    for spec in SHIPPED:
+    for spec in ALL:
         assert rows[spec.name]["kind"] == "learned" and rows[spec.name]["role"] == spec.role
 
 
-@pytest.mark.parametrize("spec", SHIPPED, ids=NAMES)
+@pytest.mark.parametrize("spec", ALL, ids=ALL_NAMES)
 def test_shipped_model_plays_an_episode_by_name(spec):
     meta = read_sidecar(MODELS_DIR / f"{spec.name}.zip")
     env = {**live_env_kwargs(meta["env_kwargs"]), "max_cycles": 60}

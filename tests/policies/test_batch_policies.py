@@ -271,7 +271,7 @@ def test_learned_policy_batches_through_one_forward_pass_over_steps() -> None:
 
     env = BatchTrackingEnv(4, map="pillars", max_cycles=12)
     obs, _ = env.reset(seed=1)
-    name, agent = "ppo-pursuer-scripted", "pursuer_0"
+    name, agent = "ppo-pursuer-population", "pursuer_0"
     pol = make_batch(name, agent)
     pol.reset(seed=1)
     scalar = [make(name, agent) for _ in range(4)]
