@@ -36,7 +36,7 @@ def worst_case_figure(generations: Sequence[Mapping[str, Any]], path: Path, titl
             _bar(ax, x + (j + 1) * width, g["analytic_worst_case"][p], fmt="s", color=colours(j + 1), ms=5,
                  label=f"{p} (worst case)" if i == 0 else None)
         for k, r in enumerate(g["responders_vs_pursuer"]):
-            _bar(ax, x - 0.12, r, fmt="v", mfc="none", color="tab:red", ms=6,
+            _bar(ax, x - 0.12, r, fmt="v", mfc="none", color="0.45", ms=6,
                  label="best-response evader vs it" if i == 0 and k == 0 else None)
     ax.set_xticks([float(g["generation"]) for g in generations])
     ax.set_xlabel("generation")
