@@ -293,12 +293,12 @@ def run_population(config: PopulationConfig, out: str | Path, *, resume: bool = 
         make(name, "pursuer_0")
     state = _load_state(config, out, resume)
     state["config"] = config.to_dict()
-    out.mkdir(parents=True, exist_ok=True)
     use_one_torch_thread()
     live = live_env_kwargs(env_kwargs(train_config(config, stages(config, out, 1)[0])))
     seeds = eval_seeds(config)
     starts = sample_starts(live, seeds)
-    tmap = TrackingEnv(**live).map
+    tmap = TrackingEnv(**live).map  # a bad map is refused here, before anything is written
+    out.mkdir(parents=True, exist_ok=True)
     store = MatchupStore(out, seeds)
     finished = {int(s["generation"]) for s in state["generations"]}
     for g in range(1, config.generations + 1):
