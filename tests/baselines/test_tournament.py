@@ -239,15 +239,16 @@ def test_two_runs_into_one_folder_never_write_a_row_twice(reference, tmp_path):
              for _ in range(2)]
     errs = [p.communicate(timeout=300)[1] for p in procs]
     codes = sorted(p.returncode for p in procs)
+    said = "\n".join(f"--- exit {p.returncode}:\n{e}" for p, e in zip(procs, errs, strict=True))
     rows = read_rows(out / RESULTS)
-    assert len(rows) == TOTAL and by_key(rows) == reference[2], errs  # never a row twice, whatever the timing
+    assert len(rows) == TOTAL and by_key(rows) == reference[2], said  # never a row twice, whatever the timing
     if codes == [0, 0]:
         # on a loaded machine the second may only reach the folder after the first has finished and
         # released it: then it is a resume that finds everything done (the refusal itself is tested
         # deterministically in test_tournament_store.py)
-        assert any(f"resumed: {TOTAL} episodes were already done, played 0" in e for e in errs), errs
+        assert any(f"resumed: {TOTAL} episodes were already done, played 0" in e for e in errs), said
     else:
-        assert codes == [0, 2], errs
+        assert codes == [0, 2], said
         winner, loser = (0, 1) if procs[0].returncode == 0 else (1, 0)
         line = errs[loser].strip().splitlines()[-1]
         assert line.startswith("vistrack tournament: error: results folder") and "Traceback" not in errs[loser]
