@@ -31,3 +31,20 @@ def shipped_layouts() -> dict[str, tuple[int, int]]:
         if side.with_suffix(".zip").is_file():
             out[side.stem] = team_layout(json.loads(side.read_text()))
     return out
+
+
+def setting_arg(text: str) -> str:
+    """argparse type of a ``MAP:NxM`` team setting (a built-in map, n >= 1 pursuers, m >= 1
+    evaders), as the team scripts take it: a bad one is a one-line usage error naming it."""
+    import argparse
+
+    from vistrack.envs.maps.catalog import BUILTIN_MAPS
+
+    map_name, _, nm = text.partition(":")
+    n, _, m = nm.partition("x")
+    if map_name not in BUILTIN_MAPS:
+        raise argparse.ArgumentTypeError(f"setting {text!r}: unknown map {map_name!r} (built-in maps: "
+                                         f"{', '.join(sorted(BUILTIN_MAPS))})")
+    if not (n.isdigit() and m.isdigit() and int(n) >= 1 and int(m) >= 1):
+        raise argparse.ArgumentTypeError(f"setting {text!r}: expected MAP:NxM with N, M >= 1 (e.g. pillars:2x1)")
+    return text

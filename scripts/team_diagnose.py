@@ -118,24 +118,9 @@ def summary(label: str, r: dict) -> str:
     return "\n".join(lines)
 
 
-
-def setting_arg(text: str) -> str:
-    """argparse type of a MAP:NxM team setting (a built-in map, n >= 1 pursuers, m >= 1 evaders):
-    a bad one is a one-line usage error naming it, not a traceback."""
-    import argparse
-
-    from vistrack.envs.maps.catalog import BUILTIN_MAPS
-
-    map_name, _, nm = text.partition(":")
-    n, _, m = nm.partition("x")
-    if map_name not in BUILTIN_MAPS:
-        raise argparse.ArgumentTypeError(f"setting {text!r}: unknown map {map_name!r} (built-in maps: "
-                                         f"{', '.join(sorted(BUILTIN_MAPS))})")
-    if not (n.isdigit() and m.isdigit() and int(n) >= 1 and int(m) >= 1):
-        raise argparse.ArgumentTypeError(f"setting {text!r}: expected MAP:NxM with N, M >= 1 (e.g. pillars:2x1)")
-    return text
-
 def main() -> None:
+    from vistrack.baselines.layouts import setting_arg
+
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--setting", type=setting_arg, default="pillars:2x1")
     ap.add_argument("--pursuers", nargs="+", default=["team-field-time", "field-time"])
