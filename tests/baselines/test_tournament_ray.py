@@ -129,7 +129,10 @@ def test_lost_tasks_stop_the_run_and_a_resume_finishes_it(local, cluster, tmp_pa
     cfg, ref = local
     monkeypatch.setattr(ray_backend, "TASK_RETRIES", 0)
     with pytest.raises(ray_backend.ClusterError, match=r"Ray lost a task of the tournament \("):
-        run_tournament(cfg, tmp_path, backend="ray", progress=False, on_row=kill_after_first_result(cluster))
+        # the scalar path (same rows): a batched task can end between the check that the node runs
+        # it and the kill, milliseconds later, and then no task is lost
+        run_tournament(cfg, tmp_path, backend="ray", progress=False, batch=False,
+                       on_row=kill_after_first_result(cluster))
     assert not ray.is_initialized()
     saved = by_key(read_rows(tmp_path / RESULTS))
     assert 0 < len(saved) < TOTAL and all(saved[k] == ref[k] for k in saved)
