@@ -39,6 +39,8 @@ from pathlib import Path
 from types import EllipsisType
 from typing import Any, ClassVar, Literal
 
+from vistrack.envs.atomic import atomic_write_text
+
 TEMPLATES = Path(__file__).with_name("templates")
 Facets = Mapping[str, str]
 """Facet name -> this element's value (e.g. {"map": "pillars"})."""
@@ -350,9 +352,4 @@ def render(page: Page, template: str = "page.html.j2") -> str:
 
 def write(page: Page, path: str | os.PathLike[str]) -> Path:
     """Render `page` into `path` (written whole through a temporary file: a reader never sees half a page)."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(render(page), encoding="utf-8")
-    os.replace(tmp, path)
-    return path
+    return atomic_write_text(path, render(page))

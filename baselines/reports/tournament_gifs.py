@@ -38,6 +38,7 @@ from vistrack.baselines.reports.tournament_run import TournamentRun
 from vistrack.baselines.tournament.leaderboard import MatchupStats, short
 from vistrack.baselines.tournament.store import Key, row_key
 from vistrack.baselines.tournament.telling import telling
+from vistrack.envs.atomic import atomic_write_text
 from vistrack.envs.params import GameParams
 
 GIFS = "gifs"
@@ -208,11 +209,8 @@ def render(run: TournamentRun, gifs: Sequence[EpisodeGif], *, workers: int = 1,
 
 def _write_index(folder: Path, config_hash: str, files: dict[str, Any]) -> None:
     """gifs/index.json (written whole through a temporary file: a reader never sees half of it)."""
-    folder.mkdir(parents=True, exist_ok=True)
     record = {"config_hash": config_hash, "style": STYLE, "files": dict(sorted(files.items()))}
-    tmp = folder / (INDEX + ".tmp")
-    tmp.write_text(json.dumps(record, indent=1, sort_keys=True) + "\n", encoding="utf-8")
-    tmp.replace(folder / INDEX)
+    atomic_write_text(folder / INDEX, json.dumps(record, indent=1, sort_keys=True) + "\n")
 
 
 def _size(path: Path) -> tuple[int, int]:

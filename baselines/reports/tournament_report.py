@@ -12,6 +12,10 @@ Files written into the run folder (``vistrack tournament`` writes them after pla
 * ``report_settings.json``: the report's own settings (GIF counts, the config's folder),
   so that a plain ``vistrack report RUN_DIR`` rebuilds the same page.
 
+Writers take turns: a report being written holds ``.report.lock`` (a second writer, e.g. a
+`vistrack report` while a tournament writes its own at its end, waits for it), and every page
+and index is written whole through a uniquely named temporary file (`vistrack.envs.atomic`).
+
 The page depends only on the set of rows (not on their order in the file) and the
 settings: a resumed or merged run gets the same bytes. A run still missing episodes is
 reported as far as it goes, with the count of the missing ones on top.
@@ -19,8 +23,11 @@ reported as far as it goes, with the count of the missing ones on top.
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
+import sys
+from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -36,6 +43,7 @@ from vistrack.envs.errors import InputError
 
 PAGE = "report.html"
 SETTINGS = "report_settings.json"
+REPORT_LOCK = ".report.lock"
 DEFAULT_GIFS = int(RawTournament.model_fields["gifs"].default)
 DEFAULT_MATCHUP_GIFS = 1
 
@@ -175,6 +183,30 @@ def write_report(out: str | os.PathLike[str], *, config: TournamentConfig | None
     if config is not None and config.hash != run.config_hash:
         raise InputError(f"{str(out)!r} holds results of config {run.config_hash!r}, not of this config "
                          f"{config.hash!r}")
+    with _one_writer(out):
+        return _write(out, run, config, settings, workers, progress)
+
+
+@contextlib.contextmanager
+def _one_writer(out: Path) -> Iterator[None]:
+    """Report writers of one folder take turns: a second waits for the first (two at once would write
+    the same files). The lock is ``DIR/.report.lock`` (`filelock`; it dies with its process)."""
+    from filelock import FileLock, Timeout
+
+    lock = FileLock(str(out / REPORT_LOCK))
+    try:
+        lock.acquire(timeout=0)
+    except Timeout:
+        print(f"waiting for another process to finish writing the report of {str(out)!r}", file=sys.stderr)
+        lock.acquire()
+    try:
+        yield
+    finally:
+        lock.release()
+
+
+def _write(out: Path, run: TournamentRun, config: TournamentConfig | None, settings: dict[str, Any],
+           workers: int | None, progress: bool) -> Report:
     cfg = run.config
     stats = leaderboard.matchup_stats(run.rows, horizon=cfg.horizon)
     rep = Report(out / PAGE, out / "leaderboard.md", out / "leaderboard.csv", run)

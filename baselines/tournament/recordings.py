@@ -22,6 +22,7 @@ from typing import Any
 import numpy as np
 
 from vistrack.baselines.tournament.store import row_key
+from vistrack.envs.atomic import atomic_path
 
 FOLDER = "recordings"
 
@@ -36,12 +37,10 @@ def save(out: str | os.PathLike[str], config_hash: str, row: dict[str, Any], pos
          seen: np.ndarray) -> Path:
     """Write one episode's recording (through a temporary file: never half a file)."""
     path = path_for(out, row)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_suffix(".tmp.npz")
-    np.savez_compressed(tmp, positions=positions, seen=seen, config_hash=np.array(config_hash),
-                        key=np.array(json.dumps(list(row_key(row)))), steps=int(row["steps"]),
-                        winner=np.array(str(row["winner"])))
-    os.replace(tmp, path)
+    with atomic_path(path) as tmp:
+        np.savez_compressed(tmp, positions=positions, seen=seen, config_hash=np.array(config_hash),
+                            key=np.array(json.dumps(list(row_key(row)))), steps=int(row["steps"]),
+                            winner=np.array(str(row["winner"])))
     return path
 
 

@@ -234,13 +234,15 @@ def run_tournament(cfg: TournamentConfig, out: str | os.PathLike[str], *, worker
                 for row in rows:
                     recorded = row.pop(RECORDING, None)
                     row = add_t_star(row, runs[row["map"]], cfg.horizon)
-                    store.append(row)
+                    bar.update(1)
+                    if not store.append(row):
+                        continue  # another run wrote it first (it keeps its recording too)
                     if recorded is not None:
                         recordings.save(out, cfg.hash, row, *recorded)
                     played += 1
-                    bar.update(1)
                     if on_row is not None:
                         on_row(row)
+        resumed = len(store) - played  # with the rows another run wrote while this one played
     finally:
         store.close()
     return RunSummary(Path(out), total, resumed, played, time.perf_counter() - t0, cpu)

@@ -37,6 +37,7 @@ from collections.abc import Iterator
 from pathlib import Path
 from typing import IO, Any, Self
 
+from vistrack.envs.atomic import atomic_write_text
 from vistrack.envs.errors import InputError
 
 RESULTS = "results.jsonl"
@@ -267,11 +268,8 @@ class ResultsStore:
 
     def _write_config(self) -> None:
         """config.json, written with the first row (so a run that fails early leaves none)."""
-        cpath = self.out / CONFIG
-        tmp = cpath.with_suffix(".tmp")
         record = {"config_hash": self.config_hash, "config": self.identity}
-        tmp.write_text(json.dumps(record, indent=1, sort_keys=True) + "\n", encoding="utf-8")
-        os.replace(tmp, cpath)
+        atomic_write_text(self.out / CONFIG, json.dumps(record, indent=1, sort_keys=True) + "\n")
 
     def __contains__(self, key: Key) -> bool:
         return key in self.rows
@@ -279,15 +277,20 @@ class ResultsStore:
     def __len__(self) -> int:
         return len(self.rows)
 
-    def append(self, row: dict[str, Any]) -> None:
-        """Write one row (stamped with the config hash) and flush it; a known key is ignored."""
+    def append(self, row: dict[str, Any]) -> bool:
+        """Write one row (stamped with the config hash) and flush it; a known key is ignored.
+
+        Returns:
+            Whether the row was written (False: the folder already held its key, e.g. written by
+            another run that finished between this run's start and its first row).
+        """
         row = {"config_hash": self.config_hash, **row}
         key = row_key(row)
         line = json.dumps(row, allow_nan=False, separators=(",", ":")) + "\n"  # strict JSON, before anything is written
         if not self._lock.held:  # a folder that did not exist at opening: lock it now, read it again
             self._open()
         if key in self.rows:
-            return
+            return False
         if self._fh is None:
             old = self._old_config()
             if old is None or old.get("config_hash") != self.config_hash:
@@ -296,6 +299,7 @@ class ResultsStore:
         self._fh.write(line)
         self._fh.flush()
         self.rows[key] = row
+        return True
 
     def close(self) -> None:
         """Close the file and release the folder's lock."""

@@ -255,3 +255,26 @@ def test_two_runs_into_one_folder_never_write_a_row_twice(reference, tmp_path):
         assert f"in use by another tournament (pid {procs[winner].pid} on " in line
     again = subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=120, check=False)
     assert again.returncode == 0 and f"resumed: {TOTAL} episodes were already done, played 0" in again.stderr
+
+
+def test_rows_another_run_wrote_meanwhile_count_as_done_not_played(reference, tmp_path, monkeypatch):
+    """Two runs started together into a new folder: the second plans every episode (the folder is
+    empty), but the first finishes before the second's first row. The second then writes no row
+    twice and reports every episode as already done, none as played (it once said "played 24")."""
+    from vistrack.baselines.tournament import runner
+
+    cfg, _, rows = reference
+    out = tmp_path / "new"
+    real = runner.execute_local
+
+    def first_run_finishes_meanwhile(tasks, n_workers):
+        done = list(real(tasks, n_workers))  # this run plays everything it planned ...
+        monkeypatch.setattr(runner, "execute_local", real)
+        first = run_tournament(cfg, out, progress=False, workers=1)  # ... while another fills the folder
+        assert first.played == TOTAL
+        yield from done
+
+    monkeypatch.setattr(runner, "execute_local", first_run_finishes_meanwhile)
+    second = run_tournament(cfg, out, progress=False, workers=1)
+    assert (second.resumed, second.played) == (TOTAL, 0)
+    assert by_key(read_rows(out / RESULTS)) == rows and len(read_rows(out / RESULTS)) == TOTAL

@@ -416,3 +416,42 @@ def test_rows_page_anchor_names_are_unique(run):
     ids = [n.attrs["id"] for n in parse((out / "report.html").read_text()).iter() if "id" in n.attrs]
     assert len(ids) == len(set(ids))
     assert os.path.getsize(out / "report.html") < 2_000_000
+
+
+def test_a_second_report_writer_waits_for_the_first(run, tmp_path, capsys):
+    """Two processes writing one folder's report (a tournament's end and a `vistrack report`, or two
+    resumed runs) take turns: the second waits while another holds the report lock, then writes a
+    whole page."""
+    import subprocess
+    import sys
+    import threading
+    import time
+
+    from vistrack.baselines.reports.tournament_report import PAGE, REPORT_LOCK
+
+    _, src = run
+    out = copy_results(src, tmp_path / "copy")
+    holder = subprocess.Popen(  # holds the lock until its stdin closes
+        [sys.executable, "-c", "import sys; from filelock import FileLock; lock = FileLock(sys.argv[1]); "
+         "lock.acquire(); print('held', flush=True); sys.stdin.read()", str(out / REPORT_LOCK)],
+        stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
+    writer = threading.Thread(target=write_report, args=(out,), kwargs={"workers": 1})
+    try:
+        assert holder.stdout is not None and holder.stdout.readline().strip() == "held"
+        writer.start()
+        for _ in range(600):
+            if "waiting for another process to finish writing the report" in capsys.readouterr().err:
+                break
+            time.sleep(0.05)
+        else:
+            raise AssertionError("the second writer did not wait")
+        time.sleep(0.5)
+        assert writer.is_alive() and not (out / PAGE).exists(), "written while another writer held the lock"
+    finally:
+        assert holder.stdin is not None
+        holder.stdin.close()
+        holder.wait(timeout=60)
+        writer.join(timeout=300)
+    assert not writer.is_alive()
+    assert (out / PAGE).read_text().rstrip().endswith("</html>")
+    assert not [p for p in out.rglob("*.tmp*")]

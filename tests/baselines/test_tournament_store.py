@@ -222,8 +222,8 @@ def test_a_new_folder_is_locked_at_its_first_row(tmp_path):
     with pytest.raises(InputError, match="in use by another tournament"):
         second.append(fake_row("p", "e", "a", 0, 1.5, "evader"))
     first.close()
-    second.append(fake_row("p", "e", "a", 0, 1.5, "evader"))  # now it locks, re-reads, skips the known key
-    second.append(fake_row("p", "e", "a", 1, 2.0, "pursuer"))
+    assert second.append(fake_row("p", "e", "a", 0, 1.5, "evader")) is False  # now it locks, re-reads, skips it
+    assert second.append(fake_row("p", "e", "a", 1, 2.0, "pursuer")) is True
     second.close()
     assert [r["seed"] for r in read_rows(out / RESULTS)] == [0, 1]
 
