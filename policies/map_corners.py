@@ -25,6 +25,7 @@ points and vertices instead of points x vertices x edges; their corner games are
 
 from __future__ import annotations
 
+import hashlib
 import math
 import weakref
 from dataclasses import dataclass, field
@@ -97,12 +98,19 @@ class MapCorners:
 
     @classmethod
     def of(cls, tracking_map: TrackingMap) -> MapCorners:
-        """The (cached) corners of `tracking_map`."""
+        """The (cached) corners of `tracking_map`: per map object, and per map content (obstacles,
+        bounds, the index decision), so that a map loaded again (a new env per tournament task, per
+        `play` call) reuses the corners, grid and corner-game tables of the same map built before."""
         cached = _CACHE.get(id(tracking_map))
         if cached is not None and cached[0]() is tracking_map:
             return cached[1]
-        mc = cls._build(tracking_map)
+        key = _content_key(tracking_map)
+        mc = _BY_CONTENT.pop(key, None) or cls._build(tracking_map)
+        _BY_CONTENT[key] = mc  # most recently used last
+        while len(_BY_CONTENT) > _CONTENT_CACHE_SIZE:
+            _BY_CONTENT.pop(next(iter(_BY_CONTENT)))
         _CACHE[id(tracking_map)] = (weakref.ref(tracking_map), mc)
+        weakref.finalize(tracking_map, _CACHE.pop, id(tracking_map), None)  # no entry outlives its map
         return mc
 
     @classmethod
@@ -162,6 +170,23 @@ class MapCorners:
 
 
 _CACHE: dict[int, tuple[weakref.ref, MapCorners]] = {}
+_BY_CONTENT: dict[bytes, MapCorners] = {}
+_CONTENT_CACHE_SIZE = 8
+
+
+def _content_key(tracking_map: TrackingMap) -> bytes:
+    """A digest of what `MapCorners._build` reads: the obstacles (shapes and float64 bytes), the
+    bounds, and whether a map of that many edges is indexed now (`spatial.index_mode`)."""
+    h = hashlib.blake2b(digest_size=20)
+    edges = 0
+    for poly in tracking_map.obstacles:
+        a = np.ascontiguousarray(poly, dtype=np.float64)
+        h.update(np.int64(a.shape[0]).tobytes())
+        h.update(a.tobytes())
+        edges += len(a)
+    h.update(repr(tracking_map.bounds).encode())
+    h.update(b"indexed" if spatial.use_index(edges) else b"plain")
+    return h.digest()
 
 
 def _ccw(poly: np.ndarray) -> np.ndarray:

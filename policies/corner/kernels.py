@@ -197,7 +197,8 @@ def _cell(values, base, fe, fp, fr, n_e, n_p, n_r):  # pragma: no cover - compil
     """The 8 nodes of one row's grid cell (fractional node indices fe, fp, fr; node k of its table at
     row base + k of the flat (nodes, 5) `values`: tau, heading x, y, wins, code).
 
-    Returns (tau, hx, hy, wins, sure): a sure row (every node with a non-zero trilinear weight a
+    Returns (tau, hx, hy, wins, sure, idx): idx is the cell's first node (the others are idx plus
+    `cell_offsets`); a sure row (every node with a non-zero trilinear weight a
     pursuer win, or every one not, all of one strategy) gets the trilinear tau and heading and the
     common verdict; the others the nearest node's (the first of largest weight)."""
     i0 = min(int(fe), n_e - 2)
@@ -225,8 +226,8 @@ def _cell(values, base, fe, fp, fr, n_e, n_p, n_r):  # pragma: no cover - compil
         s1 += w * values[node, 1]
         s2 += w * values[node, 2]
     if (all_win or no_win) and code_lo == code_hi:
-        return s0, s1, s2, all_win, True
-    return values[best, 0], values[best, 1], values[best, 2], values[best, 3] > 0.5, False
+        return s0, s1, s2, all_win, True, idx
+    return values[best, 0], values[best, 1], values[best, 2], values[best, 3] > 0.5, False, idx
 
 
 @numba.njit(cache=True)
@@ -279,12 +280,15 @@ def _clip(x, lo, hi):  # pragma: no cover - compiled
 
 @numba.njit(cache=True, error_model="numpy")
 def table_query(values, base, th, p, e, v_e, n_e, n_p, n_r, l_min, l_max, tol):  # pragma: no cover - compiled
-    """`table._query` row by row: (time (K,), heading (K, 2), unsure (K,)) of pursuers p against
-    evaders e, row k in the frame of wedge th[k] with its table's nodes from base[k] (see there)."""
+    """`table._query` row by row: (time (K,), heading (K, 2), unsure (K,), cell (K,)) of pursuers p
+    against evaders e, row k in the frame of wedge th[k] with its table's nodes from base[k] (see
+    there); cell[k] is the first of the 8 nodes row k read (`cell_offsets`), -1 where it read none
+    (star, hidden: decided exactly)."""
     k_rows = len(th)
     time = np.empty(k_rows)
     heading = np.empty((k_rows, 2))
     unsure = np.empty(k_rows, dtype=np.bool_)
+    cell = np.empty(k_rows, dtype=np.int64)
     for k in range(k_rows):
         c, s = math.cos(th[k]), math.sin(th[k])
         low = _mod2pi(math.atan2(p[k, 1], p[k, 0])) > math.pi  # mirror L onto U across pi - theta/2
@@ -304,8 +308,9 @@ def table_query(values, base, th, p, e, v_e, n_e, n_p, n_r, l_min, l_max, tol): 
         fr = (_clip(np.log(r_p / r_e), l_min, l_max) - l_min) * ((n_r - 1) / (l_max - l_min))
         if not math.isfinite(fr):
             fr = 0.0
-        tau, hx, hy, wins, sure = _cell(values, base[k], fe, fp, fr, n_e, n_p, n_r)
+        tau, hx, hy, wins, sure, idx = _cell(values, base[k], fe, fp, fr, n_e, n_p, n_r)
         unsure[k] = not star and not hidden and not sure
+        cell[k] = -1 if star or hidden else idx
         n = math.hypot(hx, hy)
         ok = n > 1e-12
         hx, hy = hx / (n if ok else 1.0), hy / (n if ok else 1.0)
@@ -320,4 +325,9 @@ def table_query(values, base, th, p, e, v_e, n_e, n_p, n_r, l_min, l_max, tol): 
             hx, hy = 0.0, 0.0
         time[k] = t
         heading[k, 0], heading[k, 1] = cm * hx - sm * hy, -sm * hx + sign * cm * hy
-    return time, heading, unsure
+    return time, heading, unsure, cell
+
+
+def cell_offsets(n_p, n_r):
+    """The 8 nodes of a grid cell as offsets from its first node (`_cell`'s order)."""
+    return np.array([(c >> 2) * n_p * n_r + ((c >> 1) & 1) * n_r + (c & 1) for c in range(8)], dtype=np.int64)

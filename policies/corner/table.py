@@ -31,6 +31,16 @@ A query looks at the 8 nodes of its grid cell (those with a non-zero trilinear w
   such rows are solved exactly with `solve_grid` (one call for all of them, every wedge angle) when
   the query asks for it (``exact_unsure=True``, the default), else the nearest node's answer.
 
+Nodes solved as queries meet them: `table` and `stack` (what the policies use) solve a node the
+first time a query reads it, every new node of a query in one `solve_grid` call
+(`vistrack.policies.corner.table_nodes`), bit for bit the node of the whole table
+(`CornerTable.build`, which solves all 66k nodes at once in ~0.3 s and stays as the reference), so
+the answers are the whole table's exactly (tests/policies/test_lazy_table.py). A decision pays for
+the cells it reads (a few dozen nodes: ~1 ms) instead of 0.3 s per new table; on a map with many
+wedge angles (a random map has ~90 bins of 2 degrees, `map_corners.WEDGE_BIN`) the whole tables
+would cost ~30 s per speed ratio and 240 MB, of which a run meets a small part (8 starts of the
+2,016-vertex map: 528 nodes). Memory holds the nodes solved (pages mapped as written).
+
 Exact, not interpolated: a pursuer in S* (or at O) gets T = inf and the heading towards O
 (the solver's convention); a hidden evader (psi_e > psi_p + pi for the canonical pursuer)
 gets T = 0 and a zero heading; an evader at O gets T = 0.
@@ -48,6 +58,7 @@ exact solver.
 from __future__ import annotations
 
 import math
+import mmap
 from collections import OrderedDict
 from dataclasses import dataclass
 
@@ -56,12 +67,24 @@ import numpy as np
 from vistrack.policies.corner import kernels
 from vistrack.policies.corner.geometry import ANGLE_TOL, STRATEGIES
 from vistrack.policies.corner.grid import solve_grid
+from vistrack.policies.corner.table_nodes import (
+    COLUMNS,
+    L_MAX,
+    L_MIN,
+    N_E,
+    N_P,
+    N_R,
+    NODES,
+    U_EPS,
+    column_of,
+    fill_failed,
+    solve_nodes,
+    solve_robust,
+)
 
-N_E, N_P, N_R = 49, 33, 41
-L_MIN, L_MAX = math.log(1 / 32), math.log(32.0)
-COLUMNS = 5  # per node: tau, heading x, heading y, pursuer wins (0/1), strategy code
 _CACHE_SIZE = 128
-_U_EPS = 1e-9  # keeps grid nodes off the obstacle's edges by roundoff
+_U_EPS = U_EPS
+_OFFSETS = kernels.cell_offsets(N_P, N_R)
 _STAR, _HIDDEN, _OBSTACLE = (STRATEGIES.index(s) for s in ("star", "hidden", "obstacle"))
 
 
@@ -95,7 +118,7 @@ class CornerTable:
         pe = np.minimum(pe, 2 * math.pi - th - _U_EPS)  # beyond the far edge: the edge itself
         e = np.stack([np.cos(pe), np.sin(pe)], axis=-1).reshape(-1, 2)
         p = (r[..., None] * np.stack([np.cos(pp), np.sin(pp)], axis=-1)).reshape(-1, 2)
-        parts = [_solve_robust(pc, ec, th, float(ratio))
+        parts = [solve_robust(pc, ec, th, float(ratio))
                  for pc, ec in zip(np.array_split(p, 8), np.array_split(e, 8), strict=True)]
         time, code, heading = (np.concatenate(x) for x in zip(*parts, strict=True))
         wins = np.isinf(time)
@@ -127,7 +150,7 @@ class CornerTable:
         p = np.asarray(pursuers, dtype=np.float64).reshape(-1, 2)
         e = np.asarray(evaders, dtype=np.float64).reshape(-1, 2)
         th = np.full(len(p), self.wedge_angle)
-        time, heading, unsure = _query(self.values, np.zeros(len(p), dtype=np.int64), th, p, e, v_e)
+        time, heading, unsure, _ = _query(self.values, np.zeros(len(p), dtype=np.int64), th, p, e, v_e)
         if exact_unsure:
             _solve_unsure(time, heading, unsure, th, p, e, self.ratio, v_e)
         return time, heading
@@ -138,28 +161,47 @@ class CornerTable:
         node of the grid cell a pursuer win of one strategy (no exact solve)."""
         p = np.asarray(pursuers, dtype=np.float64).reshape(-1, 2)
         e = np.asarray(evaders, dtype=np.float64).reshape(-1, 2)
-        time, _, unsure = _query(self.values, np.zeros(len(p), dtype=np.int64), np.full(len(p), self.wedge_angle),
+        time, _, unsure, _ = _query(self.values, np.zeros(len(p), dtype=np.int64), np.full(len(p), self.wedge_angle),
                                  p, e, 1.0)
         return np.isinf(time) & ~unsure
 
 
 class TableStack:
-    """Several tables (one speed ratio, several wedge angles) queried in one vectorised call.
+    """Several tables (one speed ratio, several wedge angles) queried in one vectorised call, their
+    nodes solved as the queries meet them.
 
-    Each table is built the first time a query needs it (a map with many distinct corners
-    pays only for the ones the players meet).
+    A query reads the 8 nodes of each row's grid cell; the nodes it reads that no query has read
+    before are solved first, all of them (every table) in one `solve_grid` call
+    (`table_nodes.solve_nodes`), and the query is then answered from the table as usual. A node's
+    value is the whole-table build's (`CornerTable.build`) bit for bit, so every answer is exactly
+    the built table's, but a decision pays for the few cells it meets (~1 ms for a few dozen nodes)
+    instead of 0.3 s per table, and memory holds the nodes met (`_lazy_zeros`).
 
     Args:
         wedges: the wedge angle of each table (group).
         ratio: the speed ratio a = v_e / v_p.
+
+    Attributes:
+        values: (len(wedges) * NODES, COLUMNS) the tables' nodes (table g from g * NODES; zeros
+            where not solved yet).
+        solved: (len(wedges) * NODES,) which nodes are solved.
+        nodes_solved: how many nodes have been solved so far (all tables).
+        solver_failures: nodes at which `solve_grid` raised (copied from their u_e column).
     """
 
     def __init__(self, wedges: tuple[float, ...], ratio: float) -> None:
         self.wedges = np.array(wedges, dtype=np.float64)
         self.ratio = float(ratio)
-        self.values = np.zeros((len(wedges) * N_E * N_P * N_R, COLUMNS))  # pages untouched until built
-        self._built = np.zeros(len(wedges), dtype=bool)
-        self._complete = False
+        self.values = _lazy_zeros((len(wedges) * NODES, COLUMNS), np.float64)
+        self.solved = _lazy_zeros((len(wedges) * NODES,), np.bool_)
+        self.nodes_solved = 0
+        self.solver_failures = 0
+        self._failed: set[int] = set()
+
+    @property
+    def complete(self) -> bool:
+        """Whether every node of every table is solved."""
+        return self.nodes_solved == len(self.solved)
 
     def query(self, group: np.ndarray, pursuers: np.ndarray, evaders: np.ndarray, *,
               v_e: float, exact_unsure: bool = True) -> tuple[np.ndarray, np.ndarray]:
@@ -174,15 +216,45 @@ class TableStack:
         """`query` without the exact solves: (time, heading, unsure), the unsure rows with the
         nearest node's answer (for callers that solve only the unsure rows they need, `solve`)."""
         g = np.asarray(group, dtype=np.int64)
-        nodes = N_E * N_P * N_R
-        if not self._complete:  # build the pages this query needs (once every page is, skip the check)
-            for k in np.unique(g[~self._built[g]]):
-                self.values[k * nodes:(k + 1) * nodes] = table(float(self.wedges[k]), self.ratio).values
-                self._built[k] = True
-            self._complete = bool(self._built.all())
         p = np.asarray(pursuers, dtype=np.float64).reshape(-1, 2)
         e = np.asarray(evaders, dtype=np.float64).reshape(-1, 2)
-        return _query(self.values, g * nodes, self.wedges[g], p, e, v_e)
+        time, heading, unsure, cell = _query(self.values, g * NODES, self.wedges[g], p, e, v_e)
+        if not self.complete and self.fill(cell):  # it read unsolved nodes: solve them, read again
+            time, heading, unsure, cell = _query(self.values, g * NODES, self.wedges[g], p, e, v_e)
+        return time, heading, unsure
+
+    def surely_wins(self, group: np.ndarray, pursuers: np.ndarray, evaders: np.ndarray) -> np.ndarray:
+        """Like `CornerTable.surely_wins`, row k in the frame of table `group[k]`."""
+        time, _, unsure = self.lookup(group, pursuers, evaders, v_e=1.0)
+        return np.isinf(time) & ~unsure
+
+    def fill(self, cell: np.ndarray) -> bool:
+        """Solve the unsolved nodes of the grid cells starting at flat nodes `cell` (-1: none);
+        True if there were any."""
+        first = cell[cell >= 0]
+        nodes = (first[:, None] + _OFFSETS).ravel()
+        nodes = np.unique(nodes[~self.solved[nodes]])
+        if len(nodes) == 0:
+            return False
+        for node in {int(n) - int(n) % NODES + int(n) % (N_P * N_R) for n in self._solve(nodes)}:
+            column = column_of(node)  # a failure copies from its u_e column: solve all of it
+            self._solve(column[~self.solved[column]])
+            values = self.values[column]
+            fill_failed(values, np.array([int(n) in self._failed for n in column]))
+            self.values[column] = values
+        return True
+
+    def _solve(self, nodes: np.ndarray) -> np.ndarray:
+        """Solve flat nodes (all tables), store them; returns the ones that failed."""
+        if len(nodes) == 0:
+            return nodes
+        values, failed = solve_nodes(self.wedges[nodes // NODES], nodes % NODES, self.ratio)
+        self.values[nodes] = values
+        self.solved[nodes] = True
+        self.nodes_solved += len(nodes)
+        self.solver_failures += int(failed.sum())
+        self._failed.update(int(n) for n in nodes[failed])
+        return nodes[failed]
 
     def solve(self, rows: np.ndarray, time: np.ndarray, heading: np.ndarray, group: np.ndarray,
               pursuers: np.ndarray, evaders: np.ndarray, *, v_e: float) -> None:
@@ -195,11 +267,48 @@ class TableStack:
         _solve_unsure(time, heading, mask, self.wedges[np.asarray(group, dtype=np.int64)], p, e, self.ratio, v_e)
 
 
+class GameTable:
+    """The table of one wedge angle and speed ratio with `CornerTable`'s queries and answers, its
+    nodes solved as queries meet them (a one-table `TableStack`): what `table` returns.
+
+    Args:
+        wedge_angle: theta_o in rad.
+        ratio: a = v_e / v_p.
+    """
+
+    def __init__(self, wedge_angle: float, ratio: float) -> None:
+        self.wedge_angle = float(wedge_angle)
+        self.ratio = float(ratio)
+        self.stack = TableStack((self.wedge_angle,), self.ratio)
+
+    def query(self, pursuers: np.ndarray, evaders: np.ndarray, *, v_e: float,
+              exact_unsure: bool = True) -> tuple[np.ndarray, np.ndarray]:
+        """`CornerTable.query`'s answers."""
+        p = np.asarray(pursuers, dtype=np.float64).reshape(-1, 2)
+        return self.stack.query(np.zeros(len(p), dtype=np.int64), p, evaders, v_e=v_e, exact_unsure=exact_unsure)
+
+    def surely_wins(self, pursuers: np.ndarray, evaders: np.ndarray) -> np.ndarray:
+        """`CornerTable.surely_wins`'s answers."""
+        p = np.asarray(pursuers, dtype=np.float64).reshape(-1, 2)
+        return self.stack.surely_wins(np.zeros(len(p), dtype=np.int64), p, evaders)
+
+
+def _lazy_zeros(shape: tuple[int, ...], dtype: type) -> np.ndarray:
+    """A zero array whose memory pages are mapped only when first written, 4 kB at a time: an
+    anonymous mmap, not numpy's own allocation, which asks for 2 MB huge pages on arrays of 4 MB or
+    more (a node written into an untouched huge page made the kernel clear 2 MB: 80 scattered
+    nodes of 90 tables cost ~0.1-0.8 s instead of ~0.3 ms)."""
+    count = math.prod(shape)
+    buf = mmap.mmap(-1, max(1, count * np.dtype(dtype).itemsize))
+    return np.frombuffer(buf, dtype=dtype, count=count).reshape(shape)
+
+
 def _query(values: np.ndarray, base: np.ndarray, th: np.ndarray, p: np.ndarray, e: np.ndarray,
-           v_e: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+           v_e: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Rows k: pursuer p[k] and evader e[k] in the frame of wedge th[k], table at node base[k].
 
-    Returns (time, heading, unsure): unsure rows carry the nearest node's answer. Row by row in
+    Returns (time, heading, unsure, cell): unsure rows carry the nearest node's answer; cell[k] the
+    first flat node of the grid cell row k read (-1: none, star or hidden). Row by row in
     the compiled `kernels.table_query`: the mirror of L onto U, the reduced coordinates
     (u_e, u_p, l) and their grid cell, star / hidden decided exactly (module docstring)."""
     return kernels.table_query(values, np.ascontiguousarray(base, dtype=np.int64),
@@ -238,31 +347,16 @@ def _solve_one_by_one(time: np.ndarray, heading: np.ndarray, rows: np.ndarray, t
             heading[k] = np.nan_to_num(sol.heading[0])
 
 
-def _solve_robust(p: np.ndarray, e: np.ndarray, theta: float, ratio: float
-                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """`solve_grid` on a batch; if it raises for some cell, bisect the batch so that only the
-    offending cells are left out (time nan, code -1, heading nan). Build calls it on 8 chunks,
-    so that a rare failing cell costs a few small solves."""
-    try:
-        sol = solve_grid(p, e, wedge_angle=theta, v_p=1.0, v_e=ratio)
-        return sol.time, sol.code, np.nan_to_num(sol.heading)
-    except RuntimeError:
-        if len(p) == 1:
-            return np.full(1, np.nan), np.full(1, -1), np.full((1, 2), np.nan)
-    h = len(p) // 2
-    a, b = _solve_robust(p[:h], e[:h], theta, ratio), _solve_robust(p[h:], e[h:], theta, ratio)
-    return tuple(np.concatenate([x, y]) for x, y in zip(a, b, strict=True))  # type: ignore[return-value]
+_TABLES: OrderedDict[tuple[float, float], GameTable] = OrderedDict()
 
 
-_TABLES: OrderedDict[tuple[float, float], CornerTable] = OrderedDict()
-
-
-def table(wedge_angle: float, ratio: float) -> CornerTable:
-    """The (cached, built on first use) table for one wedge angle and speed ratio."""
+def table(wedge_angle: float, ratio: float) -> GameTable:
+    """The (cached) table for one wedge angle and speed ratio, its nodes solved as queries meet
+    them (the answers of `CornerTable.build`'s whole table)."""
     key = (float(wedge_angle), float(ratio))
     t = _TABLES.get(key)
     if t is None:
-        t = CornerTable.build(*key)
+        t = GameTable(*key)
         _TABLES[key] = t
         while len(_TABLES) > _CACHE_SIZE:
             _TABLES.popitem(last=False)
