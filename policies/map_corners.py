@@ -126,7 +126,7 @@ class MapCorners:
                     continue  # reflex or straight: nothing hides behind it
                 if box is not None and not (box[0] < v[0] < box[2] and box[1] < v[1] < box[3]):
                     continue  # beyond the walls (e.g. the corner map's cut wedge): unreachable
-                corners.append(Corner.from_polygon(poly, i))
+                corners.append(Corner(v, a - v, b - v))  # = Corner.from_polygon(poly, i): poly is CCW
                 verts.append(v)
                 prevs.append(a)
                 nexts.append(b)

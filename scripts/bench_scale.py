@@ -16,11 +16,14 @@ paths see the same machine load, the best round counting:
   origins (one batch step), the nearest corners of 2 B positions;
 * the bytes of every precomputed structure on each map.
 
-`--policies NAME ...` adds a decision-time table: ms per `act(None, state)` of each registered
-policy on 8 env starts of each map, the steady time (best of two passes after the first) and the
-first pass (which builds the corner-game tables the starts meet), beside the brute-force peer (the
-policies' numpy queries over every vertex and edge) up to `--brute-policies-up-to` obstacles, and
-the peak memory each policy adds in a fresh process on the biggest map.
+`--policies NAME ...` adds the policies' costs: the setup (`vistrack.policies.prepare`: the map's
+corners, grid and compiled kernels, in a fresh process and for the same map loaded again), and CPU ms
+per `act(None, state)` of each registered policy on 8 env starts of each map: the slowest decision
+and the mean of a first pass that starts with no corner-game table node solved (it solves every node
+it meets), the steady mean (best of two later passes), beside the brute-force peer (the policies'
+numpy queries over every vertex and edge) up to `--brute-policies-up-to` obstacles and one whole
+table's build (what meeting a new wedge bin cost before), and the peak memory each policy adds in a
+fresh process on the biggest map.
 
     python scripts/bench_scale.py --obstacles 5 50 500 --batch 1024 --seconds 1.5
 """
@@ -136,39 +139,91 @@ class Setup:
                 "broad-phase grid": self.batch._motion.grid.nbytes}
 
 
-def decision_ms(name: str, setup: Setup, states: int, repeats: int) -> tuple[float, float, float]:
-    """(first pass, best pass) CPU ms per decision of registered policy `name` on `states` env
-    starts, and the process's peak RSS in MB after it. The first pass includes what the policy
-    builds as it meets the map (corner-game tables of new wedge angles, the compiled kernels' load);
-    the best of `repeats` later passes is the steady decision time. The map's corners are built in
-    the setup's index mode (the brute setup: every vertex against every edge, in numpy)."""
-    import resource
+def _fresh_tables() -> None:
+    """Forget every corner-game table node solved so far (the next decisions meet them anew)."""
+    from vistrack.policies.corner import table
 
+    table._STACKS.clear()
+    table._TABLES.clear()
+
+
+def decision_ms(name: str, setup: Setup, states: int, repeats: int) -> tuple[float, float, float, int]:
+    """CPU ms per decision of registered policy `name` on `states` env starts: (the worst decision of
+    the first pass, its mean, the steady mean (best of `repeats` later passes)) and the table nodes
+    the first pass solved. The first pass starts with no corner-game table node solved
+    (`_fresh_tables`), so it pays for every node it meets; the map's corners, grid and kernels are
+    prepared before (`vistrack.policies.prepare`, timed apart: `setup_ms`). The map's corners are
+    built in the setup's index mode (the brute setup: every vertex against every edge, in numpy)."""
     from vistrack.envs import spatial
-    from vistrack.policies.map_corners import MapCorners
+    from vistrack.policies.corner import table
+    from vistrack.policies.prepare import prepare
     from vistrack.policies.registry import entries, make
 
     entry = next(e for e in entries() if e.name == name)
     env = setup.scalar
     with spatial.index_mode(setup.mode):
-        MapCorners.of(env.map)
+        prepare(env.map)
     sts = []
     for k in range(states):
         env.reset(seed=100 + k)
         sts.append(env.world_state())
     env.reset(seed=0)
     pol = make(name, f"{entry.role}_0")
-    passes = []
-    for _ in range(repeats + 1):
+    _fresh_tables()
+    passes, worst = [], 0.0
+    for r in range(repeats + 1):
         t = time.process_time()
         for s in sts:
+            t0 = time.process_time()
             pol.act(None, s)
+            worst = max(worst, time.process_time() - t0) if r == 0 else worst
         passes.append((time.process_time() - t) / len(sts) * 1e3)
-    return passes[0], min(passes[1:]), resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+        if r == 0:
+            nodes = sum(st.nodes_solved for st in table._STACKS.values()) + sum(
+                t.stack.nodes_solved for t in table._TABLES.values())
+    return worst * 1e3, passes[0], min(passes[1:]), nodes
+
+
+_SETUP_PROBE = """
+import sys, time
+from vistrack.envs.tracking import TrackingEnv
+env = TrackingEnv(map="random", map_seed=int(sys.argv[2]), n_obstacles=int(sys.argv[1]))
+t = time.process_time()
+from vistrack.policies.prepare import prepare
+prepare(env.map)
+cold = time.process_time() - t
+again = TrackingEnv(map="random", map_seed=int(sys.argv[2]), n_obstacles=int(sys.argv[1])).map
+t = time.process_time()
+prepare(again)
+print(cold * 1e3, (time.process_time() - t) * 1e3)
+"""
+
+
+def setup_ms(n: int, seed: int) -> tuple[float, float]:
+    """CPU ms of `prepare` on the map of `n` obstacles in a fresh process (imports, the corners and
+    grid, numba loading the kernels from its on-disk cache), and of preparing the same map loaded
+    again in that process (a new env, as each tournament task makes: the corners are found by content)."""
+    import subprocess
+    import sys
+
+    out = subprocess.run([sys.executable, "-c", _SETUP_PROBE, str(n), str(seed)], check=True,
+                         capture_output=True, text=True).stdout.split()
+    return float(out[0]), float(out[1])
+
+
+def whole_table_ms() -> float:
+    """CPU ms to build one whole corner-game table (`CornerTable.build`, 66k nodes): what a decision
+    meeting a new 2 degree bin paid before the tables were solved node by node (the peer)."""
+    from vistrack.policies.corner.table import CornerTable
+
+    CornerTable.build(1.0, 0.8)  # kernels loaded
+    t = time.process_time()
+    CornerTable.build(1.3, 0.8)
+    return (time.process_time() - t) * 1e3
 
 
 _MEMORY_PROBE = """
-import resource, sys
+import os, resource, sys
 from vistrack.envs.tracking import TrackingEnv
 from vistrack.policies.registry import entries, make
 env = TrackingEnv(map="random", map_seed=int(sys.argv[2]), n_obstacles=int(sys.argv[1]))
@@ -176,46 +231,58 @@ sts = []
 for k in range(8):
     env.reset(seed=100 + k)
     sts.append(env.world_state())
-base = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
-if sys.argv[3] != "-":
-    entry = next(e for e in entries() if e.name == sys.argv[3])
-    pol = make(sys.argv[3], entry.role + "_0")
-    for _ in range(3):
-        for s in sts:
-            pol.act(None, s)
-print(base, resource.getrusage(resource.RUSAGE_SELF).ru_maxrss)
+def resident():
+    with open("/proc/self/statm") as f:
+        return int(f.read().split()[1]) * os.sysconf("SC_PAGE_SIZE") / 2**20
+peak, now = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024, resident()
+entry = next(e for e in entries() if e.name == sys.argv[3])
+pol = make(sys.argv[3], entry.role + "_0")
+for _ in range(3):
+    for s in sts:
+        pol.act(None, s)
+print(resident() - now, resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024 - peak)
 """
 
 
-def policy_memory(name: str, n: int, seed: int) -> float:
-    """MB of peak RSS that policy `name` adds, in a fresh process, to a scalar env on the map of `n`
-    obstacles (8 starts, 3 passes; the tables it builds included)."""
+def policy_memory(name: str, n: int, seed: int) -> tuple[float, float]:
+    """MB of resident memory that policy `name` adds, in a fresh process, to a scalar env on the map of
+    `n` obstacles (8 starts, 3 passes; the corners, grid, kernels and table nodes it builds included),
+    and how much it raises the process's peak RSS (0: below the env's own build peak). Linux."""
     import subprocess
     import sys
 
     out = subprocess.run([sys.executable, "-c", _MEMORY_PROBE, str(n), str(seed), name], check=True,
                          capture_output=True, text=True).stdout.split()
-    return (int(out[1]) - int(out[0])) / 1024
+    return float(out[0]), float(out[1])
 
 
 def policy_table(args: argparse.Namespace, setups: dict[tuple[int, str], Setup]) -> None:
-    """Decision times against obstacle count: index (steady, first pass) beside the brute force."""
-    print("\ndecision time (CPU ms per act on 8 env starts; steady = best of 2 later passes; first = the "
-          "first pass, with the tables and kernels it builds; brute = the numpy brute force, steady, run up "
-          f"to {args.brute_policies_up_to} obstacles) and the peak memory each policy adds, in a fresh "
-          f"process, to a scalar env on the {max(args.obstacles)}-obstacle map:")
+    """Decision times against obstacle count: index (first, steady) beside the brute force; setup."""
     big = max(args.obstacles)
-    print("| policy | " + " | ".join(f"{n} obstacles: steady / first / brute" for n in args.obstacles)
-          + f" | memory at {big} obstacles (MB) |")
+    peer = whole_table_ms()
+    print("\nsetup (CPU ms of vistrack.policies.prepare: the corners, their grid and the compiled kernels; "
+          "no corner-game table is built): fresh process / the same map loaded again in it")
+    for n in args.obstacles:
+        cold, again = setup_ms(n, args.seed)
+        print(f"  {n} obstacles: {cold:,.0f} / {again:,.1f}")
+    print(f"\ndecision time (CPU ms per act on 8 env starts, after the setup; worst = the slowest decision of the "
+          "first pass, which starts with no table node solved, first = that pass's mean, steady = the mean of "
+          f"the best of 2 later passes; brute = the numpy brute force, steady, run up to {args.brute_policies_up_to} "
+          f"obstacles; nodes = table nodes the first pass solved), and the resident memory each policy adds, in a "
+          f"fresh process, to a scalar env on the {big}-obstacle map (in brackets: what it adds to the peak RSS). Peer: one whole table "
+          f"(CornerTable.build, what a decision meeting a new 2 degree bin paid before): {peer:,.0f} ms")
+    print("| policy | " + " | ".join(f"{n} obstacles: worst / first / steady / brute (nodes)" for n in args.obstacles)
+          + f" | memory at {big} obstacles, MB (peak) |")
     print("|---|" + "---|" * (len(args.obstacles) + 1))
     for p in args.policies:
         cells = []
         for n in args.obstacles:
-            first, steady, _ = decision_ms(p, setups[(n, "auto")], 8, 2)
-            brute = (f"{decision_ms(p, setups[(n, 'brute')], 8, 2)[1]:.2f}"
+            worst, first, steady, nodes = decision_ms(p, setups[(n, "auto")], 8, 2)
+            brute = (f"{decision_ms(p, setups[(n, 'brute')], 8, 2)[2]:.2f}"
                      if n <= args.brute_policies_up_to else "-")
-            cells.append(f"{steady:.2f} / {first:.1f} / {brute}")
-        print(f"| {p} | " + " | ".join(cells) + f" | {policy_memory(p, big, args.seed):,.0f} |", flush=True)
+            cells.append(f"{worst:.1f} / {first:.2f} / {steady:.2f} / {brute} ({nodes:,})")
+        added, peak = policy_memory(p, big, args.seed)
+        print(f"| {p} | " + " | ".join(cells) + f" | {added:,.0f} ({peak:,.0f}) |", flush=True)
 
 
 def main() -> None:

@@ -380,3 +380,22 @@ def stack(wedges: tuple[float, ...], ratio: float) -> TableStack:
     else:
         _STACKS.move_to_end(key)
     return st
+
+
+_WARM: list[bool] = []
+
+
+def warm_up() -> None:
+    """Load the compiled kernels of table queries and of `solve_grid`'s branches (numba's on-disk
+    cache, ~30-90 ms once per process) with a throwaway table, so that a process's first decision
+    does not pay for them: a spread of its nodes (every strategy) solved, exact rows queried. Once
+    per process."""
+    if _WARM:
+        return
+    _WARM.append(True)
+    st = TableStack((math.pi / 2,), 0.8)
+    st._solve(np.arange(0, NODES, 97, dtype=np.int64))
+    ang = np.linspace(0.05, 1.45 * math.pi, 24)
+    e = np.stack([np.cos(ang), np.sin(ang)], axis=1) * 2.0
+    p = np.stack([np.cos(ang[::-1]), np.sin(ang[::-1])], axis=1) * np.linspace(0.2, 6.0, 24)[:, None]
+    st.query(np.zeros(len(p), dtype=np.int64), p, e, v_e=0.8)
