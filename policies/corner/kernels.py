@@ -279,11 +279,12 @@ def _clip(x, lo, hi):  # pragma: no cover - compiled
 
 
 @numba.njit(cache=True, error_model="numpy")
-def table_query(values, base, th, p, e, v_e, n_e, n_p, n_r, l_min, l_max, tol):  # pragma: no cover - compiled
+def table_query(values, solved, base, th, p, e, v_e, n_e, n_p, n_r, l_min, l_max, tol):  # pragma: no cover - compiled
     """`table._query` row by row: (time (K,), heading (K, 2), unsure (K,), cell (K,)) of pursuers p
     against evaders e, row k in the frame of wedge th[k] with its table's nodes from base[k] (see
-    there); cell[k] is the first of the 8 nodes row k read (`cell_offsets`), -1 where it read none
-    (star, hidden: decided exactly)."""
+    there); cell[k] is the first of the 8 nodes row k read (`cell_offsets`) where one of them is not
+    `solved` yet (its answer is then wrong: solve them and ask again), else -1 (also where it read
+    none: star, hidden, decided exactly)."""
     k_rows = len(th)
     time = np.empty(k_rows)
     heading = np.empty((k_rows, 2))
@@ -310,7 +311,12 @@ def table_query(values, base, th, p, e, v_e, n_e, n_p, n_r, l_min, l_max, tol): 
             fr = 0.0
         tau, hx, hy, wins, sure, idx = _cell(values, base[k], fe, fp, fr, n_e, n_p, n_r)
         unsure[k] = not star and not hidden and not sure
-        cell[k] = -1 if star or hidden else idx
+        cell[k] = -1
+        if not star and not hidden:
+            for c in range(8):
+                if not solved[idx + ((c >> 2) * n_p + ((c >> 1) & 1)) * n_r + (c & 1)]:
+                    cell[k] = idx
+                    break
         n = math.hypot(hx, hy)
         ok = n > 1e-12
         hx, hy = hx / (n if ok else 1.0), hy / (n if ok else 1.0)

@@ -218,9 +218,9 @@ class TableStack:
         g = np.asarray(group, dtype=np.int64)
         p = np.asarray(pursuers, dtype=np.float64).reshape(-1, 2)
         e = np.asarray(evaders, dtype=np.float64).reshape(-1, 2)
-        time, heading, unsure, cell = _query(self.values, g * NODES, self.wedges[g], p, e, v_e)
-        if not self.complete and self.fill(cell):  # it read unsolved nodes: solve them, read again
-            time, heading, unsure, cell = _query(self.values, g * NODES, self.wedges[g], p, e, v_e)
+        time, heading, unsure, cell = _query(self.values, g * NODES, self.wedges[g], p, e, v_e, self.solved)
+        if self.fill(cell):  # some rows read unsolved nodes: solve them, read again
+            time, heading, unsure, cell = _query(self.values, g * NODES, self.wedges[g], p, e, v_e, self.solved)
         return time, heading, unsure
 
     def surely_wins(self, group: np.ndarray, pursuers: np.ndarray, evaders: np.ndarray) -> np.ndarray:
@@ -232,6 +232,8 @@ class TableStack:
         """Solve the unsolved nodes of the grid cells starting at flat nodes `cell` (-1: none);
         True if there were any."""
         first = cell[cell >= 0]
+        if len(first) == 0:
+            return False
         nodes = (first[:, None] + _OFFSETS).ravel()
         nodes = np.unique(nodes[~self.solved[nodes]])
         if len(nodes) == 0:
@@ -293,6 +295,17 @@ class GameTable:
         return self.stack.surely_wins(np.zeros(len(p), dtype=np.int64), p, evaders)
 
 
+def _all_solved(n: int) -> np.ndarray:
+    """(n,) True: the solved flags of a whole table (cached per size)."""
+    flags = _ALL_SOLVED.get(n)
+    if flags is None:
+        flags = _ALL_SOLVED[n] = np.ones(n, dtype=np.bool_)
+    return flags
+
+
+_ALL_SOLVED: dict[int, np.ndarray] = {}
+
+
 def _lazy_zeros(shape: tuple[int, ...], dtype: type) -> np.ndarray:
     """A zero array whose memory pages are mapped only when first written, 4 kB at a time: an
     anonymous mmap, not numpy's own allocation, which asks for 2 MB huge pages on arrays of 4 MB or
@@ -304,14 +317,18 @@ def _lazy_zeros(shape: tuple[int, ...], dtype: type) -> np.ndarray:
 
 
 def _query(values: np.ndarray, base: np.ndarray, th: np.ndarray, p: np.ndarray, e: np.ndarray,
-           v_e: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """Rows k: pursuer p[k] and evader e[k] in the frame of wedge th[k], table at node base[k].
+           v_e: float, solved: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Rows k: pursuer p[k] and evader e[k] in the frame of wedge th[k], table at node base[k]
+    (`solved`: which nodes of `values` are; None: all of them).
 
     Returns (time, heading, unsure, cell): unsure rows carry the nearest node's answer; cell[k] the
-    first flat node of the grid cell row k read (-1: none, star or hidden). Row by row in
+    first flat node of the grid cell row k read if one of its nodes is not solved (that row's answer
+    is then not the table's), else -1. Row by row in
     the compiled `kernels.table_query`: the mirror of L onto U, the reduced coordinates
     (u_e, u_p, l) and their grid cell, star / hidden decided exactly (module docstring)."""
-    return kernels.table_query(values, np.ascontiguousarray(base, dtype=np.int64),
+    if solved is None:
+        solved = _all_solved(len(values))
+    return kernels.table_query(values, solved, np.ascontiguousarray(base, dtype=np.int64),
                                np.ascontiguousarray(th, dtype=np.float64), np.ascontiguousarray(p),
                                np.ascontiguousarray(e), float(v_e), N_E, N_P, N_R, L_MIN, L_MAX, ANGLE_TOL)
 
