@@ -8,8 +8,9 @@ World frame and units as in `vistrack.envs.state`. For a pursuer at p and an eva
   its two edges). Both players are mapped into its solver frame and the corner game is solved
   there; the solver's heading is mapped back to the world (`MapCorners.vec_to_world`), giving
   v_i and T_i. By default the game is looked up in the tabulated solver answers of
-  `vistrack.policies.corner.table` (one table per wedge angle and speed ratio, built on first
-  use in ~0.3 s; cells across a jump of T* or of the strategy are solved exactly);
+  `vistrack.policies.corner.table` (one table per wedge angle and speed ratio, its nodes solved
+  as the lookups meet them, ~1 ms for a decision's new cells; cells across a jump of T* or of the
+  strategy are solved exactly);
   ``exact=True`` calls `solve_grid` for every corner (one vectorised call, a wedge angle per row:
   right for many points at once, e.g. quiver plots, ~1-2 ms per decision on `pillars`).
   Corners whose local game says "hidden" (T_i = 0) or "obstacle" are dropped from V*: the

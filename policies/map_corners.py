@@ -44,8 +44,10 @@ _EPS = 1e-12
 WEDGE_BIN = math.radians(2.0)
 """On indexed (big) maps the corner games are tabulated per 2 degree bin of wedge angles, each bin
 played with the table of its centre angle (at most 1 degree off): a random map of 2,000 vertices
-has as many distinct angles, and one table each (0.3 s to build, 2.6 MB) would cost minutes and
-gigabytes; 90 bins cost at most ~30 s, built as the players meet them, and 240 MB."""
+has as many distinct angles as corners, and one whole table each (66k nodes, 0.15-0.3 s, 2.6 MB)
+would cost minutes and gigabytes; the tables' nodes are solved as decisions read them
+(`vistrack.policies.corner.table.TableStack`), so a decision pays for its cells only (~1-3 ms),
+and the 90 bins hold at most 240 MB (a run meets a small part of it)."""
 COMPILED_MIN = 1 << 17
 """`vertices_visible` of this many (point, vertex, edge) triples or more runs compiled even on
 small maps (batched policies, quiver plots): the numpy form's arrays would cost more."""

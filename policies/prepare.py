@@ -30,9 +30,12 @@ def prepare(tracking_map: TrackingMap, *, v_p: float = 1.0, v_e: float = 0.8) ->
     call (map queries, corner-game table, `solve_grid`, the pursuit fields between two points: the
     table nodes those meet for speeds v_p, v_e are solved, as a decision would); returns the
     corners. Idempotent."""
+    from vistrack.policies.corner_pursuer import exact_corner
     from vistrack.policies.fields import field_headings
 
     mc = MapCorners.of(tracking_map)
+    exact_corner(tracking_map)  # the corner-map test (its module loads once)
+    np.ones((2, 2)) @ np.ones(2)  # BLAS starts its threads once per process (~5-8 ms)
     if len(mc.vertices):
         lo, hi = mc.vertices.min(axis=0), mc.vertices.max(axis=0)
         pts = lo + (hi - lo) * np.array([[0.31, 0.47], [0.73, 0.19]])
