@@ -312,7 +312,10 @@ def _lazy_zeros(shape: tuple[int, ...], dtype: type) -> np.ndarray:
     more (a node written into an untouched huge page made the kernel clear 2 MB: 80 scattered
     nodes of 90 tables cost ~0.1-0.8 s instead of ~0.3 ms)."""
     count = math.prod(shape)
-    buf = mmap.mmap(-1, max(1, count * np.dtype(dtype).itemsize))
+    if not hasattr(mmap, "MAP_PRIVATE"):  # not a POSIX system: numpy's zeros
+        return np.zeros(shape, dtype=dtype)
+    # private: a forked process gets its own copy on write, never the parent's later nodes
+    buf = mmap.mmap(-1, max(1, count * np.dtype(dtype).itemsize), flags=mmap.MAP_PRIVATE)
     return np.frombuffer(buf, dtype=dtype, count=count).reshape(shape)
 
 
