@@ -122,6 +122,8 @@ class BatchTrackingEnv:
         self._observer = BatchObserver(self._scalar._observer, self.config.n_rays)
         self._placer = Placer(world, self.map, n, self._motion, self._sight, m)
         self._pairs = [(i, j) for i in range(a_count) for j in range(i + 1, a_count)]
+        self._pi = np.array([i for i, _ in self._pairs], dtype=np.int64)
+        self._pj = np.array([j for _, j in self._pairs], dtype=np.int64)
         self.pos = np.zeros((b, a_count, 2))
         self.vel = np.zeros((b, a_count, 2))
         self.los = np.ones((b, a_count, a_count), dtype=bool)
@@ -256,7 +258,7 @@ class BatchTrackingEnv:
         self.done[rows] = False
         self._last_term[rows] = False
         self._last_trunc[rows] = False
-        self.los[rows] = self._los(self.pos[rows])
+        self._sight.fill_los(self.pos, rows, self._pi, self._pj, self.los)
         if self._team is not None:
             self._team.start(rows)
             self._last_flags[0][rows] = False
@@ -279,7 +281,7 @@ class BatchTrackingEnv:
         self._motion.move(pos, cmd.reshape(-1, 2), rows, vel)
         self.steps[active] += 1
         live = np.flatnonzero(active)
-        self.los[live] = self._los(self.pos[live])
+        self._sight.fill_los(self.pos, live, self._pi, self._pj, self.los)
         seen = self.los[:, self._n, :self._n]                       # (B, P): pursuer sees the evader
         terminated = active & ~seen.any(axis=1)
         truncated = active & ~terminated & (self.steps >= self._cycles)
@@ -331,7 +333,7 @@ class BatchTrackingEnv:
         self._motion.move(self.pos.reshape(-1, 2), cmd.reshape(-1, 2), rows, self.vel.reshape(-1, 2))
         self.steps[active] += 1
         live = np.flatnonzero(active)
-        self.los[live] = self._los(self.pos[live])
+        self._sight.fill_los(self.pos, live, self._pi, self._pj, self.los)
         gone, tracked = team.after_move(live, self.pos, self.vel, self.los)
         all_gone = active & team.escaped.all(axis=1)
         truncated = active & ~all_gone & (self.steps >= self._cycles)
@@ -373,18 +375,6 @@ class BatchTrackingEnv:
         """(B, A, 2) velocity commands in m/s (`vistrack.envs.batch.commands`); `live` (B, A): the
         agents that act (default: every agent of the `active` worlds)."""
         return commands(actions, self.possible_agents, self._max_speeds, active, live)
-
-    def _los(self, pos: np.ndarray) -> np.ndarray:
-        """(R, A, A) LOS matrices of positions (R, A, 2)."""
-        r, a_count = pos.shape[:2]
-        out = np.ones((r, a_count, a_count), dtype=bool)
-        if r == 0 or not self._pairs:
-            return out
-        i, j = np.array(self._pairs).T
-        sees = self._sight.sees(pos[:, i].reshape(-1, 2), pos[:, j].reshape(-1, 2)).reshape(r, -1)
-        out[:, i, j] = sees
-        out[:, j, i] = sees
-        return out
 
     def _rewards(self, terminated: np.ndarray, truncated: np.ndarray,
                  active: np.ndarray) -> dict[str, np.ndarray]:

@@ -119,13 +119,14 @@ def _slide(x, y, dx, dy, geo, bbs, radius, skin, pad, free, bounds, near, broad)
     return x, y
 
 
-@numba.njit(cache=True)
-def move(pos, cmd, dt, rows, geo, bbs, radius, skin, pad, free, bounds, vel, use_grid, grid
-         ):  # pragma: no cover - compiled
+@numba.njit(cache=True, _nrt=False)
+def move(pos, cmd, dt, rows, geo, bbs, radius, skin, pad, free, bounds, vel, use_grid, grid, near, stamp,
+         counter):  # pragma: no cover - compiled
     """Moves discs `rows` of `pos` (N, 2) in place by velocity commands `cmd` (N, 2) in m/s for
-    `dt` s, sliding along the shapes; writes their realised velocities into `vel`."""
-    near = np.empty(len(bbs), dtype=np.int64)
-    broad = (use_grid, grid, np.zeros(len(bbs), dtype=np.int64), np.zeros(1, dtype=np.int64))
+    `dt` s, sliding along the shapes; writes their realised velocities into `vel`. `near`,
+    `stamp` (one int each per shape) and `counter` (1,) are the broad phase's scratch (compiled
+    without numba's reference counting, which cost ~90% of the time: no allocation in here)."""
+    broad = (use_grid, grid, stamp, counter)
     for i in rows:
         x0, y0 = pos[i, 0], pos[i, 1]
         x, y = _slide(x0, y0, cmd[i, 0] * dt, cmd[i, 1] * dt, geo, bbs, radius, skin, pad, free,
@@ -134,17 +135,16 @@ def move(pos, cmd, dt, rows, geo, bbs, radius, skin, pad, free, bounds, vel, use
         vel[i, 0], vel[i, 1] = (x - x0) / dt, (y - y0) / dt
 
 
-@numba.njit(cache=True)
-def free_mask(pts, geo, bbs, radius, pad, free, use_grid, grid):  # pragma: no cover - compiled
-    """(M,) bool: whether a disc of `radius` at each point of `pts` (M, 2) overlaps nothing."""
-    near = np.empty(len(bbs), dtype=np.int64)
-    broad = (use_grid, grid, np.zeros(len(bbs), dtype=np.int64), np.zeros(1, dtype=np.int64))
-    out = np.empty(len(pts), dtype=np.bool_)
+@numba.njit(cache=True, _nrt=False)
+def free_mask(pts, geo, bbs, radius, pad, free, use_grid, grid, near, stamp, counter,
+              out):  # pragma: no cover - compiled
+    """out[i]: whether a disc of `radius` at each point of `pts` (M, 2) overlaps nothing
+    (scratch as for `move`)."""
+    broad = (use_grid, grid, stamp, counter)
     for i in range(len(pts)):
         x, y = pts[i, 0], pts[i, 1]
         m = _near(x, y, x, y, radius, pad, bbs, broad, near)
         out[i] = _is_free(x, y, near, m, geo, radius, free)
-    return out
 
 
 class MotionKernel:
@@ -171,14 +171,20 @@ class MotionKernel:
         self.free = np.array([*f, 1.0] if f is not None else [0.0] * 5)
         b = world.map.bounds
         self.bounds = np.array([*b, 1.0] if b is not None else [0.0] * 5)
+        # the kernels' scratch (they allocate nothing): candidate list, repeat stamps, query counter
+        self._scratch = (np.empty(max(len(self.bbs), 1), dtype=np.int64),
+                         np.zeros(max(len(self.bbs), 1), dtype=np.int64), np.zeros(1, dtype=np.int64))
 
     def move(self, pos: np.ndarray, cmd: np.ndarray, rows: np.ndarray, vel: np.ndarray) -> None:
         """In place: rows `rows` of `pos` (N, 2) move by `cmd` (N, 2) m/s; `vel` gets the
         realised velocities."""
         move(pos, cmd, self.dt, rows, self.geo, self.bbs, self.radius, self.skin, self.pad,
-             self.free, self.bounds, vel, self.index, self.grid.arrays)
+             self.free, self.bounds, vel, self.index, self.grid.arrays, *self._scratch)
 
     def free_mask(self, pts: np.ndarray) -> np.ndarray:
         """(M,) bool: which points (M, 2) are free for an agent disc."""
-        return free_mask(np.ascontiguousarray(pts, dtype=np.float64), self.geo, self.bbs,
-                         self.radius, self.pad, self.free, self.index, self.grid.arrays)
+        pts = np.ascontiguousarray(pts, dtype=np.float64)
+        out = np.empty(len(pts), dtype=np.bool_)
+        free_mask(pts, self.geo, self.bbs, self.radius, self.pad, self.free, self.index, self.grid.arrays,
+                  *self._scratch, out)
+        return out

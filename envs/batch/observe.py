@@ -23,7 +23,7 @@ import numba
 import numpy as np
 
 from vistrack.envs import spatial
-from vistrack.envs.grid_kernels import nearest_brute, nearest_grid, scan_brute_one, scan_grid_one
+from vistrack.envs.grid_kernels import _insert, nearest_grid, scan_brute_one, scan_grid_one
 from vistrack.envs.observation import Observer
 from vistrack.envs.rays import ray_coefficients  # noqa: F401  (re-exported: its former home)
 
@@ -38,21 +38,54 @@ def scan(origins, table, max_range, out):  # pragma: no cover - compiled
         scan_brute_one(origins[i, 0], origins[i, 1], table, max_range, out[i])
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
+def scan_soa_one(ox, oy, soa, max_range, best):  # pragma: no cover - compiled
+    """`grid_kernels.scan_brute_one` on the table laid out (E, 6, R) (`soa_table`): the same
+    per-pair arithmetic (t = t0 + ta x + tb y, u alike, left to right) and the same segment order
+    per ray, so the same distances bit for bit; the inner loop runs over rays, which the compiler
+    turns into vector instructions."""
+    n_seg, n_rays = soa.shape[0], soa.shape[2]
+    for r in range(n_rays):
+        best[r] = np.inf
+    for e in range(n_seg):
+        for r in range(n_rays):
+            t = soa[e, 0, r] + soa[e, 1, r] * ox + soa[e, 2, r] * oy
+            u = soa[e, 3, r] + soa[e, 4, r] * ox + soa[e, 5, r] * oy
+            b = best[r]
+            best[r] = t if (t >= 0.0) & (u >= 0.0) & (u <= 1.0) & (t < b) else b
+    for r in range(n_rays):
+        best[r] = min(best[r], max_range)
+
+
+def soa_table(table: np.ndarray) -> np.ndarray:
+    """The (E, R, 6) coefficient table of `RayCaster` as (E, 6, R) (`scan_soa_one`'s layout)."""
+    return np.ascontiguousarray(np.asarray(table, dtype=np.float64).transpose(0, 2, 1))
+
+
+@numba.njit(cache=True, inline="always")
+def _nearest(px, py, pts, need, top_d, top_i):  # pragma: no cover - compiled
+    """`grid_kernels.nearest_brute`, inlined (the same insertion by (d2, index))."""
+    count = 0
+    for k in range(len(pts)):
+        rx, ry = pts[k, 0] - px, pts[k, 1] - py
+        count = _insert(rx * rx + ry * ry, k, top_d, top_i, count, need)
+
+
+@numba.njit(cache=True, _nrt=False)
 def observe_kernel(pos, vel, los, elapsed, inv, centre_n, inv_speed, others, o_rays, o_corners,
-                   dirs, table, ray_index, ray_grid, corners_n, corner_cols,
-                   corner_index, corner_grid, is_open, low, high, out):  # pragma: no cover
+                   dirs, table, soa, ray_index, ray_grid, corners_n, corner_cols,
+                   corner_index, corner_grid, is_open, low, high, row, rays, top_d, order,
+                   out):  # pragma: no cover
     """Writes every observation (B, A, D) into `out` (float32): the Observer's formulas per
-    entry; the K nearest corners by (squared distance, index)."""
+    entry; the K nearest corners by (squared distance, index). `row` (D,), `rays` (max(R, 1),),
+    `top_d`, `order` (max(K, 1),) are scratch: compiled without numba's reference counting (it
+    allocates nothing)."""
     b_count, a_count = pos.shape[0], pos.shape[1]
     n_corners = len(corner_cols)
-    row = np.empty(out.shape[2])
-    n_rays = table.shape[1]
-    rays = np.empty(max(n_rays, 1))
+    n_rays = soa.shape[2]
     n_c = len(corners_n)
     need = min(n_corners, n_c)
-    top_d = np.empty(max(need, 1))
-    order = np.empty(max(need, 1), dtype=np.int64)
+    dim = out.shape[2]
     for w in range(b_count):
         for i in range(a_count):
             px, py = pos[w, i, 0] * inv, pos[w, i, 1] * inv
@@ -72,7 +105,7 @@ def observe_kernel(pos, vel, los, elapsed, inv, centre_n, inv_speed, others, o_r
                 if ray_index:
                     scan_grid_one(px, py, dirs, table, ray_grid, 1.0, rays)
                 else:
-                    scan_brute_one(px, py, table, 1.0, rays)
+                    scan_soa_one(px, py, soa, 1.0, rays)
                 for r in range(n_rays):
                     row[o_rays + r] = rays[r]
             if n_corners > 0:
@@ -83,12 +116,12 @@ def observe_kernel(pos, vel, los, elapsed, inv, centre_n, inv_speed, others, o_r
                     if corner_index:
                         nearest_grid(px, py, corners_n, corner_grid, need, top_d, order)
                     else:
-                        nearest_brute(px, py, corners_n, need, top_d, order)
+                        _nearest(px, py, corners_n, need, top_d, order)
                     for k in range(n_corners):
                         c = order[corner_cols[k]]
                         row[o_corners + 2 * k] = corners_n[c, 0] - px
                         row[o_corners + 2 * k + 1] = corners_n[c, 1] - py
-            for d in range(len(row)):
+            for d in range(dim):
                 v = row[d]
                 if is_open:
                     v = min(max(v, low[d]), high[d])
@@ -127,10 +160,12 @@ class BatchObserver:
         self.grids = (ray_grid, corner_grid)
         self._consts = (o._inv, np.ascontiguousarray(o._centre_n), np.ascontiguousarray(o._inv_speed[:, 0]),
                         np.ascontiguousarray(o._others, dtype=np.int64), o.o_rays, o.o_corners,
-                        np.ascontiguousarray(dirs), self._table, ray_index, ray_grid.arrays,
+                        np.ascontiguousarray(dirs), self._table, soa_table(self._table), ray_index, ray_grid.arrays,
                         np.ascontiguousarray(o._corners_n).reshape(-1, 2),
                         np.ascontiguousarray(o._corner_cols, dtype=np.int64), corner_index,
                         corner_grid.arrays, o.open, o.low.astype(np.float64), o.high.astype(np.float64))
+        k = max(len(o._corner_cols), 1)
+        self._scratch = (np.empty(self.dim), np.empty(max(n_rays, 1)), np.empty(k), np.empty(k, dtype=np.int64))
 
     def observe(self, pos: np.ndarray, vel: np.ndarray, los: np.ndarray,
                 elapsed: np.ndarray) -> np.ndarray:
@@ -140,7 +175,7 @@ class BatchObserver:
         out = np.empty((b_count, a_count, self.dim), dtype=np.float32)
         if b_count:
             observe_kernel(np.ascontiguousarray(pos), np.ascontiguousarray(vel), np.ascontiguousarray(los),
-                           np.ascontiguousarray(elapsed, dtype=np.float64), *self._consts, out)
+                           np.ascontiguousarray(elapsed, dtype=np.float64), *self._consts, *self._scratch, out)
         return out
 
     def observe_numpy(self, pos: np.ndarray, vel: np.ndarray, los: np.ndarray,
