@@ -7,8 +7,9 @@ observation kernel (`BatchObserver.observe`), the auto-reset (`_autoreset`: plac
 starts and their observations), infos and rewards; "rest of step" is the step's Python and numpy
 glue around them. Then the observation kernel's own parts, each timed alone on the same
 positions: the range scan, the nearest corners and the remaining entries. Times are best of
-`--rounds` interleaved rounds, in microseconds per world-step (one thread; the machine's load
-average is printed with them).
+`--rounds` rounds, in microseconds of CPU time (this thread's, which other jobs' load inflates
+far less than wall time) per world-step (one thread; the machine's load average is printed with
+them).
 
     python scripts/profile_batch.py --map pillars --b 1024
 """
@@ -37,11 +38,11 @@ class Timers:
 
     def wrap(self, name: str, f: Callable[..., Any]) -> Callable[..., Any]:
         def timed(*args: Any, **kwargs: Any) -> Any:
-            t0 = time.perf_counter()
+            t0 = time.thread_time()
             try:
                 return f(*args, **kwargs)
             finally:
-                self.t[name] += time.perf_counter() - t0
+                self.t[name] += time.thread_time() - t0
         return timed
 
 
@@ -79,10 +80,10 @@ def phases(map_name: str, b: int, steps: int, rounds: int) -> tuple[dict[str, fl
                 env.step(pool[k & 7])
             timers = Timers()
             instrument(env, timers)
-            t0 = time.perf_counter()
+            t0 = time.thread_time()
             for k in range(steps):
                 env.step(pool[k & 7])
-            elapsed = time.perf_counter() - t0
+            elapsed = time.thread_time() - t0
             total = min(total, elapsed / (steps * b) * 1e6)
             for name, t in timers.t.items():
                 best[name] = min(best.get(name, np.inf), t / (steps * b) * 1e6)
@@ -124,11 +125,11 @@ def kernel_parts(map_name: str, b: int, seconds: float) -> dict[str, float]:
 
     def rate(f: Callable[[], Any]) -> float:
         f()
-        n, t0 = 0, time.perf_counter()
-        while time.perf_counter() - t0 < seconds:
+        n, t0 = 0, time.thread_time()
+        while time.thread_time() - t0 < seconds:
             f()
             n += 1
-        return (time.perf_counter() - t0) / n / b * 1e6
+        return (time.thread_time() - t0) / n / b * 1e6
 
     args = (env.pos, env.vel, env.los, env.steps / env._cycles)
     out = {"observe kernel (all of it)": rate(lambda: obs.observe(*args))}
@@ -153,11 +154,11 @@ def main() -> None:
     numba.set_num_threads(1)
     print(f"{args.map}, B = {args.b}, random actions ({load()})")
     best, total = phases(args.map, args.b, args.steps, args.rounds)
-    print(f"{'phase':<50} {'us / world-step':>16} {'share':>7}")
+    print(f"{'phase':<50} {'CPU us / world-step':>20} {'share':>7}")
     for name, t in sorted(best.items(), key=lambda kv: -kv[1]):
-        print(f"{name:<50} {t:>16.3f} {t / total:>6.0%}")
+        print(f"{name:<50} {t:>20.3f} {t / total:>6.0%}")
     inner = sum(best.values())
-    print(f"{'whole step':<50} {total:>16.3f}  ({1e6 / total:,.0f} env-steps/s)")
+    print(f"{'whole step':<50} {total:>20.3f}  ({1e6 / total:,.0f} env-steps per CPU s)")
     print(f"(auto-reset includes its own placement, sight and observations; the rest of the step: "
           f"{total - inner:.3f} us, may be negative by nesting)")
     print("\nobservation kernel parts, each alone on the same positions:")

@@ -46,8 +46,10 @@ def _blocked_one(ax, ay, bx, by, px, py, qx, qy, lo, hi, edge_poly, n_polys, win
         wind[p] = 0
     for e in range(len(px)):
         near = sx0 <= hi[e, 0] and sx1 >= lo[e, 0] and sy0 <= hi[e, 1] and sy1 >= lo[e, 1]
-        o3, c3 = _orient(px[e], py[e], qx[e], qy[e], ax, ay)
         straddle = (py[e] > ay) != (qy[e] > ay)
+        if not (straddle or near):
+            continue  # the edge neither winds around a nor meets the segment's box: no test reads it
+        o3, c3 = _orient(px[e], py[e], qx[e], qy[e], ax, ay)
         if straddle:
             if not c3:
                 return False, True
