@@ -11,7 +11,32 @@ from __future__ import annotations
 from collections.abc import Mapping
 from typing import Any
 
+import numba
 import numpy as np
+
+
+@numba.njit(cache=True, _nrt=False)
+def clip_into(x, act, speed, cmd, k):  # pragma: no cover - compiled
+    """cmd[w, k] = the scalar env's command of action x[w] (B, 2) at max speed `speed` for the rows
+    where act[w], 0 elsewhere; returns the first acting row whose action is not finite (-1: none).
+    Per row the scalar env's float64 operations in its order (a huge finite action scaled down by
+    its largest component first)."""
+    for w in range(len(x)):
+        if not act[w]:
+            cmd[w, k, 0], cmd[w, k, 1] = 0.0, 0.0
+            continue
+        ax, ay = np.float64(x[w, 0]), np.float64(x[w, 1])
+        if not (np.isfinite(ax) and np.isfinite(ay)):
+            return w
+        s = ax * ax + ay * ay
+        if np.isinf(s):
+            m = max(abs(ax), abs(ay))
+            ax, ay = ax / m, ay / m
+            s = ax * ax + ay * ay
+        norm = np.sqrt(s)
+        scale = speed / (norm if norm > 1.0 else 1.0)
+        cmd[w, k, 0], cmd[w, k, 1] = ax * scale, ay * scale
+    return -1
 
 
 def commands(actions: Mapping[str, Any], agents: list[str], max_speeds: np.ndarray, active: np.ndarray,
@@ -30,25 +55,18 @@ def commands(actions: Mapping[str, Any], agents: list[str], max_speeds: np.ndarr
         if a not in actions:
             raise ValueError(f"no action for {a}; step() needs one for each of {agents}")
         try:
-            x = np.asarray(actions[a], dtype=np.float64)
+            x = np.asarray(actions[a])
+            if x.dtype != np.float32 and x.dtype != np.float64:
+                x = x.astype(np.float64)
+        except OverflowError:  # Python ints beyond float64
+            raise ValueError(f"actions[{a!r}] holds a number too large for a float64") from None
         except (TypeError, ValueError):
             raise ValueError(f"actions[{a!r}] must be a ({b}, 2) array of numbers") from None
         if x.shape == (2,):
             x = np.broadcast_to(x, (b, 2))
         if x.shape != (b, 2):
             raise ValueError(f"actions[{a!r}] must have shape ({b}, 2), got {x.shape}")
-        bad = np.flatnonzero(~np.isfinite(x).all(axis=1) & act)
-        if len(bad):
-            raise ValueError(f"action for {a} in world {bad[0]} is not finite: {x[bad[0]].tolist()}")
-        ax, ay = np.where(act, x[:, 0], 0.0), np.where(act, x[:, 1], 0.0)
-        with np.errstate(over="ignore"):
-            s = ax * ax + ay * ay
-        huge = np.isinf(s)
-        if huge.any():  # finite but huge: scaled down first, as the scalar env does
-            m = np.maximum(np.abs(ax[huge]), np.abs(ay[huge]))
-            ax[huge], ay[huge] = ax[huge] / m, ay[huge] / m
-            s[huge] = ax[huge] * ax[huge] + ay[huge] * ay[huge]
-        norm = np.sqrt(s)
-        scale = max_speeds[k] / np.where(norm > 1.0, norm, 1.0)
-        cmd[:, k, 0], cmd[:, k, 1] = ax * scale, ay * scale
+        bad = clip_into(x, act, float(max_speeds[k]), cmd, k)
+        if bad >= 0:
+            raise ValueError(f"action for {a} in world {bad} is not finite: {x[bad].astype(np.float64).tolist()}")
     return cmd
