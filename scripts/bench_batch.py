@@ -204,13 +204,14 @@ def kernels(seconds: float) -> list[tuple[str, float, str, float]]:
     env.reset(seed=0)
     s = env.world_state()
     p, e = s.positions[:, 0].copy(), s.positions[:, 1].copy()
-    pn = s.positions.reshape(-1, 2) * env._scalar._observer._inv
+    pn = np.ascontiguousarray(s.positions.reshape(-1, 2) * env._scalar._observer._inv)
     rays = np.empty((len(pn), env.config.n_rays))
     obs_mod = __import__("vistrack.envs.batch.observe", fromlist=["scan"])
     caster = env._scalar._observer._rays
     out = [("sight, 1024 segments", timed(lambda k: env._sight.sees(p, e), seconds),
             "visibility.line_of_sight_many", timed(lambda k: line_of_sight_many(p, e, env.map), seconds)),
-           ("range scan, 2048 x 16 rays", timed(lambda k: obs_mod.scan(pn, env._observer._table, 1.0, rays), seconds),
+           ("range scan, 2048 x 16 rays",
+            timed(lambda k: obs_mod.scan_soa(pn, env._observer.soa, 1.0, rays), seconds),
             "visibility.RayCaster", timed(lambda k: caster(pn), seconds))]
     return out
 

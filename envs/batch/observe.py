@@ -33,7 +33,8 @@ BATCH_INDEX_MIN = 48  # segments (or corners) from which the batch's observation
 @numba.njit(cache=True)
 def scan(origins, table, max_range, out):  # pragma: no cover - compiled
     """out[i, r]: distance from origins[i] along ray r to the first segment (the (E, R, 6)
-    coefficient table of RayCaster), at most max_range; every pair evaluated (the brute force)."""
+    coefficient table of RayCaster), at most max_range; every pair evaluated (the brute force of
+    `grid_kernels`, the reference of the batch's `scan_soa`)."""
     for i in range(len(origins)):
         scan_brute_one(origins[i, 0], origins[i, 1], table, max_range, out[i])
 
@@ -55,6 +56,13 @@ def scan_soa_one(ox, oy, soa, max_range, best):  # pragma: no cover - compiled
             best[r] = t if (t >= 0.0) & (u >= 0.0) & (u <= 1.0) & (t < b) else b
     for r in range(n_rays):
         best[r] = min(best[r], max_range)
+
+
+@numba.njit(cache=True, _nrt=False)
+def scan_soa(origins, soa, max_range, out):  # pragma: no cover - compiled
+    """out[i, r]: `scan_soa_one` of origins[i] (the batch's scan; `scan` is its reference)."""
+    for i in range(len(origins)):
+        scan_soa_one(origins[i, 0], origins[i, 1], soa, max_range, out[i])
 
 
 def soa_table(table: np.ndarray) -> np.ndarray:
@@ -153,6 +161,7 @@ class BatchObserver:
         else:
             self._table = np.zeros((0, 0, 6))
             dirs, ray_index, ray_grid = np.zeros((0, 2)), False, spatial.empty_grid()
+        self.soa = soa_table(self._table)
         n_c = len(o._corners_n)
         corner_index = (spatial.use_index(n_c, BATCH_INDEX_MIN) if index is None else bool(index)) and n_c > 0
         corner_grid = (o.corner_grid if o.corner_index or not corner_index else spatial.point_grid(o._corners_n))
@@ -160,7 +169,7 @@ class BatchObserver:
         self.grids = (ray_grid, corner_grid)
         self._consts = (o._inv, np.ascontiguousarray(o._centre_n), np.ascontiguousarray(o._inv_speed[:, 0]),
                         np.ascontiguousarray(o._others, dtype=np.int64), o.o_rays, o.o_corners,
-                        np.ascontiguousarray(dirs), self._table, soa_table(self._table), ray_index, ray_grid.arrays,
+                        np.ascontiguousarray(dirs), self._table, self.soa, ray_index, ray_grid.arrays,
                         np.ascontiguousarray(o._corners_n).reshape(-1, 2),
                         np.ascontiguousarray(o._corner_cols, dtype=np.int64), corner_index,
                         corner_grid.arrays, o.open, o.low.astype(np.float64), o.high.astype(np.float64))
