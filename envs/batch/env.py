@@ -77,13 +77,13 @@ from gymnasium import spaces
 from vistrack.envs.batch.commands import commands
 from vistrack.envs.batch.motion import MotionKernel
 from vistrack.envs.batch.observe import BatchObserver
+from vistrack.envs.batch.outcome import REWARD_CODES, outcome
 from vistrack.envs.batch.placement import Placer
 from vistrack.envs.batch.rng import PCG64Streams
 from vistrack.envs.batch.sight import SightKernel
 from vistrack.envs.batch.snapshot import BatchWorldState
 from vistrack.envs.batch.team import TeamBook, team_winner
 from vistrack.envs.config import ConfigError, EnvConfig
-from vistrack.envs.infos import WINNER_EVADER, WINNER_NONE, WINNER_PURSUER
 from vistrack.envs.tracking import TrackingEnv
 
 
@@ -124,6 +124,8 @@ class BatchTrackingEnv:
         self._pairs = [(i, j) for i in range(a_count) for j in range(i + 1, a_count)]
         self._pi = np.array([i for i, _ in self._pairs], dtype=np.int64)
         self._pj = np.array([j for _, j in self._pairs], dtype=np.int64)
+        self._all_worlds = np.arange(b)
+        self._all_rows = np.arange(b * a_count)
         self.pos = np.zeros((b, a_count, 2))
         self.vel = np.zeros((b, a_count, 2))
         self.los = np.ones((b, a_count, a_count), dtype=bool)
@@ -273,25 +275,30 @@ class BatchTrackingEnv:
             raise RuntimeError("step() before reset(): call reset() first")
         if self._team is not None:
             return self._team_step(actions)
-        b, a_count = self.num_envs, len(self.possible_agents)
+        b, a_count, n = self.num_envs, len(self.possible_agents), self._n
         active = ~self.done
         cmd = self._commands(actions, active)
-        rows = (np.flatnonzero(active)[:, None] * a_count + np.arange(a_count)).ravel()
-        pos, vel = self.pos.reshape(-1, 2), self.vel.reshape(-1, 2)
-        self._motion.move(pos, cmd.reshape(-1, 2), rows, vel)
-        self.steps[active] += 1
-        live = np.flatnonzero(active)
+        if self.autoreset or not self.done.any():
+            rows, live = self._all_rows, self._all_worlds
+        else:
+            live = np.flatnonzero(active)
+            rows = (live[:, None] * a_count + np.arange(a_count)).ravel()
+        self._motion.move(self.pos.reshape(-1, 2), cmd.reshape(-1, 2), rows, self.vel.reshape(-1, 2))
         self._sight.fill_los(self.pos, live, self._pi, self._pj, self.los)
-        seen = self.los[:, self._n, :self._n]                       # (B, P): pursuer sees the evader
-        terminated = active & ~seen.any(axis=1)
-        truncated = active & ~terminated & (self.steps >= self._cycles)
-        rewards = self._rewards(terminated, truncated, active)
-        winner = np.where(terminated, WINNER_EVADER, np.where(truncated, WINNER_PURSUER, WINNER_NONE)).astype(np.int8)
-        broke_at = np.full((b, 2), np.nan)
-        broke_at[terminated] = self.pos[terminated, self._n]
-        obs = self._observer.observe(self.pos, self.vel, self.los, self.steps / self._cycles)
-        ended = terminated | truncated
-        infos = self._infos(terminated, winner, broke_at)
+        terminated, truncated, ended = (np.empty(b, dtype=bool) for _ in range(3))
+        winner, broke_at = np.empty(b, dtype=np.int8), np.empty((b, 2))
+        visible, r = np.empty((a_count, b), dtype=bool), np.empty(b)
+        elapsed, t = np.empty(b), np.empty(b)
+        code = REWARD_CODES.get(self.config.reward, 2) if isinstance(self.config.reward, str) else 2
+        outcome(self.los, n, active, self.steps, self._cycles, self.pos, self.config.dt, code, terminated,
+                truncated, ended, winner, broke_at, visible, r, elapsed, t)
+        if code == 2:
+            rewards = self._rewards(terminated, truncated, active)
+        else:
+            rewards = {a: (r if k < n else -r) for k, a in enumerate(self.possible_agents)}
+        obs = self._observer.observe(self.pos, self.vel, self.los, elapsed)
+        infos = {a: {"visible": visible[k], "time": t, "winner": winner, "broke_at": broke_at}
+                 for k, a in enumerate(self.possible_agents)}
         if self.autoreset:
             self._autoreset(ended, obs, infos)
         else:
