@@ -31,33 +31,42 @@ def load() -> str:
 
 
 class Timers:
-    """Accumulated seconds per named phase."""
+    """Accumulated CPU seconds per named phase, exclusive: a phase called inside another (the
+    auto-reset's own sight and observations) counts in its own row only."""
 
     def __init__(self) -> None:
         self.t: dict[str, float] = defaultdict(float)
+        self._stack: list[float] = []  # time spent in nested phases, per open phase
 
     def wrap(self, name: str, f: Callable[..., Any]) -> Callable[..., Any]:
         def timed(*args: Any, **kwargs: Any) -> Any:
+            self._stack.append(0.0)
             t0 = time.thread_time()
             try:
                 return f(*args, **kwargs)
             finally:
-                self.t[name] += time.thread_time() - t0
+                spent = time.thread_time() - t0
+                nested = self._stack.pop()
+                self.t[name] += spent - nested
+                if self._stack:
+                    self._stack[-1] += spent
         return timed
 
 
 def instrument(env: Any, timers: Timers) -> None:
-    """Wraps the env's phases (instance attributes shadow the methods; nested calls are counted
-    in the outer phase only where noted)."""
+    """Wraps the env's phases (instance attributes shadow the methods)."""
     import vistrack.envs.batch.env as env_mod
 
     env_mod.commands = timers.wrap("actions (commands)", env_mod.commands)
     env._motion.move = timers.wrap("motion (move kernel)", env._motion.move)
-    env._sight.fill_los = timers.wrap("sight (fill_los)", env._sight.fill_los)
+    if hasattr(env, "_los"):  # the engine before fill_los (1a0c59b and earlier)
+        env._los = timers.wrap("sight (LOS matrices)", env._los)
+    else:
+        env._sight.fill_los = timers.wrap("sight (LOS matrices)", env._sight.fill_los)
     env._observer.observe = timers.wrap("observation (kernel + alloc)", env._observer.observe)
-    env._autoreset = timers.wrap("auto-reset (incl. its sight/observe)", env._autoreset)
+    env._autoreset = timers.wrap("auto-reset (placement, final obs/infos)", env._autoreset)
     env._infos = timers.wrap("infos", env._infos)
-    env._rewards = timers.wrap("rewards", env._rewards)
+    env._rewards = timers.wrap("rewards (callable rewards only, since outcome.py)", env._rewards)
 
 
 def phases(map_name: str, b: int, steps: int, rounds: int) -> tuple[dict[str, float], float]:
@@ -98,7 +107,10 @@ def kernel_parts(map_name: str, b: int, seconds: float) -> dict[str, float]:
     import numba
 
     from vistrack.envs import BatchTrackingEnv
-    from vistrack.envs.batch.observe import _nearest, scan_soa_one
+    try:
+        from vistrack.envs.batch.observe import _nearest, scan_soa_one
+    except ImportError:  # an engine before them: only the whole kernel
+        return {}
 
     @numba.njit(_nrt=False)
     def scan_all(pn, soa, rays):  # pragma: no cover - compiled
@@ -158,9 +170,8 @@ def main() -> None:
     for name, t in sorted(best.items(), key=lambda kv: -kv[1]):
         print(f"{name:<50} {t:>20.3f} {t / total:>6.0%}")
     inner = sum(best.values())
+    print(f"{'rest of step (Python and numpy glue)':<50} {total - inner:>20.3f} {(total - inner) / total:>6.0%}")
     print(f"{'whole step':<50} {total:>20.3f}  ({1e6 / total:,.0f} env-steps per CPU s)")
-    print(f"(auto-reset includes its own placement, sight and observations; the rest of the step: "
-          f"{total - inner:.3f} us, may be negative by nesting)")
     print("\nobservation kernel parts, each alone on the same positions:")
     for name, t in kernel_parts(args.map, args.b, args.seconds).items():
         print(f"  {name:<50} {t:>10.3f} us / world")
