@@ -18,6 +18,10 @@ scaled by the agent's speed exactly as in the scalar env; NaN/inf or a wrong sha
 ValueError naming the agent and the world; huge finite actions are clipped like any other.
 Returns `obs[agent]` float32 (B, D) in the scalar layout, `rewards[agent]` float64 (B,),
 `terminations[agent]` / `truncations[agent]` bool (B,) (the same for every agent of a world).
+Every array returned is new, the caller's to keep (no buffer is reused by the next step); within
+one call `obs[agent]` are views of one (B, A, D) array, and arrays equal for every agent
+(terminations, truncations, the infos' "time", "winner", "broke_at", "final_positions") are one
+array shared by the agents' entries: copy before writing into one of them.
 
 ## Auto-reset (default, Gymnasium's "same-step" mode)
 A world whose episode ends in a step is reset in that same step: the returned observation row is
@@ -57,9 +61,11 @@ starts (the others keep theirs; the config's `max_cycles` until set): world i is
 with ``max_cycles=m[i]``. It stays with the world through auto-resets until a reset sets another.
 
 ## Speed
-No Python loop runs over worlds in `step`: motion, sight and the range scan are compiled numba
-kernels over all worlds' agents (`vistrack.envs.batch.motion`, `.sight`, `.observe`), the rest
-is numpy on (B, A, ...) arrays. On big maps the kernels query uniform grids (sight, range scans,
+No Python loop runs over worlds in `step`: the action clipping, motion, sight, the episode
+bookkeeping and the observations are compiled numba kernels over all worlds' agents
+(`vistrack.envs.batch.commands`, `.motion`, `.sight`, `.outcome`, `.observe`; one thread,
+compiled without numba's reference counting, scratch preallocated), the rest is numpy on
+(B, A, ...) arrays (where a step's time goes: docs/batch.md, `scripts/profile_batch.py`). On big maps the kernels query uniform grids (sight, range scans,
 nearest corners, the broad phase; `vistrack.envs.spatial`), with the same answers. The exceptions
 are a callable `reward` (called once per world with its `WorldState`, unless it has
 ``batched = True``: then once with the `BatchWorldState` and the (B,) flags) and the exact
