@@ -11,11 +11,12 @@ from __future__ import annotations
 from collections.abc import Mapping
 from typing import Any
 
-import numba
 import numpy as np
 
+from vistrack.envs.batch.kernel import kernel
 
-@numba.njit(cache=True, _nrt=False)
+
+@kernel
 def clip_into(x, act, speed, cmd, k):  # pragma: no cover - compiled
     """cmd[w, k] = the scalar env's command of action x[w] (B, 2) at max speed `speed` for the rows
     where act[w], 0 elsewhere; returns the first acting row whose action is not finite (-1: none).

@@ -22,6 +22,7 @@ import numpy as np
 
 from vistrack.envs import spatial
 from vistrack.envs.batch.jit import point_query, shape_segment_query
+from vistrack.envs.batch.kernel import kernel
 from vistrack.envs.grid_kernels import boxes_meeting
 from vistrack.envs.world import MAX_SLIDES
 
@@ -119,7 +120,7 @@ def _slide(x, y, dx, dy, geo, bbs, radius, skin, pad, free, bounds, near, broad)
     return x, y
 
 
-@numba.njit(cache=True, _nrt=False)
+@kernel
 def move(pos, cmd, dt, rows, geo, bbs, radius, skin, pad, free, bounds, vel, use_grid, grid, near, stamp,
          counter):  # pragma: no cover - compiled
     """Moves discs `rows` of `pos` (N, 2) in place by velocity commands `cmd` (N, 2) in m/s for
@@ -135,7 +136,7 @@ def move(pos, cmd, dt, rows, geo, bbs, radius, skin, pad, free, bounds, vel, use
         vel[i, 0], vel[i, 1] = (x - x0) / dt, (y - y0) / dt
 
 
-@numba.njit(cache=True, _nrt=False)
+@kernel
 def free_mask(pts, geo, bbs, radius, pad, free, use_grid, grid, near, stamp, counter,
               out):  # pragma: no cover - compiled
     """out[i]: whether a disc of `radius` at each point of `pts` (M, 2) overlaps nothing

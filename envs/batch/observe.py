@@ -23,6 +23,7 @@ import numba
 import numpy as np
 
 from vistrack.envs import spatial
+from vistrack.envs.batch.kernel import kernel
 from vistrack.envs.grid_kernels import _insert, nearest_grid, scan_brute_one, scan_grid_one
 from vistrack.envs.observation import Observer
 from vistrack.envs.rays import ray_coefficients  # noqa: F401  (re-exported: its former home)
@@ -58,7 +59,7 @@ def scan_soa_one(ox, oy, soa, max_range, best):  # pragma: no cover - compiled
         best[r] = min(best[r], max_range)
 
 
-@numba.njit(cache=True, _nrt=False)
+@kernel
 def scan_soa(origins, soa, max_range, out):  # pragma: no cover - compiled
     """out[i, r]: `scan_soa_one` of origins[i] (the batch's scan; `scan` is its reference)."""
     for i in range(len(origins)):
@@ -79,7 +80,7 @@ def _nearest(px, py, pts, need, top_d, top_i):  # pragma: no cover - compiled
         count = _insert(rx * rx + ry * ry, k, top_d, top_i, count, need)
 
 
-@numba.njit(cache=True, _nrt=False)
+@kernel
 def observe_kernel(pos, vel, los, elapsed, inv, centre_n, inv_speed, others, o_rays, o_corners,
                    dirs, table, soa, ray_index, ray_grid, corners_n, corner_cols,
                    corner_index, corner_grid, is_open, low, high, row, rays, top_d, order,

@@ -14,15 +14,15 @@ A torch or JAX port: every line is an elementwise array operation over worlds.
 
 from __future__ import annotations
 
-import numba
 import numpy as np
 
+from vistrack.envs.batch.kernel import kernel
 from vistrack.envs.infos import WINNER_EVADER, WINNER_NONE, WINNER_PURSUER
 
 REWARD_CODES = {"zero_sum": 0, "sparse": 1}  # other rewards (callables): code 2, not computed here
 
 
-@numba.njit(cache=True, _nrt=False)
+@kernel
 def outcome(los, n, active, steps, cycles, pos, dt, reward_code, terminated, truncated, ended, winner,
             broke_at, visible, reward, elapsed, time):  # pragma: no cover - compiled
     """In place: steps (B,) += 1 where active; writes terminated, truncated, ended (B,) bool,

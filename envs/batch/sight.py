@@ -23,6 +23,7 @@ import numba
 import numpy as np
 
 from vistrack.envs import spatial
+from vistrack.envs.batch.kernel import kernel
 from vistrack.envs.visibility import _ERR, Occluders, _exact_blocked
 
 BATCH_INDEX_MIN = 400  # edges from which the batch's sight uses the index ("auto" mode; measured crossover ~300)
@@ -72,7 +73,7 @@ def _blocked_one(ax, ay, bx, by, px, py, qx, qy, lo, hi, edge_poly, n_polys, win
     return False, False
 
 
-@numba.njit(cache=True, _nrt=False)
+@kernel
 def blocked_into(a, b, px, py, qx, qy, lo, hi, edge_poly, n_polys, wind, out, unsure):  # pragma: no cover
     """out[i], unsure[i] for segments a[i]-b[i] (N, 2): `unsure` rows need the exact test;
     `out` (blocked) is exact elsewhere. `wind`: (max(n_polys, 1),) int64 scratch. Compiled
@@ -93,7 +94,7 @@ def blocked_float(a, b, px, py, qx, qy, lo, hi, edge_poly, n_polys):
     return out, unsure
 
 
-@numba.njit(cache=True, _nrt=False)
+@kernel
 def los_rows(pos, rows, pi, pj, px, py, qx, qy, lo, hi, edge_poly, n_polys, wind, los,
              doubt):  # pragma: no cover - compiled
     """The LOS matrices of worlds `rows`: for each pair k (agents pi[k] < pj[k]) of world w,
