@@ -59,10 +59,10 @@ def instrument(env: Any, timers: Timers) -> None:
 
     env_mod.commands = timers.wrap("actions (commands)", env_mod.commands)
     env._motion.move = timers.wrap("motion (move kernel)", env._motion.move)
-    if hasattr(env, "_los"):  # the engine before fill_los (1a0c59b and earlier)
-        env._los = timers.wrap("sight (LOS matrices)", env._los)
-    else:
+    if hasattr(env._sight, "fill_los"):
         env._sight.fill_los = timers.wrap("sight (LOS matrices)", env._sight.fill_los)
+    else:  # the engine before fill_los (1a0c59b and earlier)
+        env._los = timers.wrap("sight (LOS matrices)", env._los)
     env._observer.observe = timers.wrap("observation (kernel + alloc)", env._observer.observe)
     env._autoreset = timers.wrap("auto-reset (placement, final obs/infos)", env._autoreset)
     env._infos = timers.wrap("infos", env._infos)

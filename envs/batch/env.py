@@ -389,6 +389,15 @@ class BatchTrackingEnv:
         agents that act (default: every agent of the `active` worlds)."""
         return commands(actions, self.possible_agents, self._max_speeds, active, live)
 
+    def _los(self, pos: np.ndarray) -> np.ndarray:
+        """(R, A, A) LOS matrices of positions (R, A, 2) (`SightKernel.fill_los` into a new array;
+        the tests' helpers build states with it)."""
+        pos = np.ascontiguousarray(pos, dtype=np.float64)
+        a_count = pos.shape[1]
+        out = np.ones((len(pos), a_count, a_count), dtype=bool)
+        self._sight.fill_los(pos, np.arange(len(pos)), self._pi, self._pj, out)
+        return out
+
     def _rewards(self, terminated: np.ndarray, truncated: np.ndarray,
                  active: np.ndarray) -> dict[str, np.ndarray]:
         reward = self.config.reward
