@@ -69,7 +69,8 @@ class LocalSolutions:
 
 
 def solve_local(mc: MapCorners, pursuers: np.ndarray, evader: np.ndarray, *, v_p: float, v_e: float,
-                exact: bool = False, mask: np.ndarray | None = None) -> LocalSolutions:
+                exact: bool = False, mask: np.ndarray | None = None,
+                sees: np.ndarray | None = None) -> LocalSolutions:
     """Solve the corner game at every corner of V* for each pursuer point against its evader.
 
     Args:
@@ -81,13 +82,21 @@ def solve_local(mc: MapCorners, pursuers: np.ndarray, evader: np.ndarray, *, v_p
             tabulated game of `vistrack.policies.corner.table` (T* within 1% for > 99%, the
             finite / win verdict exact; about half the cost on `pillars`).
         mask: optional (N, M) extra filter on the (point, corner) pairs.
+        sees: optional (N, M) bool, the corners both players of each row see (V*), when the
+            caller has them already (`vertices_visible` of the pursuer and of the evader, and-ed):
+            replaces the two sight tests; `mask` still applies.
 
     Returns:
         The non-hidden, non-obstacle triples with their times and world headings.
     """
     p = np.asarray(pursuers, dtype=np.float64).reshape(-1, 2)
     e = _evaders(evader, len(p))
-    point, corner = _pairs(mc, p, e, mask)
+    if sees is None:
+        point, corner = _pairs(mc, p, e, mask)
+    else:
+        if sees.shape != (len(p), len(mc.vertices)):
+            raise ValueError(f"sees must have shape ({len(p)}, {len(mc.vertices)}), got {sees.shape}")
+        point, corner = np.nonzero(sees if mask is None else sees & mask)
     time = np.empty(len(point))
     heading = np.empty((len(point), 2))
     code = np.empty(len(point), dtype=np.int64)
