@@ -48,10 +48,12 @@ def team_decision(name: str, n: int, obs: dict, state) -> float:
     from vistrack.policies import make_batch
     from vistrack.policies.batch import team_assign
 
-    team_assign._last.clear()  # no assignment carried over from another form's decision on this state
     pols = [make_batch(name, f"pursuer_{i}") for i in range(n)]
     for p in pols:
         p.reset(seed=0)
+    for p in pols:   # untimed: every world starts its episode here (per-world seed bookkeeping, once per episode)
+        p.act(obs[p.agent], state)
+    team_assign._last.clear()  # no assignment carried over from that act or another form's decision
     return timed(lambda: [p.act(obs[p.agent], state) for p in pols])
 
 

@@ -16,7 +16,7 @@ share one computation (`batch_assign_shared`), as the scalar pursuers share `ass
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -41,6 +41,8 @@ class BatchAssignment:
         chase: (R, n) bool, the pursuer covers a corner none of its evader's pursuers sees.
         times: (R, n, M) T[i, c] of each pursuer against its own evader (0: no local game).
         local: the local solutions behind `times` (point = r * n + i).
+        memo: what the teammates of one snapshot derive from it once (e.g. every pursuer's field,
+            `team_pursuers.team_fields`), keyed by what it depends on.
     """
 
     rows: np.ndarray
@@ -50,10 +52,12 @@ class BatchAssignment:
     chase: np.ndarray
     times: np.ndarray
     local: LocalSolutions
+    memo: dict = field(default_factory=dict, compare=False, repr=False)
 
 
 def pair_times(state: BatchWorldState, rows: np.ndarray, mc: MapCorners,
-               evader: np.ndarray | None = None) -> tuple[np.ndarray, LocalSolutions]:
+               evader: np.ndarray | None = None, sees: np.ndarray | None = None
+               ) -> tuple[np.ndarray, LocalSolutions]:
     """Tracking times of pursuers against evaders, and the local solutions behind them.
 
     Args:
@@ -61,6 +65,8 @@ def pair_times(state: BatchWorldState, rows: np.ndarray, mc: MapCorners,
         evader: (R, n) agent index of the evader of each pursuer: times (R, n, M), one local-game
             row per (world, pursuer), point r * n + i. None: every pursuer against every evader
             in play, times (R, n, m, M) (0 for evaders out of play), point (r * n + i) * m + j.
+        sees: with `evader`, optionally (R, n, M) the corners each pursuer and its evader both see
+            (`solve_local(sees=...)`: the caller's sight tests, not repeated).
     """
     pur = state.pursuers
     n, r_count = len(pur), len(rows)
@@ -82,7 +88,8 @@ def pair_times(state: BatchWorldState, rows: np.ndarray, mc: MapCorners,
     speeds = {float(state.max_speeds[k]) for k in evs_all}
     if len(speeds) != 1 or len({float(state.max_speeds[k]) for k in pur}) != 1:
         raise ValueError("team pursuers: every pursuer needs one speed and every evader one speed")
-    loc = solve_local(mc, p, e, v_p=float(state.max_speeds[pur[0]]), v_e=speeds.pop(), mask=mask)
+    both = None if sees is None or evader is None else np.asarray(sees).reshape(len(p), -1)
+    loc = solve_local(mc, p, e, v_p=float(state.max_speeds[pur[0]]), v_e=speeds.pop(), mask=mask, sees=both)
     times = np.zeros((len(p), len(mc.vertices)))
     times[loc.point, loc.corner] = loc.time
     return times.reshape(shape), loc
@@ -98,9 +105,12 @@ def batch_assign(state: BatchWorldState, rows: np.ndarray) -> BatchAssignment:
     dist = np.hypot(d[..., 0], d[..., 1])                                   # (R, n, m)
     inside = state.in_play[rows]
     who = team_solve.assign_evaders(dist, inside)                           # position among the evaders
-    times, loc = pair_times(state, rows, mc, np.asarray(evs)[who])          # (R, n, M), against its evader
+    e_sees = vertices_visible(pos[:, evs].reshape(-1, 2), mc).reshape(r_count, m, -1)   # each evader once
+    p_sees = vertices_visible(pos[:, pur].reshape(-1, 2), mc).reshape(r_count, n, -1)
+    both = p_sees & np.take_along_axis(e_sees, who[:, :, None], axis=1)     # (R, n, M): V* of each pair
+    times, loc = pair_times(state, rows, mc, np.asarray(evs)[who], both)    # (R, n, M), against its evader
     group = (who[:, None, :] == np.arange(m)[None, :, None]) & inside[:, :, None]      # (R, m, n)
-    arrival = evader_arrivals(state, rows, mc)                              # (R, m, M)
+    arrival = evader_arrivals(state, rows, mc, e_sees)                      # (R, m, M)
     corner, lead_, chase_ = team_solve.assign_corners(
         np.where(group[..., None], times[:, None], 0.0).reshape(r_count * m, n, -1), group.reshape(r_count * m, n),
         arrival.reshape(r_count * m, -1), dist.transpose(0, 2, 1).reshape(r_count * m, n))
@@ -110,11 +120,13 @@ def batch_assign(state: BatchWorldState, rows: np.ndarray) -> BatchAssignment:
     return BatchAssignment(rows, np.asarray(evs)[who], corner, lead, chase, times, loc)
 
 
-def evader_arrivals(state: BatchWorldState, rows: np.ndarray, mc: MapCorners) -> np.ndarray:
-    """(R, m, M) `team.evader_arrival` of every evader of worlds `rows` (one sight call)."""
+def evader_arrivals(state: BatchWorldState, rows: np.ndarray, mc: MapCorners,
+                    seen: np.ndarray | None = None) -> np.ndarray:
+    """(R, m, M) `team.evader_arrival` of every evader of worlds `rows` (one sight call, or
+    `seen` (R, m, M): the evaders' `vertices_visible`, already computed)."""
     evs = state.evaders
     e = state.positions[rows][:, evs].reshape(-1, 2)
-    seen = vertices_visible(e, mc)
+    seen = vertices_visible(e, mc) if seen is None else np.asarray(seen).reshape(len(e), -1)
     d = np.hypot(mc.vertices[None, :, 0] - e[:, None, 0], mc.vertices[None, :, 1] - e[:, None, 1])
     v_e = np.repeat(state.max_speeds[evs][None, :], len(rows), axis=0).reshape(-1, 1)
     return np.where(seen, d / v_e, np.inf).reshape(len(rows), len(evs), -1)

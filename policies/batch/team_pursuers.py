@@ -5,9 +5,9 @@ Frame and units as in `vistrack.envs.batch.snapshot`. Every world's assignment c
 one snapshot); then the pursuer's heading in all worlds at once: the time-weighted field with the
 scalar policy's per-world corner mask (its teammates' corners left out unless it is the lead),
 with one evader row per world, and for "team-corner" the exact
-local game at its own corner (`solve_local(exact=True)`, one call). The field reuses the
-assignment's local solutions (`cached_field`) instead of solving them again. Each world's action equals
-the scalar `TeamPursuer`'s on ``state.world(i)`` (tested: `tests/policies/test_batch_team.py`).
+local game at its own corner (`solve_local(exact=True)`, one call). The fields of every pursuer
+are computed once per snapshot from the assignment's local solutions (`team_fields`), not solved
+again and not once per teammate. Each world's action equals the scalar `TeamPursuer`'s on ``state.world(i)`` (tested: `tests/policies/test_batch_team.py`).
 """
 
 from __future__ import annotations
@@ -61,39 +61,52 @@ class BatchTeamPursuer(BatchPolicyBase):
                 hit = sel[loc.point[won]]
                 out[hit] = headings_to_actions(loc.heading[won])
                 todo[hit] = False
-        mask = np.ones((len(rows), len(mc.vertices)), dtype=bool)
-        same = (a.evader == ev[:, None]) & (a.corner >= 0)
-        same[:, i] = False
-        r, j = np.nonzero(same & ~a.lead[:, i][:, None])
-        mask[r, a.corner[r, j]] = False                           # teammates' corners, unless the lead
         sel = np.flatnonzero(todo)
         if len(sel):
-            h = cached_field(a, sel, i, me[sel], e[sel], mask[sel], self.evader_weight)
-            out[sel] = headings_to_actions(h)
+            h = team_fields(a, pos, state.pursuers, len(mc.vertices), self.evader_weight)
+            out[sel] = headings_to_actions(h[sel, i])
         return out
 
 
-def cached_field(a: BatchAssignment, sel: np.ndarray, i: int, me: np.ndarray, e: np.ndarray,
-                 mask: np.ndarray, evader_weight: float) -> np.ndarray:
-    """`fields.field_headings(weighting="time", mask=mask)` of pursuer i against its evader in
-    assignment rows `sel`, from the assignment's local solutions instead of
-    solving them again: the same triples in the same order (by point, then corner), with the same
-    times and headings (a table row's answer does not depend on the rows beside it), then the
-    field's own arithmetic (`field_headings`' tail), so the same headings bit for bit."""
-    n = a.evader.shape[1]
+def field_masks(a: BatchAssignment, n_corners: int) -> np.ndarray:
+    """(R, n, M) the corners each pursuer's field may use: all but its teammates' (those tracking
+    its evader) own corners, unless it is the lead (the scalar `TeamPursuer`'s mask)."""
+    r_count, n = a.evader.shape
+    same = (a.evader[:, :, None] == a.evader[:, None, :]) & (a.corner[:, None, :] >= 0)   # (R, i, j)
+    same &= ~np.eye(n, dtype=bool)[None] & ~a.lead[:, :, None]
+    mask = np.ones((r_count, n, n_corners), dtype=bool)
+    r, i, j = np.nonzero(same)
+    mask[r, i, a.corner[r, j]] = False
+    return mask
+
+
+def team_fields(a: BatchAssignment, pos: np.ndarray, pursuers: np.ndarray, n_corners: int,
+                evader_weight: float) -> np.ndarray:
+    """(R, n, 2) every pursuer's field heading against its own evader (`pos`: the assignment rows'
+    (R, A, 2) positions, `pursuers`: their agent indices), computed once per
+    assignment (teammates share it): `fields.field_headings(weighting="time", mask=field_masks)`
+    from the assignment's local solutions instead of solving them again: the same triples in the
+    same order (by point, then corner), with the same times and headings (a table row's answer
+    does not depend on the rows beside it), the same sums in the same order (`np.bincount` adds
+    in input order, as `np.add.at`), then the field's own arithmetic (`field_headings`' tail),
+    so the same headings bit for bit."""
+    key = ("field", evader_weight)
+    if key in a.memo:
+        return a.memo[key]
+    r_count, n = a.evader.shape
     loc = a.local
-    want = np.full(len(a.rows) * n, -1, dtype=np.int64)
-    want[sel * n + i] = np.arange(len(sel))
-    row = want[loc.point]
-    keep = row >= 0
-    row, corner = row[keep], loc.corner[keep]
-    keep2 = mask[row, corner]
-    row, time, heading = row[keep2], loc.time[keep][keep2], loc.heading[keep][keep2]
-    total = np.zeros((len(sel), 2))
+    keep = field_masks(a, n_corners).reshape(-1, n_corners)[loc.point, loc.corner]
+    point, time, heading = loc.point[keep], loc.time[keep], loc.heading[keep]
     w = np.where(np.isfinite(time), 1.0 / time, 0.0)
-    np.add.at(total, row, w[:, None] * heading)
+    size = r_count * n
+    total = np.stack([np.bincount(point, weights=w * heading[:, 0], minlength=size),
+                      np.bincount(point, weights=w * heading[:, 1], minlength=size)], axis=1)
+    me = pos[:, pursuers].reshape(-1, 2)
+    e = np.take_along_axis(pos, a.evader[:, :, None], axis=1).reshape(-1, 2)
     u = _unit(e - me)
     f = _unit(total)
     fallback = ~np.any(f != 0, axis=1)
     h = _unit(f + evader_weight * u)
-    return np.where((fallback | ~np.any(h != 0, axis=1))[:, None], u, h)
+    out = np.where((fallback | ~np.any(h != 0, axis=1))[:, None], u, h).reshape(r_count, n, 2)
+    a.memo[key] = out
+    return out

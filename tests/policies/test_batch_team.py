@@ -145,3 +145,27 @@ def test_coordinated_team_keeps_more_evaders_than_independent_pursuers_in_3x2():
     team = kept_at_end("team-field-time", "to-corner", 40)
     indep = kept_at_end("field-time", "to-corner", 40)
     assert team >= indep + 6, (team, indep)
+
+
+@pytest.mark.parametrize("map_name", ["pillars", "office"])
+def test_solve_local_with_given_sight_equals_its_own_sight_tests(map_name):
+    """`solve_local(sees=...)` (the team assignment's sight tests, shared) returns exactly what
+    `solve_local` finds with its own tests; a mis-shaped `sees` is refused."""
+    from vistrack.policies.fields import solve_local
+    from vistrack.policies.map_corners import MapCorners, vertices_visible
+
+    env = BatchTrackingEnv(64, map=map_name)
+    env.reset(seed=5)
+    state = random_state(env, np.random.default_rng(1))
+    mc = MapCorners.of(state.map)
+    p, e = state.positions[:, 0], state.positions[:, 1]
+    sees = vertices_visible(p, mc) & vertices_visible(e, mc)
+    mask = np.random.default_rng(2).random(sees.shape) < 0.8
+    for kw in ({}, {"mask": mask}):
+        ref = solve_local(mc, p, e, v_p=1.0, v_e=0.8, **kw)
+        got = solve_local(mc, p, e, v_p=1.0, v_e=0.8, sees=sees, **kw)
+        assert len(ref.point) > 0
+        for f in ("point", "corner", "time", "heading", "code"):
+            np.testing.assert_array_equal(getattr(got, f), getattr(ref, f))
+    with pytest.raises(ValueError, match="sees must have shape"):
+        solve_local(mc, p, e, v_p=1.0, v_e=0.8, sees=sees[:, :-1])
