@@ -37,25 +37,48 @@ def gif(seed: int, pursuer: str, out: Path) -> str:
     start = {a: tuple(v) for a, v in env.world_state().positions.items()}
     row = {"seed": seed, "start": start, "steps": -1, "winner": "none"}
     rep = replay(row, kwargs, {"pursuer_0": pursuer, "pursuer_1": pursuer, "evader_0": "to-corner"})
-    what = "kept it 30 s" if rep.winner == "pursuer" else f"lost it after {rep.steps * 0.05:.1f} s"
-    caption = f"pillars, seed {seed}: 2 x {pursuer} vs to-corner, {what}"
-    write_gif(rep, env.map, out, caption=caption, width=300, max_frames=60)
-    return caption
+    what = "kept 30 s" if rep.winner == "pursuer" else f"lost at {rep.steps * 0.05:.1f} s"
+    cap = caption(seed, pursuer, what)
+    write_gif(rep, env.map, out, caption=cap, width=WIDTH, max_frames=60)
+    return cap
+
+
+WIDTH = 300
+"""px: the GIFs' width (the README shows three figures side by side)."""
+
+
+def caption(seed: int, pursuer: str, what: str, width: int = WIDTH) -> str:
+    """The most informative caption that fits on one line of a `width`-px GIF (`episode_gif.wrap`
+    breaks a longer one at spaces, which left a lone "s" on a second line)."""
+    from vistrack.baselines.figures.episode_gif import wrap
+
+    forms = [f"pillars, seed {seed}: 2 x {pursuer} vs to-corner, {what}",
+             f"seed {seed}: 2 x {pursuer} vs to-corner, {what}",
+             f"seed {seed}: 2 x {pursuer}, {what}",
+             f"2 x {pursuer}, {what}"]
+    return next((f for f in forms if len(wrap(f, width - 6)) == 1), forms[-1])
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--goals", type=Path, default=Path("runs/team_goals.jsonl"))
     ap.add_argument("--out", type=Path, default=Path("docs/figures"))
+    ap.add_argument("--only", choices=["gifs", "heatmaps"], default=None, help="draw only these figures")
+    ap.add_argument("--seed", type=int, default=None, help="the GIFs' start (default: picked from --goals)")
     args = ap.parse_args()
     from vistrack.baselines.figures.team_plots import team_heatmap
 
-    rows = [json.loads(x) for x in args.goals.read_text().splitlines()]
+    if not args.goals.exists() and (args.only != "gifs" or args.seed is None):
+        ap.error(f"--goals: {args.goals} does not exist (run scripts/team_goals.py first, or --only gifs --seed N)")
+    rows = [json.loads(x) for x in args.goals.read_text().splitlines()] if args.goals.exists() else []
     args.out.mkdir(parents=True, exist_ok=True)
-    seed = pick_seed(rows)
-    for pursuer, name in (("team-field-time", "teams_pair_vs_to-corner.gif"),
-                          ("field-time", "teams_independent_vs_to-corner.gif")):
-        print(name, ":", gif(seed, pursuer, args.out / name))
+    if args.only != "heatmaps":
+        seed = pick_seed(rows) if args.seed is None else args.seed
+        for pursuer, name in (("team-field-time", "teams_pair_vs_to-corner.gif"),
+                              ("field-time", "teams_independent_vs_to-corner.gif")):
+            print(name, ":", gif(seed, pursuer, args.out / name))
+    if args.only == "gifs":
+        return
     team_heatmap(rows, args.out / "teams_heatmap.png", metric="tracked")
     team_heatmap(rows, args.out / "teams_heatmap_still.png", metric="still")
     print("wrote", args.out / "teams_heatmap.png", args.out / "teams_heatmap_still.png")
