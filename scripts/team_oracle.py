@@ -1,0 +1,238 @@
+"""An oracle team of pursuers that knows the evader's policy: how many starts can a team keep at all?
+
+Issue #14's 2 x 1 goal asks coordinated pursuers to beat two independent `field-time` pursuers.
+They are level on the same starts; this script measures what any team could gain there. The
+oracle plays the same starts (`team_goals.py`'s: seeds 0..N-1 of the setting's env, 30 s), knows
+the evader's policy exactly (a scripted evader is a deterministic, memoryless function of the
+world state) and plans the pursuers' joint headings by batched rollouts on `BatchTrackingEnv`,
+receding horizon:
+
+* every `--every` steps, each world still in play is copied into a rollout batch (positions and
+  sight; the other state of a world does not change what a memoryless policy does) and
+  `team-field-time` is played from it against the evader for `--horizon` steps. If it keeps the
+  evader that long, the oracle plays `team-field-time` until the next decision;
+* otherwise (the world is *threatened*) it tries every joint plan of a set: each pursuer holds
+  one of `--headings` headings at full speed for `--hold` steps, then `team-field-time` to the
+  horizon (8 x 8 = 64 plans), scored by the steps the evader stays tracked, then by the steps
+  *both* pursuers see it; the best plan (`team-field-time` itself if no plan does better) is
+  played until the next decision.
+
+So the oracle is never worse than `team-field-time` on the rollouts it sees. What it keeps is a
+lower bound on the starts any team can keep against that evader (a richer search may keep more);
+a start it loses was lost by every one of the 65 plans at every decision. Its decisions cost
+``(1 + 64 * threatened) * horizon`` rollout steps per world (stated in the output); it is a
+measuring instrument, not a policy (it reads the evader's policy).
+
+    python scripts/team_oracle.py --setting pillars:2x1 --evader team-split --episodes 200 \\
+        --out runs/team_oracle.jsonl --compare runs/team_goals.jsonl
+    python scripts/team_oracle.py --out runs/team_oracle.jsonl --compare runs/team_goals.jsonl --report
+
+The rows of `--compare` (`team_goals.py` on the same setting, episodes and horizon) give the
+starts the coordinated and independent pairs keep; the report counts the starts the oracle keeps
+beyond them.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import time
+from pathlib import Path
+
+import numpy as np
+from tqdm import tqdm
+
+TEAM = "team-field-time"
+
+
+def rollout_env(map_name: str, n: int, size: int, horizon: int):
+    from vistrack.envs import BatchTrackingEnv
+
+    env = BatchTrackingEnv(size, map=map_name, n_pursuers=n, autoreset=False, max_cycles=horizon)
+    env.reset(seed=0)
+    return env
+
+
+def load(env, pos: np.ndarray) -> None:
+    """Put the worlds of `env` at positions `pos` (env.num_envs, A, 2), step 0, in play: the
+    rollout start (the env offers no restore; its state arrays are written here)."""
+    env.reset(options={"reset_mask": np.ones(env.num_envs, dtype=bool)})
+    env.pos[:] = pos
+    env.vel[:] = 0.0
+    env.los[:] = env._los(env.pos)
+
+
+def rollout(env, pos: np.ndarray, evader: str, plans: np.ndarray | None, hold: int, horizon: int
+            ) -> tuple[np.ndarray, np.ndarray]:
+    """(survived steps, steps both see) of each rollout world started at `pos` (R, A, 2); the
+    pursuers hold `plans` (R, n, 2) actions for `hold` steps (None: no plan), then play TEAM."""
+    from vistrack.policies import make_batch
+
+    load(env, pos)
+    n = env.config.n_pursuers
+    pols = {a: make_batch(TEAM if a.startswith("pursuer") else evader, a) for a in env.possible_agents}
+    for p in pols.values():
+        p.reset(seed=0)
+    both = np.zeros(env.num_envs, dtype=np.int64)
+    obs = env.reset(options={"reset_mask": np.zeros(env.num_envs, dtype=bool)})[0]
+    for t in range(horizon):
+        state = env.world_state()
+        acts = {a: p.act(obs[a], state) for a, p in pols.items()}
+        if plans is not None and t < hold:
+            for i in range(n):
+                acts[f"pursuer_{i}"] = np.where(state.done[:, None], 0.0, plans[:, i]).astype(np.float32)
+        obs = env.step(acts)[0]
+        both += ~env.done & env.los[:, n, :n].all(axis=1)
+        if env.done.all():
+            break
+    escaped = env.world_state().escaped[:, 0]
+    return np.where(escaped, env.steps, horizon), both
+
+
+def headings(k: int) -> np.ndarray:
+    a = 2 * np.pi * np.arange(k) / k
+    return np.stack([np.cos(a), np.sin(a)], axis=1)
+
+
+def play_oracle(map_name: str, evader: str, episodes: int, max_cycles: int, every: int, hold: int,
+                horizon: int, k: int) -> dict:
+    """Per-start tracked time and escape of the oracle team (n = 2, one evader)."""
+    from vistrack.envs import BatchTrackingEnv
+    from vistrack.policies import make_batch
+
+    n = 2
+    env = BatchTrackingEnv(episodes, map=map_name, n_pursuers=n, autoreset=False, max_cycles=max_cycles)
+    obs, _ = env.reset(seed=list(range(episodes)))
+    pols = {a: make_batch(TEAM if a.startswith("pursuer") else evader, a) for a in env.possible_agents}
+    for p in pols.values():
+        p.reset(seed=list(range(episodes)))
+    h = headings(k)
+    joint = np.stack(np.meshgrid(np.arange(k), np.arange(k), indexing="ij"), axis=-1).reshape(-1, n)
+    plan_acts = h[joint].astype(np.float32)                            # (K, n, 2)
+    big = rollout_env(map_name, n, 1, horizon)
+    plan = np.full(episodes, -1, dtype=np.int64)                       # -1: play TEAM
+    threatened = rescued = rollout_steps = mismatch = 0
+    safe = np.zeros(episodes, dtype=bool)     # TEAM's rollout kept the world to the next decision
+    tracked = np.zeros(episodes, dtype=np.int64)
+    bar = tqdm(total=max_cycles, desc=f"oracle {map_name} vs {evader}", leave=False)
+    for t in range(max_cycles):
+        state = env.world_state()
+        if t % every == 0:
+            mismatch += int((safe & state.done).sum())   # a rollout that did not predict the play
+            live = np.flatnonzero(~state.done)
+            plan[:] = -1
+            safe[:] = False
+            if len(live):
+                small = rollout_env(map_name, n, len(live), horizon)
+                surv, _ = rollout(small, state.positions[live], evader, None, hold, horizon)
+                rollout_steps += len(live) * horizon
+                safe[live[surv >= every]] = True
+                bad = live[surv < horizon]
+                threatened += len(bad)
+                if len(bad):
+                    if big.num_envs != len(bad) * len(joint):
+                        big = rollout_env(map_name, n, len(bad) * len(joint), horizon)
+                    pos = np.repeat(state.positions[bad], len(joint), axis=0)
+                    s2, b2 = rollout(big, pos, evader, np.tile(plan_acts, (len(bad), 1, 1)), hold, horizon)
+                    rollout_steps += len(pos) * horizon
+                    score = (s2 * (horizon + 1) + b2).reshape(len(bad), len(joint))
+                    best = np.argmax(score, axis=1)
+                    base = surv[surv < horizon] * (horizon + 1)        # TEAM's score, its `both` aside
+                    better = s2.reshape(len(bad), -1)[np.arange(len(bad)), best] * (horizon + 1) > base
+                    plan[bad[better]] = best[better]
+                    safe[bad[better]] = False
+                    rescued += int(better.sum())
+        acts = {a: p.act(obs[a], state) for a, p in pols.items()}
+        mine = np.flatnonzero((plan >= 0) & (t % every < hold))
+        for i in range(n):
+            acts[f"pursuer_{i}"][mine] = plan_acts[plan[mine], i]
+        obs, rew, _, _, _ = env.step(acts)
+        tracked += rew["evader_0"] < 0
+        bar.update(1)
+        if env.done.all():
+            break
+    bar.close()
+    escaped = env.world_state().escaped[:, 0]
+    return {"tracked": (tracked * env.config.dt).tolist(), "still": (~escaped).astype(float).tolist(),
+            "threatened_decisions": threatened, "plans_taken": rescued, "rollout_steps": int(rollout_steps),
+            "mismatches": mismatch}
+
+
+def compare(row: dict, goals: list[dict]) -> list[str]:
+    """How the oracle's kept starts relate to those of the team_goals line-ups on the same starts."""
+    kept = np.array(row["still"]) == 1
+    out = []
+    sets = {}
+    for g in goals:
+        if g["setting"] == row["setting"] and g["evader"] == row["evader"] and g["episodes"] == row["episodes"] \
+                and g["horizon"] == row["horizon"]:
+            sets[g["pursuers"]] = np.array(g["still"]) == 1
+    team, indep = sets.get(TEAM), sets.get("field-time x2")
+    line = f"| {row['setting']} | `{row['evader']}` | {kept.sum()} |"
+    for s in (team, indep):
+        line += f" {s.sum()} |" if s is not None else " |"
+    if team is not None and indep is not None:
+        union = team | indep
+        line += f" {union.sum()} | {(kept & ~union).sum()} | {(~kept & union).sum()} |"
+    out.append(line + f" {row['plans_taken']} / {row['threatened_decisions']} | {row['rollout_steps'] / 1e6:.1f} M "
+                      f"| {row['wall_s']:.0f} s |")
+    return out
+
+
+def report(rows: list[dict], goals: list[dict]) -> str:
+    out = ["| setting | evader | starts kept by the oracle | by `team-field-time` | by `field-time x2` "
+           "| by either pair | by the oracle only | by a pair, not the oracle | plans taken / threatened decisions "
+           "| rollout world-steps | wall |", "|---|---|---|---|---|---|---|---|---|---|---|"]
+    for r in rows:
+        out += compare(r, goals)
+    return "\n".join(out)
+
+
+def main() -> None:
+    from vistrack.baselines.layouts import setting_arg
+
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--setting", type=setting_arg, default="pillars:2x1", help="MAP:2x1 (the oracle plans two pursuers)")
+    ap.add_argument("--evader", nargs="+", default=["team-split"], help="scripted evaders (memoryless)")
+    ap.add_argument("--episodes", type=int, default=200)
+    ap.add_argument("--max-cycles", type=int, default=600)
+    ap.add_argument("--every", type=int, default=10, help="steps between decisions")
+    ap.add_argument("--hold", type=int, default=10, help="steps a plan's headings are held")
+    ap.add_argument("--horizon", type=int, default=60, help="rollout steps")
+    ap.add_argument("--headings", type=int, default=8, help="headings per pursuer (plans: its square)")
+    ap.add_argument("--out", type=Path, default=Path("runs/team_oracle.jsonl"))
+    ap.add_argument("--compare", type=Path, default=Path("runs/team_goals.jsonl"))
+    ap.add_argument("--report", action="store_true")
+    args = ap.parse_args()
+    map_name, nm = args.setting.split(":")
+    if nm != "2x1":
+        ap.error(f"--setting: the oracle plans 2 x 1 settings, got {args.setting!r}")
+    if not 1 <= args.hold <= args.every or args.horizon < args.every:
+        ap.error("--hold must lie in [1, --every] and --horizon must be >= --every")
+    rows = [json.loads(x) for x in args.out.read_text().splitlines()] if args.out.exists() else []
+    goals = [json.loads(x) for x in args.compare.read_text().splitlines()] if args.compare.exists() else []
+    label = f"{map_name} 2x1"
+    params = {"every": args.every, "hold": args.hold, "horizon": args.horizon, "headings": args.headings}
+    if not args.report:
+        args.out.parent.mkdir(parents=True, exist_ok=True)
+        print(f"load average {os.getloadavg()[0]:.1f}", flush=True)
+        for ev in args.evader:
+            key = (label, ev, args.episodes, args.max_cycles * 0.05, params)
+            if any((r["setting"], r["evader"], r["episodes"], r["horizon"], r["params"]) == key for r in rows):
+                continue
+            t0 = time.time()
+            got = play_oracle(map_name, ev, args.episodes, args.max_cycles, args.every, args.hold,
+                              args.horizon, args.headings)
+            row = {"setting": label, "evader": ev, "episodes": args.episodes, "horizon": args.max_cycles * 0.05,
+                   "params": params, "wall_s": round(time.time() - t0, 1), "load": round(os.getloadavg()[0], 1), **got}
+            rows.append(row)
+            with args.out.open("a") as f:
+                f.write(json.dumps(row) + "\n")
+            print(f"{label} oracle vs {ev}: still {100 * np.mean(got['still']):.1f}%, tracked "
+                  f"{np.mean(got['tracked']):.2f} s ({row['wall_s']} s)", flush=True)
+    print(report(rows, goals))
+
+
+if __name__ == "__main__":
+    main()
