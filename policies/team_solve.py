@@ -119,8 +119,11 @@ def danger_order(times: np.ndarray, group: np.ndarray, arrival: np.ndarray | Non
     if arrival is not None:
         danger = np.where(has, danger, arrival)
     cand = np.isfinite(danger) | has
-    idx = np.broadcast_to(np.arange(big_m), (w, big_m))
-    order = np.lexsort((idx, danger, ~cand), axis=-1)
+    # one stable sort of one key in the order of (not a candidate, danger, index): a candidate's
+    # finite danger as is, a candidate's inf (a pursuer wins there) as the largest finite float,
+    # a non-candidate (danger inf) as inf; the stable sort keeps the index order among equals
+    key = np.where(cand, np.where(np.isinf(danger), np.finfo(np.float64).max, danger), np.inf)
+    order = np.argsort(key, axis=-1, kind="stable")
     return np.asarray(order), np.asarray(cand.sum(axis=1)), np.asarray(has)
 
 
