@@ -17,7 +17,9 @@ receding horizon:
   *both* pursuers see it; the best plan (`team-field-time` itself if no plan does better) is
   played until the next decision.
 
-So the oracle is never worse than `team-field-time` on the rollouts it sees. What it keeps is a
+So the oracle is never worse than `team-field-time` on the rollouts it sees (a rollout copies a
+world's positions, not its velocities, which no scripted policy reads; the report counts the
+rollouts that said `team-field-time` keeps the evader to the next decision while the play lost it). What it keeps is a
 lower bound on the starts any team can keep against that evader (a richer search may keep more);
 a start it loses was lost by every one of the 65 plans at every decision. Its decisions cost
 ``(1 + 64 * threatened) * horizon`` rollout steps per world (stated in the output); it is a
@@ -175,15 +177,28 @@ def compare(row: dict, goals: list[dict]) -> list[str]:
     if team is not None and indep is not None:
         union = team | indep
         line += f" {union.sum()} | {(kept & ~union).sum()} | {(~kept & union).sum()} |"
-    out.append(line + f" {row['plans_taken']} / {row['threatened_decisions']} | {row['rollout_steps'] / 1e6:.1f} M "
-                      f"| {row['wall_s']:.0f} s |")
+        for s in (team, indep):
+            d = t_interval(list(100.0 * (kept.astype(float) - s)))
+            line += f" {d[0]:+.1f} [{d[1]:+.1f}, {d[2]:+.1f}] |"
+    else:
+        line += " | | | | |"   # no team_goals rows for these starts
+    out.append(line + f" {row['plans_taken']} / {row['threatened_decisions']} | {row.get('mismatches', 0)} "
+                      f"| {row['rollout_steps'] / 1e6:.1f} M | {row['wall_s']:.0f} s (load {row.get('load', 0):.1f}) |")
     return out
+
+
+def t_interval(values: list[float]) -> tuple[float, float, float]:
+    from vistrack.baselines.evaluation.stats import t_interval as t
+
+    return t(values)
 
 
 def report(rows: list[dict], goals: list[dict]) -> str:
     out = ["| setting | evader | starts kept by the oracle | by `team-field-time` | by `field-time x2` "
-           "| by either pair | by the oracle only | by a pair, not the oracle | plans taken / threatened decisions "
-           "| rollout world-steps | wall |", "|---|---|---|---|---|---|---|---|---|---|---|"]
+           "| by either pair | by the oracle only | by a pair, not the oracle "
+           "| oracle minus `team-field-time` (points, paired) | oracle minus `field-time x2` "
+           "| plans taken / threatened decisions | rollouts that missed the play | rollout world-steps | wall |",
+           "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         out += compare(r, goals)
     return "\n".join(out)
