@@ -25,6 +25,11 @@ a start it loses was lost by every one of the 65 plans at every decision. Its de
 ``(1 + 64 * threatened) * horizon`` rollout steps per world (stated in the output); it is a
 measuring instrument, not a policy (it reads the evader's policy).
 
+With `--models` the same planner plans against evader *models* (scripted evaders, each plan
+scored by its worst rollout over them) while the real evader is any other (`--evader`, learned
+ones included): a model-predictive team that does not read its evader's policy, the legitimate
+form of the oracle (its decisions cost `len(models)` times the oracle's rollouts).
+
     python scripts/team_oracle.py --setting pillars:2x1 --evader team-split --episodes 200 \\
         --out runs/team_oracle.jsonl --compare runs/team_goals.jsonl
     python scripts/team_oracle.py --out runs/team_oracle.jsonl --compare runs/team_goals.jsonl --report
@@ -46,6 +51,14 @@ import numpy as np
 from tqdm import tqdm
 
 TEAM = "team-field-time"
+MODELS = ("tangent", "to-corner", "team-split")
+"""Scripted evaders that are deterministic, memoryless functions of the world state (what a
+rollout copy of a world reproduces exactly)."""
+
+
+def planner_name(row: dict) -> str:
+    models = row["params"].get("models")
+    return "oracle" if not models else "MPC vs " + "+".join(models)
 
 
 def rollout_env(map_name: str, n: int, size: int, horizon: int):
@@ -97,72 +110,98 @@ def headings(k: int) -> np.ndarray:
     return np.stack([np.cos(a), np.sin(a)], axis=1)
 
 
+class Planner:
+    """The decisions of the planning pair: rollouts of TEAM and of the joint plans against each
+    evader model of `models`, a plan's score its worst over the models (one model, the evader
+    itself: the oracle; several scripted models the real evader need not be: a model-predictive
+    team that does not know its evader)."""
+
+    def __init__(self, map_name: str, models: list[str], every: int, hold: int, horizon: int, k: int) -> None:
+        self.map_name, self.models = map_name, list(models)
+        self.every, self.hold, self.horizon = every, hold, horizon
+        h = headings(k)
+        joint = np.stack(np.meshgrid(np.arange(k), np.arange(k), indexing="ij"), axis=-1).reshape(-1, 2)
+        self.plan_acts = h[joint].astype(np.float32)                   # (K, n, 2)
+        self.envs: dict[int, object] = {}
+        self.threatened = self.taken = self.steps = 0
+
+    def _env(self, size: int):
+        if size not in self.envs:
+            if len(self.envs) > 4:
+                self.envs.clear()
+            self.envs[size] = rollout_env(self.map_name, 2, size, self.horizon)
+        return self.envs[size]
+
+    def _worst(self, pos: np.ndarray, plans: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
+        """(survived, both) of rollouts from `pos`, each the worst over the models (by survival
+        first, then both)."""
+        got = [rollout(self._env(len(pos)), pos, m, plans, self.hold, self.horizon) for m in self.models]
+        self.steps += len(pos) * self.horizon * len(self.models)
+        score = np.min([s * (self.horizon + 1) + b for s, b in got], axis=0)
+        return score // (self.horizon + 1), score % (self.horizon + 1)
+
+    def decide(self, positions: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(plan, safe) of worlds at `positions` (L, A, 2): the joint plan index to hold (-1:
+        TEAM) and whether TEAM's rollouts keep the evader to the next decision."""
+        surv, _ = self._worst(positions, None)
+        plan = np.full(len(positions), -1, dtype=np.int64)
+        safe = surv >= self.every
+        bad = np.flatnonzero(surv < self.horizon)
+        self.threatened += len(bad)
+        if len(bad):
+            k = len(self.plan_acts)
+            s2, b2 = self._worst(np.repeat(positions[bad], k, axis=0), np.tile(self.plan_acts, (len(bad), 1, 1)))
+            score = (s2 * (self.horizon + 1) + b2).reshape(len(bad), k)
+            best = np.argmax(score, axis=1)
+            better = s2.reshape(len(bad), k)[np.arange(len(bad)), best] > surv[bad]   # TEAM's survival
+            plan[bad[better]] = best[better]
+            safe[bad[better]] = False
+            self.taken += int(better.sum())
+        return plan, safe
+
+
 def play_oracle(map_name: str, evader: str, episodes: int, max_cycles: int, every: int, hold: int,
-                horizon: int, k: int) -> dict:
-    """Per-start tracked time and escape of the oracle team (n = 2, one evader)."""
+                horizon: int, k: int, models: list[str] | None = None) -> dict:
+    """Per-start tracked time and escape of the planning pair (n = 2) against `evader`, planning
+    against `models` (default: the evader itself, the oracle)."""
+    import vistrack.baselines  # noqa: F401  (registers the learned evaders)
     from vistrack.envs import BatchTrackingEnv
     from vistrack.policies import make_batch
 
-    n = 2
-    env = BatchTrackingEnv(episodes, map=map_name, n_pursuers=n, autoreset=False, max_cycles=max_cycles)
+    env = BatchTrackingEnv(episodes, map=map_name, n_pursuers=2, autoreset=False, max_cycles=max_cycles)
     obs, _ = env.reset(seed=list(range(episodes)))
     pols = {a: make_batch(TEAM if a.startswith("pursuer") else evader, a) for a in env.possible_agents}
     for p in pols.values():
         p.reset(seed=list(range(episodes)))
-    h = headings(k)
-    joint = np.stack(np.meshgrid(np.arange(k), np.arange(k), indexing="ij"), axis=-1).reshape(-1, n)
-    plan_acts = h[joint].astype(np.float32)                            # (K, n, 2)
-    big = rollout_env(map_name, n, 1, horizon)
+    planner = Planner(map_name, models or [evader], every, hold, horizon, k)
     plan = np.full(episodes, -1, dtype=np.int64)                       # -1: play TEAM
-    threatened = rescued = rollout_steps = mismatch = 0
-    safe = np.zeros(episodes, dtype=bool)     # TEAM's rollout kept the world to the next decision
+    safe = np.zeros(episodes, dtype=bool)     # TEAM's rollouts kept the world to the next decision
+    mismatch = 0
     tracked = np.zeros(episodes, dtype=np.int64)
-    bar = tqdm(total=max_cycles, desc=f"oracle {map_name} vs {evader}", leave=False)
-    for t in range(max_cycles):
+    for t in tqdm(range(max_cycles), desc=f"planning pair, {map_name} vs {evader}", leave=False):
         state = env.world_state()
         if t % every == 0:
             mismatch += int((safe & state.done).sum())   # a rollout that did not predict the play
             live = np.flatnonzero(~state.done)
-            plan[:] = -1
-            safe[:] = False
+            plan[:], safe[:] = -1, False
             if len(live):
-                small = rollout_env(map_name, n, len(live), horizon)
-                surv, _ = rollout(small, state.positions[live], evader, None, hold, horizon)
-                rollout_steps += len(live) * horizon
-                safe[live[surv >= every]] = True
-                bad = live[surv < horizon]
-                threatened += len(bad)
-                if len(bad):
-                    if big.num_envs != len(bad) * len(joint):
-                        big = rollout_env(map_name, n, len(bad) * len(joint), horizon)
-                    pos = np.repeat(state.positions[bad], len(joint), axis=0)
-                    s2, b2 = rollout(big, pos, evader, np.tile(plan_acts, (len(bad), 1, 1)), hold, horizon)
-                    rollout_steps += len(pos) * horizon
-                    score = (s2 * (horizon + 1) + b2).reshape(len(bad), len(joint))
-                    best = np.argmax(score, axis=1)
-                    base = surv[surv < horizon] * (horizon + 1)        # TEAM's score, its `both` aside
-                    better = s2.reshape(len(bad), -1)[np.arange(len(bad)), best] * (horizon + 1) > base
-                    plan[bad[better]] = best[better]
-                    safe[bad[better]] = False
-                    rescued += int(better.sum())
+                plan[live], safe[live] = planner.decide(state.positions[live])
         acts = {a: p.act(obs[a], state) for a, p in pols.items()}
         mine = np.flatnonzero((plan >= 0) & (t % every < hold))
-        for i in range(n):
-            acts[f"pursuer_{i}"][mine] = plan_acts[plan[mine], i]
+        for i in range(2):
+            acts[f"pursuer_{i}"][mine] = planner.plan_acts[plan[mine], i]
         obs, rew, _, _, _ = env.step(acts)
         tracked += rew["evader_0"] < 0
-        bar.update(1)
         if env.done.all():
             break
-    bar.close()
     escaped = env.world_state().escaped[:, 0]
     return {"tracked": (tracked * env.config.dt).tolist(), "still": (~escaped).astype(float).tolist(),
-            "threatened_decisions": threatened, "plans_taken": rescued, "rollout_steps": int(rollout_steps),
-            "mismatches": mismatch}
+            "threatened_decisions": planner.threatened, "plans_taken": planner.taken,
+            "rollout_steps": int(planner.steps), "mismatches": mismatch}
 
 
 def compare(row: dict, goals: list[dict]) -> list[str]:
-    """How the oracle's kept starts relate to those of the team_goals line-ups on the same starts."""
+    """How the planner's kept starts relate to those of the team_goals line-ups on the same starts."""
     kept = np.array(row["still"]) == 1
     out = []
     sets = {}
@@ -171,7 +210,7 @@ def compare(row: dict, goals: list[dict]) -> list[str]:
                 and g["horizon"] == row["horizon"]:
             sets[g["pursuers"]] = np.array(g["still"]) == 1
     team, indep = sets.get(TEAM), sets.get("field-time x2")
-    line = f"| {row['setting']} | `{row['evader']}` | {kept.sum()} |"
+    line = f"| {row['setting']} | {planner_name(row)} | `{row['evader']}` | {kept.sum()} |"
     for s in (team, indep):
         line += f" {s.sum()} |" if s is not None else " |"
     if team is not None and indep is not None:
@@ -194,11 +233,11 @@ def t_interval(values: list[float]) -> tuple[float, float, float]:
 
 
 def report(rows: list[dict], goals: list[dict]) -> str:
-    out = ["| setting | evader | starts kept by the oracle | by `team-field-time` | by `field-time x2` "
-           "| by either pair | by the oracle only | by a pair, not the oracle "
-           "| oracle minus `team-field-time` (points, paired) | oracle minus `field-time x2` "
+    out = ["| setting | planner | evader | starts kept by the planner | by `team-field-time` | by `field-time x2` "
+           "| by either pair | by the planner only | by a pair, not the planner "
+           "| planner minus `team-field-time` (points, paired) | planner minus `field-time x2` "
            "| plans taken / threatened decisions | rollouts that missed the play | rollout world-steps | wall |",
-           "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+           "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         out += compare(r, goals)
     return "\n".join(out)
@@ -209,7 +248,10 @@ def main() -> None:
 
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--setting", type=setting_arg, default="pillars:2x1", help="MAP:2x1 (the oracle plans two pursuers)")
-    ap.add_argument("--evader", nargs="+", default=["team-split"], help="scripted evaders (memoryless)")
+    ap.add_argument("--evader", nargs="+", default=["team-split"],
+                    help=f"the evaders played (the oracle: memoryless scripts, {', '.join(MODELS)})")
+    ap.add_argument("--models", nargs="+", default=None, choices=MODELS,
+                    help="plan against these evader models instead of the evader itself (then any evader)")
     ap.add_argument("--episodes", type=int, default=200)
     ap.add_argument("--max-cycles", type=int, default=600)
     ap.add_argument("--every", type=int, default=10, help="steps between decisions")
@@ -225,10 +267,21 @@ def main() -> None:
         ap.error(f"--setting: the oracle plans 2 x 1 settings, got {args.setting!r}")
     if not 1 <= args.hold <= args.every or args.horizon < args.every:
         ap.error("--hold must lie in [1, --every] and --horizon must be >= --every")
+    import vistrack.baselines  # noqa: F401  (registers the learned evaders)
+    from vistrack.policies.registry import names
+
+    for ev in args.evader:
+        if ev not in names("evader"):
+            ap.error(f"--evader: unknown evader policy {ev!r} (evaders: {', '.join(names('evader'))})")
+        if args.models is None and ev not in MODELS:
+            ap.error(f"--evader {ev}: the oracle rolls out the evader itself, so it must be one of "
+                     f"{', '.join(MODELS)} (or give --models)")
     rows = [json.loads(x) for x in args.out.read_text().splitlines()] if args.out.exists() else []
     goals = [json.loads(x) for x in args.compare.read_text().splitlines()] if args.compare.exists() else []
     label = f"{map_name} 2x1"
     params = {"every": args.every, "hold": args.hold, "horizon": args.horizon, "headings": args.headings}
+    if args.models:
+        params["models"] = list(args.models)
     if not args.report:
         args.out.parent.mkdir(parents=True, exist_ok=True)
         print(f"load average {os.getloadavg()[0]:.1f}", flush=True)
@@ -238,13 +291,13 @@ def main() -> None:
                 continue
             t0 = time.time()
             got = play_oracle(map_name, ev, args.episodes, args.max_cycles, args.every, args.hold,
-                              args.horizon, args.headings)
+                              args.horizon, args.headings, args.models)
             row = {"setting": label, "evader": ev, "episodes": args.episodes, "horizon": args.max_cycles * 0.05,
                    "params": params, "wall_s": round(time.time() - t0, 1), "load": round(os.getloadavg()[0], 1), **got}
             rows.append(row)
             with args.out.open("a") as f:
                 f.write(json.dumps(row) + "\n")
-            print(f"{label} oracle vs {ev}: still {100 * np.mean(got['still']):.1f}%, tracked "
+            print(f"{label} {planner_name(row)} vs {ev}: still {100 * np.mean(got['still']):.1f}%, tracked "
                   f"{np.mean(got['tracked']):.2f} s ({row['wall_s']} s)", flush=True)
     print(report(rows, goals))
 
