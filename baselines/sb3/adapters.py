@@ -160,10 +160,14 @@ class SB3Policy:
             the model was trained (`vistrack.baselines.sb3.wrappers.ActionRepeat`).
         action_gain: multiply the model's action by it, back into the unit disc
             (`vistrack.baselines.sb3.wrappers.ActionGain`).
+        residual: (base policy name, scale): the model outputs a bounded correction of the base's
+            action, which acts at every step (`vistrack.baselines.sb3.residual`); None: the
+            model's action is played.
     """
 
     def __init__(self, model: Any, agent: str, *, deterministic: bool = True, name: str = "model",
-                 meta: Mapping[str, Any] | None = None, action_repeat: int = 1, action_gain: float = 1.0) -> None:
+                 meta: Mapping[str, Any] | None = None, action_repeat: int = 1, action_gain: float = 1.0,
+                 residual: tuple[str, float] | None = None) -> None:
         role_of(agent)  # validates the agent id
         if isinstance(action_repeat, bool) or not isinstance(action_repeat, int) or action_repeat < 1:
             raise InputError(f"action_repeat must be an int >= 1, got {action_repeat!r}")
@@ -178,13 +182,32 @@ class SB3Policy:
         self.meta = dict(meta) if meta is not None else None
         self._state: Any = None
         self._episode_start = np.ones((1,), dtype=bool)
+        self.residual = residual
+        self._base: Any = None
+        if residual is not None:
+            from vistrack.policies.registry import make
+
+            self._base = make(residual[0], agent)
 
     def reset(self, seed: int | None = None) -> None:
         self._state = None
         self._episode_start = np.ones((1,), dtype=bool)
         self._held, self._count = None, 0
+        if self._base is not None:
+            self._base.reset(seed)
 
     def act(self, obs: np.ndarray, state: WorldState | None = None) -> np.ndarray:
+        """The model's action (held for `action_repeat` calls); a residual model's correction
+        added to its base's action of this step."""
+        action = self._model_act(obs)
+        if self._base is None:
+            return action
+        from vistrack.baselines.sb3.residual import combine
+
+        assert self.residual is not None
+        return combine(np.asarray(self._base.act(obs, state), dtype=np.float32), action, self.residual[1])
+
+    def _model_act(self, obs: np.ndarray) -> np.ndarray:
         obs = np.asarray(obs, dtype=np.float32)
         expected = tuple(self.model.observation_space.shape)
         if obs.shape != expected:
@@ -342,6 +365,8 @@ def load_policy(path: str | Path, agent: str, **kwargs: Any) -> SB3Policy:
     if role_of(agent) != meta["role"]:
         raise InputError(f"model {str(path)!r} is a policy for the {meta['role']} role and cannot control {agent!r}")
     model, meta = load_model(path)
+    from vistrack.baselines.sb3.residual import residual_of
+
     return SB3Policy(model, agent, deterministic=deterministic, name=f"model {str(path)!r}", meta=meta,
                      action_repeat=int(meta.get("action_repeat", 1)),
-                     action_gain=float(meta.get("action_gain", 1.0)))
+                     action_gain=float(meta.get("action_gain", 1.0)), residual=residual_of(meta))

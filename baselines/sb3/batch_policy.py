@@ -35,6 +35,25 @@ class SB3BatchPolicy(BatchPolicyBase):
         self.matches_scalar = proto.exact_actor() is not None
         self._held = np.zeros((0, 2), dtype=np.float32)
         self._count = np.zeros(0, dtype=np.int64)
+        # a residual model (`vistrack.baselines.sb3.residual`): its base's batched form acts too
+        self._base: Any = None
+        self._base_now = np.zeros((0, 2), dtype=np.float32)
+        if getattr(proto, "residual", None) is not None:
+            from vistrack.policies import make_batch
+
+            self._base = make_batch(proto.residual[0], proto.agent)
+            self.vectorised = bool(getattr(self._base, "vectorised", True))
+            self.matches_scalar = self.matches_scalar and bool(getattr(self._base, "matches_scalar", True))
+
+    def reset(self, seed: Any = None, mask: np.ndarray | None = None) -> None:
+        super().reset(seed, mask)
+        if self._base is not None:
+            self._base.reset(seed, mask=mask)
+
+    def act(self, obs: np.ndarray | None, state: BatchWorldState) -> np.ndarray:
+        if self._base is not None:  # the base acts in the same worlds, before the corrections
+            self._base_now = np.asarray(self._base.act(obs, state), dtype=np.float32)
+        return super().act(obs, state)
 
     def _start(self, rows: np.ndarray, seeds: list[int], state: BatchWorldState) -> None:
         b = state.num_envs
@@ -63,6 +82,10 @@ class SB3BatchPolicy(BatchPolicyBase):
             a = np.clip(np.asarray(action, dtype=np.float32).reshape(-1, 2), -1.0, 1.0)
             self._held[decide] = _gain(a, p.action_gain)
         self._count[rows] += 1
+        if self._base is not None:
+            from vistrack.baselines.sb3.residual import combine
+
+            return combine(self._base_now[rows], self._held[rows], self._proto.residual[1])
         return self._held[rows]
 
 

@@ -69,13 +69,17 @@ class BatchVecEnv(VecEnv):
         shaping, shaping_distance, gamma, shaping_terminal: `OcclusionShaping`'s parameters
             (0 and 0: no shaping).
         monitor: write ``info["episode"]`` at episode ends.
+        residual: (base policy name, scale): the learner's actions are bounded corrections of the
+            base's (a batched policy of the learner's agent acting at every env step,
+            `vistrack.baselines.sb3.residual`); None: the learner's actions are played.
         **env_kwargs: `TrackingEnv` / `BatchTrackingEnv` keyword arguments (map, v_e, ...).
     """
 
     def __init__(self, role: str, against: str | Sequence[str], num_envs: int, *, action_repeat: int = 1,
                  action_gain: float = 1.0, horizon: int = 0, starts: str = "env", shaping: float = 0.0,
                  shaping_distance: float = 0.0, gamma: float = 0.99, shaping_terminal: str = "zero",
-                 monitor: bool = True, teammates: str | Sequence[str] | None = None, **env_kwargs: Any) -> None:
+                 monitor: bool = True, teammates: str | Sequence[str] | None = None,
+                 residual: tuple[str, float] | None = None, **env_kwargs: Any) -> None:
         if role not in ROLES:
             raise ValueError(f"role must be one of {ROLES}, got {role!r}")
         names = (against,) if isinstance(against, str) else tuple(against)
@@ -101,6 +105,11 @@ class BatchVecEnv(VecEnv):
         self.gamma, self.shaping_terminal = float(gamma), shaping_terminal
         self._vertices = _convex_vertices(self.engine.map) if (self.shaping or self.shaping_distance) else None
         self.monitor = bool(monitor)
+        self.residual = None
+        if residual is not None:
+            from vistrack.baselines.sb3.residual import BatchResidualBase
+
+            self.residual = BatchResidualBase(residual[0], self.learner, residual[1])
         self.render_mode = None
         self.map = self.engine.map
         super().__init__(b, self.engine.observation_space(self.learner), self.engine.action_space(self.learner))
@@ -115,7 +124,8 @@ class BatchVecEnv(VecEnv):
     @property
     def vectorised(self) -> bool:
         """Whether every opponent has a vectorised batched form (no scalar policy per world)."""
-        return all(pool.vectorised for pool in self.pools.values())
+        return all(pool.vectorised for pool in self.pools.values()) and \
+            (self.residual is None or self.residual.vectorised)
 
     # ------------------------------------------------------------ reset
 
@@ -125,12 +135,16 @@ class BatchVecEnv(VecEnv):
         if all(s is not None for s in seeds):
             self._obs = self.engine.reset(seed=[int(s) for s in seeds])[0]  # type: ignore[arg-type]
             self._rngs = [np.random.default_rng(int(s)) for s in seeds]  # type: ignore[arg-type]
+            if self.residual is not None:
+                self.residual.reset([int(s) for s in seeds])  # type: ignore[arg-type]
         elif any(s is not None for s in seeds):
             raise ValueError("seed: give every world a seed (VecEnv.seed) or none")
         else:
             entropy = np.random.SeedSequence()
             self._rngs = [np.random.default_rng(s) for s in entropy.spawn(b)]
             self._obs = self.engine.reset(seed=[int(s.generate_state(1)[0] >> 1) for s in entropy.spawn(b)])[0]
+            if self.residual is not None:
+                self.residual.reset(None)
         self._place(self._options)
         all_rows = np.arange(b)
         self._redraw_finite(all_rows)
@@ -225,7 +239,8 @@ class BatchVecEnv(VecEnv):
             live = ~(ended | cut)
             state = self.engine.world_state()
             acts = {a: pool.act(self._obs[a], state, live) for a, pool in self.pools.items()}
-            acts[self.learner] = action
+            acts[self.learner] = action if self.residual is None else \
+                self.residual.actions(self._obs[self.learner], state, action)
             obs, rew, terms, truncs, step_infos = self.engine.step(acts)
             self._obs = obs
             reward[live] += rew[self.learner][live]
@@ -257,6 +272,8 @@ class BatchVecEnv(VecEnv):
             self._obs = self.engine.reset(options={"reset_mask": done})[0]
             self._redraw_finite(rows)
             self._begin(rows)
+            if self.residual is not None:
+                self.residual.reset(mask=done)
         return self._obs[self.learner].copy(), shaped.astype(np.float32), done, infos
 
     def _infos(self, done: np.ndarray, term: np.ndarray, winner: np.ndarray,

@@ -120,6 +120,8 @@ def train_config(config: PopulationConfig, stage: Stage) -> Any:
         recipe, hyper = PURSUER_RECIPE, config.pursuer_hyper
         if config.pursuer_warm_start and stage.init_from is None:  # no weights to start from: clone a teacher
             recipe = {**recipe, "warm_start": config.pursuer_warm_start}
+        if config.pursuer_residual:  # the network corrects the base's action (starts as the base)
+            recipe = {**recipe, "residual": config.pursuer_residual, "residual_scale": config.pursuer_residual_scale}
     else:
         recipe, hyper = (evader_recipe(config.map) if config.evader_recipe == "measured" else {}), config.evader_hyper
         if stage.init_from is not None:  # the weights come from the previous generation's evader
@@ -289,7 +291,7 @@ def run_population(config: PopulationConfig, out: str | Path, *, resume: bool = 
     out = Path(out)
     for name in config.pool:
         make(name, "evader_0")
-    for name in (*config.analytic, *([config.pursuer_warm_start] if config.pursuer_warm_start else [])):
+    for name in (*config.analytic, *(n for n in (config.pursuer_warm_start, config.pursuer_residual) if n)):
         make(name, "pursuer_0")
     state = _load_state(config, out, resume)
     state["config"] = config.to_dict()

@@ -85,6 +85,12 @@ class PopulationConfig:
         evader_recipe: "measured" (default: the evader recipe of docs/learning.md; an evader
             warm-started from the previous generation's skips its behaviour cloning) or "defaults"
             (`vistrack train`'s evader defaults; the shipped pursuer's run used them).
+        pursuer_residual: a pursuer policy (e.g. "field-time") that every learned pursuer of the run
+            corrects instead of acting on its own (`TrainConfig.residual`: the played action is
+            the base's plus `pursuer_residual_scale` times the network's output, back into the
+            unit disc; `vistrack.baselines.sb3.residual`). Excludes `pursuer_warm_start` (a
+            residual pursuer starts as its base). None: the pursuers act on their own.
+        pursuer_residual_scale: the bound of the residual pursuers' correction per axis.
         evader_hyper: PPO arguments of the evaders over the recipe's.
         env: more `TrackingEnv` arguments (KEY=VALUE), for training and evaluation alike.
     """
@@ -107,8 +113,13 @@ class PopulationConfig:
     evader_recipe: Literal["measured", "defaults"] = "measured"
     evader_hyper: KeyValues = dataclasses.field(default_factory=dict)
     env: KeyValues = dataclasses.field(default_factory=dict)
+    pursuer_residual: str | None = None
+    pursuer_residual_scale: PositiveFloat = 0.5
 
     def __post_init__(self) -> None:
+        if self.pursuer_residual is not None and self.pursuer_warm_start is not None:
+            raise InputError(f"--pursuer-residual {self.pursuer_residual} excludes --pursuer-warm-start "
+                             f"{self.pursuer_warm_start}: a residual pursuer starts as its base")
         if "map" in self.env:
             raise InputError("env: give the map as --map, not env['map']")
         if self.seed + SEED_STRIDE * (self.generations + 1) + self.responders + 1 + 4096 >= 1_000_000:

@@ -142,7 +142,7 @@ def training_vec_env(config: TrainConfig, *, fallback: bool = True) -> Any:
                            action_gain=config.action_gain, horizon=config.horizon, starts=config.starts,
                            shaping=float(config.shaping or 0.0), shaping_distance=float(config.shaping_distance or 0.0),
                            gamma=gamma, shaping_terminal=str(config.shaping_terminal),
-                           **live_env_kwargs(env_kwargs(config)))
+                           residual=_residual(config), **live_env_kwargs(env_kwargs(config)))
         if venv.vectorised or not fallback:
             return venv
         venv.close()
@@ -155,6 +155,11 @@ def training_vec_env(config: TrainConfig, *, fallback: bool = True) -> Any:
 
         return SubprocVecEnv(fns, start_method=pool_context().get_start_method())
     return DummyVecEnv(fns)
+
+
+def _residual(config: TrainConfig) -> tuple[str, float] | None:
+    """(base, scale) of a residual learner (`vistrack.baselines.sb3.residual`), None otherwise."""
+    return None if config.residual is None else (str(config.residual), float(config.residual_scale))
 
 
 @dataclass(frozen=True)
@@ -239,7 +244,8 @@ def train(config: TrainConfig, out: str | Path, *, resume: bool = False, progres
     use_one_torch_thread()
     cls = algo_class(config.algo)
     # the warm start plays the batched worlds: no fallback to DummyVecEnv with one
-    venv = training_vec_env(config, fallback=fallback and not config.warm_start and config.curriculum_t_star is None)
+    venv = training_vec_env(config, fallback=fallback and not config.warm_start and config.curriculum_t_star is None
+                            and config.residual is None)
     vec_env = type(venv).__name__
     t0 = time.perf_counter()
     try:
@@ -334,6 +340,10 @@ def _check_opponents(config: TrainConfig) -> None:
 
     for name in config.against:
         make(name, "pursuer_0" if config.role == "evader" else "evader_0")
+    if config.residual is not None:
+        from vistrack.baselines.sb3.residual import check_base
+
+        check_base(config.residual, config.agent)
     if config.warm_start:
         if config.vec != "batch":
             raise InputError("--warm-start needs the batched VecEnv (--vec batch, every opponent with a "
@@ -399,7 +409,7 @@ def learner_policy(model: Any, config: TrainConfig, name: str) -> Any:
     from vistrack.baselines.sb3.adapters import SB3Policy
 
     return SB3Policy(model, config.agent, name=name, action_repeat=config.action_repeat,
-                     action_gain=config.action_gain)
+                     action_gain=config.action_gain, residual=_residual(config))
 
 
 def model_kwargs(config: TrainConfig, signature: Mapping[str, Any]) -> dict[str, Any]:
@@ -442,6 +452,7 @@ def sidecar(config: TrainConfig, kwargs: Mapping[str, Any], signature: Mapping[s
         "obs_scale": config.obs_scale, "obs_directions": config.obs_directions,
         "shaping_terminal": config.shaping_terminal, "obs_sightline": config.obs_sightline,
         "steps": steps, "env_steps": steps * config.action_repeat, "seed": config.seed,
+        "residual": None if config.residual is None else {"base": config.residual, "scale": config.residual_scale},
         "train_seconds": round(seconds, 1), "hyper": hyperparameters(config), "n_envs": config.n_envs,
         "vec": vec_env, "eval": dict(score), "observation": dict(signature),
         "versions": {"vistrack": importlib.metadata.version("vistrack"),

@@ -100,6 +100,11 @@ class TrainConfig:
             or "keep" (Phi of the final state: a pursuer's -distance_weight * |p - e| at the
             moment LOS breaks is then charged, instead of the "zero" convention's refund of the
             distance it lost LOS at). None (default) is "zero" for evaders, "keep" for pursuers.
+        residual: a policy of the learner's role (e.g. "field-time" for a pursuer) whose action the
+            learner corrects: the played action is the base's plus `residual_scale` times the
+            learner's output, back into the unit disc (`vistrack.baselines.sb3.residual`; batched
+            VecEnv only; excludes `warm_start`). None (default): the learner's action is played.
+        residual_scale: the bound of a residual learner's correction per axis (full speed = 1).
     """
 
     role: Literal["evader", "pursuer"]
@@ -133,6 +138,8 @@ class TrainConfig:
     warm_start_epochs: PositiveCount = 30
     curriculum_t_star: PositiveFloat | None = None
     curriculum_steps: PositiveCount = 200_000
+    residual: str | None = None
+    residual_scale: PositiveFloat = 0.5
 
     def __post_init__(self) -> None:
         if "map" in self.env:
@@ -144,6 +151,9 @@ class TrainConfig:
         if self.curriculum_t_star is not None and (self.starts != "finite" or self.vec != "batch"):
             raise InputError("curriculum_t_star: a curriculum over finite-T* starts needs starts='finite' and "
                              f"vec='batch', got starts={self.starts!r}, vec={self.vec!r}")
+        if self.residual is not None and (self.vec != "batch" or self.warm_start is not None):
+            raise InputError(f"residual: a residual learner needs vec='batch' and no warm_start, got "
+                             f"vec={self.vec!r}, warm_start={self.warm_start!r}")
         if self.n_envs is None:
             object.__setattr__(self, "n_envs", DEFAULT_NUM_ENVS[self.vec])
         for name, evader, pursuer in (("shaping", 1.0, -1.0), ("shaping_distance", 0.0, 1.0),
