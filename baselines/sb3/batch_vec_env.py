@@ -227,6 +227,10 @@ class BatchVecEnv(VecEnv):
             raise RuntimeError("step() before reset(): call reset() first")
         b = self.num_envs
         action = _learner_actions(self._actions, b, self.action_gain)
+        if self.residual is not None:  # the correction as `SB3Policy` plays it: clipped, in the unit disc
+            from vistrack.baselines.sb3.batch_policy import _gain
+
+            action = _gain(np.clip(np.asarray(self._actions, dtype=np.float32), -1.0, 1.0), self.action_gain)
         self._actions = None
         reward = np.zeros(b)
         ended = np.zeros(b, dtype=bool)       # the env ended the episode (LOS broke or max_cycles)

@@ -1,8 +1,9 @@
 """Residual learned policies: a base policy's action plus a learned, bounded correction.
 
 A model trained with ``TrainConfig.residual = BASE`` (``vistrack train --residual field-time``)
-does not output the action it plays: it outputs a correction ``c`` in [-1, 1]^2, and the action
-played is
+does not output the action it plays: its output, clipped to [-1, 1]^2 and put into the unit disc
+as every learned action is (`vistrack.baselines.sb3.wrappers.gain_action`, with the model's action
+gain), is a correction ``c``, and the action played is
 
     a = disc(base(obs, state) + scale * c)
 
