@@ -159,7 +159,9 @@ def test_training_env_plays_the_base_plus_the_learners_correction(tiny):
     for _ in range(40):
         assert np.array_equal(o1, o2)
         a = np.zeros((6, 2), np.float32)
-        act = base.act(plain._obs["pursuer_0"], plain.world_state())
+        act = base.act(plain._obs["pursuer_0"], plain.world_state()).astype(np.float64)
+        norm = np.hypot(act[:, 0], act[:, 1])[:, None]
+        act = np.where(norm > 1, act / np.maximum(norm, 1), act).astype(np.float32)  # full speed at most
         o1, r1, d1, _ = res.step(a)
         o2, r2, d2, _ = plain.step(act)
         assert np.array_equal(r1, r2) and np.array_equal(d1, d2)
@@ -172,11 +174,11 @@ def test_bad_residual_settings_are_one_line_errors(tiny):
     from vistrack.baselines.sb3.population_config import PopulationConfig
     from vistrack.baselines.sb3.residual import check_base, residual_of
 
-    with pytest.raises(InputError, match="warm_start"):
+    with pytest.raises(ValueError, match="warm_start"):  # pydantic's ValidationError wraps the InputError
         TrainConfig(role="pursuer", against=("tangent",), residual="field-time", warm_start="field-time")
-    with pytest.raises(InputError, match="vec='batch'"):
+    with pytest.raises(ValueError, match="vec='batch'"):
         TrainConfig(role="pursuer", against=("tangent",), residual="field-time", vec="dummy")
-    with pytest.raises(InputError, match="excludes --pursuer-warm-start"):
+    with pytest.raises(ValueError, match="excludes --pursuer-warm-start"):
         PopulationConfig(pursuer_residual="field-time", pursuer_warm_start="field-time")
     with pytest.raises(InputError, match="residual base 'nobody'"):
         check_base("nobody", "pursuer_0")
