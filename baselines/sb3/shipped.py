@@ -107,6 +107,8 @@ class PopulationSpec:
         evader_recipe: the run's ``--evader-recipe``.
         pool: the run's ``--pool`` (generation 0's evaders; None: `vistrack population`'s default).
         pursuer_warm_start: the run's ``--pursuer-warm-start`` (the first pursuer's teacher), if any.
+        pursuer_residual: the run's ``--pursuer-residual`` (the base policy its pursuers correct), if any.
+        pursuer_residual_scale: the run's ``--pursuer-residual-scale``.
     """
 
     name: str
@@ -120,6 +122,8 @@ class PopulationSpec:
     role: str = "pursuer"
     pool: tuple[str, ...] | None = None
     pursuer_warm_start: str | None = None
+    pursuer_residual: str | None = None
+    pursuer_residual_scale: float = 0.5
 
     def argv(self, out: str | Path) -> list[str]:
         """Command-line arguments of `vistrack population` for this spec, writing into `out`."""
@@ -128,6 +132,8 @@ class PopulationSpec:
                 "--episodes", str(self.episodes), "--seed", str(self.seed), "--evader-recipe", self.evader_recipe,
                 *(["--pool", *self.pool] if self.pool else []),
                 *(["--pursuer-warm-start", self.pursuer_warm_start] if self.pursuer_warm_start else []),
+                *(["--pursuer-residual", self.pursuer_residual, "--pursuer-residual-scale",
+                   f"{self.pursuer_residual_scale:g}"] if self.pursuer_residual else []),
                 "--out", str(out), "--no-progress"]
 
     def model(self, out: str | Path) -> Path:
