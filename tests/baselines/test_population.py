@@ -224,6 +224,8 @@ def test_shipped_population_spec_is_a_population_command_line():
                 args.config.minutes("evader"), args.config.evader_recipe, args.out) == \
             (spec.map, spec.generations, spec.pursuer_minutes, spec.minutes_per_model, spec.evader_recipe, "runs/x")
         assert args.config.pursuer_warm_start == spec.pursuer_warm_start
+        assert (args.config.pursuer_residual, args.config.pursuer_residual_scale) == \
+            (spec.pursuer_residual, spec.pursuer_residual_scale)
         assert args.config.pool == (spec.pool or PopulationConfig().pool)
         assert spec.model("runs/x").name == f"ppo-pursuer-gen{spec.generations}.zip"
 

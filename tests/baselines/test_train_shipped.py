@@ -49,6 +49,10 @@ def test_population_sidecar_matches_its_spec_and_the_installed_env(spec):
     pop = meta["population"]  # the run's verdict, from its report
     assert pop["generations"] == spec.generations and pop["worst_case"]["episodes"] == spec.episodes
     assert tuple(meta["opponents"][:len(spec.pool or ())]) == tuple(spec.pool or ())
+    residual = meta.get("residual")  # a residual pursuer's base (vistrack.baselines.sb3.residual)
+    assert (residual or {}).get("base") == spec.pursuer_residual
+    if residual:
+        assert residual["scale"] == spec.pursuer_residual_scale
 
 
 def test_shipped_models_are_listed_as_learned():
