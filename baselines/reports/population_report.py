@@ -74,6 +74,9 @@ def markdown(rep: Mapping[str, Any]) -> str:
              f"{', '.join(f'`{p}`' for p in c['pool'])}; {rep['episodes']} held-out paired starts per matchup "
              f"(seeds {rep['eval_seeds'][0]:,} to {rep['eval_seeds'][0] + rep['episodes'] - 1:,}, never a training "
              "seed). Mean tracking time in s [95% t interval]; escapes [95% Wilson interval].", "",
+             *([f"Every learned pursuer is a residual policy on `{c['pursuer_residual']}`: it plays that "
+                f"pursuer's action plus a learned correction of at most {c.get('pursuer_residual_scale', 0.5):g} "
+                "per axis (`vistrack.baselines.sb3.residual`).", ""] if c.get("pursuer_residual") else []),
              "| gen | pursuer | pool | worst case (by) | escapes there | best response vs it | "
              + " | ".join(f"`{p}` worst case" for p in c["analytic"]) + " |",
              "|---|---|---:|---|---|---|" + "---|" * len(c["analytic"])]

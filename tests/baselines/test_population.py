@@ -263,3 +263,19 @@ def test_bad_pursuer_teacher_is_refused_before_training(tmp_path, tiny_map):
     with pytest.raises(InputError, match="nobody"):
         pop.run_population(step_capped(tiny_map, pursuer_warm_start="nobody"), tmp_path / "x", progress=False)
     assert not (tmp_path / "x" / "gen-1").exists()
+
+
+def test_residual_pursuers_are_saved_reported_and_played_as_residual_models(tmp_path, tiny_map):
+    from vistrack.baselines.reports.population_report import write_population_report
+    from vistrack.baselines.sb3.adapters import load_policy, read_sidecar
+
+    out = tmp_path / "res"
+    pop.run_population(step_capped(tiny_map, generations=1, pursuer_residual="field-time",
+                                   pursuer_residual_scale=0.4), out, progress=False)
+    model = out / "gen-1" / "pursuer" / "ppo-pursuer-gen1.zip"
+    assert read_sidecar(model)["residual"] == {"base": "field-time", "scale": 0.4}
+    assert read_sidecar(out / "gen-1" / "evader-0" / "ppo-evader-gen1-0.zip").get("residual") is None
+    policy = load_policy(model, "pursuer_0")
+    assert policy.residual == ("field-time", 0.4)
+    write_population_report(out)
+    assert "residual policy on `field-time`" in (out / "report.md").read_text()
