@@ -205,6 +205,9 @@ class SB3Policy:
         from vistrack.baselines.sb3.residual import combine
 
         assert self.residual is not None
+        if state is None:
+            raise InputError(f"{self.name} is a residual model on {self.residual[0]!r}: it needs the world state "
+                             "(its base acts on it), got state=None")
         return combine(np.asarray(self._base.act(obs, state), dtype=np.float32), action, self.residual[1])
 
     def _model_act(self, obs: np.ndarray) -> np.ndarray:

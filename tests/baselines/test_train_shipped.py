@@ -12,6 +12,7 @@ pytest.importorskip("stable_baselines3")
 from vistrack.baselines.cli.main import main, parse  # noqa: E402
 from vistrack.baselines.sb3.adapters import live_env_kwargs, observation_signature, read_sidecar  # noqa: E402
 from vistrack.baselines.sb3.shipped import MODELS_DIR, POPULATION_SHIPPED, SHIPPED, shipped_models  # noqa: E402
+from vistrack.envs.errors import InputError  # noqa: E402
 from vistrack.policies.play import play  # noqa: E402
 from vistrack.policies.registry import entries, make  # noqa: E402
 
@@ -77,5 +78,14 @@ def test_shipped_model_plays_an_episode_by_name(spec):
     result = next(play(lineup, [0], env_kwargs=env))
     assert result.winner in ("evader", "pursuer") and result.steps <= 60
     policy = make(spec.name, meta["agent"])
-    action = policy.act(np.zeros(meta["observation"]["shape"], dtype=np.float32), None)
+    state = None
+    if meta.get("residual"):  # a residual model's base acts on the world state (vistrack.baselines.sb3.residual)
+        from vistrack.envs.tracking import TrackingEnv
+
+        tracking = TrackingEnv(**env)
+        tracking.reset(seed=0)
+        state = tracking.world_state()
+        with pytest.raises(InputError, match="world state"):
+            policy.act(np.zeros(meta["observation"]["shape"], dtype=np.float32), None)
+    action = policy.act(np.zeros(meta["observation"]["shape"], dtype=np.float32), state)
     assert action.shape == (2,) and action.dtype == np.float32 and np.all(np.abs(action) <= 1.0)
