@@ -154,6 +154,15 @@ class PopulationSpec:
 POPULATION_SHIPPED: tuple[PopulationSpec, ...] = (
     PopulationSpec("ppo-pursuer-population", "pillars", 3, 3.0, 5.0, episodes=200, evader_recipe="measured",
                    pool=("tangent", "to-corner", "waypoints"), pursuer_warm_start="field-time"),
+    # The office pursuer (docs/population.md, run E): 3 generations on office with residual pursuers
+    # on field-time (each plays field-time's action plus a learned correction of at most 0.5 per axis,
+    # vistrack.baselines.sb3.residual; no cloning), 6 minutes of wall time per pursuer and 4 per evader
+    # at load 5-11 on the 2-core machine (the shipped one reached 168,896 decisions in its 360 s; the
+    # run, 56 minutes in all, ~20 of them evaluation on 400 held-out starts). A per-map model: trained
+    # and measured on office only. Its worst case there is level with field-time's (intervals overlap).
+    PopulationSpec("ppo-pursuer-population-office", "office", 3, 4.0, 6.0, episodes=400, evader_recipe="measured",
+                   pool=("tangent", "to-corner", "waypoints"), pursuer_residual="field-time",
+                   pursuer_residual_scale=0.5),
 )
 """The shipped models trained by `vistrack population`, retrained by `scripts/train_shipped.py`."""
 
