@@ -67,3 +67,23 @@ def test_los_of_many_worlds_is_exact(kwargs):
         for i, j in env._pairs:
             want = exact_sees(pos[w, i], pos[w, j], env.map.obstacles)
             assert los[w, i, j] == los[w, j, i] == want, (w, i, j, pos[w, i], pos[w, j])
+
+
+def test_kernels_fall_back_to_plain_njit_where_numba_has_no_nrt_option(monkeypatch):
+    """`_nrt` is private to numba: a release without it gives a warning and working kernels, not a
+    failure at the first step."""
+    import numba.core.cpu
+
+    from vistrack.envs.batch import kernel as kmod
+
+    assert kmod.NRT_OFF == {"_nrt": False}
+    monkeypatch.setattr(numba.core.cpu, "CPUTargetOptions", type("OptionsWithoutNrt", (), {}))
+    with pytest.warns(RuntimeWarning, match="no _nrt option"):
+        options = kmod._nrt_off()
+    assert options == {}
+    monkeypatch.setattr(kmod, "NRT_OFF", options)
+
+    def add_one(x):
+        return x + 1
+
+    assert kmod.kernel(add_one)(41) == 42
