@@ -120,8 +120,10 @@ class PlayEval(BaseCallback):
 
     def __init__(self, policy_fn: Callable[[Any], Any], opponents: Sequence[str], env_kwargs: Mapping[str, Any],
                  seeds: Sequence[int], starts: Mapping[int, Any], every: int, log_path: Path, *,
-                 on_result: Callable[[dict[str, Any]], None] | None = None, learned_batch: bool = True) -> None:
+                 on_result: Callable[[dict[str, Any]], None] | None = None, learned_batch: bool = True,
+                 keep_best: KeepBest | None = None) -> None:
         super().__init__()
+        self.keep_best = keep_best
         self.learned_batch = learned_batch
         self.policy_fn, self.opponents, self.env_kwargs = policy_fn, list(opponents), dict(env_kwargs)
         self.seeds, self.starts, self.every, self.log_path = list(seeds), starts, every, log_path
@@ -165,11 +167,59 @@ class PlayEval(BaseCallback):
             for name, score in result["opponents"].items():
                 self.logger.record(f"eval/win_rate/{name}", score["win_rate"])
             self.logger.dump(self.model.num_timesteps)
+        if self.keep_best is not None:
+            result["best"] = self.keep_best.offer(self.model, result)
         with self.log_path.open("a") as fh:
             fh.write(json.dumps(result) + "\n")
         if self.on_result is not None:
             self.on_result(result)
         return result
+
+
+class KeepBest:
+    """The best model seen by a run's evaluations (SB3 ``EvalCallback``'s ``best_model``, by escapes).
+
+    `offer` is called with each periodic evaluation (`PlayEval`'s result, the warm start's step 0
+    included); when its score beats every earlier one it saves the model to ``best_model.zip`` and
+    its score to ``best.json`` in `directory` (so a resumed run keeps the best of its first
+    part). The score is the learner's win rate, ties going to the better mean tracking time (lower
+    for an evader, higher for a pursuer) and then to the earlier model; `restore` loads the best
+    weights into the model at the end of the run. The evaluations that choose are the run's own
+    periodic ones (seeds from 1,000,000: never the final evaluation's, `vistrack exploit`'s or the
+    tournament's), so the held-out scores of the model kept are not biased by the choice.
+    """
+
+    MODEL, META = "best_model.zip", "best.json"
+
+    def __init__(self, directory: Path, role: str) -> None:
+        self.directory, self.sign = directory, -1.0 if role == "evader" else 1.0
+        path = directory / self.META
+        self.best: dict[str, Any] | None = json.loads(path.read_text()) if path.is_file() else None
+
+    def key(self, result: Mapping[str, Any]) -> tuple[float, float]:
+        return float(result["win_rate"]), self.sign * float(result["tracking_time"])
+
+    def offer(self, model: Any, result: Mapping[str, Any]) -> bool:
+        """Save `model` if `result` (an evaluation of it) is the best so far; True if it was."""
+        if self.best is not None and self.key(result) <= self.key(self.best):
+            return False
+        self.directory.mkdir(parents=True, exist_ok=True)
+        tmp = self.directory / ("tmp_" + self.MODEL)
+        model.save(str(tmp))
+        tmp.replace(self.directory / self.MODEL)
+        self.best = {"step": int(result["step"]), "win_rate": float(result["win_rate"]),
+                     "tracking_time": float(result["tracking_time"]),
+                     "episodes": int(sum(s["episodes"] for s in result["opponents"].values()))}
+        (self.directory / self.META).write_text(json.dumps(self.best, indent=2) + "\n")
+        return True
+
+    def restore(self, model: Any) -> dict[str, Any] | None:
+        """Load the best weights into `model` (nothing if none was saved); returns their record."""
+        path = self.directory / self.MODEL
+        if self.best is None or not path.is_file():
+            return None
+        model.set_parameters(str(path), exact_match=True, device="cpu")
+        return dict(self.best)
 
 
 class Deadline(BaseCallback):

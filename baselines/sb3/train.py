@@ -226,7 +226,13 @@ def train(config: TrainConfig, out: str | Path, *, resume: bool = False, progres
     Raises:
         ValueError: bad config, an occupied output folder, or a resume with other settings.
     """
-    from vistrack.baselines.sb3.callbacks import Checkpoint, PlayEval, ProgressBar, latest_checkpoint
+    from vistrack.baselines.sb3.callbacks import (
+        Checkpoint,
+        KeepBest,
+        PlayEval,
+        ProgressBar,
+        latest_checkpoint,
+    )
 
     out = check_out_dir(out)
     _check_run_dir(out, config, resume)
@@ -260,8 +266,9 @@ def train(config: TrainConfig, out: str | Path, *, resume: bool = False, progres
             bar.set_postfix(eval_win=f"{result['win_rate']:.2f}")
 
         checkpoint = Checkpoint(ckpt_dir, config.checkpoint_every)
+        keep = KeepBest(out, config.role) if config.keep_best else None
         evaluation = PlayEval(lambda m: learner_policy(m, config, "model in training"), config.against, live,
-                              seeds, starts, config.eval_every, out / "eval.jsonl", on_result=show)
+                              seeds, starts, config.eval_every, out / "eval.jsonl", on_result=show, keep_best=keep)
         warm = _warm_start(model, venv, config, out, evaluation) if found is None and config.warm_start else None
         budget = None if max_seconds is None else max(1e-3, max_seconds - (warm.seconds if warm else 0.0))
         remaining = config.steps - model.num_timesteps
@@ -272,6 +279,7 @@ def train(config: TrainConfig, out: str | Path, *, resume: bool = False, progres
             checkpoint.save()
             if config.eval_every and evaluation.last_step != model.num_timesteps:
                 evaluation.run()  # a learning curve ends at the model the run keeps
+        selected = keep.restore(model) if keep is not None else None
     finally:
         venv.close()
     seconds = time.perf_counter() - t0
@@ -282,6 +290,8 @@ def train(config: TrainConfig, out: str | Path, *, resume: bool = False, progres
     model.save(str(model_path))
     meta = sidecar(config, kwargs, signature, int(model.num_timesteps), score, seconds, vec_env)
     meta["warm_start"] = _read_warm(out)
+    if config.keep_best:
+        meta["selected"] = selected  # the evaluation step whose model was kept (None: none evaluated)
     write_sidecar(model_path, meta)
     return TrainResult(model_path, meta, int(model.num_timesteps), seconds,
                        None if found is None else found[1])

@@ -105,6 +105,11 @@ class TrainConfig:
             learner's output, back into the unit disc (`vistrack.baselines.sb3.residual`; batched
             VecEnv only; excludes `warm_start`). None (default): the learner's action is played.
         residual_scale: the bound of a residual learner's correction per axis (full speed = 1).
+        keep_best: keep the best model the periodic evaluations saw (`eval_every` > 0; with a warm
+            start the clone's own evaluation at step 0 is a candidate) instead of the last one:
+            `vistrack.baselines.sb3.callbacks.KeepBest`, by the learner's win rate on the
+            evaluation seeds (1,000,000 on, never a held-out seed); the sidecar's ``selected``
+            names the step kept. A short budget can then never end below its warm start's clone.
     """
 
     role: Literal["evader", "pursuer"]
@@ -140,6 +145,7 @@ class TrainConfig:
     curriculum_steps: PositiveCount = 200_000
     residual: str | None = None
     residual_scale: PositiveFloat = 0.5
+    keep_best: bool = False
 
     def __post_init__(self) -> None:
         if "map" in self.env:
@@ -154,6 +160,8 @@ class TrainConfig:
         if self.residual is not None and (self.vec != "batch" or self.warm_start is not None):
             raise InputError(f"residual: a residual learner needs vec='batch' and no warm_start, got "
                              f"vec={self.vec!r}, warm_start={self.warm_start!r}")
+        if self.keep_best and not self.eval_every:
+            raise InputError("keep_best: choosing the best model needs periodic evaluations, got eval_every=0")
         if self.n_envs is None:
             object.__setattr__(self, "n_envs", DEFAULT_NUM_ENVS[self.vec])
         for name, evader, pursuer in (("shaping", 1.0, -1.0), ("shaping_distance", 0.0, 1.0),
