@@ -308,7 +308,7 @@ def _warm_start(model: Any, venv: Any, config: TrainConfig, out: Path, evaluatio
 
     gamma = float(hyperparameters(config)["gamma"])
     result = warm_start(model, venv, str(config.warm_start), config.warm_start_decisions,
-                        config.warm_start_epochs, gamma, config.seed + WARM_SEED)
+                        config.warm_start_epochs, gamma, config.seed + WARM_SEED, config.warm_start_dagger)
     venv.seed(config.seed)  # learning starts from the run's own seeded worlds, as without a warm start
     (out / WARM_FILE).write_text(json.dumps(result.to_dict(), indent=2) + "\n")
     if config.eval_every:

@@ -90,6 +90,9 @@ class TrainConfig:
             has no vectorised form, which then runs in its scalar-loop fallback); None: no warm start.
         warm_start_decisions: learner decisions the teacher plays for the warm start.
         warm_start_epochs: regression epochs over them.
+        warm_start_dagger: DAgger rounds after the first fit (`vistrack.baselines.sb3.warm_start`):
+            the clone plays `warm_start_decisions` more decisions, the teacher labels the states it
+            reaches, and the model is refitted on all the data; 0 (default): plain cloning.
         curriculum_t_star: ``starts="finite"`` on the batched VecEnv only: a curriculum over the
             starts (`vistrack.baselines.sb3.callbacks.TStarCurriculum`): learning begins with the
             starts whose T* is at most this many seconds, and the cap grows linearly to the map's
@@ -141,6 +144,7 @@ class TrainConfig:
     warm_start: str | None = None
     warm_start_decisions: PositiveCount = 32_768
     warm_start_epochs: PositiveCount = 30
+    warm_start_dagger: Count = 0
     curriculum_t_star: PositiveFloat | None = None
     curriculum_steps: PositiveCount = 200_000
     residual: str | None = None

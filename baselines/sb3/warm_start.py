@@ -19,6 +19,15 @@ learner decisions, and the policy is fitted to it by regression:
 The teacher's actions are the labels at the decisions where the learner will decide (every
 `action_repeat` env steps), from the observations the learner sees. The fit is plain Adam on
 minibatches; the time it takes counts against the run's time budget (`train`).
+
+A clone fitted on the teacher's own states only drifts, once it plays, into states the teacher
+never visited, where its errors compound (Ross, Gordon and Bagnell 2011): against
+`max-min-escape` on `pillars` the clone of `to-corner` escaped 86% of 100 evaluation episodes
+while the teacher escaped 96% of its collection episodes. With ``dagger_rounds`` > 0 each round
+(DAgger) lets the clone play the worlds (its deterministic action), labels every state it
+reaches with the teacher's action there (the teacher runs alongside on the same states), adds
+them to the data and refits from the current weights; the critic is fitted to the returns of
+the clone's own rounds too (the policy PPO starts from).
 """
 
 from __future__ import annotations
@@ -43,13 +52,22 @@ class WarmStartResult:
     action_mse: float
     value_mse: float
     seconds: float
+    dagger_rounds: int = 0
+    clone_win_rates: tuple[float, ...] = ()
+    """The clone's escape rate while it played each DAgger round's collection (before its refit)."""
 
     def to_dict(self) -> dict[str, Any]:
-        return {k: (round(v, 6) if isinstance(v, float) else v) for k, v in self.__dict__.items()}
+        return {k: (round(v, 6) if isinstance(v, float) else [round(x, 6) for x in v] if isinstance(v, tuple) else v)
+                for k, v in self.__dict__.items()}
 
 
-def collect(venv: Any, teacher: str, decisions: int, gamma: float, seed: int) -> dict[str, np.ndarray]:
+def collect(venv: Any, teacher: str, decisions: int, gamma: float, seed: int,
+            actor: Any = None) -> dict[str, np.ndarray]:
     """Play `teacher` in the worlds of `venv` (a `BatchVecEnv`) for about `decisions` decisions.
+
+    With `actor` (``actor(obs) -> (B, 2) actions``, e.g. the clone's deterministic policy) the
+    worlds are played by it instead, the teacher labelling every state with the action it would
+    take there (DAgger); the returns and wins are then the actor's.
 
     Returns:
         {"obs": (N, D), "actions": (N, 2), "returns": (M,), "returns_obs": (M, D), "episodes": (),
@@ -73,7 +91,8 @@ def collect(venv: Any, teacher: str, decisions: int, gamma: float, seed: int) ->
         action = np.asarray(pol.act(obs, venv.world_state()), dtype=np.float32)
         all_obs.append(obs)
         all_act.append(action)
-        obs, reward, dones, infos = venv.step(action)
+        played = action if actor is None else np.asarray(actor(obs), dtype=np.float32)
+        obs, reward, dones, infos = venv.step(played)
         all_rew.append(reward)
         done_at[k] = dones
         for i in np.flatnonzero(dones):
@@ -138,8 +157,14 @@ def fit(policy: Any, data: dict[str, np.ndarray], epochs: int, seed: int, batch_
     return a_err, v_err
 
 
+def _merge(a: dict[str, np.ndarray], b: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+    """Two collections as one data set (the samples of both; episodes and wins: `b`'s, the latest play)."""
+    out = {k: np.concatenate([a[k], b[k]]) for k in ("obs", "actions", "returns", "returns_obs")}
+    return {**out, "episodes": b["episodes"], "wins": b["wins"]}
+
+
 def warm_start(model: Any, venv: Any, teacher: str, decisions: int, epochs: int, gamma: float,
-               seed: int) -> WarmStartResult:
+               seed: int, dagger_rounds: int = 0) -> WarmStartResult:
     """Clone `teacher` into `model`'s policy on `venv`'s worlds (see the module docstring).
 
     Raises:
@@ -153,7 +178,23 @@ def warm_start(model: Any, venv: Any, teacher: str, decisions: int, epochs: int,
     make(teacher, venv.learner)  # a bad name or role: the registry's one-line error
     t0 = time.perf_counter()
     data = collect(venv, teacher, decisions, gamma, seed)
+    n_ep, wins = int(data["episodes"]), int(data["wins"])
     a_err, v_err = fit(model.policy, data, epochs, seed)
-    n_ep = int(data["episodes"])
-    return WarmStartResult(teacher, len(data["obs"]), n_ep, int(data["wins"]) / max(1, n_ep), a_err, v_err,
-                           time.perf_counter() - t0)
+    clone_rates = []
+    for k in range(1, dagger_rounds + 1):  # the clone plays, the teacher labels, refit on everything
+        played = collect(venv, teacher, decisions, gamma, seed + 1000 * k, actor=_deterministic(model))
+        clone_rates.append(int(played["wins"]) / max(1, int(played["episodes"])))
+        data = _merge(data, played)
+        a_err, v_err = fit(model.policy, data, epochs, seed + k)
+    return WarmStartResult(teacher, len(data["obs"]), n_ep, wins / max(1, n_ep), a_err, v_err,
+                           time.perf_counter() - t0, dagger_rounds, tuple(clone_rates))
+
+
+def _deterministic(model: Any) -> Any:
+    """`model`'s deterministic action on a batch of observations (clipped to the action box, as SB3 plays)."""
+
+    def act(obs: np.ndarray) -> np.ndarray:
+        action, _ = model.predict(obs, deterministic=True)
+        return np.clip(action, -1.0, 1.0)
+
+    return act

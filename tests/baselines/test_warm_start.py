@@ -70,3 +70,30 @@ def test_warm_start_errors_name_the_culprit(tmp_path):
         train(_cfg(vec="dummy"), tmp_path / "a", progress=False)
     with pytest.raises(InputError, match="--warm-start: unknown evader policy .greedy."):
         train(_cfg(warm_start="greedy"), tmp_path / "b", progress=False)  # a pursuer, not an evader
+
+
+def test_dagger_plays_the_actor_and_labels_with_the_teacher():
+    from vistrack.baselines.sb3.batch_vec_env import BatchVecEnv
+    from vistrack.baselines.sb3.warm_start import collect
+
+    venv = BatchVecEnv("evader", ("greedy",), 8, action_repeat=4, map="pillars", max_cycles=200)
+    try:
+        still = collect(venv, "to-corner", 256, 0.99, 5, actor=lambda obs: np.zeros((len(obs), 2), np.float32))
+        moving = collect(venv, "to-corner", 256, 0.99, 5)
+    finally:
+        venv.close()
+    # the evader that played stood still (its own velocity, obs[2:4], is 0 after its first decision),
+    # while the labels are the teacher's moves; the teacher's own play moves it
+    assert np.abs(still["obs"][8:, 2:4]).max() == 0.0
+    assert np.linalg.norm(still["actions"], axis=1).min() > 0.5
+    assert np.abs(moving["obs"][8:, 2:4]).max() > 0.5
+    assert still["obs"].shape == moving["obs"].shape == (256, moving["obs"].shape[1])
+    assert np.array_equal(still["obs"][:8], moving["obs"][:8])  # the same seeded worlds at the start
+
+
+def test_dagger_rounds_are_recorded(tmp_path):
+    res = train(_cfg(warm_start_decisions=1024, warm_start_epochs=3, warm_start_dagger=2, steps=64, eval_every=0),
+                tmp_path / "run", progress=False)
+    warm = res.sidecar["warm_start"]
+    assert warm["dagger_rounds"] == 2 and len(warm["clone_win_rates"]) == 2
+    assert warm["decisions"] == 3 * 1024  # the teacher's collection and two rounds of the clone's states
