@@ -3,6 +3,7 @@
     python scripts/corner_diagnose.py --evaders ppo-evader-corner adversary tangent adversary@4 --out runs/diag
     python scripts/corner_diagnose.py --out runs/diag --table-only            # re-read the finished evaders
     python scripts/corner_diagnose.py --out runs/diag --plot-seeds 3 17 42    # trajectories on these starts
+    python scripts/corner_diagnose.py --evaders tangent --radius 0.01 --episodes 120 --out runs/diag-r0.01
 
 The setting of #12's corner goal (`scripts/corner_goal.py`: 90 deg, v_e/v_p = 0.8, the 300
 finite-T* stress starts, seeds 0-299, the analytic corner pursuer). Every evader plays the same
@@ -15,6 +16,8 @@ median escape/T* and the median excess escape - T* in s, the same per strategy c
 and "best of all": per start the least ratio any listed evader reached (what is attainable on these
 starts by the evaders we have). ``OUT/ratio_vs_tstar.png`` draws escape/T* against T*;
 ``--plot-seeds`` draws the episodes of the first two evaders on those starts (``OUT/paths.png``).
+``--radius`` sets the agents' radius (default the game's 0.1 m): T* is the point game's value, and
+a smaller disc shows how much of the gap to it the disc accounts for (use another ``--out``).
 """
 
 from __future__ import annotations
@@ -60,17 +63,25 @@ def register_held(name: str) -> None:
              f"{base}, each action held for {k} steps", "analytic")
 
 
-def measure(name: str, out: Path, episodes: int) -> list[dict[str, Any]]:
+def _config(evader: str, episodes: int, seed: int = 0, radius: float | None = None) -> Any:
+    from vistrack.baselines.evaluation.stress import StressConfig
+    from vistrack.envs.params import GameParams
+
+    game = GameParams() if radius is None else GameParams(radius=radius)
+    return StressConfig(game=game, evader=evader, episodes=episodes, seed=seed, **GOAL)
+
+
+def measure(name: str, out: Path, episodes: int, radius: float | None = None) -> list[dict[str, Any]]:
     """The per-start episodes of `name` (read from ``OUT/NAME.jsonl`` when finished)."""
     from tqdm import tqdm
 
-    from vistrack.baselines.evaluation.stress import StressConfig, run_stress
+    from vistrack.baselines.evaluation.stress import run_stress
 
     path = out / f"{Path(name).stem}.jsonl"
     if path.is_file() and len(path.read_text().splitlines()) == episodes:
         return [json.loads(x) for x in path.read_text().splitlines()]
     rows = []
-    cfg = StressConfig(evader=name, episodes=episodes, **GOAL)
+    cfg = _config(name, episodes, radius=radius)
     for ep in tqdm(run_stress(cfg), total=episodes, desc=name, file=sys.stderr, dynamic_ncols=True):
         rows.append({"seed": ep.seed, "t_star": ep.t_star, "strategy": ep.strategy, "escape": ep.escape_time,
                      "r_e": float(np.hypot(*ep.start["evader_0"])), "violation": ep.violation})
@@ -123,13 +134,13 @@ def plot_ratios(results: dict[str, list[dict[str, Any]]], path: Path) -> None:
     plt.close(fig)
 
 
-def episode_path(evader: str, seed: int) -> tuple[np.ndarray, np.ndarray, float, float]:
+def episode_path(evader: str, seed: int, radius: float | None = None) -> tuple[np.ndarray, np.ndarray, float, float]:
     """The pursuer's and evader's positions over one stress episode (its start and horizon)."""
-    from vistrack.baselines.evaluation.stress import StressConfig, draw_start, horizon_steps
+    from vistrack.baselines.evaluation.stress import draw_start, horizon_steps
     from vistrack.envs.tracking import TrackingEnv
     from vistrack.policies.registry import make
 
-    cfg = StressConfig(evader=evader, episodes=1, seed=seed, **GOAL)
+    cfg = _config(evader, 1, seed, radius)
     sampler = TrackingEnv(**cfg.env_kwargs())
     start, sol, _, _ = draw_start(sampler, seed, cfg)
     env = TrackingEnv(**{**cfg.env_kwargs(), "max_cycles": horizon_steps(cfg, start)})
@@ -150,7 +161,7 @@ def episode_path(evader: str, seed: int) -> tuple[np.ndarray, np.ndarray, float,
     return np.array(ps), np.array(es), float(sol.time), t
 
 
-def plot_paths(evaders: list[str], seeds: list[int], path: Path) -> None:
+def plot_paths(evaders: list[str], seeds: list[int], path: Path, radius: float | None = None) -> None:
     import matplotlib
 
     matplotlib.use("Agg")
@@ -160,7 +171,7 @@ def plot_paths(evaders: list[str], seeds: list[int], path: Path) -> None:
     for ax, seed in zip(axes[0], seeds, strict=True):
         ax.fill([0, 10, 10, 0], [0, 0, -10, -10], color="0.8")  # the wedge (90 deg: the 4th quadrant)
         for evader, color in zip(evaders, ("C0", "C3", "C2"), strict=False):
-            ps, es, t_star, t = episode_path(evader, seed)
+            ps, es, t_star, t = episode_path(evader, seed, radius)
             ax.plot(es[:, 0], es[:, 1], color=color, label=f"{evader}: {t / t_star:.3f} T*")
             ax.plot(ps[:, 0], ps[:, 1], color=color, ls=":", lw=1)
         ax.plot(*es[0], "ko", ms=4)
@@ -178,6 +189,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--episodes", type=int, default=300)
     parser.add_argument("--out", required=True)
     parser.add_argument("--plot-seeds", nargs="*", type=int, default=[])
+    parser.add_argument("--radius", type=float, default=None, help="the agents' radius in m (default: the game's)")
     args = parser.parse_args(argv)
     from vistrack.baselines.sb3.adapters import use_one_torch_thread
 
@@ -186,13 +198,13 @@ def main(argv: list[str] | None = None) -> int:
     out.mkdir(parents=True, exist_ok=True)
     for name in args.evaders:
         register_held(name)
-    results = {name: measure(name, out, args.episodes) for name in args.evaders}
+    results = {name: measure(name, out, args.episodes, args.radius) for name in args.evaders}
     text = table(results)
     print(text)
     (out / "table.md").write_text(text + "\n")
     plot_ratios(results, out / "ratio_vs_tstar.png")
     if args.plot_seeds:
-        plot_paths(args.evaders[:2], args.plot_seeds, out / "paths.png")
+        plot_paths(args.evaders[:2], args.plot_seeds, out / "paths.png", args.radius)
     return 0
 
 
