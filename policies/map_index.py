@@ -248,6 +248,15 @@ def _shadow_distances(cands, e, verts, prev, nxt, edges, grid, out):  # pragma: 
                 break
 
 
+def _kernel_arg(x: np.ndarray) -> np.ndarray:
+    """A query's points as the compiled kernels take them: float64, C-contiguous and writeable.
+
+    numba compiles (and loads from its cache, ~3 ms per process) one specialization per layout and
+    read-only flag: a read-only or broadcast argument would meet a second one on its first use
+    (a big map's first `waypoints` step paid it), so every query argument has the same type."""
+    return np.require(x, dtype=np.float64, requirements=("C", "W"))
+
+
 class MapIndex:
     """The grids of one `MapCorners` and the compiled queries over them (see the module docstring)."""
 
@@ -267,7 +276,7 @@ class MapIndex:
     def vertices_visible(self, points: np.ndarray) -> np.ndarray:
         verts, prev, nxt = self._mc
         out = np.empty((len(points), len(verts)), dtype=bool)
-        pts = np.ascontiguousarray(points, dtype=np.float64)
+        pts = _kernel_arg(points)
         if len(self.edges) <= BRUTE_EDGES:
             _vertices_visible_brute(pts, verts, prev, nxt, self.edges, out)
         else:
@@ -278,25 +287,25 @@ class MapIndex:
         """(C,) `_shadow_distances` of candidate pursuer positions (C, 2) against evader e (2,)."""
         verts, prev, nxt = self._mc
         out = np.empty(len(cands))
-        _shadow_distances(np.ascontiguousarray(cands, dtype=np.float64), np.ascontiguousarray(e, dtype=np.float64),
+        _shadow_distances(_kernel_arg(cands), _kernel_arg(e),
                           verts, prev, nxt, self.edges, self.grid, out)
         return out
 
     def segments_clear(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
         shape = np.broadcast_shapes(a.shape, b.shape)
-        aa = np.ascontiguousarray(np.broadcast_to(a, shape).reshape(-1, 2), dtype=np.float64)
-        bb = np.ascontiguousarray(np.broadcast_to(b, shape).reshape(-1, 2), dtype=np.float64)
+        aa = _kernel_arg(np.broadcast_to(a, shape).reshape(-1, 2))
+        bb = _kernel_arg(np.broadcast_to(b, shape).reshape(-1, 2))
         out = np.empty(len(aa), dtype=bool)
         _segments_clear(aa, bb, self.edges, self.grid, out)
         return out.reshape(shape[:-1])
 
     def edge_clearance(self, points: np.ndarray) -> np.ndarray:
         out = np.empty(len(points))
-        _edge_clearance(np.ascontiguousarray(points, dtype=np.float64), self.edges, self.grid, out)
+        _edge_clearance(_kernel_arg(points), self.edges, self.grid, out)
         return out
 
     def inside_obstacle(self, points: np.ndarray) -> np.ndarray:
         out = np.empty(len(points), dtype=bool)
-        _inside_obstacle(np.ascontiguousarray(points, dtype=np.float64), self.edges, self.edge_starts,
+        _inside_obstacle(_kernel_arg(points), self.edges, self.edge_starts,
                          self.plo, self.phi, self.tol, out)
         return out

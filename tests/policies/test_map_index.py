@@ -95,3 +95,30 @@ def test_big_map_is_indexed_and_memory_stays_linear() -> None:
     # (N, M, K) array over the K ~ M edges would be >= N * M * M bytes (68 MB here as bools)
     assert peak < 64 * n * m + 8_000_000 < n * m * m // 4
     assert mc.index.nbytes < 1_000_000
+
+
+def test_read_only_or_broadcast_arguments_meet_the_kernels_already_compiled() -> None:
+    """numba compiles (or loads, ~3 ms per process) one specialization per argument layout and
+    read-only flag: every query hands its kernel float64, C-contiguous, writeable points, whatever the
+    caller passed (a broadcast start once cost a big map's first `waypoints` step 3-4 ms)."""
+    from vistrack.policies import map_index
+
+    grid = corners("random-3-500", "grid")
+    pts = points(tmap("random-3-500"), np.random.default_rng(3), 8)
+
+    def every_query(p: np.ndarray, q: np.ndarray) -> None:
+        vertices_visible(p, grid)
+        inside_obstacle(p, grid)
+        edge_clearance(p, grid)
+        segments_clear(p, q, grid)
+        grid.index.shadow_distances(p, q[0])
+
+    every_query(pts, pts[::-1].copy())
+    kernels = [k for k in vars(map_index).values() if hasattr(k, "signatures")]
+    before = {k: len(k.signatures) for k in kernels}
+    frozen = pts.copy()
+    frozen.flags.writeable = False
+    every_query(frozen, frozen[::-1])  # read-only, and a reversed (negative-stride) view
+    every_query(np.broadcast_to(pts[0], pts.shape), np.asfortranarray(pts))  # broadcast, Fortran order
+    every_query(pts.astype(np.float32), pts.tolist())  # another dtype, a list
+    assert {k: len(k.signatures) for k in kernels} == before
