@@ -83,7 +83,7 @@ from gymnasium import spaces
 from vistrack.envs.batch.commands import commands
 from vistrack.envs.batch.motion import MotionKernel
 from vistrack.envs.batch.observe import BatchObserver
-from vistrack.envs.batch.outcome import REWARD_CODES, outcome
+from vistrack.envs.batch.outcome import REWARD_CALLABLE, REWARD_CODES, outcome
 from vistrack.envs.batch.placement import Placer
 from vistrack.envs.batch.rng import PCG64Streams
 from vistrack.envs.batch.sight import SightKernel
@@ -123,6 +123,8 @@ class BatchTrackingEnv:
         self.evader_mask = ~self.pursuer_mask
         world = self._scalar._world
         self._max_speeds = world.max_speeds.copy()
+        reward = self.config.reward
+        self._reward_code = REWARD_CODES[reward] if isinstance(reward, str) else REWARD_CALLABLE
         self._motion = MotionKernel(world)
         self._sight = SightKernel(self.map.occluders)
         self._observer = BatchObserver(self._scalar._observer, self.config.n_rays)
@@ -295,10 +297,9 @@ class BatchTrackingEnv:
         winner, broke_at = np.empty(b, dtype=np.int8), np.empty((b, 2))
         visible, r = np.empty((a_count, b), dtype=bool), np.empty(b)
         elapsed, t = np.empty(b), np.empty(b)
-        code = REWARD_CODES.get(self.config.reward, 2) if isinstance(self.config.reward, str) else 2
-        outcome(self.los, n, active, self.steps, self._cycles, self.pos, self.config.dt, code, terminated,
-                truncated, ended, winner, broke_at, visible, r, elapsed, t)
-        if code == 2:
+        outcome(self.los, n, active, self.steps, self._cycles, self.pos, self.config.dt, self._reward_code,
+                terminated, truncated, ended, winner, broke_at, visible, r, elapsed, t)
+        if self._reward_code == REWARD_CALLABLE:
             rewards = self._rewards(terminated, truncated, active)
         else:
             rewards = {a: (r if k < n else -r) for k, a in enumerate(self.possible_agents)}
@@ -400,14 +401,10 @@ class BatchTrackingEnv:
 
     def _rewards(self, terminated: np.ndarray, truncated: np.ndarray,
                  active: np.ndarray) -> dict[str, np.ndarray]:
+        """A callable `reward`'s rewards (B,) per agent (the built-in ones are computed by `outcome`,
+        or by the team book in a team step)."""
         reward = self.config.reward
         ids = self.possible_agents
-        if reward == "zero_sum" or reward == "sparse":
-            if reward == "zero_sum":
-                r = np.where(terminated | ~active, 0.0, self.config.dt)
-            else:
-                r = np.where(terminated, -1.0, np.where(truncated, 1.0, 0.0))
-            return {a: (r if k < self._n else -r) for k, a in enumerate(ids)}
         out = {a: np.zeros(self.num_envs) for a in ids}
         state = self.world_state()
         if getattr(reward, "batched", False):

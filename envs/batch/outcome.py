@@ -19,7 +19,9 @@ import numpy as np
 from vistrack.envs.batch.kernel import kernel
 from vistrack.envs.infos import WINNER_EVADER, WINNER_NONE, WINNER_PURSUER
 
-REWARD_CODES = {"zero_sum": 0, "sparse": 1}  # other rewards (callables): code 2, not computed here
+REWARD_CALLABLE = 2
+"""The code of a callable reward: not computed here (the env calls it)."""
+REWARD_CODES = {"zero_sum": 0, "sparse": 1}
 
 
 @kernel
