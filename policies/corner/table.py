@@ -83,7 +83,6 @@ from vistrack.policies.corner.table_nodes import (
 )
 
 _CACHE_SIZE = 128
-_U_EPS = U_EPS
 _OFFSETS = kernels.cell_offsets(N_P, N_R)
 _STAR, _HIDDEN, _OBSTACLE = (STRATEGIES.index(s) for s in ("star", "hidden", "obstacle"))
 
@@ -110,12 +109,12 @@ class CornerTable:
     def build(cls, wedge_angle: float, ratio: float) -> CornerTable:
         """Tabulate with `solve_grid` (~66k cells in 8 chunks, ~0.3 s)."""
         th = float(wedge_angle)
-        up = np.linspace(_U_EPS, 1 - _U_EPS, N_P) * (math.pi - th)
-        ue = np.linspace(_U_EPS, 1 - _U_EPS, N_E)
+        up = np.linspace(U_EPS, 1 - U_EPS, N_P) * (math.pi - th)
+        ue = np.linspace(U_EPS, 1 - U_EPS, N_E)
         rr = np.exp(np.linspace(L_MIN, L_MAX, N_R))
         fe, pp, r = np.meshgrid(ue, up, rr, indexing="ij")
         pe = pp + math.pi - fe * (pp + math.pi)  # psi_e from the turn left, u_e
-        pe = np.minimum(pe, 2 * math.pi - th - _U_EPS)  # beyond the far edge: the edge itself
+        pe = np.minimum(pe, 2 * math.pi - th - U_EPS)  # beyond the far edge: the edge itself
         e = np.stack([np.cos(pe), np.sin(pe)], axis=-1).reshape(-1, 2)
         p = (r[..., None] * np.stack([np.cos(pp), np.sin(pp)], axis=-1)).reshape(-1, 2)
         parts = [solve_robust(pc, ec, th, float(ratio))
