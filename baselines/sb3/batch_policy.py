@@ -91,9 +91,9 @@ class SB3BatchPolicy(BatchPolicyBase):
 
 def _gain(action: np.ndarray, gain: float) -> np.ndarray:
     """`vistrack.baselines.sb3.wrappers.gain_action` row by row, with the same float operations."""
-    v = float(gain) * action.astype(np.float64)
-    n = np.hypot(v[:, 0], v[:, 1])
-    return np.where((n > 1.0)[:, None], v / np.where(n > 1.0, n, 1.0)[:, None], v).astype(np.float32)
+    from vistrack.baselines.sb3.wrappers import into_unit_disc
+
+    return into_unit_disc(float(gain) * action.astype(np.float64)).astype(np.float32)
 
 
 def batch_form(proto: SB3Policy) -> Any:

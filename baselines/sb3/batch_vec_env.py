@@ -45,7 +45,7 @@ import numpy as np
 from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvIndices, VecEnvStepReturn
 
 from vistrack.baselines.sb3.batch_opponents import OpponentPool
-from vistrack.baselines.sb3.wrappers import MAX_REDRAWS, SHAPING_TERMINALS
+from vistrack.baselines.sb3.wrappers import MAX_REDRAWS, SHAPING_TERMINALS, into_unit_disc
 from vistrack.envs.batch import BatchTrackingEnv
 from vistrack.envs.errors import InputError
 
@@ -357,10 +357,7 @@ def _learner_actions(actions: np.ndarray, b: int, gain: float) -> np.ndarray:
         raise ValueError(f"actions must have shape ({b}, 2), got {a.shape}")
     if gain == 1.0:
         return a
-    v = gain * a
-    n = np.hypot(v[:, 0], v[:, 1])
-    v = np.where((n > 1.0)[:, None], v / np.where(n > 1.0, n, 1.0)[:, None], v)
-    return v.astype(np.float32).astype(np.float64)
+    return into_unit_disc(gain * a).astype(np.float32).astype(np.float64)
 
 
 def _check_settings(action_repeat: int, action_gain: float, horizon: int, starts: str, terminal: str) -> None:

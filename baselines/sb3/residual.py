@@ -44,12 +44,11 @@ def combine(base: np.ndarray, correction: np.ndarray, scale: float) -> np.ndarra
     Row by row the same float operations for any B (the scalar and the batched residual policy
     give equal actions bit for bit).
     """
+    from vistrack.baselines.sb3.wrappers import into_unit_disc
+
     b = np.asarray(base, dtype=np.float64)
     c = np.clip(np.asarray(correction, dtype=np.float64), -1.0, 1.0)
-    v = np.atleast_2d(b + float(scale) * c)
-    n = np.hypot(v[:, 0], v[:, 1])
-    out = np.where((n > 1.0)[:, None], v / np.where(n > 1.0, n, 1.0)[:, None], v).astype(np.float32)
-    return out.reshape(np.shape(b)) if np.ndim(b) == 1 else out
+    return into_unit_disc(b + float(scale) * c).astype(np.float32)
 
 
 def residual_of(meta: Mapping[str, Any] | None) -> tuple[str, float] | None:

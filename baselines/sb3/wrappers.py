@@ -115,11 +115,17 @@ class OcclusionShaping(gym.Wrapper):
         return obs, shaped, terminated, truncated, info
 
 
+def into_unit_disc(v: np.ndarray) -> np.ndarray:
+    """(..., 2) float64 vectors, those longer than 1 scaled back onto the unit circle (direction
+    kept): actions are velocities of at most full speed. Row by row the same float operations for
+    any shape (the scalar and batched learned policies agree bit for bit)."""
+    n = np.hypot(v[..., 0], v[..., 1])[..., None]
+    return np.where(n > 1.0, v / np.where(n > 1.0, n, 1.0), v)
+
+
 def gain_action(action: Any, gain: float) -> np.ndarray:
     """`gain` * action, scaled back into the unit disc if longer (direction kept), float32."""
-    v = float(gain) * np.asarray(action, dtype=np.float64).reshape(2)
-    n = float(np.hypot(v[0], v[1]))
-    return (v / n if n > 1.0 else v).astype(np.float32)
+    return into_unit_disc(float(gain) * np.asarray(action, dtype=np.float64).reshape(2)).astype(np.float32)
 
 
 class ActionGain(gym.Wrapper):
