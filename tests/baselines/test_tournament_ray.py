@@ -14,6 +14,7 @@ from __future__ import annotations
 import contextlib
 import io
 import os
+import re
 import socket
 import time
 from pathlib import Path
@@ -128,18 +129,26 @@ def test_lost_tasks_stop_the_run_and_a_resume_finishes_it(local, cluster, tmp_pa
     """The same kill with Ray's retries off (as if spent): the task on the killed node is lost."""
     cfg, ref = local
     monkeypatch.setattr(ray_backend, "TASK_RETRIES", 0)
-    with pytest.raises(ray_backend.ClusterError, match=r"Ray lost a task of the tournament \("):
-        # the scalar path (same rows): a batched task can end between the check that the node runs
-        # it and the kill, milliseconds later, and then no task is lost
-        run_tournament(cfg, tmp_path, backend="ray", progress=False, batch=False,
-                       on_row=kill_after_first_result(cluster))
+    for attempt in range(3):
+        # the scalar path (same rows); still, a task can end between the check that the node runs it
+        # and the kill, milliseconds later: then no task is lost and the run must simply be whole
+        out = tmp_path / f"attempt{attempt}"
+        try:
+            summary = run_tournament(cfg, out, backend="ray", progress=False, batch=False,
+                                     on_row=kill_after_first_result(cluster))
+        except ray_backend.ClusterError as exc:
+            assert re.search(r"Ray lost a task of the tournament \(", str(exc)), exc
+            break
+        assert summary.played == TOTAL and by_key(read_rows(out / RESULTS)) == ref
+    else:
+        pytest.fail("three kills in a row landed between tasks: no lost task to test")
     assert not ray.is_initialized()
-    saved = by_key(read_rows(tmp_path / RESULTS))
+    saved = by_key(read_rows(out / RESULTS))
     assert 0 < len(saved) < TOTAL and all(saved[k] == ref[k] for k in saved)
     monkeypatch.setattr(ray_backend, "TASK_RETRIES", 3)
-    summary = run_tournament(cfg, tmp_path, backend="ray", progress=False)  # the same command resumes
+    summary = run_tournament(cfg, out, backend="ray", progress=False)  # the same command resumes
     assert (summary.resumed, summary.played) == (len(saved), TOTAL - len(saved))
-    assert by_key(read_rows(tmp_path / RESULTS)) == ref
+    assert by_key(read_rows(out / RESULTS)) == ref
 
 
 def test_a_local_ray_instance_matches_the_local_pool(local, tmp_path, monkeypatch):
