@@ -28,13 +28,11 @@ Batched policies (`vistrack.policies.make_batch`):
 from __future__ import annotations
 
 import argparse
-import os
-import platform
-import time
 from collections.abc import Callable
 from typing import Any
 
 import numpy as np
+from benchtools import load, machine, timed, timed_cpu
 
 ActFn = Callable[[dict[str, np.ndarray], Any], np.ndarray]
 BUILTIN = {"pursuer": ["random", "greedy", "keep-distance", "corner", "field-distance", "field-time",
@@ -50,45 +48,6 @@ def batched_policy(name: str, agent: str) -> ActFn:
     pol = make_batch(name, agent)
     pol.reset(seed=0)
     return lambda obs, state: pol.act(obs[agent], state)
-
-
-def machine() -> str:
-    cpu = platform.processor() or platform.machine()
-    try:
-        with open("/proc/cpuinfo") as f:
-            cpu = next(ln.split(":", 1)[1].strip() for ln in f if ln.startswith("model name"))
-    except (OSError, StopIteration):
-        pass
-    import numba
-
-    return (f"{cpu}, {os.cpu_count()} cores, Python {platform.python_version()}, numpy {np.__version__}, "
-            f"numba {numba.__version__}")
-
-
-def timed(step: Callable[[int], None], seconds: float) -> float:
-    """Calls per second of step(k), run for about `seconds` after a warm-up call."""
-    return timed_cpu(step, seconds)[0]
-
-
-def timed_cpu(step: Callable[[int], None], seconds: float) -> tuple[float, float]:
-    """(calls per wall second, calls per CPU second of this process) of step(k), run for about
-    `seconds` after a warm-up call. On a machine loaded by other jobs the first falls with the
-    share of the cores this process gets; the second much less."""
-    step(0)
-    n, t0, c0 = 0, time.perf_counter(), time.process_time()
-    while True:
-        step(n)
-        n += 1
-        elapsed = time.perf_counter() - t0
-        if elapsed >= seconds:
-            return n / elapsed, n / max(time.process_time() - c0, 1e-9)
-
-
-def load() -> str:
-    try:
-        return "load average " + " ".join(f"{x:.1f}" for x in os.getloadavg())
-    except OSError:
-        return "load average unknown"
 
 
 class BatchRunner:

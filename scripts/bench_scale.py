@@ -31,39 +31,10 @@ fresh process on the biggest map.
 from __future__ import annotations
 
 import argparse
-import os
-import platform
 import time
-from collections.abc import Callable
-from typing import Any
 
 import numpy as np
-
-
-def machine() -> str:
-    cpu = platform.processor() or platform.machine()
-    try:
-        with open("/proc/cpuinfo") as f:
-            cpu = next(ln.split(":", 1)[1].strip() for ln in f if ln.startswith("model name"))
-    except (OSError, StopIteration):
-        pass
-    import numba
-
-    load = f", load average {os.getloadavg()[0]:.1f}" if hasattr(os, "getloadavg") else ""
-    return (f"{cpu}, {os.cpu_count()} cores, Python {platform.python_version()}, numpy {np.__version__}, "
-            f"numba {numba.__version__}{load}")
-
-
-def timed(step: Callable[[int], Any], seconds: float) -> float:
-    """Calls per second of step(k), run for about `seconds` after a warm-up call."""
-    step(0)
-    n, t0 = 0, time.perf_counter()
-    while True:
-        step(n)
-        n += 1
-        elapsed = time.perf_counter() - t0
-        if elapsed >= seconds:
-            return n / elapsed
+from benchtools import load, machine, timed
 
 
 class Setup:
@@ -322,7 +293,7 @@ def main() -> None:
 def report(args: argparse.Namespace, setups: dict[tuple[int, str], Setup],
            best: dict[tuple[int, str, str], float]) -> None:
     b = args.batch
-    print(f"\nmachine: {machine()}")
+    print(f"\nmachine: {machine()}; {load()}")
     print(f"best of {args.rounds} interleaved rounds of {args.seconds} s; index = the envs' default "
           f"(spatial.index_mode('auto')), brute = every edge, pair and corner (the peer); "
           f"'same code': no index is used on that map (below the thresholds), the ratio is noise\n")
