@@ -21,9 +21,9 @@ import dataclasses
 import difflib
 import os
 from collections.abc import Callable
-from typing import Any
+from typing import Annotated, Any
 
-from pydantic import BaseModel, ConfigDict, ValidationError, field_validator, model_validator
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
 from vistrack.envs.errors import InputError
 from vistrack.envs.params import GAME_FIELDS, Count, GameFields, GameParams, PositiveCount, one_line
@@ -36,6 +36,13 @@ REWARDS = ("zero_sum", "sparse")
 
 MAP_PARAM_FIELDS = {"wedge_angle": "corner", "map_seed": "random", "n_obstacles": "random"}
 """Map parameters still accepted as flat keyword arguments, and the built-in map taking each."""
+
+
+MAX_RAYS, MAX_CORNERS, MAX_AGENTS = 10_000, 1_000, 100
+"""Upper bounds of n_rays, n_corners and n_pursuers / n_evaders: far beyond any observation or team
+studied (16 rays, 4 corners, 3 x 2), and low enough that a mistyped count (1e9 rays) is an error
+naming the field instead of minutes of allocation: the observation grows with the rays and
+corners, every step's sight tests with n_pursuers x n_evaders."""
 
 
 class ConfigError(InputError, TypeError):
@@ -66,10 +73,10 @@ class EnvConfig(GameFields, BaseModel):
     map: Any = "corner"
     map_params: dict[str, Any] = {}
     game: GameParams = GameParams()
-    n_rays: Count = 16
-    n_corners: Count = 4
-    n_pursuers: PositiveCount = 1
-    n_evaders: PositiveCount = 1
+    n_rays: Annotated[Count, Field(le=MAX_RAYS)] = 16
+    n_corners: Annotated[Count, Field(le=MAX_CORNERS)] = 4
+    n_pursuers: Annotated[PositiveCount, Field(le=MAX_AGENTS)] = 1
+    n_evaders: Annotated[PositiveCount, Field(le=MAX_AGENTS)] = 1
     reward: Any = "zero_sum"
 
     def __init__(self, **data: Any) -> None:

@@ -8,9 +8,11 @@ line naming the field (`one_line`).
 
 from __future__ import annotations
 
+import math
 import numbers
 from typing import Annotated, Any
 
+import numpy as np
 from pydantic import BeforeValidator, ConfigDict, Field, ValidationError
 from pydantic.dataclasses import dataclass
 
@@ -29,8 +31,36 @@ def _integral(value: Any) -> Any:
     return value
 
 
+MAX_MAGNITUDE = 1e6
+"""The domain of vistrack's arithmetic: every coordinate (m) is at most MAX_MAGNITUDE in magnitude,
+and every length, speed (m/s) and time step (s) of a game lies in [1 / MAX_MAGNITUDE, MAX_MAGNITUDE].
+Beyond it finite inputs still break float64: squared distances and cross products of 1e155 m
+overflow to inf, d / v with v = 1e-308 m/s does too, and the tolerances scaled by a map's
+magnitude lose their meaning. No tracking scene needs more (1,000 km, 1 um/s); inputs outside are
+rejected where they enter (map files, env options, game parameters, solver arguments, flags)."""
+MIN_MAGNITUDE = 1.0 / MAX_MAGNITUDE
+
+
+def out_of_domain(value: Any) -> bool:
+    """True if a number (or any entry of an array) is not finite or exceeds MAX_MAGNITUDE in magnitude."""
+    arr = np.asarray(value, dtype=np.float64)
+    return not bool(np.all(np.isfinite(arr)) and np.all(np.abs(arr) <= MAX_MAGNITUDE))
+
+
+def magnitude_problem(value: Any) -> str | None:
+    """What is wrong with a positive game quantity (a speed, length or step), or None if nothing."""
+    if not isinstance(value, numbers.Real) or isinstance(value, bool) or not math.isfinite(value):
+        return f"must be a finite number, got {value!r}"
+    if not MIN_MAGNITUDE <= float(value) <= MAX_MAGNITUDE:
+        return f"must be in [{MIN_MAGNITUDE:g}, {MAX_MAGNITUDE:g}], got {float(value):g}"
+    return None
+
+
 PositiveFloat = Annotated[float, BeforeValidator(_real), Field(gt=0, allow_inf_nan=False)]
 """A finite float > 0 (ints and numpy numbers accepted, bools rejected)."""
+Magnitude = Annotated[float, BeforeValidator(_real),
+                      Field(ge=MIN_MAGNITUDE, le=MAX_MAGNITUDE, allow_inf_nan=False)]
+"""A game's speed, length or time step: a finite float in [MIN_MAGNITUDE, MAX_MAGNITUDE]."""
 Count = Annotated[int, BeforeValidator(_integral), Field(ge=0)]
 """An int >= 0 (numpy ints accepted; bools and floats rejected)."""
 PositiveCount = Annotated[int, BeforeValidator(_integral), Field(ge=1)]
@@ -50,12 +80,14 @@ class GameParams:
         dt: control period in s (one env step).
         radius: agents' disc radius in m (collisions with obstacles; sight runs between centres).
         max_cycles: steps before truncation (the pursuer's win); the horizon is max_cycles * dt.
+
+    Speeds, dt and radius lie in [MIN_MAGNITUDE, MAX_MAGNITUDE] (`MAX_MAGNITUDE`: the arithmetic's domain).
     """
 
-    v_p: PositiveFloat = 1.0
-    v_e: PositiveFloat = 0.8
-    dt: PositiveFloat = 0.05
-    radius: PositiveFloat = 0.1
+    v_p: Magnitude = 1.0
+    v_e: Magnitude = 0.8
+    dt: Magnitude = 0.05
+    radius: Magnitude = 0.1
     max_cycles: PositiveCount = 600
 
     @property

@@ -13,6 +13,7 @@ from typing import Any
 import numpy as np
 
 from vistrack.envs.errors import InputError
+from vistrack.envs.params import MAX_MAGNITUDE, out_of_domain
 from vistrack.envs.state import TrackingMap
 from vistrack.envs.visibility import line_of_sight
 from vistrack.envs.world import World
@@ -49,6 +50,8 @@ def parse_options(options: Mapping[str, Any] | None, world: World, agents: Seque
             raise ValueError(f"options[{key!r}] must be an (x, y) pair, got {value!r}") from None
         if p.shape != (2,) or not np.all(np.isfinite(p)):
             raise ValueError(f"options[{key!r}] must be a finite (x, y) pair, got {value!r}")
+        if out_of_domain(p):
+            raise ValueError(f"options[{key!r}] must be at most {MAX_MAGNITUDE:g} m in magnitude, got {value!r}")
         if names[key] in placed:
             raise ValueError(f"options place {agents[names[key]]} twice")
         if not world.is_free(float(p[0]), float(p[1])):

@@ -64,6 +64,7 @@ MAPS: dict[str, str | bytes] = {
     "latin1.json": map_json([square(4, 4, 6, 6)]).replace('"probe"', '"caf\u00e9"').encode("latin-1"),
     "no_obstacle_wedge.json": map_json([], bounds=(-10, -10, 10, 10), params={"wedge_angle": 1.5708}),
     "ok.json": map_json([square(4, 4, 6, 6)]),
+    "huge.json": map_json([[[1, 1], [1e300, 1], [1, 2]]], bounds=(0, 0, 1e301, 1e301)),
 }
 
 
@@ -119,6 +120,7 @@ def setup_all(tmp: Path) -> None:
     write(tmp / "unknown_map.toml", tournament_toml("nowhere"))
     write(tmp / "unknown_policy.toml", tournament_toml(pursuers=["nobody"]))
     write(tmp / "unknown_param.toml", tournament_toml("office") + "wedge_deg = 90\n")
+    write(tmp / "huge_speed.toml", "v_e = 1e308\n" + tournament_toml())
 
 
 def setup_duplicate_rows(tmp: Path) -> None:
@@ -192,6 +194,15 @@ PROBES: tuple[Probe, ...] = (
     Probe("render: spawn boxes cannot see each other", ("render", "--map", "spawn_hidden.json", "--out", "ep.gif")),
     Probe("train: obstacle covers the arena", ("train", "--role", "evader", "--against", "greedy", "--map",
                                                 "cover.json", "--steps", "64", "--out", "run", *NP)),
+    # finite numbers beyond the arithmetic's domain (vistrack.envs.params.MAX_MAGNITUDE)
+    Probe("map: coordinates of 1e300 m", (*T, "t_huge.toml", "--out", "o", *NP), quick=True),
+    Probe("render: map with coordinates of 1e300 m", ("render", "--map", "huge.json", "--out", "ep.gif")),
+    Probe("partition: --extent 1e308", ("partition", "--out", "figs", "--only", "strategy", "--resolution", "6",
+                                        "--extent", "1e308"), quick=True),
+    Probe("fields: --evader outside the map", ("fields", "--out", "figs", "--only", "field_distance",
+                                               "--evader", "-100", "5")),
+    Probe("stress: --speed-ratio 1e308", ("stress", "--speed-ratio", "1e308", "--episodes", "2")),
+    Probe("config: v_e = 1e308", (*T, "huge_speed.toml", "--out", "o", *NP)),
     # map files that are not maps
     Probe('map: "params": "x"', (*T, "t_params_str.toml", "--out", "o", *NP)),
     Probe("map: deeply nested JSON", (*T, "t_nested.toml", "--out", "o", *NP), quick=True),

@@ -12,6 +12,7 @@ from typing import Any
 
 from vistrack.baselines.figures.pursuit_fields import FieldScene
 from vistrack.envs.errors import InputError, check_out_dir
+from vistrack.envs.params import magnitude_problem
 
 HELP = "draw the pursuit-field quiver plots and the field-pursuer trajectory comparison as PNGs"
 _SCENE: dict[str, Any] = {f.name: f.default for f in fields(FieldScene)}
@@ -40,6 +41,8 @@ class Args:
 def run(args: Args) -> int:
     if not (math.isfinite(args.ve) and args.ve > 0):
         raise InputError(f"--ve must be a finite number > 0, got {args.ve:g}")
+    if magnitude_problem(args.ve):
+        raise InputError(f"--ve {magnitude_problem(args.ve)}")
     if args.arrows < 2:
         raise InputError(f"--arrows must be >= 2, got {args.arrows}")
     check_out_dir(args.out)
@@ -53,6 +56,12 @@ def run(args: Args) -> int:
     if unknown or not names:
         raise InputError(f"--only: unknown figure name(s) {unknown or [args.only]}; choose from {', '.join(FIGURES)}")
     scene = FieldScene(map_name=args.map, game=dataclasses.replace(_SCENE["game"], v_e=args.ve), arrows=args.arrows)
+    from vistrack.envs.maps.validation import point_problem
+
+    for flag, xy in (("--evader", args.evader), ("--pursuer", args.pursuer)):
+        problem = None if xy is None else point_problem(scene.tracking_map(), xy)
+        if problem:
+            raise InputError(f"{flag} {problem}")
     if args.evader is not None:
         scene = dataclasses.replace(scene, evader=args.evader)
     if args.pursuer is not None:

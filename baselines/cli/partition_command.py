@@ -16,7 +16,7 @@ import tyro
 from vistrack.baselines.figures.corner_partition import CornerScene
 from vistrack.envs.errors import InputError, check_out_dir
 from vistrack.envs.maps import CORNER_WEDGE_DEG
-from vistrack.envs.params import GameParams
+from vistrack.envs.params import GameParams, magnitude_problem
 
 HELP = "draw the corner-game figures (partitions, vector field, class 1/2 trajectories) as PNGs"
 _SCENE: dict[str, Any] = {f.name: f.default for f in fields(CornerScene)}
@@ -59,6 +59,9 @@ def _check(args: Args) -> None:
     for flag, value in (("--vp", args.vp), ("--ve", args.ve), ("--extent", args.extent)):
         if not (math.isfinite(value) and value > 0):
             raise InputError(f"{flag} must be a finite number > 0, got {value:g}")
+        problem = magnitude_problem(value)  # the arithmetic's domain (vistrack.envs.params.MAX_MAGNITUDE)
+        if problem:
+            raise InputError(f"{flag} {problem}")
     if args.resolution < 2:
         raise InputError(f"--resolution must be >= 2, got {args.resolution}")
     check_out_dir(args.out)

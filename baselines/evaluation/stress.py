@@ -68,7 +68,7 @@ from pydantic.dataclasses import dataclass as pydantic_dataclass
 from tyro.conf import arg as tyro_arg
 
 from vistrack.envs.maps import CORNER_WEDGE_DEG
-from vistrack.envs.params import STRICT, Count, GameParams, PositiveCount, PositiveFloat, _real
+from vistrack.envs.params import STRICT, Count, GameParams, Magnitude, PositiveCount, _real
 from vistrack.envs.tracking import TrackingEnv
 from vistrack.policies import starts as shared_starts
 from vistrack.policies.corner import CornerSolution, solve
@@ -105,7 +105,7 @@ class StressConfig:
 
     game: Annotated[GameParams, tyro_arg(name="")] = GameParams()
     wedge_deg: Annotated[float, BeforeValidator(_real), Field(gt=0, lt=180, allow_inf_nan=False)] = CORNER_WEDGE_DEG
-    speed_ratio: PositiveFloat | None = None
+    speed_ratio: Magnitude | None = None
     evader: str = "tangent"
     episodes: PositiveCount = 500
     seed: Count = 0

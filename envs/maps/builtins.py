@@ -28,6 +28,7 @@ import numpy as np
 from shapely.geometry import Polygon, box
 
 from vistrack.envs.maps.validation import validate_map
+from vistrack.envs.params import MAX_MAGNITUDE
 from vistrack.envs.state import TrackingMap
 
 CORNER_HALF = 10.0  # m: the corner map's bounds are [-10, 10]^2
@@ -106,6 +107,11 @@ def random_room(n_obstacles: int) -> float:
     return RANDOM_ROOM * max(1.0, math.sqrt(n_obstacles / RANDOM_DENSE))
 
 
+MAX_RANDOM_OBSTACLES = 10_000
+"""The most obstacles `random_map` draws: 10,000 take ~30 s on one core (rejection sampling), more
+would look like a hang; the big-map benchmarks use 320-500."""
+
+
 def random_map(map_seed: int = 0, n_obstacles: int = 6, size: float | None = None) -> TrackingMap:
     """Seeded random star-shaped polygons (3-8 vertices, possibly concave) in a square room.
 
@@ -122,10 +128,13 @@ def random_map(map_seed: int = 0, n_obstacles: int = 6, size: float | None = Non
         raise ValueError(f"map_seed must be a non-negative int, got {map_seed!r}")
     if isinstance(n_obstacles, bool) or not isinstance(n_obstacles, int | np.integer) or n_obstacles < 0:
         raise ValueError(f"n_obstacles must be a non-negative int, got {n_obstacles!r}")
+    if n_obstacles > MAX_RANDOM_OBSTACLES:
+        raise ValueError(f"n_obstacles must be <= {MAX_RANDOM_OBSTACLES:,} (about 62,000 vertices, ~30 s to "
+                         f"draw), got {n_obstacles:,}")
     side = random_room(int(n_obstacles)) if size is None else size
     if isinstance(side, bool) or not isinstance(side, int | float | np.floating) or not (
-            math.isfinite(side) and side >= 8.0):
-        raise ValueError(f"size must be a room side in m >= 8, got {size!r}")
+            math.isfinite(side) and 8.0 <= side <= MAX_MAGNITUDE):
+        raise ValueError(f"size must be a room side in m in [8, {MAX_MAGNITUDE:g}], got {size!r}")
     side = float(side)
     polys = _random_polygons(np.random.default_rng(int(map_seed)), int(n_obstacles), side)
     if len(polys) < n_obstacles:

@@ -18,9 +18,10 @@ from typing import Any
 
 import numpy as np
 import shapely
-from shapely.geometry import LinearRing, Polygon, box
+from shapely.geometry import LinearRing, Point, Polygon, box
 
 from vistrack.envs.errors import InputError
+from vistrack.envs.params import MAX_MAGNITUDE, out_of_domain
 from vistrack.envs.polygons import signed_area
 from vistrack.envs.state import TrackingMap
 
@@ -36,6 +37,9 @@ def _box(value: Any, what: str, source: str) -> tuple[float, float, float, float
     if arr.shape != (4,) or not np.all(np.isfinite(arr)) or arr[0] >= arr[2] or arr[1] >= arr[3]:
         raise InputError(f"{source}: {what} must be 4 finite numbers [xmin, ymin, xmax, ymax] "
                          f"with xmin < xmax and ymin < ymax, got {value!r}")
+    if out_of_domain(arr):
+        raise InputError(f"{source}: {what} must be at most {MAX_MAGNITUDE:g} m in magnitude "
+                         f"(vistrack.envs.params.MAX_MAGNITUDE), got {value!r}")
     return (float(arr[0]), float(arr[1]), float(arr[2]), float(arr[3]))
 
 
@@ -50,6 +54,9 @@ def _polygon(value: Any, i: int, source: str) -> np.ndarray:
         raise InputError(f"{where}: must be a list of [x, y] pairs, got shape {poly.shape}")
     if not np.all(np.isfinite(poly)):
         raise InputError(f"{where}: coordinates must be finite numbers")
+    if out_of_domain(poly):
+        raise InputError(f"{where}: coordinates must be at most {MAX_MAGNITUDE:g} m in magnitude "
+                         f"(vistrack.envs.params.MAX_MAGNITUDE), got {float(np.abs(poly).max()):g}")
     if len(poly) >= 2 and np.array_equal(poly[0], poly[-1]):
         poly = poly[:-1]  # a closed ring repeats its first vertex
     if len(poly) < 3:
@@ -122,3 +129,18 @@ def view_box(tmap: TrackingMap) -> tuple[float, float, float, float]:
     lo, hi = allp.min(axis=0), allp.max(axis=0)
     pad = max(2.0, 0.25 * float((hi - lo).max()))
     return (float(lo[0] - pad), float(lo[1] - pad), float(hi[0] + pad), float(hi[1] + pad))
+
+
+def point_problem(tmap: TrackingMap, xy: Sequence[float]) -> str | None:
+    """Why a point cannot hold an agent of `tmap` (outside its region, inside an obstacle, not a
+    finite pair in the arithmetic's domain), or None. For user-given positions (figures' flags)."""
+    p = np.asarray(xy, dtype=np.float64)
+    if p.shape != (2,) or out_of_domain(p):
+        return f"must be a finite (x, y) pair at most {MAX_MAGNITUDE:g} m in magnitude, got {tuple(p.ravel().tolist())}"
+    x0, y0, x1, y1 = view_box(tmap)
+    if not (x0 <= p[0] <= x1 and y0 <= p[1] <= y1):
+        return f"{tuple(p.tolist())} is outside the map {tmap.name!r} ([{x0:g}, {x1:g}] x [{y0:g}, {y1:g}])"
+    for i, poly in enumerate(tmap.obstacles):
+        if Polygon(poly).covers(Point(p)):
+            return f"{tuple(p.tolist())} is inside obstacle {i} of the map {tmap.name!r}"
+    return None

@@ -35,6 +35,8 @@ from typing import cast
 
 import numpy as np
 
+from vistrack.envs.params import MAX_MAGNITUDE, magnitude_problem, out_of_domain
+
 Floats = np.ndarray | float
 """A float array or a scalar (numpy float64 included): the helpers here are vectorised."""
 
@@ -158,6 +160,20 @@ def canonical_angle(points: np.ndarray) -> np.ndarray:
     return np.where(np.hypot(points[..., 0], points[..., 1]) < 1e-12, np.pi, psi)
 
 
+def check_positions(arr: np.ndarray, name: str) -> None:
+    """ValueError naming `name` (and the row, for several points) if a coordinate is not finite or
+    exceeds MAX_MAGNITUDE in magnitude (`vistrack.envs.params.MAX_MAGNITUDE`)."""
+    rows = arr.reshape(-1, 2) if arr.size else arr.reshape(0, 2)
+    bad = ~np.all(np.isfinite(rows), axis=1)
+    if bad.any():
+        i = int(np.argmax(bad))
+        raise ValueError(f"{name}{f'[{i}]' if arr.ndim == 2 else ''} must be finite, got {rows[i].tolist()}")
+    if out_of_domain(rows):
+        i = int(np.argmax(np.abs(rows).max(axis=1)))
+        raise ValueError(f"{name}{f'[{i}]' if arr.ndim == 2 else ''} must be at most {MAX_MAGNITUDE:g} in magnitude, "
+                         f"got {rows[i].tolist()}")
+
+
 def validate_parameters(wedge_angle: float, v_p: float, v_e: float) -> None:
     """Raise ValueError naming the first bad parameter."""
     for name, value in (("wedge_angle", wedge_angle), ("v_p", v_p), ("v_e", v_e)):
@@ -169,3 +185,7 @@ def validate_parameters(wedge_angle: float, v_p: float, v_e: float) -> None:
         raise ValueError(f"v_p must be > 0, got {v_p!r}")
     if v_e <= 0:
         raise ValueError(f"v_e must be > 0, got {v_e!r}")
+    for name, value in (("v_p", v_p), ("v_e", v_e)):
+        problem = magnitude_problem(float(value))
+        if problem:  # outside the arithmetic's domain (vistrack.envs.params.MAX_MAGNITUDE)
+            raise ValueError(f"{name} {problem}")

@@ -61,10 +61,7 @@ def _points(value: object, name: str) -> np.ndarray:
         arr = arr[None, :]
     if arr.ndim != 2 or arr.shape[1] != 2:
         raise ValueError(f"{name} must have shape (N, 2) or (2,), got {given}")
-    bad = ~np.all(np.isfinite(arr), axis=1)
-    if bad.any():
-        i = int(np.argmax(bad))
-        raise ValueError(f"{name}[{i}] must be finite, got {arr[i].tolist()}")
+    geo.check_positions(arr, name)
     return arr
 
 

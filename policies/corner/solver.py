@@ -208,8 +208,7 @@ def _finite_vector(value: object, name: str) -> np.ndarray:
     arr = np.asarray(value, dtype=np.float64)
     if arr.shape != (2,):
         raise ValueError(f"{name} must be a 2-vector (x, y), got shape {arr.shape}")
-    if not np.all(np.isfinite(arr)):
-        raise ValueError(f"{name} must be finite, got {arr.tolist()}")
+    geo.check_positions(arr, name)
     return arr
 
 
