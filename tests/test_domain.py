@@ -20,6 +20,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from vistrack.baselines.cli import main as cli_main
+from vistrack.envs.batch import BatchTrackingEnv
 from vistrack.envs.config import EnvConfig
 from vistrack.envs.errors import InputError
 from vistrack.envs.maps import load_map
@@ -82,6 +83,10 @@ def test_env_options_beyond_the_domain_name_the_key():
     with pytest.raises(ValueError, match=r"options\['evader_0'\] must be at most 1e\+06 m"):
         env.reset(seed=0, options={"evader_0": (1e300, 0.0)})
     env.reset(seed=0, options={"pursuer_0": (5.0, 5.0), "evader_0": (6.0, 5.0)})  # sane ones still pass
+    batch = BatchTrackingEnv(4, map=validate_map("open", [SQUARE]))
+    far = np.array([[5.0, 5.0], [5.0, 5.0], [-1e200, 0.0], [5.0, 5.0]])
+    with pytest.raises(ValueError, match=r"options\['pursuer_0'\] in world 2 must be at most 1e\+06 m"):
+        batch.reset(seed=0, options={"pursuer_0": far})
 
 
 @settings(max_examples=25, deadline=None)

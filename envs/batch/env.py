@@ -90,6 +90,7 @@ from vistrack.envs.batch.sight import SightKernel
 from vistrack.envs.batch.snapshot import BatchWorldState
 from vistrack.envs.batch.team import TeamBook, team_winner
 from vistrack.envs.config import ConfigError, EnvConfig
+from vistrack.envs.params import MAX_MAGNITUDE
 from vistrack.envs.tracking import TrackingEnv
 
 
@@ -246,6 +247,10 @@ class BatchTrackingEnv:
             bad = np.flatnonzero(~np.isfinite(p).all(axis=1) & mask)
             if len(bad):
                 raise ValueError(f"options[{key!r}] in world {bad[0]} is not a finite (x, y) pair: {p[bad[0]].tolist()}")
+            bad = np.flatnonzero((np.abs(p) > MAX_MAGNITUDE).any(axis=1) & mask)
+            if len(bad):
+                raise ValueError(f"options[{key!r}] in world {bad[0]} must be at most {MAX_MAGNITUDE:g} m in "
+                                 f"magnitude, got {p[bad[0]].tolist()}")
             if names[key] in placed:
                 raise ValueError(f"options place {self.possible_agents[names[key]]} twice")
             rows = np.flatnonzero(mask)
