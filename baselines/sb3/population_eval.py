@@ -106,6 +106,48 @@ def play_matchup(pursuer: str, evader: str, live: Mapping[str, Any], seeds: Sequ
     return [float(r.tracking_time) for r in results], [r.winner == "evader" for r in results]
 
 
+def prefix_rows(out: Path, seeds: Sequence[int]) -> dict[tuple[str, str], dict[str, Any]]:
+    """The matchups of ``out/matchups.jsonl`` played on a prefix of `seeds` (the same first seed,
+    fewer episodes), by (pursuer, evader): each episode depends on its own seed only (its start,
+    both policies' seeds), so a matchup played on `seeds` may keep those episodes and play the rest.
+
+    Raises:
+        InputError: no ``matchups.jsonl`` in `out`, a line that is not JSON, or one on other seeds.
+    """
+    path = out / MATCHUPS_FILE
+    if not path.is_file():
+        raise InputError(f"{path}: no such file (not a population run folder)")
+    rows: dict[tuple[str, str], dict[str, Any]] = {}
+    for n, line in enumerate(path.read_text().splitlines(), 1):
+        if not line.strip():
+            continue
+        try:
+            row = json.loads(line)
+        except json.JSONDecodeError:
+            raise InputError(f"{path}: line {n} is not JSON") from None
+        first, count = row.get("seeds", [None, None])
+        if first != int(seeds[0]) or not isinstance(count, int) or not 0 < count <= len(seeds):
+            raise InputError(f"{path}: line {n} was played on seeds {row.get('seeds')}, not on a prefix of "
+                             f"{int(seeds[0])}..{int(seeds[-1])}")
+        rows[(row["pursuer"], row["evader"])] = row
+    return rows
+
+
+def play_extending(pursuer: str, evader: str, live: Mapping[str, Any], seeds: Sequence[int],
+                   starts: Mapping[int, Any], prefix: Mapping[str, Any] | None = None) -> tuple[list[float], list[bool]]:
+    """`play_matchup` on `seeds`, keeping the episodes of `prefix` (a `prefix_rows` row, the first
+    of `seeds`) and playing only the others."""
+    if prefix is None:
+        return play_matchup(pursuer, evader, live, seeds, starts)
+    n = len(prefix["times"])
+    times, escaped = [float(t) for t in prefix["times"]], [bool(e) for e in prefix["escaped"]]
+    if n < len(seeds):
+        rest = list(seeds[n:])
+        more_t, more_e = play_matchup(pursuer, evader, live, rest, {s: starts[s] for s in rest})
+        times, escaped = times + more_t, escaped + more_e
+    return times, escaped
+
+
 def play_missing(store: MatchupStore, pairs: Sequence[tuple[str, str]], live: Mapping[str, Any],
                  seeds: Sequence[int], starts: Mapping[int, Any], *, progress: bool = True,
                  desc: str = "evaluate") -> int:

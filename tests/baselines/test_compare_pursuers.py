@@ -1,0 +1,68 @@
+"""scripts/compare_pursuers.py: the store, the reuse of a run played on fewer starts, the table."""
+
+from __future__ import annotations
+
+import importlib.util
+import json
+import sys
+from pathlib import Path
+
+import pytest
+
+pytest.importorskip("stable_baselines3")
+
+ROOT = Path(__file__).resolve().parents[2]
+ARGS = ["--map", "pillars", "--pursuers", "greedy", "keep-distance", "--evaders", "to-corner", "random"]
+
+
+def load_script(name: str):
+    spec = importlib.util.spec_from_file_location(name, ROOT / "scripts" / f"{name}.py")
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = module
+    spec.loader.exec_module(module)
+    return module
+
+
+def rows(folder: Path) -> dict[tuple[str, str], dict]:
+    lines = (folder / "matchups.jsonl").read_text().splitlines()
+    return {(r["pursuer"], r["evader"]): r for r in map(json.loads, lines)}
+
+
+def test_reuse_of_a_shorter_run_gives_the_rows_of_a_full_run(tmp_path, capsys):
+    compare = load_script("compare_pursuers")
+    short, extended, full = tmp_path / "short", tmp_path / "extended", tmp_path / "full"
+    for d in (short, extended, full):
+        d.mkdir()
+    assert compare.main([*ARGS, "--episodes", "3", "--store", str(short)]) == 0
+    assert compare.main([*ARGS, "--episodes", "7", "--store", str(extended), "--reuse", str(short),
+                         "--markdown", str(tmp_path / "t.md")]) == 0
+    assert compare.main([*ARGS, "--episodes", "7", "--store", str(full)]) == 0
+    out = capsys.readouterr().out
+    assert "4 matchups played (0 read from --store)" in out and "load average" in out
+    got, want, first = rows(extended), rows(full), rows(short)
+    assert set(got) == set(want) == {(p, e) for p in ("greedy", "keep-distance") for e in ("to-corner", "random")}
+    for key, row in want.items():
+        assert got[key]["times"] == row["times"] and got[key]["escaped"] == row["escaped"]
+        assert got[key]["seeds"] == [4_000_000, 7] and first[key]["times"] == row["times"][:3]
+    # a store found complete is read, not played
+    assert compare.main([*ARGS, "--episodes", "7", "--store", str(full)]) == 0
+    assert "0 matchups played (4 read from --store)" in capsys.readouterr().out
+    table = (tmp_path / "t.md").read_text().splitlines()
+    assert table[2] == "| evader | `greedy` | `keep-distance` |"
+    assert sum(line.startswith("| `to-corner` |") or line.startswith("| `random` |") for line in table) == 2
+    assert table[-1].startswith("| `keep-distance` |") and "intervals" in table[-1]
+
+
+def test_reuse_of_other_seeds_is_one_line_naming_the_file(tmp_path, capsys):
+    compare = load_script("compare_pursuers")
+    (tmp_path / "matchups.jsonl").write_text(json.dumps({"pursuer": "greedy", "evader": "random",
+                                                         "seeds": [4_000_000, 9], "times": [1.0] * 9,
+                                                         "escaped": [True] * 9}) + "\n")
+    with pytest.raises(SystemExit) as exc:
+        compare.main([*ARGS, "--episodes", "5", "--reuse", str(tmp_path)])
+    assert exc.value.code == 2
+    err = capsys.readouterr().err.strip().splitlines()[-1]
+    assert "matchups.jsonl: line 1" in err and "[4000000, 9]" in err
+    with pytest.raises(SystemExit):
+        compare.main([*ARGS, "--episodes", "5", "--reuse", str(tmp_path / "nowhere")])
+    assert "no such file" in capsys.readouterr().err
