@@ -19,7 +19,7 @@ from pathlib import Path
 from typing import Any
 
 from vistrack.baselines.sb3.population_config import PopulationConfig, eval_seeds
-from vistrack.baselines.sb3.population_eval import MatchupStore, stats_of
+from vistrack.baselines.sb3.population_eval import MatchupStore, display_name, stats_of
 from vistrack.envs.errors import InputError, read_json
 
 
@@ -77,6 +77,10 @@ def markdown(rep: Mapping[str, Any]) -> str:
              *([f"Every learned pursuer is a residual policy on `{c['pursuer_residual']}`: it plays that "
                 f"pursuer's action plus a learned correction of at most {c.get('pursuer_residual_scale', 0.5):g} "
                 "per axis (`vistrack.baselines.sb3.residual`).", ""] if c.get("pursuer_residual") else []),
+             *([f"From generation {c['join_from']} on the pool also holds "
+                f"{', '.join(f'`{display_name(e)}`' for e in c['join'])} (`--join`: evaders trained elsewhere); "
+                "the budgets are those of the last resume (each model's own seconds are in the models' table).",
+                ""] if c.get("join") else []),
              "| gen | pursuer | pool | worst case (by) | escapes there | best response vs it | "
              + " | ".join(f"`{p}` worst case" for p in c["analytic"]) + " |",
              "|---|---|---:|---|---|---|" + "---|" * len(c["analytic"])]

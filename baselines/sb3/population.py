@@ -96,9 +96,13 @@ def model_path(out: Path, g: int, k: int | None = None) -> str:
     return str(out / f"gen-{g}" / sub / f"{name}.zip")
 
 
-def evader_pool(config: PopulationConfig, out: Path, before: int) -> list[str]:
-    """The evader pool a generation-`before` pursuer trains against: scripted + evaders of earlier gens."""
-    return [*config.pool, *(model_path(out, g, k) for g in range(1, before) for k in range(config.responders))]
+def evader_pool(config: PopulationConfig, out: Path, generation: int, *, own: bool = False) -> list[str]:
+    """Generation `generation`'s evader pool: the scripted pool, the `join` evaders from
+    `join_from` on and the evaders of the generations before it (what its pursuer trains
+    against); with `own`, its own evaders too (the pool of its report)."""
+    last = generation if own else generation - 1
+    return [*config.pool, *config.joined(generation),
+            *(model_path(out, g, k) for g in range(1, last + 1) for k in range(config.responders))]
 
 
 def training_pool(pool: list[str], tracking_map: Any) -> list[str]:
@@ -184,19 +188,21 @@ def run_stage(config: PopulationConfig, stage: Stage, *, progress: bool = True) 
 
 def generation_pairs(config: PopulationConfig, out: Path, g: int) -> list[tuple[str, str]]:
     """The (pursuer, evader) matchups generation g's report needs."""
-    evaders = evader_pool(config, out, g + 1)
+    evaders = evader_pool(config, out, g, own=True)
     new = [model_path(out, g, k) for k in range(config.responders)]
     learned = [model_path(out, h) for h in range(1, g + 1)]
     pairs = [(model_path(out, g), e) for e in evaders]
     pairs += [(p, e) for p in [*config.analytic, *learned] for e in new]
     if g == 1:
         pairs += [(p, e) for p in config.analytic for e in config.pool]
+    if g == config.join_from:  # the analytic pursuers' worst cases count the joined evaders from here on
+        pairs += [(p, e) for p in config.analytic for e in config.join]
     return pairs
 
 
 def summarise(config: PopulationConfig, store: MatchupStore, out: Path, g: int) -> dict[str, Any]:
     """Generation g's worst and best cases (95% intervals) over the pool at the end of g."""
-    evaders = evader_pool(config, out, g + 1)
+    evaders = evader_pool(config, out, g, own=True)
     me = model_path(out, g)
     worst, rows = worst_case(store, me, evaders)
     analytic = {p: worst_case(store, p, evaders)[0].to_dict() for p in config.analytic}
@@ -261,17 +267,20 @@ def _load_state(config: PopulationConfig, out: Path, resume: bool) -> dict[str, 
     if not isinstance(state, dict) or not isinstance(state.get("config"), dict):
         raise InputError(f"{str(path)!r} holds no config object; not a population run folder")
     saved = state["config"]
-    diff = config.resumable_with(PopulationConfig.from_dict(state["config"]))
+    finished = max((int(s["generation"]) for s in state.get("generations", [])), default=0)
+    diff = config.resumable_with(PopulationConfig.from_dict(state["config"]), finished)
     if diff:
         raise InputError(f"--resume: the run in {str(out)!r} was started with other settings "
-                         f"({', '.join(f'{k}={saved[k]!r}' for k in diff)}); only --generations may change")
+                         f"({', '.join(f'{k}={saved.get(k)!r}' for k in diff)}); only --generations, the "
+                         f"budgets and, for a generation after the {finished} finished, --join/--join-from "
+                         "may change")
     return state
 
 
 def _save_state(out: Path, state: dict[str, Any]) -> None:
-    tmp = out / (STATE_FILE + ".tmp")
-    tmp.write_text(json.dumps(state, indent=2) + "\n")
-    tmp.replace(out / STATE_FILE)
+    from vistrack.envs.atomic import atomic_write_text
+
+    atomic_write_text(out / STATE_FILE, json.dumps(state, indent=2) + "\n")
 
 
 def run_population(config: PopulationConfig, out: str | Path, *, resume: bool = False, progress: bool = True,
@@ -289,7 +298,7 @@ def run_population(config: PopulationConfig, out: str | Path, *, resume: bool = 
 
     say = log or print
     out = Path(out)
-    for name in config.pool:
+    for name in (*config.pool, *config.join):
         make(name, "evader_0")
     for name in (*config.analytic, *(n for n in (config.pursuer_warm_start, config.pursuer_residual) if n)):
         make(name, "pursuer_0")

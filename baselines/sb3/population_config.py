@@ -93,6 +93,11 @@ class PopulationConfig:
         pursuer_residual_scale: the bound of the residual pursuers' correction per axis.
         evader_hyper: PPO arguments of the evaders over the recipe's.
         env: more `TrackingEnv` arguments (KEY=VALUE), for training and evaluation alike.
+        join: evaders (registry names or model paths, e.g. best responses trained against other
+            pursuers) that join the pool from generation `join_from` on: that generation's pursuer
+            and every later one train against them, its report and every later one count them.
+            A resumed run may add them for generations it has not started.
+        join_from: the first generation whose pool holds `join`.
     """
 
     map: str = "pillars"
@@ -115,8 +120,14 @@ class PopulationConfig:
     env: KeyValues = dataclasses.field(default_factory=dict)
     pursuer_residual: str | None = None
     pursuer_residual_scale: PositiveFloat = 0.5
+    join: Annotated[tuple[str, ...], BeforeValidator(_names)] = ()
+    join_from: PositiveCount | None = None
 
     def __post_init__(self) -> None:
+        if bool(self.join) != (self.join_from is not None):
+            raise InputError(f"--join {list(self.join)} and --join-from {self.join_from}: give both or neither")
+        if self.join_from is not None and self.join_from > self.generations:
+            raise InputError(f"--join-from {self.join_from}: after the run's last generation ({self.generations})")
         if self.pursuer_residual is not None and self.pursuer_warm_start is not None:
             raise InputError(f"--pursuer-residual {self.pursuer_residual} excludes --pursuer-warm-start "
                              f"{self.pursuer_warm_start}: a residual pursuer starts as its base")
@@ -127,7 +138,7 @@ class PopulationConfig:
 
     def to_dict(self) -> dict[str, Any]:
         d = dataclasses.asdict(self)
-        d["pool"], d["analytic"] = list(self.pool), list(self.analytic)
+        d["pool"], d["analytic"], d["join"] = list(self.pool), list(self.analytic), list(self.join)
         return d
 
     @classmethod
@@ -137,12 +148,23 @@ class PopulationConfig:
         if unknown:
             raise InputError(f"unknown population config keys {unknown}")
         return cls(**{**data, "pool": tuple(data.get("pool", SCRIPTED_POOL)),
-                      "analytic": tuple(data.get("analytic", ANALYTIC_PURSUERS))})
+                      "analytic": tuple(data.get("analytic", ANALYTIC_PURSUERS)),
+                      "join": tuple(data.get("join", ()))})
 
-    def resumable_with(self, other: PopulationConfig) -> list[str]:
-        """The fields that differ from `other` other than `generations` (a resume may add generations)."""
+    def resumable_with(self, other: PopulationConfig, finished: int = 0) -> list[str]:
+        """The fields that differ from `other` (the run's saved config, `finished` generations done)
+        and may not: a resume may add generations, change the budgets (`minutes_per_model`,
+        `pursuer_minutes`: the models not trained yet get them, an interrupted one what is left of
+        them) and, in a run that had none, add `join` evaders from a generation not started yet."""
         mine, theirs = self.to_dict(), other.to_dict()
-        return [k for k in mine if k != "generations" and mine[k] != theirs[k]]
+        free = {"generations", "minutes_per_model", "pursuer_minutes"}
+        if not other.join and (self.join_from or 0) > finished:
+            free |= {"join", "join_from"}
+        return [k for k in mine if k not in free and mine[k] != theirs.get(k)]
+
+    def joined(self, generation: int) -> tuple[str, ...]:
+        """The `join` evaders in generation `generation`'s pool."""
+        return self.join if self.join_from is not None and generation >= self.join_from else ()
 
     def minutes(self, role: str) -> float:
         """The training budget of a model of `role`, in minutes."""

@@ -279,3 +279,32 @@ def test_residual_pursuers_are_saved_reported_and_played_as_residual_models(tmp_
     assert policy.residual == ("field-time", 0.4)
     write_population_report(out)
     assert "residual policy on `field-time`" in (out / "report.md").read_text()
+
+
+def test_resume_adds_joined_evaders_and_budgets_for_new_generations_only(tmp_path, tiny_map):
+    """--join/--join-from on a resume: the new generation trains and is judged against the joined
+    evaders (the analytic pursuers too), the finished generation's report does not change."""
+    out = tmp_path / "j"
+    one = pop.run_population(step_capped(tiny_map, generations=1), out, progress=False, log=lambda s: None)
+    joined = step_capped(tiny_map, generations=2, join=("tangent", "random"), join_from=2, minutes_per_model=20.0)
+    with pytest.raises(InputError, match="join_from=None"):  # a generation already finished cannot change
+        pop.run_population(step_capped(tiny_map, generations=2, join=("random",), join_from=1), out,
+                           resume=True, progress=False)
+    state = pop.run_population(joined, out, resume=True, progress=False, log=lambda s: None)
+    assert state["generations"][0] == one["generations"][0]
+    side = json.loads((out / "gen-2" / "generation.json").read_text())
+    pursuer = next(m for m in side["models"] if m["role"] == "pursuer")
+    assert pursuer["against"] == ["to-corner", "waypoints", "tangent", "random", "ppo-evader-gen1-0"]
+    assert side["budget"]["minutes_per_model"] == 20.0
+    g2 = state["generations"][1]
+    assert g2["evader_pool"] == ["to-corner", "waypoints", "tangent", "random", "ppo-evader-gen1-0",
+                                 "ppo-evader-gen2-0"]
+    rows = matchups(out)
+    means = {e: float(np.mean(rows[("field-time", e)]["times"])) for e in g2["evader_pool"]}
+    assert g2["analytic_worst_case"]["field-time"]["tracking_time"] == pytest.approx(min(means.values()))
+    from vistrack.baselines.reports.population_report import write_population_report
+
+    write_population_report(out)
+    assert "From generation 2 on the pool also holds `tangent`, `random`" in (out / "report.md").read_text()
+    with pytest.raises(ValueError, match="give both or neither"):
+        PopulationConfig(join=("random",))
