@@ -7,8 +7,10 @@ Every matchup plays the seeds `vistrack population` evaluates on (4,000,000 on, 
 seed) from the same starts, as one batch (`vistrack.baselines.sb3.population_eval.play_matchup`).
 Prints, per pursuer, the mean tracking time [95% t interval] and the escape rate [95% Wilson
 interval] against each evader, and its worst case over them (with its interval), then how the
-first pursuer's worst case compares with each other's ("better, intervals separated", ...), the
-matchups played, the wall time and the load average.
+first pursuer's worst case compares with each other's ("better, intervals separated", ...) and
+their difference with a 95% paired bootstrap interval over the starts (each resample picks each
+pursuer's worst evader anew: `population_eval.worst_case_gap`), the matchups played, the wall time
+and the load average.
 
 ``--store DIR`` keeps the matchups in ``DIR/matchups.jsonl`` (a population run folder played on the
 same `--episodes`, e.g. the run being compared): the matchups found there are not played again
@@ -44,6 +46,7 @@ from vistrack.baselines.sb3.population_eval import (
     play_extending,
     prefix_rows,
     stats_of,
+    worst_case_gap,
 )
 from vistrack.baselines.sb3.train import env_kwargs
 from vistrack.baselines.sb3.train_config import TrainConfig
@@ -62,20 +65,25 @@ def _worst(s: MatchupStats) -> str:
 
 
 def markdown(pursuers: list[str], evaders: list[str], table: dict[tuple[str, str], MatchupStats],
-             worsts: dict[str, MatchupStats], header: str) -> str:
-    """One row per evader, one column per pursuer; the worst cases; the first pursuer's verdicts."""
+             worsts: dict[str, MatchupStats], header: str,
+             gaps: dict[str, tuple[float, float, float]] | None = None) -> str:
+    """One row per evader, one column per pursuer; the worst cases; the first pursuer's verdicts
+    and, in `gaps`, its worst case minus each other's with the paired bootstrap interval."""
     names = [display_name(p) for p in pursuers]
     lines = [header, "", "| evader | " + " | ".join(f"`{n}`" for n in names) + " |", "|---|" + "---|" * len(names)]
     for e in dict.fromkeys(evaders):
         lines.append(f"| `{display_name(e)}` | " + " | ".join(_cell(table[(p, e)]) for p in pursuers) + " |")
     lines.append("| **worst case** | " + " | ".join(_worst(worsts[p]) for p in pursuers) + " |")
     first, *others = pursuers
-    lines += ["", f"| pursuer | worst case | by | verdict for `{display_name(first)}` |", "|---|---|---|---|"]
+    lines += ["", f"| pursuer | worst case | by | verdict for `{display_name(first)}` | `{display_name(first)}`'s "
+              "worst case minus this one's [95% paired bootstrap] |", "|---|---|---|---|---|"]
     for p in pursuers:
         w = worsts[p]
         v = "" if p == first else verdict(worsts[first].to_dict(), w.to_dict())
         lo, hi = w.tracking_time_ci
-        lines.append(f"| `{display_name(p)}` | {w.tracking_time:.2f} [{lo:.2f}, {hi:.2f}] | `{w.evader}` | {v} |")
+        g = (gaps or {}).get(p)
+        gap = f"{g[0]:+.2f} s [{g[1]:+.2f}, {g[2]:+.2f}]" if g else ""
+        lines.append(f"| `{display_name(p)}` | {w.tracking_time:.2f} [{lo:.2f}, {hi:.2f}] | `{w.evader}` | {v} | {gap} |")
     return "\n".join(lines) + "\n"
 
 
@@ -122,6 +130,8 @@ def main(argv: list[str] | None = None) -> int:
     worsts: dict[str, MatchupStats] = {}
     table: dict[tuple[str, str], MatchupStats] = {}
     played = 0
+    raw: dict[tuple[str, str], list[float]] = {}
+    gaps: dict[str, tuple[float, float, float]] = {}
     for p in args.pursuers:
         cells, worst = [], None
         for e in args.evaders:
@@ -135,6 +145,7 @@ def main(argv: list[str] | None = None) -> int:
                     store.add(p, e, times, escaped)
                 row: dict[str, Any] = {"pursuer": key[0], "evader": key[1], "times": times, "escaped": escaped}
                 s = stats_of(row)
+            raw[(p, e)] = store.rows[key]["times"] if store is not None else row["times"]
             table[(p, e)] = s
             cells.append(_cell(s))
             worst = s if worst is None or s.tracking_time < worst.tracking_time else worst
@@ -142,13 +153,17 @@ def main(argv: list[str] | None = None) -> int:
         worsts[p] = worst
         print(f"| `{display_name(p)}` | " + " | ".join(cells) + f" | {_worst(worst)} |", flush=True)
     first, *others = args.pursuers
-    for p in others:  # the first pursuer's worst case against each other's (intervals)
-        print(f"{display_name(first)} vs {display_name(p)}: {verdict(worsts[first].to_dict(), worsts[p].to_dict())}")
+    for p in others:  # the first pursuer's worst case against each other's (intervals; paired bootstrap)
+        mine = {e: raw[(first, e)] for e in args.evaders}
+        gap, lo, hi = worst_case_gap(mine, {e: raw[(p, e)] for e in args.evaders})
+        gaps[p] = (gap, lo, hi)
+        print(f"{display_name(first)} vs {display_name(p)}: {verdict(worsts[first].to_dict(), worsts[p].to_dict())}; "
+              f"worst-case gap {gap:+.2f} s [{lo:+.2f}, {hi:+.2f}] (95% paired bootstrap over the starts)")
     load1 = os.getloadavg()
     print(f"{played} matchups played ({len(table) - played} read from --store) in {time.perf_counter() - t0:.0f} s; "
           f"load average {load0[0]:.1f} at start, {load1[0]:.1f} at end (15 min: {load1[2]:.1f})")
     if args.markdown:
-        Path(args.markdown).write_text(markdown(args.pursuers, args.evaders, table, worsts, header))
+        Path(args.markdown).write_text(markdown(args.pursuers, args.evaders, table, worsts, header, gaps))
         print(f"table: {args.markdown}")
     return 0
 

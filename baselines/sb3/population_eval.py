@@ -167,6 +167,37 @@ def worst_case(store: MatchupStore, pursuer: str, evaders: Sequence[str]) -> tup
     return min(rows, key=lambda s: (s.tracking_time, -s.escape_rate)), rows
 
 
+def worst_case_gap(mine: Mapping[str, Sequence[float]], other: Mapping[str, Sequence[float]], *,
+                   resamples: int = 2000, seed: int = 0) -> tuple[float, float, float]:
+    """The difference of two pursuers' worst cases (least mean tracking time over their evaders),
+    `mine` minus `other`, with a 95% paired bootstrap interval: every resample draws the episodes
+    (the paired starts) with replacement, the same draw for every matchup, and takes each pursuer's
+    least mean anew (so the choice of the worst evader is redone in every resample).
+
+    Args:
+        mine, other: evader -> tracking time per episode, all on the same starts in the same order.
+        resamples: bootstrap resamples.
+        seed: the resampling's seed.
+
+    Returns:
+        (gap of the means, 2.5th percentile, 97.5th percentile), in seconds.
+    """
+    import numpy as np
+
+    a = np.array([list(t) for t in mine.values()], dtype=float)
+    b = np.array([list(t) for t in other.values()], dtype=float)
+    if a.ndim != 2 or b.ndim != 2 or a.shape[1] != b.shape[1] or a.shape[1] == 0:
+        raise ValueError(f"worst_case_gap: matchups of {a.shape} and {b.shape} episodes are not paired")
+    n = a.shape[1]
+    rng = np.random.default_rng(seed)
+    gaps = np.empty(resamples)
+    for k in range(resamples):
+        idx = rng.integers(0, n, n)
+        gaps[k] = a[:, idx].mean(axis=1).min() - b[:, idx].mean(axis=1).min()
+    lo, hi = np.percentile(gaps, [2.5, 97.5])
+    return float(a.mean(axis=1).min() - b.mean(axis=1).min()), float(lo), float(hi)
+
+
 def best_case(store: MatchupStore, evader: str, pursuers: Sequence[str]) -> MatchupStats:
     """The evader's best matchup over `pursuers` (least mean tracking time)."""
     return min((store.stats(p, evader) for p in pursuers), key=lambda s: (s.tracking_time, -s.escape_rate))

@@ -51,6 +51,7 @@ def test_reuse_of_a_shorter_run_gives_the_rows_of_a_full_run(tmp_path, capsys):
     assert table[2] == "| evader | `greedy` | `keep-distance` |"
     assert sum(line.startswith("| `to-corner` |") or line.startswith("| `random` |") for line in table) == 2
     assert table[-1].startswith("| `keep-distance` |") and "intervals" in table[-1]
+    assert "paired bootstrap" in table[-4] and table[-1].endswith("] |")  # the worst-case gap and its interval
 
 
 def test_reuse_of_other_seeds_is_one_line_naming_the_file(tmp_path, capsys):
@@ -66,3 +67,26 @@ def test_reuse_of_other_seeds_is_one_line_naming_the_file(tmp_path, capsys):
     with pytest.raises(SystemExit):
         compare.main([*ARGS, "--episodes", "5", "--reuse", str(tmp_path / "nowhere")])
     assert "no such file" in capsys.readouterr().err
+
+
+def test_worst_case_gap_interval_matches_the_normal_theory_and_redoes_the_min():
+    """One evader each: the bootstrap interval of a paired difference of means is the normal one,
+    ±1.96 sd(a - b) / sqrt(n); with two evaders the worst one is chosen in every resample."""
+    import numpy as np
+
+    from vistrack.baselines.sb3.population_eval import worst_case_gap
+
+    rng = np.random.default_rng(5)
+    n = 3000
+    shared = rng.normal(0, 10, n)  # the starts' own difficulty, common to both pursuers
+    a, b = 17 + shared + rng.normal(0, 4, n), 15 + shared + rng.normal(0, 4, n)
+    gap, lo, hi = worst_case_gap({"e": a}, {"e": b}, resamples=3000, seed=1)
+    half = 1.96 * np.std(a - b, ddof=1) / np.sqrt(n)
+    assert gap == pytest.approx(a.mean() - b.mean())
+    assert (hi - lo) / 2 == pytest.approx(half, rel=0.1) and lo < gap < hi
+    # two evaders with equal means: the min over them is biased low, the interval shows it
+    c = 17 + shared + rng.normal(0, 4, n)
+    gap2, lo2, hi2 = worst_case_gap({"e": a, "f": c}, {"e": b}, resamples=2000, seed=1)
+    assert gap2 == pytest.approx(min(a.mean(), c.mean()) - b.mean()) and lo2 < lo
+    with pytest.raises(ValueError, match="not paired"):
+        worst_case_gap({"e": a}, {"e": b[:-1]})
