@@ -159,7 +159,8 @@ POPULATION_SHIPPED: tuple[PopulationSpec, ...] = (
     # vistrack.baselines.sb3.residual; no cloning), 6 minutes of wall time per pursuer and 4 per evader
     # at load 5-11 on the 2-core machine (the shipped one reached 168,896 decisions in its 360 s; the
     # run, 56 minutes in all, ~20 of them evaluation on 400 held-out starts). A per-map model: trained
-    # and measured on office only. Its worst case there is level with field-time's (intervals overlap).
+    # and measured on office only. Over every evader at hand on 1,000 held-out starts its worst case is
+    # above field-time's, which counts field-time's own best response (intervals separated).
     PopulationSpec("ppo-pursuer-population-office", "office", 3, 4.0, 6.0, episodes=400, evader_recipe="measured",
                    pool=("tangent", "to-corner", "waypoints"), pursuer_residual="field-time",
                    pursuer_residual_scale=0.5),
