@@ -59,6 +59,8 @@ def register_held(name: str) -> None:
     from vistrack.policies.registry import make, register
 
     base, k = name.rsplit("@", 1)
+    if not k.isdigit() or int(k) < 1:
+        raise ValueError(f"{name!r}: the number of steps after '@' must be a positive integer, got {k!r}")
     register(name, "evader", lambda agent, **kw: Held(make(base, agent, **kw), int(k)),
              f"{base}, each action held for {k} steps", "analytic")
 

@@ -8,8 +8,11 @@ prints (its run folder goes to ``--out/NAME``), so the shipped zips are reproduc
 their specs in `vistrack.baselines.sb3.shipped.SHIPPED` (same seed, same machine type and
 library versions give the same weights; see the sidecars for the versions used). With
 ``--keep-better`` a retrained model replaces the shipped one only if it wins more of the same
-held-out episodes (the final evaluation's: 200 seeds from 2,000,000, finite-T* starts for a
-corner-map model): both are played there and printed side by side. The pursuer
+held-out episodes (the final evaluation's: 200 seeds from 2,000,000): both are played there and
+printed side by side. A corner-map evader is compared on #12's corner goal instead
+(`scripts/corner_goal.py`: the 300 finite-T* stress starts against the corner pursuer): it replaces
+the shipped one only if it is no worse on any of the goal's measures (escapes, median escape/T*,
+violations) and better on at least one (`corner_goal.better_on_goal`). The pursuer
 of `POPULATION_SHIPPED` is the final generation of the `vistrack population` command that
 `PopulationSpec.argv` prints (a wall-time budget per model: the same recipe, not the same
 weights, on a machine with another load).
@@ -29,6 +32,7 @@ from vistrack.baselines.sb3.shipped import (
     MODELS_DIR,
     POPULATION_SHIPPED,
     SHIPPED,
+    ShippedSpec,
     annotate_population_model,
     export_model,
 )
@@ -48,10 +52,24 @@ def held_out_score(model: Path) -> dict[str, Any]:
     return evaluate(load_policy(model, meta["agent"]), meta["opponents"], live, seeds, eval_starts(config, live, seeds))
 
 
-def _beats_shipped(new: Path, shipped: Path) -> bool:
-    """Whether `new` wins more held-out episodes than `shipped` (printed side by side); True if none is shipped."""
+def _beats_on_corner_goal(new: Path, shipped: Path) -> bool:
+    """Whether `new` beats `shipped` on #12's corner goal (`scripts/corner_goal.py`; printed side by side)."""
+    sys.path.insert(0, str(Path(__file__).resolve().parent))
+    import corner_goal
+
+    rows = [corner_goal.measure(str(path), progress=False) for path in (new, shipped)]
+    rows[0]["evader"], rows[1]["evader"] = f"retrained {shipped.stem}", f"shipped {shipped.stem}"
+    print(corner_goal.table(rows), flush=True)
+    return corner_goal.better_on_goal(rows[0], rows[1])
+
+
+def _beats_shipped(new: Path, shipped: Path, spec: ShippedSpec) -> bool:
+    """Whether `new` wins more held-out episodes than `shipped` (printed side by side), or for a
+    corner-map evader beats it on the corner goal; True if none is shipped."""
     if not shipped.is_file():
         return True
+    if spec.map == "corner" and spec.role == "evader":
+        return _beats_on_corner_goal(new, shipped)
     scores = {label: held_out_score(path) for label, path in (("retrained", new), ("shipped", shipped))}
     for label, score in scores.items():
         parts = ", ".join(f"{o}: {s['wins']}/{s['episodes']} ({100 * s['win_rate']:.1f}%, "
@@ -86,7 +104,7 @@ def main(argv: list[str] | None = None) -> int:
         if rc != 0:
             return rc
         new_model = run_dir / f"{spec.name}.zip"
-        if args.keep_better and not _beats_shipped(new_model, MODELS_DIR / f"{spec.name}.zip"):
+        if args.keep_better and not _beats_shipped(new_model, MODELS_DIR / f"{spec.name}.zip", spec):
             print(f"kept the shipped {spec.name}", flush=True)
         elif not args.no_export:
             dest = export_model(new_model, MODELS_DIR)
