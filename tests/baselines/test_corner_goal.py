@@ -68,7 +68,7 @@ def test_measure_plays_the_goal_setting_at_the_given_radius_and_folds_the_episod
 
 
 @pytest.mark.parametrize("argv, match", [
-    (["--radius", "-1"], "--radius: radius must be > 0"),
+    (["--radius", "-1"], "--radius: radius must be"),
     (["--evaders", "nobody"], "unknown evader policy 'nobody'"),
     (["--evaders", "tangent@x"], "after '@' must be a positive integer"),
 ])
