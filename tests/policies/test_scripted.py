@@ -9,6 +9,7 @@ import pytest
 
 from tests.policies.policy_helpers import free_visible_pairs, state  # tests/policies helper module
 from vistrack.envs.maps import load_map
+from vistrack.envs.params import MIN_MAGNITUDE
 from vistrack.policies.base import Policy
 from vistrack.policies.evaders import WaypointEvader, random_path
 from vistrack.policies.map_corners import MapCorners, edge_clearance, inside_obstacle, segments_clear
@@ -18,6 +19,8 @@ from vistrack.policies.registry import entries, make
 
 MAPS = ("corner", "pillars", "office", "random")
 MAP_PARAMS = {"random": {"n_obstacles": 3}}  # fewer distinct corners: fewer game tables to build
+
+FROZEN = MIN_MAGNITUDE  # the slowest speed a game takes (m/s): an agent that stays where it is
 
 
 @pytest.mark.parametrize("map_name", MAPS)
@@ -38,14 +41,14 @@ def test_actions_valid(entry, map_name):
 def test_pursuer_keeps_frozen_evader(name):
     """A frozen evader in the open next to the corner: a sensible pursuer never loses it."""
     (r,) = play({"pursuer_0": name, "evader_0": make("random", "evader_0")}, [0],
-                env_kwargs={"map": "corner", "dt": 0.2, "max_cycles": 40, "v_e": 1e-9},
+                env_kwargs={"map": "corner", "dt": 0.2, "max_cycles": 40, "v_e": FROZEN},
                 starts={0: {"pursuer_0": (6.0, 1.0), "evader_0": (0.5, 4.0)}})
     assert r.winner == "pursuer"
 
 
 def test_keep_distance_converges():
     (r,) = play({"pursuer_0": make("keep-distance", "pursuer_0", distance=3.0), "evader_0": "random"}, [0],
-                env_kwargs={"map": "pillars", "dt": 0.1, "max_cycles": 120, "v_e": 1e-9},
+                env_kwargs={"map": "pillars", "dt": 0.1, "max_cycles": 120, "v_e": FROZEN},
                 starts={0: {"pursuer_0": (1.0, 2.0), "evader_0": (1.0, 12.0)}}, record=True)
     traj = r.trajectory
     gap = np.hypot(*(traj["pursuer_0"][-1] - traj["evader_0"][-1]))
@@ -76,7 +79,7 @@ def test_waypoint_evader_visits_its_waypoints():
     wps = [(2.0, 2.0), (2.0, 10.0), (1.5, 18.0)]  # all in sight of the frozen pursuer
     ev = WaypointEvader("evader_0", waypoints=wps)
     (r,) = play({"pursuer_0": "greedy", "evader_0": ev}, [0],
-                env_kwargs={"map": "pillars", "dt": 0.1, "max_cycles": 250, "v_p": 1e-9, "v_e": 1.0},
+                env_kwargs={"map": "pillars", "dt": 0.1, "max_cycles": 250, "v_p": FROZEN, "v_e": 1.0},
                 starts={0: {"pursuer_0": (1.0, 1.0), "evader_0": (1.5, 1.5)}}, record=True)
     path = r.trajectory["evader_0"]
     for w in wps:
@@ -102,7 +105,7 @@ def test_waypoint_evader_rejects_bad_waypoints():
 def test_evaders_escape_a_frozen_pursuer(evader):
     """Pursuer stuck in U, far from S*: both corner-seeking evaders get round the corner."""
     (r,) = play({"pursuer_0": make("random", "pursuer_0"), "evader_0": evader}, [0],
-                env_kwargs={"map": "corner", "dt": 0.1, "max_cycles": 200, "v_p": 1e-9},
+                env_kwargs={"map": "corner", "dt": 0.1, "max_cycles": 200, "v_p": FROZEN},
                 starts={0: {"pursuer_0": (6.0, 0.5), "evader_0": (2.0, 4.0)}})
     assert r.winner == "evader"
     assert r.tracking_time < 20.0
