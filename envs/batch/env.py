@@ -261,12 +261,45 @@ class BatchTrackingEnv:
             placed[names[key]] = np.array(p)
         return placed, mask
 
+    def reset_to(self, positions: np.ndarray, rows: np.ndarray | None = None
+                 ) -> dict[str, np.ndarray]:
+        """New episodes in worlds `rows` (default: all) that start exactly at `positions`
+        ((len(rows), A, 2), agents in `possible_agents` order), at rest, step 0: a copy of a
+        state met in another env (a planner's rollout start). Unlike the placement options of
+        `reset`, the agents need not see each other (a mid-episode state); every disc must be
+        free, and every evader starts in play. Returns the observations (as `reset`'s)."""
+        if self._streams is None:
+            raise RuntimeError("reset_to() before reset(): call reset() first")
+        rows = self._all_worlds if rows is None else np.asarray(rows, dtype=np.int64).ravel()
+        a_count = len(self.possible_agents)
+        pos = np.asarray(positions, dtype=np.float64)
+        if pos.shape != (len(rows), a_count, 2):
+            raise ValueError(f"reset_to: positions must have shape ({len(rows)}, {a_count}, 2), got {pos.shape}")
+        if len(rows) and (rows.min() < 0 or rows.max() >= self.num_envs):
+            raise ValueError(f"reset_to: rows must lie in [0, {self.num_envs}), got {rows.min()}..{rows.max()}")
+        nan = np.argwhere(~np.isfinite(pos).all(axis=2))
+        if len(nan):
+            raise ValueError(f"reset_to: world {rows[nan[0][0]]}, {self.possible_agents[nan[0][1]]} is not a finite "
+                             f"(x, y) pair: {pos[tuple(nan[0])].tolist()}")
+        for k, agent in enumerate(self.possible_agents):
+            bad = np.flatnonzero(~self._motion.free_mask(np.ascontiguousarray(pos[:, k])))
+            if len(bad):
+                raise ValueError(f"reset_to: world {rows[bad[0]]}, {agent} at {tuple(pos[bad[0], k].tolist())} "
+                                 f"overlaps an obstacle or a wall (radius {self.config.radius} m)")
+        self.pos[rows] = pos
+        self._begin(rows)
+        return self._split(self._observer.observe(self.pos, self.vel, self.los, self.steps / self._cycles))
+
     def _start(self, rows: np.ndarray, placed: dict[int, np.ndarray]) -> None:
         """New episodes in worlds `rows`: starts drawn from their streams (or placed)."""
         if not len(rows):
             return
         assert self._streams is not None
         self.pos[rows] = self._placer.place(rows, self._streams, placed, self.possible_agents)
+        self._begin(rows)
+
+    def _begin(self, rows: np.ndarray) -> None:
+        """The bookkeeping of new episodes in worlds `rows` whose positions are set."""
         self.vel[rows] = 0.0
         self.steps[rows] = 0
         self.episode[rows] += 1
