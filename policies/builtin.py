@@ -16,6 +16,7 @@ from vistrack.policies.evaders import TangentEvader, ToCornerEvader, WaypointEva
 from vistrack.policies.fields import FieldPursuer
 from vistrack.policies.pursuers import KeepDistancePursuer, MaxMinEscapePursuer
 from vistrack.policies.team_evaders import TeamSplitEvader
+from vistrack.policies.team_mpc import TeamMPC
 from vistrack.policies.team_pursuers import TeamPursuer
 
 BUILTINS: tuple[PolicyEntry, ...] = (
@@ -34,6 +35,9 @@ BUILTINS: tuple[PolicyEntry, ...] = (
     PolicyEntry("team-corner", "pursuer", partial(TeamPursuer, mode="corner"),
                 "coordinated team: the same assignment, then the corner game's optimal heading at its corner",
                 "analytic"),
+    PolicyEntry("team-mpc", "pursuer", TeamMPC,
+                "model-predictive team (one evader): team-field-time, and where rollouts against scripted evader "
+                "models (tangent, to-corner, team-split) lose the evader, the best joint 0.5 s plan", "analytic"),
     PolicyEntry("keep-distance", "pursuer", KeepDistancePursuer, "hold a fixed distance to the evader", "scripted"),
     PolicyEntry("max-min-escape", "pursuer", MaxMinEscapePursuer,
                 "LaValle et al.'s one-step max-min escape-time heuristic", "scripted"),
