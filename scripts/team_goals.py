@@ -9,7 +9,11 @@ Line-ups per setting n x m:
 
 * ``team-field-time`` / ``team-corner``: n coordinated pursuers (`vistrack.policies.team_pursuers`);
 * ``field-time xn``: n independent `field-time` pursuers (each tracks its nearest evader still in play);
-* ``field-time x1``: one `field-time` pursuer (2 x 1 settings only).
+* ``field-time x1``: one `field-time` pursuer (2 x 1 settings only);
+* ``team-mpc``: n model-predictive pursuers (`vistrack.policies.team_mpc`; n x 1 settings only).
+
+Each row also records the CPU seconds its pursuers' `act` calls took and the world-decisions
+they made (live worlds summed over the steps): the line-up's cost per team decision of one world.
 
 Against every evader of `--evaders` (each evader of a setting plays it). Per episode: the tracked
 time per evader (mean over its evaders), the time to the first loss (the horizon if none escaped)
@@ -56,6 +60,7 @@ def lineups(n: int, m: int) -> list[tuple[str, int, str]]:
            (f"field-time x{n}", n, "field-time")]
     if m == 1 and n > 1:
         out.append(("field-time x1", 1, "field-time"))
+        out.append(("team-mpc", n, "team-mpc"))
     return out
 
 
@@ -85,8 +90,14 @@ def play(map_name: str, n_play: int, n: int, m: int, pursuer: str, evader: str, 
         p.reset(seed=seeds)
     tracked = np.zeros((episodes, m), dtype=np.int64)
     state = env.world_state()
+    cpu, decisions = 0.0, 0
     while not env.done.all():
-        obs, rew, _, _, _ = env.step({a: p.act(obs[a], state) for a, p in pols.items()})
+        t0 = time.process_time()
+        acts = {a: p.act(obs[a], state) for a, p in pols.items() if a.startswith("pursuer")}
+        cpu += time.process_time() - t0
+        decisions += int((~state.done).sum())
+        acts.update({a: p.act(obs[a], state) for a, p in pols.items() if not a.startswith("pursuer")})
+        obs, rew, _, _, _ = env.step(acts)
         for k in range(m):
             tracked[:, k] += rew[f"evader_{k}"] < 0
         state = env.world_state()
@@ -96,7 +107,7 @@ def play(map_name: str, n_play: int, n: int, m: int, pursuer: str, evader: str, 
     times = tracked * dt
     first = np.where(escaped.any(axis=1), np.where(escaped, times, np.inf).min(axis=1), horizon)
     return {"tracked": times.mean(axis=1).tolist(), "first_loss": first.tolist(),
-            "still": (~escaped).mean(axis=1).tolist()}
+            "still": (~escaped).mean(axis=1).tolist(), "pursuer_cpu_s": round(cpu, 2), "decisions": decisions}
 
 
 def interval(values: list[float]) -> tuple[float, float, float]:
@@ -125,32 +136,63 @@ def report(rows: list[dict]) -> str:
             t, s = interval(worst["tracked"]), interval(worst["still"])
             out.append(f"| `{lineup}` | `{worst['evader']}` | {t[0]:.2f} [{t[1]:.2f}, {t[2]:.2f}] "
                        f"| {100 * s[0]:.1f}% [{100 * s[1]:.1f}, {100 * s[2]:.1f}] |")
+        out += ["", "Worst case over the evaders by the fraction still tracked at the end (the 3 x 2 goal's measure):", "",
+                "| pursuers | worst evader | still tracked at end | tracked per evader (s) |", "|---|---|---|---|"]
+        for lineup in dict.fromkeys(r["pursuers"] for r in sub):
+            worst = min((r for r in sub if r["pursuers"] == lineup), key=lambda r: np.mean(r["still"]))
+            t, s = interval(worst["tracked"]), interval(worst["still"])
+            out.append(f"| `{lineup}` | `{worst['evader']}` | {100 * s[0]:.1f}% [{100 * s[1]:.1f}, {100 * s[2]:.1f}] "
+                       f"| {t[0]:.2f} [{t[1]:.2f}, {t[2]:.2f}] |")
         out += paired(sub)
+        out += costs(sub)
         out.append("")
     return "\n".join(out)
 
 
 def paired(sub: list[dict]) -> list[str]:
-    """Coordinated minus independent pursuers, episode by episode (the same starts): mean
-    differences with 95% t intervals, and the episodes only one of them kept to the end."""
+    """Coordinated minus independent pursuers (and `team-mpc` minus both), episode by episode
+    (the same starts): mean differences with 95% t intervals, and the episodes only one of them
+    kept to the end."""
     indep = next((r["pursuers"] for r in sub if r["pursuers"].startswith("field-time x")
                   and r["pursuers"] != "field-time x1"), None)
-    if indep is None:
+    out: list[str] = []
+    for lineup, peer in (("team-field-time", indep), ("team-mpc", "team-field-time"), ("team-mpc", indep)):
+        rows = [(r, next((x for x in sub if x["pursuers"] == peer and x["evader"] == r["evader"]), None))
+                for r in sub if r["pursuers"] == lineup]
+        rows = [(r, o) for r, o in rows if o is not None]
+        if peer is None or not rows:
+            continue
+        out += ["", f"Paired, `{lineup}` minus `{peer}` (same starts):", "",
+                f"| evader | tracked per evader (s) | still tracked at end (points) | kept by `{lineup}` only / by `{peer}` only |",
+                "|---|---|---|---|"]
+        for r, o in rows:
+            dt = interval(list(np.subtract(r["tracked"], o["tracked"])))
+            ds = interval(list(100 * np.subtract(r["still"], o["still"])))
+            a, b = np.array(r["still"]), np.array(o["still"])
+            out.append(f"| `{r['evader']}` | {dt[0]:+.2f} [{dt[1]:+.2f}, {dt[2]:+.2f}] | {ds[0]:+.1f} [{ds[1]:+.1f}, {ds[2]:+.1f}] "
+                       f"| {int(((a == 1) & (b < 1)).sum())} / {int(((a < 1) & (b == 1)).sum())} |")
+    return out
+
+
+def costs(sub: list[dict]) -> list[str]:
+    """Each line-up's pursuer CPU per team decision of one world (rows that recorded it), and
+    its ratio to one `field-time` pursuer's decision measured in the same rows' runs."""
+    got = [r for r in sub if r.get("decisions")]
+    if not got:
         return []
-    out = ["", f"Paired, `team-field-time` minus `{indep}` (same starts):", "",
-           "| evader | tracked per evader (s) | still tracked at end (points) | kept by the team only / by the independent only |",
+    per = {}
+    for r in got:
+        per.setdefault(r["pursuers"], []).append(r["pursuer_cpu_s"] / r["decisions"])
+    one = None
+    for lab, vals in per.items():
+        if lab.startswith("field-time x"):
+            one = float(np.mean(vals)) / int(lab.rsplit("x", 1)[1])   # one field-time pursuer's decision
+    out = ["", "Pursuer CPU per team decision of one world (mean over the matchups that recorded it; "
+           "the runs' load in the text):", "", "| pursuers | matchups | CPU ms per world-decision | / one `field-time` decision |",
            "|---|---|---|---|"]
-    for r in sub:
-        if r["pursuers"] != "team-field-time":
-            continue
-        o = next((x for x in sub if x["pursuers"] == indep and x["evader"] == r["evader"]), None)
-        if o is None:
-            continue
-        dt = interval(list(np.subtract(r["tracked"], o["tracked"])))
-        ds = interval(list(100 * np.subtract(r["still"], o["still"])))
-        a, b = np.array(r["still"]), np.array(o["still"])
-        out.append(f"| `{r['evader']}` | {dt[0]:+.2f} [{dt[1]:+.2f}, {dt[2]:+.2f}] | {ds[0]:+.1f} [{ds[1]:+.1f}, {ds[2]:+.1f}] "
-                   f"| {int(((a == 1) & (b < 1)).sum())} / {int(((a < 1) & (b == 1)).sum())} |")
+    for lab, vals in per.items():
+        ratio = f"{np.mean(vals) / one:.1f}x" if one else ""
+        out.append(f"| `{lab}` | {len(vals)} | {1e3 * np.mean(vals):.3f} | {ratio} |")
     return out
 
 
@@ -193,7 +235,8 @@ def main() -> None:
                     with tqdm(total=args.max_cycles, desc=f"{label} {lab} vs {ev}", leave=False) as bar:
                         got = play(map_name, n_play, n, m, pol, ev, args.episodes, args.max_cycles, bar)
                     row = {"setting": label, "pursuers": lab, "evader": ev, "episodes": args.episodes,
-                           "horizon": horizon, "wall_s": round(time.time() - t0, 1), **got}
+                           "horizon": horizon, "wall_s": round(time.time() - t0, 1),
+                           "load": round(os.getloadavg()[0], 1), **got}
                     rows.append(row)
                     with args.out.open("a") as f:
                         f.write(json.dumps(row) + "\n")
