@@ -1,23 +1,25 @@
 """A model-predictive pursuer team ("team-mpc"): `team-field-time`, and where the world is
-threatened, short joint plans chosen by batched rollouts against scripted evader *models*.
+threatened, short plans chosen by batched rollouts against scripted evader *models*.
 
 World frame and units as in `vistrack.envs.state`; one evader (n x 1 settings). Every `every`
 steps of the episode (0.5 s by default) the team copies the world into a rollout batch
 (`BatchTrackingEnv.reset_to`: the positions, at rest) and plays `team-field-time` from it for
-`horizon` steps (3 s) against each evader model (by default the scripts `tangent`, `to-corner`
+`horizon` steps (2 s) against each evader model (by default the scripts `tangent`, `to-corner`
 and `team-split`, deterministic memoryless functions of the world state, so a copy of a world
 plays as the world would against that script):
 
 * if every model stays tracked to the horizon, the team plays `team-field-time` until the next
   decision;
-* otherwise the world is *threatened*: the team rolls out joint plans (each pursuer holds one of
-  `headings` headings at full speed for `hold` steps, then `team-field-time` to the horizon;
-  `headings` ** n plans) and holds the best one if its worst case over the models keeps the
+* otherwise the world is *threatened*: the team rolls out plans, each held for `hold` steps at
+  full speed and followed by `team-field-time` to the horizon: "single" (default) one pursuer
+  holds one of `headings` headings while its teammates play `team-field-time` (n * headings
+  plans), "joint" every pursuer one of the headings (headings ** n plans, the oracle of
+  `scripts/team_oracle.py`). It holds the best plan if its worst case over the models keeps the
   evader longer than `team-field-time`'s worst case. A plan's score is its worst over the models
-  (steps the evader stays tracked, then steps every pursuer sees it). The cost cut: every plan is
-  rolled out against the world's most threatening model only (the one `team-field-time` lost
-  soonest), and only the `top` best plans there go on to the other models (``top >= headings **
-  n``: the full worst case).
+  (steps the evader stays tracked, then steps every pursuer sees it). The cost cut: every plan
+  is rolled out against the world's most threatening model only (the one `team-field-time`
+  lost soonest), and only the `top` best plans there go on to the other models (`top` >= the
+  number of plans: the full worst case).
 
 It never reads the evader's policy: what it plans with is the world state (positions) and its
 fixed models, whatever the real evader is (a learned evader, a script outside the models).
@@ -25,10 +27,11 @@ Against an evader that *is* one of its models its prediction of that model is ex
 
 Decentralised as the other team pursuers: the decision is a pure function of the positions, so
 every pursuer computes the same plan from the same snapshot; teammates handed one snapshot
-object share one computation (`decide_shared`). Its cost is that of the rollouts: at least
-``len(models) * horizon`` world-steps of three policies per world and decision, and ``headings
-** n + top * (len(models) - 1)`` rollouts more in a threatened world; the batched form
-(`vistrack.policies.batch.team_mpc`) plans all threatened worlds of a batch in one rollout batch.
+object share one computation (`decide_shared`). Its cost is that of the rollouts:
+``len(models) * horizon`` world-steps of three policies per world and decision, and ``(plans +
+top * (len(models) - 1)) * horizon`` more in a threatened world; the batched form
+(`vistrack.policies.batch.team_mpc`) plans all deciding worlds of a batch in one rollout batch
+per model.
 """
 
 from __future__ import annotations
