@@ -281,6 +281,10 @@ class BatchTrackingEnv:
         if len(nan):
             raise ValueError(f"reset_to: world {rows[nan[0][0]]}, {self.possible_agents[nan[0][1]]} is not a finite "
                              f"(x, y) pair: {pos[tuple(nan[0])].tolist()}")
+        far = np.argwhere((np.abs(pos) > MAX_MAGNITUDE).any(axis=2))
+        if len(far):
+            raise ValueError(f"reset_to: world {rows[far[0][0]]}, {self.possible_agents[far[0][1]]} must be at most "
+                             f"{MAX_MAGNITUDE:g} m in each coordinate, got {pos[tuple(far[0])].tolist()}")
         for k, agent in enumerate(self.possible_agents):
             bad = np.flatnonzero(~self._motion.free_mask(np.ascontiguousarray(pos[:, k])))
             if len(bad):

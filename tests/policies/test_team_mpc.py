@@ -49,6 +49,10 @@ def test_reset_to_starts_worlds_exactly_there() -> None:
     with pytest.raises(ValueError, match="world 4, pursuer_1 is not a finite"):
         other.reset_to(bad)
     bad = pos.copy()
+    bad[1, 0] = (2e6, 0.0)
+    with pytest.raises(ValueError, match="world 1, pursuer_0 must be at most"):
+        other.reset_to(bad)
+    bad = pos.copy()
     bad[3, 2] = (-100.0, 0.0)
     with pytest.raises(ValueError, match="world 3, evader_0 .* overlaps"):
         other.reset_to(bad)
