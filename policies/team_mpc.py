@@ -36,6 +36,7 @@ per model.
 
 from __future__ import annotations
 
+import importlib
 from collections import OrderedDict
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -44,6 +45,7 @@ from typing import Any
 import numpy as np
 
 from vistrack.envs.state import WorldState
+from vistrack.policies.team_pursuers import TeamPursuer
 
 MODEL_CHOICES = ("tangent", "to-corner", "team-split")
 """Evader models a rollout reproduces exactly: scripted, deterministic, memoryless."""
@@ -118,7 +120,8 @@ class Planner:
         key = (size, model)
         if key not in self._envs:
             from vistrack.envs import BatchTrackingEnv
-            from vistrack.policies.batch import make_batch
+
+            make_batch = _batch_module("vistrack.policies.batch").make_batch
 
             map_, dt, radius, v_p, v_e, n = self.game
             env = BatchTrackingEnv(size, map=map_, n_pursuers=n, v_p=v_p, v_e=v_e, dt=dt, radius=radius,
@@ -256,10 +259,8 @@ class TeamMPC:
                                 self.plans)
 
     def reset(self, seed: int | None = None) -> None:
-        from vistrack.policies.registry import make
-
         self._plan = None
-        self._team = make(TEAM, self.agent)
+        self._team = TeamPursuer(self.agent, mode="field-time")
 
     def act(self, obs: np.ndarray, state: WorldState) -> np.ndarray:
         if self._team is None:
@@ -281,9 +282,14 @@ class TeamMPC:
         return self._team.act(obs, state)
 
     def batch_form(self) -> Any:
-        from vistrack.policies.batch.team_mpc import BatchTeamMPC
+        return _batch_module("vistrack.policies.batch.team_mpc").BatchTeamMPC(self)
 
-        return BatchTeamMPC(self)
+
+def _batch_module(name: str) -> Any:
+    """The batched package, loaded when first needed: it imports this module (for its batched
+    form), and `vistrack.policies.builtin` imports this one, so a module-level import would
+    make the registry, the batch package and this module a cycle."""
+    return importlib.import_module(name)
 
 
 def _index(agent: str) -> int:
