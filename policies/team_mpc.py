@@ -166,7 +166,17 @@ class Planner:
         return (surv * (h + 1) + both)[:r]
 
     def decide(self, pos: np.ndarray) -> np.ndarray:
-        """(L,) the joint plan index each world at `pos` (L, A, 2) holds, -1: `team-field-time`."""
+        """(L,) the joint plan index each world at `pos` (L, A, 2) holds, -1: `team-field-time`
+        (also for a world the rollout env cannot start from, e.g. a disc inside an obstacle in a
+        hand-made state: `reset_to` refuses it, and that world plays the field)."""
+        try:
+            return self._decide(pos)
+        except ValueError:
+            if len(pos) == 1:
+                return np.full(1, -1, dtype=np.int64)
+            return np.concatenate([self.decide(pos[i:i + 1]) for i in range(len(pos))])
+
+    def _decide(self, pos: np.ndarray) -> np.ndarray:
         prm, h = self.params, self.params.horizon
         pos = np.ascontiguousarray(pos, dtype=np.float64)
         plan = np.full(len(pos), -1, dtype=np.int64)
