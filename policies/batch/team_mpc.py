@@ -12,7 +12,7 @@ the scalar `TeamMPC`'s on ``state.world(i)`` with the same history (tested:
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, cast
 
 import numpy as np
 
@@ -31,7 +31,7 @@ class BatchTeamMPC(BatchPolicyBase):
 
         super().__init__(proto.agent, "team-mpc")
         self.params = proto.params
-        self.team = make_batch(TEAM, proto.agent)
+        self.team = cast(BatchPolicyBase, make_batch(TEAM, proto.agent))  # takes obs=None: it reads the state
         self.plan = np.zeros(0, dtype=np.int64)
 
     def reset(self, seed: Seed = None, mask: np.ndarray | None = None) -> None:
