@@ -38,7 +38,6 @@ from __future__ import annotations
 
 import importlib
 from collections import OrderedDict
-from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -237,36 +236,27 @@ def decide_shared(plan: Planner, snapshot: object, pos: np.ndarray) -> np.ndarra
     return out
 
 
-@dataclass
 class TeamMPC:
     """One member of a model-predictive pursuer team (see the module docstring).
 
-    Attributes:
+    Args:
         agent: the pursuer it drives.
-        models: the evader models it plans against (subset of `MODEL_CHOICES`).
-        every: steps between decisions; hold: steps a plan's headings are held (<= every);
-        horizon: rollout steps; headings: headings per pursuer; plans: "single" (one pursuer
-        deviates, n * headings plans) or "joint" (headings ** n); top: plans of the first
-        model's rollouts that go on to the other models.
+        **params: `MPCParams`' fields: models (the evader models it plans against, a subset of
+            `MODEL_CHOICES`; one name or several), every (steps between decisions), hold (steps a
+            plan's headings are held, <= every), horizon (rollout steps), headings (per
+            pursuer), plans ("single": one pursuer deviates, n * headings plans; "joint":
+            headings ** n), top (plans of the first model's rollouts that go on to the others).
     """
 
-    agent: str
-    models: Sequence[str] = MODEL_CHOICES
-    every: int = 10
-    hold: int = 10
-    horizon: int = 40
-    headings: int = 8
-    top: int = 4
-    plans: str = "single"
-    params: MPCParams = field(init=False, repr=False)
-    _plan: np.ndarray | None = field(default=None, init=False, repr=False)
-    _team: Any = field(default=None, init=False, repr=False)
+    def __init__(self, agent: str, **params: Any) -> None:
+        models = params.pop("models", MODEL_CHOICES)
+        self.agent = agent
+        self.params = MPCParams(models=(models,) if isinstance(models, str) else tuple(models), **params)
+        self._plan: np.ndarray | None = None
+        self._team: Any = None
 
-    def __post_init__(self) -> None:
-        if isinstance(self.models, str):
-            self.models = (self.models,)
-        self.params = MPCParams(tuple(self.models), self.every, self.hold, self.horizon, self.headings, self.top,
-                                self.plans)
+    def __repr__(self) -> str:
+        return f"TeamMPC({self.agent!r}, {self.params})"
 
     def reset(self, seed: int | None = None) -> None:
         self._plan = None
@@ -280,14 +270,14 @@ class TeamMPC:
         if len(evaders) != 1:
             raise ValueError(f"team-mpc plans against one evader; this env has {len(evaders)}")
         step = int(round(state.time / state.dt))
-        if step % self.every == 0:
+        if step % self.params.every == 0:
             game = (state.map, float(state.dt), float(state.radius), float(state.max_speeds[pursuers[0]]),
                     float(state.max_speeds[evaders[0]]), len(pursuers))
             p = planner(self.params, game)
             pos = np.array([[state.positions[a] for a in [*pursuers, evaders[0]]]], dtype=np.float64)
             k = int(decide_shared(p, state, pos)[0])
             self._plan = p.plans[k, pursuers.index(self.agent)].copy() if k >= 0 else None
-        if self._plan is not None and step % self.every < self.hold and not np.isnan(self._plan).any():
+        if self._plan is not None and step % self.params.every < self.params.hold and not np.isnan(self._plan).any():
             return self._plan.copy()
         return self._team.act(obs, state)
 
