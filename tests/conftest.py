@@ -11,6 +11,16 @@ import pytest
 os.environ.setdefault("SDL_VIDEODRIVER", "dummy")
 os.environ.setdefault("MPLBACKEND", "Agg")
 
+
+
+@pytest.fixture(scope="session", autouse=True)
+def _sb3_logs_in_pytest_tmp(tmp_path_factory: pytest.TempPathFactory) -> None:
+    """Models a test builds without a log folder (`PPO(...).learn()` in the conformance and client
+    tests) log where SB3_LOGDIR says, else SB3 makes a new /tmp/SB3-<time> folder per learn() call:
+    here, one folder in pytest's own temporary tree (which pytest prunes)."""
+    os.environ.setdefault("SB3_LOGDIR", str(tmp_path_factory.mktemp("sb3-logs")))
+
+
 SEEDS = (0, 1, 2)
 """The seeds most tests run (through the `seed` fixture; tests never import this module)."""
 
