@@ -2,25 +2,16 @@
 
 from __future__ import annotations
 
-import importlib.util
 import json
-import sys
 from pathlib import Path
 
 import pytest
 
+from tests.baselines.script_helpers import load_script
+
 pytest.importorskip("stable_baselines3")
 
-ROOT = Path(__file__).resolve().parents[2]
 ARGS = ["--map", "pillars", "--pursuers", "greedy", "keep-distance", "--evaders", "to-corner", "random"]
-
-
-def load_script(name: str):
-    spec = importlib.util.spec_from_file_location(name, ROOT / "scripts" / f"{name}.py")
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = module
-    spec.loader.exec_module(module)
-    return module
 
 
 def rows(folder: Path) -> dict[tuple[str, str], dict]:

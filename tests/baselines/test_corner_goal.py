@@ -2,25 +2,15 @@
 
 from __future__ import annotations
 
-import importlib.util
 import math
-from pathlib import Path
 from types import SimpleNamespace
 
 import numpy as np
 import pytest
 
-SCRIPTS = Path(__file__).resolve().parents[2] / "scripts"
+from tests.baselines.script_helpers import load_script
 
-
-def _script(name: str):
-    spec = importlib.util.spec_from_file_location(f"_{name}", SCRIPTS / f"{name}.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
-
-
-goal = _script("corner_goal")
+goal = load_script("corner_goal")
 
 
 def _row(escapes: int, median: float, violations: int = 0) -> dict:

@@ -9,24 +9,16 @@ runs them all; docs/errors.md holds that table, and must list every probe.
 
 from __future__ import annotations
 
-import importlib.util
-import sys
 from pathlib import Path
 
 import pytest
 
+from tests.baselines.script_helpers import load_script
+
 ROOT = Path(__file__).resolve().parents[2]
 
 
-def load_probes():
-    spec = importlib.util.spec_from_file_location("probe_inputs", ROOT / "scripts" / "probe_inputs.py")
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = module  # dataclasses resolve the module's annotations through it
-    spec.loader.exec_module(module)
-    return module
-
-
-probes = load_probes()
+probes = load_script("probe_inputs")
 QUICK = [p for p in probes.PROBES if p.quick]
 
 

@@ -8,25 +8,17 @@ world, the positions and the escape step that the original batch reaches by play
 
 from __future__ import annotations
 
-import importlib.util
 import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
 
+from tests.baselines.script_helpers import load_script
 from vistrack.envs import BatchTrackingEnv
 from vistrack.policies import make_batch
 
 ROOT = Path(__file__).resolve().parents[2]
-
-
-def load_script(name: str):
-    spec = importlib.util.spec_from_file_location(name, ROOT / "scripts" / f"{name}.py")
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = module
-    spec.loader.exec_module(module)
-    return module
 
 
 @pytest.mark.parametrize("evader", ["team-split", "to-corner"])
