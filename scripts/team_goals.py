@@ -129,20 +129,18 @@ def report(rows: list[dict]) -> str:
             t, f, s = (interval(r[k]) for k in ("tracked", "first_loss", "still"))
             out.append(f"| `{r['pursuers']}` | `{r['evader']}` | {t[0]:.2f} [{t[1]:.2f}, {t[2]:.2f}] "
                        f"| {f[0]:.2f} [{f[1]:.2f}, {f[2]:.2f}] | {100 * s[0]:.1f}% [{100 * s[1]:.1f}, {100 * s[2]:.1f}] |")
-        out += ["", "Worst case over the evaders (by mean tracked time per evader):", "",
-                "| pursuers | worst evader | tracked per evader (s) | still tracked at end |", "|---|---|---|---|"]
-        for lineup in dict.fromkeys(r["pursuers"] for r in sub):
-            worst = min((r for r in sub if r["pursuers"] == lineup), key=lambda r: np.mean(r["tracked"]))
-            t, s = interval(worst["tracked"]), interval(worst["still"])
-            out.append(f"| `{lineup}` | `{worst['evader']}` | {t[0]:.2f} [{t[1]:.2f}, {t[2]:.2f}] "
-                       f"| {100 * s[0]:.1f}% [{100 * s[1]:.1f}, {100 * s[2]:.1f}] |")
-        out += ["", "Worst case over the evaders by the fraction still tracked at the end (the 3 x 2 goal's measure):", "",
-                "| pursuers | worst evader | still tracked at end | tracked per evader (s) |", "|---|---|---|---|"]
-        for lineup in dict.fromkeys(r["pursuers"] for r in sub):
-            worst = min((r for r in sub if r["pursuers"] == lineup), key=lambda r: np.mean(r["still"]))
-            t, s = interval(worst["tracked"]), interval(worst["still"])
-            out.append(f"| `{lineup}` | `{worst['evader']}` | {100 * s[0]:.1f}% [{100 * s[1]:.1f}, {100 * s[2]:.1f}] "
-                       f"| {t[0]:.2f} [{t[1]:.2f}, {t[2]:.2f}] |")
+        cells = {"tracked": ("tracked per evader (s)", lambda x: f"{x[0]:.2f} [{x[1]:.2f}, {x[2]:.2f}]"),
+                 "still": ("still tracked at end", lambda x: f"{100 * x[0]:.1f}% [{100 * x[1]:.1f}, {100 * x[2]:.1f}]")}
+        for by, title in (("tracked", "Worst case over the evaders (by mean tracked time per evader):"),
+                          ("still", "Worst case over the evaders by the fraction still tracked at the end "
+                                    "(the 3 x 2 goal's measure):")):
+            order = (by, "still" if by == "tracked" else "tracked")
+            out += ["", title, "", f"| pursuers | worst evader | {cells[order[0]][0]} | {cells[order[1]][0]} |",
+                    "|---|---|---|---|"]
+            for lineup in dict.fromkeys(r["pursuers"] for r in sub):
+                worst = min((r for r in sub if r["pursuers"] == lineup), key=lambda r: np.mean(r[by]))
+                out.append(f"| `{lineup}` | `{worst['evader']}` | "
+                           + " | ".join(cells[k][1](interval(worst[k])) for k in order) + " |")
         out += paired(sub)
         out += costs(sub)
         out.append("")
