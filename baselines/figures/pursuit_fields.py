@@ -32,6 +32,7 @@ from matplotlib.figure import Figure
 from matplotlib.patches import Polygon
 
 from vistrack.envs.errors import InputError
+from vistrack.envs.maps.validation import point_problem, view_box
 from vistrack.envs.params import GameFields, GameParams
 from vistrack.envs.state import TrackingMap
 from vistrack.policies.base import Policy
@@ -44,12 +45,22 @@ FIGURES = ("field_distance", "field_time", "field_trajectories")
 PURSUER_COLOURS = {"time": "#2e7d32", "distance": "#1565c0"}  # green and blue, as in the paper
 
 
+# The hand-picked scene of the docs' figures on "pillars" (docs/figures/field_*.png).
+PILLARS_SCENE: dict[str, Any] = {
+    "evader": (10.0, 11.5),
+    "pursuer": (3.0, 9.0),
+    "waypoints": ((10.0, 11.5), (9.5, 18.5), (18.5, 18.5), (18.5, 11.5), (11.0, 11.0), (10.5, 2.0)),
+    "evader_start": (6.0, 10.0),
+}
+SCENE_POINTS = tuple(PILLARS_SCENE)
+
+
 @dataclass(frozen=True)
 class FieldScene(GameFields):
     """What the figures show.
 
     Attributes:
-        map_name: a built-in map (default the multi-obstacle "pillars").
+        map_name: a built-in map name or a JSON map file (default the multi-obstacle "pillars").
         evader: the evader of the quiver plots.
         pursuer: the example pursuer of the distance figure (and the trajectories' start).
         waypoints: the evader's scripted path in the trajectory comparison.
@@ -57,16 +68,31 @@ class FieldScene(GameFields):
         game: the game of the trajectory comparison (`GameParams`; a 0.1 s step, coarser than the
             env's default, keeps the figure quick); its v_p, v_e also set the quiver plots.
         arrows: quiver arrows per side.
+
+    The four points left None come from the map (`map_scene`): on "pillars" the hand-picked
+    scene of the docs' figures, on any other map its seeded start and a seeded random path.
+    Every given or derived position must hold an agent of the map (else `InputError`).
     """
 
     map_name: str = "pillars"
-    evader: tuple[float, float] = (10.0, 11.5)
-    pursuer: tuple[float, float] = (3.0, 9.0)
-    waypoints: tuple[tuple[float, float], ...] = ((10.0, 11.5), (9.5, 18.5), (18.5, 18.5), (18.5, 11.5),
-                                                  (11.0, 11.0), (10.5, 2.0))
-    evader_start: tuple[float, float] = (6.0, 10.0)
+    evader: tuple[float, float] | None = None
+    pursuer: tuple[float, float] | None = None
+    waypoints: tuple[tuple[float, float], ...] | None = None
+    evader_start: tuple[float, float] | None = None
     game: GameParams = GameParams(dt=0.1)
     arrows: int = 28
+
+    def __post_init__(self) -> None:
+        missing = [k for k in SCENE_POINTS if getattr(self, k) is None]
+        if missing:
+            derived = map_scene(self.map_name, self.game)
+            for k in missing:
+                object.__setattr__(self, k, derived[k])
+        tmap = self.tracking_map()
+        for k in ("evader", "pursuer", "evader_start"):
+            problem = point_problem(tmap, getattr(self, k))
+            if problem:
+                raise InputError(f"FieldScene.{k}: {problem}")
 
     def tracking_map(self) -> TrackingMap:
         from vistrack.envs.maps import load_map
@@ -74,15 +100,34 @@ class FieldScene(GameFields):
         return load_map(self.map_name)
 
 
+def map_scene(map_name: str, game: GameParams) -> dict[str, Any]:
+    """The scene's four points for a map: `PILLARS_SCENE` on "pillars"; elsewhere the env's start
+    of seed 0 (the pursuer, and the evader both for the quiver plots and as the path's start)
+    and 6 random free waypoints from it (`random_path`, seed 0, as the `waypoints` evader's)."""
+    if map_name == "pillars":
+        return dict(PILLARS_SCENE)
+    from vistrack.envs.tracking import TrackingEnv
+    from vistrack.policies.evaders import random_path
+
+    env = TrackingEnv(map=map_name, **game.as_dict())
+    env.reset(seed=0)
+    state = env.world_state()
+    p = tuple(float(v) for v in state.positions["pursuer_0"])
+    e = tuple(float(v) for v in state.positions["evader_0"])
+    path = random_path(state.map, np.asarray(e), 6, np.random.default_rng(0), 2.0 * game.radius)
+    env.close()
+    return {"evader": e, "pursuer": p, "evader_start": e,
+            "waypoints": tuple((float(x), float(y)) for x, y in path)}
+
+
 def _axes(tmap: TrackingMap, title: str) -> tuple[Figure, Axes]:
     fig = Figure(figsize=(6.0, 6.0), layout="constrained")
     ax = fig.add_subplot()
     for poly in tmap.obstacles:
         ax.add_patch(Polygon(poly, closed=True, facecolor="#9e9e9e", edgecolor="#424242", lw=0.8))
-    if tmap.bounds is not None:
-        x0, y0, x1, y1 = tmap.bounds
-        ax.set_xlim(x0, x1)
-        ax.set_ylim(y0, y1)
+    x0, y0, x1, y1 = view_box(tmap)  # the bounds, else the box the env samples and draws
+    ax.set_xlim(x0, x1)
+    ax.set_ylim(y0, y1)
     ax.set_aspect("equal")
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
@@ -94,7 +139,7 @@ def field_figure(scene: FieldScene, weighting: str) -> Figure:
     """The pursuit field of one weighting as a quiver over pursuer positions."""
     tmap = scene.tracking_map()
     mc = MapCorners.of(tmap)
-    x0, y0, x1, y1 = tmap.bounds or (-10.0, -10.0, 10.0, 10.0)
+    x0, y0, x1, y1 = view_box(tmap)
     xs = np.linspace(x0, x1, scene.arrows + 2)[1:-1]
     ys = np.linspace(y0, y1, scene.arrows + 2)[1:-1]
     gx, gy = np.meshgrid(xs, ys)
@@ -104,7 +149,7 @@ def field_figure(scene: FieldScene, weighting: str) -> Figure:
     h, fallback = field_headings(mc, pts, e, v_p=scene.v_p, v_e=scene.v_e, weighting=weighting,
                                  evader_weight=0.0, exact=True)
     label = {"distance": "distance-based (argmin d_p + d_e)", "time": "time-based (w_i = 1/T_i)"}[weighting]
-    fig, ax = _axes(tmap, f"pursuit field, {label}; evader at {scene.evader}")
+    fig, ax = _axes(tmap, f"pursuit field, {label}; evader at ({e[0]:.4g}, {e[1]:.4g})")
     _shadow(ax, tmap, e)
     kw: dict[str, Any] = {"angles": "xy", "scale_units": "xy", "scale": 1.6, "width": 0.003, "pivot": "middle"}
     ax.quiver(*pts[~fallback].T, *h[~fallback].T, color="black", **kw)
@@ -124,7 +169,7 @@ def field_figure(scene: FieldScene, weighting: str) -> Figure:
     ax.plot(*e, "o", color="#c62828", ms=9, label="evader")
     if fallback.any():
         ax.plot([], [], color="#bdbdbd", lw=2, label="fallback: no corner of V*, towards the evader")
-    ax.legend(loc="lower left", fontsize=7, framealpha=0.9)
+    ax.legend(loc="best", fontsize=7, framealpha=0.9)
     return fig
 
 
@@ -132,7 +177,7 @@ def _shadow(ax: Axes, tmap: TrackingMap, evader: np.ndarray, cells: int = 200) -
     """Shade the free space hidden from the evader (there the game is already over)."""
     from vistrack.envs.visibility import line_of_sight_many
 
-    x0, y0, x1, y1 = tmap.bounds or (-10.0, -10.0, 10.0, 10.0)
+    x0, y0, x1, y1 = view_box(tmap)
     gx, gy = np.meshgrid(np.linspace(x0, x1, cells), np.linspace(y0, y1, cells))
     pts = np.column_stack([gx.ravel(), gy.ravel()])
     hidden = ~line_of_sight_many(pts, evader, tmap)
@@ -143,6 +188,7 @@ def _shadow(ax: Axes, tmap: TrackingMap, evader: np.ndarray, cells: int = 200) -
 
 def trajectory_runs(scene: FieldScene) -> dict[str, EpisodeResult]:
     """The waypoint evader against each field pursuer from the same start (recorded)."""
+    assert scene.pursuer is not None and scene.evader_start is not None  # filled in by __post_init__
     start = {0: {"pursuer_0": scene.pursuer, "evader_0": scene.evader_start}}
     kw = {"map": scene.map_name, **scene.game.as_dict()}
     runs = {}
@@ -171,9 +217,9 @@ def trajectory_figure(scene: FieldScene, runs: dict[str, EpisodeResult] | None =
                 label=f"{weighting}-based field: {r.tracking_time:.1f} s ({end})")
         if r.broke_at is not None:
             ax.plot(*r.broke_at, "*", color=PURSUER_COLOURS[weighting], ms=12, mec="black")
-    ax.plot(*scene.pursuer, "o", color="#1565c0", ms=8)
-    ax.plot(*scene.evader_start, "o", color="#c62828", ms=8)
-    ax.legend(loc="lower left", fontsize=7, framealpha=0.9, title=f"tracking time (of {scene.horizon:g} s)",
+    ax.plot(*np.asarray(scene.pursuer), "o", color="#1565c0", ms=8)
+    ax.plot(*np.asarray(scene.evader_start), "o", color="#c62828", ms=8)
+    ax.legend(loc="best", fontsize=7, framealpha=0.9, title=f"tracking time (of {scene.horizon:g} s)",
               title_fontsize=7)
     return fig
 
