@@ -358,10 +358,16 @@ def _check_opponents(config: TrainConfig) -> None:
         if config.vec != "batch":
             raise InputError("--warm-start needs the batched VecEnv (--vec batch, every opponent with a "
                              f"vectorised form), got --vec {config.vec}")
+        from vistrack.baselines.sb3.warm_start import teacher_names
+
         try:
-            make(config.warm_start, config.agent)  # the teacher plays the learner's role
+            for name in teacher_names(config.warm_start):  # several: the per-start oracle over them
+                make(name, config.agent)  # the teacher plays the learner's role
         except InputError as exc:
             raise InputError(f"--warm-start: {exc}") from exc
+        if len(teacher_names(config.warm_start)) > 1 and config.role != "evader":
+            raise InputError(f"--warm-start {config.warm_start!r}: several teachers (the per-start oracle, which "
+                             "clones the one that escapes soonest) are for an evader learner; give a pursuer one")
 
 
 def _model(cls: Any, venv: Any, config: TrainConfig, signature: Mapping[str, Any], out: Path,

@@ -88,6 +88,9 @@ class TrainConfig:
             the model is fitted to it by behaviour cloning on the training worlds
             (`vistrack.baselines.sb3.warm_start`; batched VecEnv only, kept even where an opponent
             has no vectorised form, which then runs in its scalar-loop fallback); None: no warm start.
+            Several names separated by commas (an evader's, e.g. "tangent,adversary"): the per-start
+            oracle over them, cloning on each training start the teacher that escapes from it soonest
+            (`vistrack.baselines.sb3.warm_start_oracle`).
         warm_start_decisions: learner decisions the teacher plays for the warm start.
         warm_start_epochs: regression epochs over them.
         warm_start_dagger: DAgger rounds after the first fit (`vistrack.baselines.sb3.warm_start`):

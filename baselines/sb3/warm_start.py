@@ -33,6 +33,7 @@ the clone's own rounds too (the policy PPO starts from).
 from __future__ import annotations
 
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -55,56 +56,88 @@ class WarmStartResult:
     dagger_rounds: int = 0
     clone_win_rates: tuple[float, ...] = ()
     """The clone's escape rate while it played each DAgger round's collection (before its refit)."""
+    chosen: tuple[int, ...] = ()
+    """Several teachers (the per-start oracle, `warm_start_oracle`): the starts each was cloned on."""
+    teacher_win_rates: tuple[float, ...] = ()
+    """Several teachers: each one's own escape rate on the oracle's starts (`teacher_win_rate`: the oracle's)."""
+    undecided: int = 0
+    """Several teachers: starts dropped because the collections could not tell which teacher escapes sooner."""
 
     def to_dict(self) -> dict[str, Any]:
         return {k: (round(v, 6) if isinstance(v, float) else [round(x, 6) for x in v] if isinstance(v, tuple) else v)
                 for k, v in self.__dict__.items()}
 
 
-def collect(venv: Any, teacher: str, decisions: int, gamma: float, seed: int,
+def collect(venv: Any, teacher: str | Sequence[str], decisions: int, gamma: float, seed: int,
             actor: Any = None) -> dict[str, np.ndarray]:
     """Play `teacher` in the worlds of `venv` (a `BatchVecEnv`) for about `decisions` decisions.
 
     With `actor` (``actor(obs) -> (B, 2) actions``, e.g. the clone's deterministic policy) the
     worlds are played by it instead, the teacher labelling every state with the action it would
-    take there (DAgger); the returns and wins are then the actor's.
+    take there (DAgger); the returns and wins are then the actor's. With several teachers (a
+    sequence of names) the first plays (without `actor`) and every one labels each state.
+
+    The worlds are seeded with `seed` (world i: ``seed + i``), and the k-th episode start of world
+    i is a function of the seed alone, whatever plays (the batched env's per-world streams), so
+    collections of different teachers with one seed play the same starts episode by episode:
+    the per-start oracle (`vistrack.baselines.sb3.warm_start_oracle`) rests on it.
 
     Returns:
         {"obs": (N, D), "actions": (N, 2), "returns": (M,), "returns_obs": (M, D), "episodes": (),
-        "wins": ()}: every decision's observation and teacher action; discounted returns (of the
-        rewards the learner would get, shaping included) for the decisions of finished episodes.
+        "wins": ()}: every decision's observation and (first) teacher's action; discounted returns
+        (of the rewards the learner would get, shaping included) for the decisions of finished
+        episodes. Also per decision "world", "episode" (the world's episode index k) and "valid"
+        (its episode finished, where "returns" has its return: ``returns == all_returns[valid]``);
+        per episode "ep_world", "ep_index", "ep_decisions" (its length in decisions, so far for
+        one still running), "ep_won", "ep_finished"; with several teachers "labels" (C, N, 2).
     """
     from vistrack.envs.infos import WINNER_EVADER, WINNER_PURSUER
     from vistrack.policies import make_batch
 
+    names = [teacher] if isinstance(teacher, str) else list(teacher)
     win_code = WINNER_EVADER if venv.role == "evader" else WINNER_PURSUER
-    pol = make_batch(teacher, venv.learner)
+    pols = [make_batch(name, venv.learner) for name in names]
     b = venv.num_envs
     venv.seed(seed)
     obs = venv.reset()
-    pol.reset(seed=seed)
+    for pol in pols:
+        pol.reset(seed=seed)
     steps = max(1, -(-decisions // b))
-    all_obs, all_act, all_rew = [], [], []
+    all_obs, all_act, all_rew, all_k = [], [], [], []
     done_at = np.zeros((steps, b), dtype=bool)
-    wins = episodes = 0
+    ep_k, ep_len = np.zeros(b, dtype=np.int64), np.zeros(b, dtype=np.int64)
+    ended: list[tuple[int, int, int, bool]] = []
     for k in range(steps):
-        action = np.asarray(pol.act(obs, venv.world_state()), dtype=np.float32)
+        state = venv.world_state()
+        labels = np.stack([np.asarray(pol.act(obs, state), dtype=np.float32) for pol in pols])
         all_obs.append(obs)
-        all_act.append(action)
-        played = action if actor is None else np.asarray(actor(obs), dtype=np.float32)
+        all_act.append(labels)
+        all_k.append(ep_k.copy())
+        played = labels[0] if actor is None else np.asarray(actor(obs), dtype=np.float32)
         obs, reward, dones, infos = venv.step(played)
         all_rew.append(reward)
         done_at[k] = dones
+        ep_len += 1
         for i in np.flatnonzero(dones):
-            episodes += 1
-            wins += int(infos[i].get("winner", 0) == win_code)
-        pol.reset(mask=dones)
-    rewards = np.stack(all_rew)
-    returns, valid = _discounted(rewards, done_at, gamma)
-    o = np.stack(all_obs)
-    return {"obs": o.reshape(-1, o.shape[-1]), "actions": np.stack(all_act).reshape(-1, 2),
-            "returns": returns[valid], "returns_obs": o[valid], "episodes": np.asarray(episodes),
-            "wins": np.asarray(wins)}
+            ended.append((int(i), int(ep_k[i]), int(ep_len[i]), infos[i].get("winner", 0) == win_code))
+            ep_k[i] += 1
+            ep_len[i] = 0
+        for pol in pols:
+            pol.reset(mask=dones)
+    running = [(i, int(ep_k[i]), int(ep_len[i]), False) for i in range(b) if ep_len[i]]
+    returns, valid = _discounted(np.stack(all_rew), done_at, gamma)
+    o, act = np.stack(all_obs), np.stack(all_act, axis=1)  # (T, B, D), (C, T, B, 2)
+    eps = np.array(ended + running, dtype=np.int64).reshape(-1, 4)
+    out = {"obs": o.reshape(-1, o.shape[-1]), "actions": act[0].reshape(-1, 2),
+           "returns": returns[valid], "returns_obs": o[valid], "episodes": np.asarray(len(ended)),
+           "wins": np.asarray(sum(won for *_, won in ended)),
+           "world": np.broadcast_to(np.arange(b), (steps, b)).reshape(-1), "episode": np.stack(all_k).reshape(-1),
+           "valid": valid.reshape(-1), "all_returns": returns.reshape(-1),
+           "ep_world": eps[:, 0], "ep_index": eps[:, 1], "ep_decisions": eps[:, 2], "ep_won": eps[:, 3].astype(bool),
+           "ep_finished": np.arange(len(eps)) < len(ended)}
+    if len(names) > 1:
+        out["labels"] = act.reshape(len(names), -1, 2)
+    return out
 
 
 def _discounted(rewards: np.ndarray, done: np.ndarray, gamma: float) -> tuple[np.ndarray, np.ndarray]:
@@ -175,7 +208,16 @@ def warm_start(model: Any, venv: Any, teacher: str, decisions: int, epochs: int,
 
     if not isinstance(venv, BatchVecEnv):
         raise InputError("--warm-start needs the batched VecEnv (--vec batch, every opponent with a vectorised form)")
-    make(teacher, venv.learner)  # a bad name or role: the registry's one-line error
+    names = teacher_names(teacher)
+    for name in names:
+        make(name, venv.learner)  # a bad name or role: the registry's one-line error
+    if len(names) > 1:
+        if venv.role != "evader":
+            raise InputError(f"--warm-start {teacher!r}: several teachers (the per-start oracle, which clones the "
+                             "one that escapes soonest) are for an evader learner; give a pursuer one teacher")
+        from vistrack.baselines.sb3.warm_start_oracle import oracle_warm_start
+
+        return oracle_warm_start(model, venv, names, decisions, epochs, gamma, seed, dagger_rounds)  # type: ignore[no-any-return]
     t0 = time.perf_counter()
     data = collect(venv, teacher, decisions, gamma, seed)
     n_ep, wins = int(data["episodes"]), int(data["wins"])
@@ -188,6 +230,21 @@ def warm_start(model: Any, venv: Any, teacher: str, decisions: int, epochs: int,
         a_err, v_err = fit(model.policy, data, epochs, seed + k)
     return WarmStartResult(teacher, len(data["obs"]), n_ep, wins / max(1, n_ep), a_err, v_err,
                            time.perf_counter() - t0, dagger_rounds, tuple(clone_rates))
+
+
+def teacher_names(teacher: str) -> list[str]:
+    """The teachers of ``TrainConfig.warm_start``: one name, or several separated by commas (the
+    per-start oracle over them, `vistrack.baselines.sb3.warm_start_oracle`).
+
+    Raises:
+        InputError: no name, or one named twice.
+    """
+    names = [n.strip() for n in str(teacher).split(",")]
+    if not all(names):
+        raise InputError(f"--warm-start {teacher!r}: an empty teacher name (give NAME or NAME,NAME,...)")
+    if len(set(names)) < len(names):
+        raise InputError(f"--warm-start {teacher!r}: a teacher named twice")
+    return names
 
 
 def _deterministic(model: Any) -> Any:
