@@ -10,9 +10,10 @@ library versions give the same weights; see the sidecars for the versions used).
 ``--keep-better`` a retrained model replaces the shipped one only if it wins more of the same
 held-out episodes (the final evaluation's: 200 seeds from 2,000,000): both are played there and
 printed side by side. A corner-map evader is compared on #12's corner goal instead
-(`scripts/corner_goal.py`: the 300 finite-T* stress starts against the corner pursuer): it replaces
-the shipped one only if it is no worse on any of the goal's measures (escapes, median escape/T*,
-violations) and better on at least one (`corner_goal.better_on_goal`). The pursuer
+(`scripts/corner_goal.py`: the 300 finite-T* stress starts against the corner pursuer, at the radius
+the model was trained at: 0.01 m for `ppo-evader-corner-point`): it replaces the shipped one only if it
+is no worse on any of the goal's measures (escapes, median escape/T*, violations) and better on at
+least one (`corner_goal.better_on_goal`). The pursuer
 of `POPULATION_SHIPPED` is the final generation of the `vistrack population` command that
 `PopulationSpec.argv` prints (a wall-time budget per model: the same recipe, not the same
 weights, on a machine with another load).
@@ -52,12 +53,23 @@ def held_out_score(model: Path) -> dict[str, Any]:
     return evaluate(load_policy(model, meta["agent"]), meta["opponents"], live, seeds, eval_starts(config, live, seeds))
 
 
+def model_radius(model: Path) -> float:
+    """The agents' radius (m) a model was trained at (its sidecar's env)."""
+    from vistrack.baselines.sb3.adapters import read_sidecar
+    from vistrack.envs.params import GameParams
+
+    return float(read_sidecar(model)["env_kwargs"].get("radius", GameParams().radius))
+
+
 def _beats_on_corner_goal(new: Path, shipped: Path) -> bool:
-    """Whether `new` beats `shipped` on #12's corner goal (`scripts/corner_goal.py`; printed side by side)."""
+    """Whether `new` beats `shipped` on #12's corner goal (`scripts/corner_goal.py`; printed side by
+    side), both played at the radius the retrained model was trained at (the point-setting model:
+    0.01 m, the others the game's 0.1 m)."""
     sys.path.insert(0, str(Path(__file__).resolve().parent))
     import corner_goal
 
-    rows = [corner_goal.measure(str(path), progress=False) for path in (new, shipped)]
+    radius = model_radius(new)
+    rows = [corner_goal.measure(str(path), progress=False, radius=radius) for path in (new, shipped)]
     rows[0]["evader"], rows[1]["evader"] = f"retrained {shipped.stem}", f"shipped {shipped.stem}"
     print(corner_goal.table(rows), flush=True)
     return corner_goal.better_on_goal(rows[0], rows[1])

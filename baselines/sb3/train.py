@@ -304,11 +304,15 @@ WARM_SEED = 7_000_000
 
 def _warm_start(model: Any, venv: Any, config: TrainConfig, out: Path, evaluation: Any) -> Any:
     """Behaviour-clone `config.warm_start` into the fresh `model`, then evaluate it (the curve's step 0)."""
-    from vistrack.baselines.sb3.warm_start import warm_start
+    from vistrack.baselines.sb3.warm_start import teacher_names, warm_start
+    from vistrack.baselines.sb3.warm_start_oracle import oracle_warm_start
 
     gamma = float(hyperparameters(config)["gamma"])
-    result = warm_start(model, venv, str(config.warm_start), config.warm_start_decisions,
-                        config.warm_start_epochs, gamma, config.seed + WARM_SEED, config.warm_start_dagger)
+    names = teacher_names(str(config.warm_start))  # several: the per-start oracle over them
+    args = (config.warm_start_decisions, config.warm_start_epochs, gamma, config.seed + WARM_SEED,
+            config.warm_start_dagger)
+    result = warm_start(model, venv, names[0], *args) if len(names) == 1 else \
+        oracle_warm_start(model, venv, names, *args)
     venv.seed(config.seed)  # learning starts from the run's own seeded worlds, as without a warm start
     (out / WARM_FILE).write_text(json.dumps(result.to_dict(), indent=2) + "\n")
     if config.eval_every:

@@ -89,7 +89,8 @@ def collect(venv: Any, teacher: str | Sequence[str], decisions: int, gamma: floa
         episodes. Also per decision "world", "episode" (the world's episode index k) and "valid"
         (its episode finished, where "returns" has its return: ``returns == all_returns[valid]``);
         per episode "ep_world", "ep_index", "ep_decisions" (its length in decisions, so far for
-        one still running), "ep_won", "ep_finished"; with several teachers "labels" (C, N, 2).
+        one still running), "ep_won", "ep_finished", "ep_start" (every agent's start position, in
+        the order of ``venv.agents``); with several teachers "labels" (C, N, 2).
     """
     from vistrack.envs.infos import WINNER_EVADER, WINNER_PURSUER
     from vistrack.policies import make_batch
@@ -107,6 +108,8 @@ def collect(venv: Any, teacher: str | Sequence[str], decisions: int, gamma: floa
     done_at = np.zeros((steps, b), dtype=bool)
     ep_k, ep_len = np.zeros(b, dtype=np.int64), np.zeros(b, dtype=np.int64)
     ended: list[tuple[int, int, int, bool]] = []
+    begun: dict[tuple[int, int], np.ndarray] = {}
+    _starts(venv, np.arange(b), ep_k, begun)
     for k in range(steps):
         state = venv.world_state()
         labels = np.stack([np.asarray(pol.act(obs, state), dtype=np.float32) for pol in pols])
@@ -124,6 +127,8 @@ def collect(venv: Any, teacher: str | Sequence[str], decisions: int, gamma: floa
             ep_len[i] = 0
         for pol in pols:
             pol.reset(mask=dones)
+        if dones.any() and k + 1 < steps:
+            _starts(venv, np.flatnonzero(dones), ep_k, begun)
     running = [(i, int(ep_k[i]), int(ep_len[i]), False) for i in range(b) if ep_len[i]]
     returns, valid = _discounted(np.stack(all_rew), done_at, gamma)
     o, act = np.stack(all_obs), np.stack(all_act, axis=1)  # (T, B, D), (C, T, B, 2)
@@ -134,10 +139,19 @@ def collect(venv: Any, teacher: str | Sequence[str], decisions: int, gamma: floa
            "world": np.broadcast_to(np.arange(b), (steps, b)).reshape(-1), "episode": np.stack(all_k).reshape(-1),
            "valid": valid.reshape(-1), "all_returns": returns.reshape(-1),
            "ep_world": eps[:, 0], "ep_index": eps[:, 1], "ep_decisions": eps[:, 2], "ep_won": eps[:, 3].astype(bool),
-           "ep_finished": np.arange(len(eps)) < len(ended)}
+           "ep_finished": np.arange(len(eps)) < len(ended),
+           "ep_start": np.array([begun[(int(i), int(k))] for i, k in eps[:, :2]]).reshape(len(eps), -1, 2)}
     if len(names) > 1:
         out["labels"] = act.reshape(len(names), -1, 2)
     return out
+
+
+def _starts(venv: Any, rows: np.ndarray, ep_k: np.ndarray, begun: dict[tuple[int, int], np.ndarray]) -> None:
+    """Record the start positions of the episodes beginning in worlds `rows` (episode index `ep_k`)."""
+    state = venv.world_state()
+    for i in rows:
+        pos = state.world(int(i)).positions
+        begun[(int(i), int(ep_k[i]))] = np.array([pos[a] for a in venv.agents], dtype=float)
 
 
 def _discounted(rewards: np.ndarray, done: np.ndarray, gamma: float) -> tuple[np.ndarray, np.ndarray]:
@@ -208,16 +222,7 @@ def warm_start(model: Any, venv: Any, teacher: str, decisions: int, epochs: int,
 
     if not isinstance(venv, BatchVecEnv):
         raise InputError("--warm-start needs the batched VecEnv (--vec batch, every opponent with a vectorised form)")
-    names = teacher_names(teacher)
-    for name in names:
-        make(name, venv.learner)  # a bad name or role: the registry's one-line error
-    if len(names) > 1:
-        if venv.role != "evader":
-            raise InputError(f"--warm-start {teacher!r}: several teachers (the per-start oracle, which clones the "
-                             "one that escapes soonest) are for an evader learner; give a pursuer one teacher")
-        from vistrack.baselines.sb3.warm_start_oracle import oracle_warm_start
-
-        return oracle_warm_start(model, venv, names, decisions, epochs, gamma, seed, dagger_rounds)  # type: ignore[no-any-return]
+    make(teacher, venv.learner)  # a bad name or role: the registry's one-line error
     t0 = time.perf_counter()
     data = collect(venv, teacher, decisions, gamma, seed)
     n_ep, wins = int(data["episodes"]), int(data["wins"])

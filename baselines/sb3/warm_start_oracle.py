@@ -31,9 +31,14 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Sequence
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
+
+from vistrack.envs.errors import InputError
+
+if TYPE_CHECKING:
+    from vistrack.baselines.sb3.warm_start import WarmStartResult
 
 
 def outcomes(run: dict[str, np.ndarray]) -> dict[tuple[int, int], tuple[int, bool, bool]]:
@@ -101,18 +106,30 @@ def dagger_data(played: dict[str, np.ndarray], choice: dict[tuple[int, int], int
 
 
 def oracle_warm_start(model: Any, venv: Any, teachers: Sequence[str], decisions: int, epochs: int,
-                      gamma: float, seed: int, dagger_rounds: int = 0) -> Any:
+                      gamma: float, seed: int, dagger_rounds: int = 0) -> WarmStartResult:
     """Clone the per-start oracle over `teachers` into `model`'s policy (module docstring).
+
+    Raises:
+        InputError: `venv` is not a `BatchVecEnv`, the learner is a pursuer, or a teacher is not an evader policy.
 
     Returns:
         `WarmStartResult`: ``teacher`` the comma-joined names, ``teacher_win_rate`` the oracle's
         escape rate over its decided starts, ``chosen`` how many of them each teacher got,
         ``teacher_win_rates`` each teacher's own rate on those starts, ``undecided`` the starts dropped.
     """
-    from vistrack.baselines.sb3.warm_start import WarmStartResult, _deterministic, _merge, collect, fit
+    from vistrack.baselines.sb3.batch_vec_env import BatchVecEnv
+    from vistrack.baselines.sb3.warm_start import WarmStartResult, _deterministic, _merge, collect, fit  # noqa: F811
+    from vistrack.policies.registry import make
 
-    t0 = time.perf_counter()
     names = list(teachers)
+    if not isinstance(venv, BatchVecEnv):
+        raise InputError("--warm-start needs the batched VecEnv (--vec batch, every opponent with a vectorised form)")
+    if venv.role != "evader":
+        raise InputError(f"--warm-start {','.join(names)!r}: several teachers (the per-start oracle, which clones the "
+                         "one that escapes soonest) are for an evader learner; give a pursuer one teacher")
+    for name in names:
+        make(name, venv.learner)  # a bad name or role: the registry's one-line error
+    t0 = time.perf_counter()
     runs = [collect(venv, name, decisions, gamma, seed) for name in names]
     choice = choices(runs)
     data = oracle_data(runs, choice)
