@@ -28,6 +28,11 @@ while the teacher escaped 96% of its collection episodes. With ``dagger_rounds``
 reaches with the teacher's action there (the teacher runs alongside on the same states), adds
 them to the data and refits from the current weights; the critic is fitted to the returns of
 the clone's own rounds too (the policy PPO starts from).
+
+Several teachers (``"tangent,adversary"``) make the per-start oracle of
+`vistrack.baselines.sb3.warm_start_oracle`: on each training start the teacher that escapes from it
+soonest is cloned (`train` dispatches there; `collect` records what it needs: each decision's world
+and episode, every episode's length, outcome and start).
 """
 
 from __future__ import annotations
