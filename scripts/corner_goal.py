@@ -86,6 +86,9 @@ def better_on_goal(new: dict[str, Any], old: dict[str, Any]) -> bool:
 def verdict(rows: list[dict[str, Any]]) -> str:
     """Whether the first row meets the goal against the others."""
     me, peers = rows[0], rows[1:]
+    if not peers:
+        return (f"goal not judged for {me['evader']}: its escapes need peers (e.g. --evaders {me['evader']} tangent "
+                f"adversary); median escape/T* {me['median_ratio']:.3f}, violations {me['violations']}")
     checks = [f"escapes {me['escapes']} >= {p['evader']}'s {p['escapes']}: {me['escapes'] >= p['escapes']}"
               for p in peers]
     checks.append(f"median escape/T* {me['median_ratio']:.3f} <= {GOAL_MEDIAN}: {me['median_ratio'] <= GOAL_MEDIAN}")

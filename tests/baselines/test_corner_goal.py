@@ -66,3 +66,15 @@ def test_bad_input_is_one_line(argv, match, capsys):
     assert goal.main(argv) == 2
     err = capsys.readouterr().err.strip()
     assert match in err and len(err.splitlines()) == 1
+
+
+def test_verdict_needs_peers_for_the_escapes_and_names_each_check():
+    me = {**_row(262, 1.040), "evader": "learner"}
+    peers = [{**_row(259, 1.019), "evader": "tangent"}, {**_row(254, 1.021), "evader": "adversary"}]
+    assert goal.verdict([me, *peers]).startswith("goal MET for learner")
+    short = {**_row(258, 1.040), "evader": "learner"}
+    text = goal.verdict([short, *peers])
+    assert text.startswith("goal NOT met") and "escapes 258 >= tangent's 259: False" in text
+    assert goal.verdict([{**_row(262, 1.060), "evader": "learner"}, *peers]).startswith("goal NOT met")
+    alone = goal.verdict([me])  # no peers: the escapes cannot be judged, so neither can the goal
+    assert alone.startswith("goal not judged for learner") and "MET" not in alone
