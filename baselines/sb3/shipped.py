@@ -75,8 +75,21 @@ _RECIPE = ("--warm-start", "to-corner", "--warm-start-decisions", "32768", "--wa
 _CORNER = ("--starts", "finite", "--warm-start", "adversary", "--warm-start-decisions", "32768",
            "--warm-start-epochs", "30", "--obs-sightline", "--hyper", 'policy_kwargs={"net_arch": [128, 128]}',
            "--eval-every", "131072", "--eval-episodes", "50")
+# The corner evader in the theory's own setting (#12's corner goal at radius 0.01 m, point-like agents,
+# where T* is defined): trained at that radius (the sidecar's env records it), warm-started by the
+# per-start oracle over tangent and the adversary (on each training start the one that escapes sooner,
+# vistrack.baselines.sb3.warm_start_oracle) with two DAgger rounds, a decision every env step, then PPO
+# with keep-best on the training-evaluation seeds; the seed (1000 on) keeps its worlds off the goal's
+# stress seeds 0-299. ~10 minutes on the 2-core machine at load ~2 (docs/learning.md).
+_CORNER_POINT = ("--radius", "0.01", "--starts", "finite", "--warm-start", "tangent,adversary",
+                 "--warm-start-decisions", "65536", "--warm-start-epochs", "30", "--warm-start-dagger", "2",
+                 "--obs-sightline", "--action-repeat", "1",
+                 "--hyper", 'policy_kwargs={"net_arch": [128, 128], "log_std_init": -1.0}', "gamma=0.9975",
+                 "--keep-best", "--eval-every", "65536", "--eval-episodes", "100")
 SHIPPED: tuple[ShippedSpec, ...] = (
     ShippedSpec("ppo-evader-corner", "evader", ("corner",), "corner", 786_432, extra=_CORNER, vec="batch"),
+    ShippedSpec("ppo-evader-corner-point", "evader", ("corner",), "corner", 196_608, seed=1000, extra=_CORNER_POINT,
+                vec="batch"),
     ShippedSpec("ppo-evader-greedy", "evader", ("greedy",), "pillars", 327_680, extra=_RECIPE, vec="batch"),
     ShippedSpec("ppo-evader-field-distance", "evader", ("field-distance",), "pillars", 98_304, extra=_RECIPE,
                 vec="batch"),
