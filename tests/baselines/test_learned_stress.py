@@ -48,6 +48,23 @@ def test_corner_evader_comes_close_to_t_star():
     assert r["min_ratio"] is not None and 1.0 <= r["min_ratio"] <= 1.1, r
 
 
+def test_point_setting_corner_evader_at_its_own_radius():
+    """`ppo-evader-corner-point` was trained with agents of radius 0.01 m (its sidecar's env), the
+    setting of T*: at that radius, on fresh finite-T* starts (seeds 2000 on, not the corner goal's
+    0-299), the guarantee holds against it and it escapes from most starts, some within 5% of T*."""
+    from vistrack.baselines.sb3.adapters import read_sidecar
+    from vistrack.baselines.sb3.shipped import MODELS_DIR
+    from vistrack.envs.params import GameParams
+
+    radius = read_sidecar(MODELS_DIR / "ppo-evader-corner-point.zip")["env_kwargs"]["radius"]
+    assert radius == 0.01
+    r = stress(evader="ppo-evader-corner-point", game=GameParams(radius=radius), episodes=60, seed=2000,
+               horizon_factor=2.0)
+    assert r["violations"] == 0 and r["early"] == 0 and r["solver_errors"] == 0, r
+    assert r["evader_wins"] >= 40, r   # 46 of 60 when shipped (tangent: 47)
+    assert r["min_ratio"] is not None and 1.0 <= r["min_ratio"] <= 1.05, r
+
+
 def _escape_rate(pursuer: str, evader: str, n: int) -> float:
     results = list(play({"pursuer_0": pursuer, "evader_0": evader}, range(5000, 5000 + n),
                         env_kwargs={"map": "pillars"}))
