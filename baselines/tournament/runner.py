@@ -84,8 +84,8 @@ def preflight(cfg: TournamentConfig, runs: Iterable[MapRun], needed: set[tuple[s
     """Build every needed (policy, map) pair and let it act once, before any episode runs.
 
     Returns:
-        Warnings: learned policies (those with a sidecar `meta`) trained at another dt or
-        other speeds than the tournament plays (they still play).
+        Warnings: learned policies (those with a sidecar `meta`) trained at another dt, other
+        speeds or another agent radius than the tournament plays (they still play).
 
     Raises:
         InputError: a policy that cannot be built (e.g. a model file that is not a saved model:
@@ -114,8 +114,8 @@ def preflight(cfg: TournamentConfig, runs: Iterable[MapRun], needed: set[tuple[s
                     f"{agent.split('_')[0]} policy {name!r} cannot play map {run.spec.label!r}: {exc} "
                     f"(restrict it to some maps in the config: {{name = {name!r}, maps = [...]}})") from None
             meta = getattr(policy, "meta", None) or {}
-            trained = {k: meta.get(k, meta.get("env_kwargs", {}).get(k)) for k in ("dt", "v_p", "v_e")}
-            played = {"dt": cfg.dt, "v_p": cfg.v_p, "v_e": cfg.v_e}
+            trained = {k: meta.get(k, meta.get("env_kwargs", {}).get(k)) for k in ("dt", "v_p", "v_e", "radius")}
+            played = {"dt": cfg.dt, "v_p": cfg.v_p, "v_e": cfg.v_e, "radius": cfg.radius}
             diff = [f"{k} {trained[k]:g} (here {played[k]:g})" for k in played
                     if isinstance(trained[k], int | float) and not math.isclose(trained[k], played[k])]
             if diff:

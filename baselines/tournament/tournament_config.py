@@ -19,7 +19,8 @@ structure is checked by pydantic (`RawTournament`), the names and files by `from
     dt = 0.05             # max_cycles), as top-level keys or as a [game] table; defaults: GameParams's
 
     [policies]
-    learned = false       # true: add every registered policy of kind "learned"
+    learned = false       # true: add every registered policy of kind "learned" (shipped models
+                          # only on maps of their team layout, and of the radius they trained at)
     pursuers = ["greedy", {name = "corner", maps = ["corner"]}]
     evaders = ["random", "models/my_evader.zip"]
 
@@ -49,6 +50,7 @@ import functools
 import hashlib
 import importlib.metadata
 import json
+import math
 import os
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -254,12 +256,18 @@ def _resolve_policy(item: RawPolicy, role: str, where: str, base: Path) -> Lineu
                      f"{valid} (or a path to a saved model .zip)")
 
 
-def _learned_on(name: str, maps: list[TournamentMap]) -> list[LineupPolicy]:
+def _learned_on(name: str, maps: list[TournamentMap], radius: float) -> list[LineupPolicy]:
     """`learned = true`'s entry for a learned policy: every map when its trained team layout
     (`shipped.team_layout`; 1 x 1 for models that are not shipped) is every map's, else only the
-    maps of that layout, and none (left out) when no map has it."""
-    from vistrack.baselines.layouts import shipped_layouts
+    maps of that layout, and none (left out) when no map has it or when it was trained with
+    agents of another radius than `radius`, the tournament's (`layouts.trained_radius`: the
+    clearances it learned are another game's; naming it in the line-up still plays it, with the
+    preflight's warning)."""
+    from vistrack.baselines.layouts import shipped_layouts, shipped_radii
 
+    trained = shipped_radii().get(name)
+    if trained is not None and not math.isclose(trained, radius):
+        return []
     layout = shipped_layouts().get(name, (1, 1))
     fit = [m.label for m in maps if (m.n_pursuers, m.n_evaders) == layout]
     if len(fit) == len(maps):
@@ -267,7 +275,8 @@ def _learned_on(name: str, maps: list[TournamentMap]) -> list[LineupPolicy]:
     return [LineupPolicy(name, tuple(fit))] if fit else []
 
 
-def _lineup(raw: RawPolicies, role: str, maps: list[TournamentMap], base: Path) -> list[LineupPolicy]:
+def _lineup(raw: RawPolicies, role: str, maps: list[TournamentMap], base: Path,
+            radius: float) -> list[LineupPolicy]:
     from vistrack.policies import registry
 
     where = f"policies.{role}s"
@@ -275,7 +284,7 @@ def _lineup(raw: RawPolicies, role: str, maps: list[TournamentMap], base: Path) 
     if raw.learned:
         taken = {p.name for p in specs}
         specs += [s for e in registry.entries(role) if e.kind == "learned" and e.name not in taken
-                  for s in _learned_on(e.name, maps)]
+                  for s in _learned_on(e.name, maps, radius)]
     names = [s.name for s in specs]
     dupes = sorted({n for n in names if names.count(n) > 1})
     if dupes:
@@ -357,7 +366,7 @@ def from_dict(raw: dict[str, Any], *, base: Path | None = None, source: str = "<
     dupes = sorted({lab for lab in labels if labels.count(lab) > 1})
     if dupes:
         raise InputError(f"config field 'maps': duplicate map labels {dupes}; give each a distinct 'label'")
-    lineup = {role: _lineup(parsed.policies, role, maps, base) for role in ROLES}
+    lineup = {role: _lineup(parsed.policies, role, maps, base, parsed.game.radius) for role in ROLES}
     learned_kinds = {(e.role, e.name) for e in registry.entries() if e.kind == "learned"}
     learned_used = any(s.digest or (role, s.name) in learned_kinds for role in ROLES for s in lineup[role])
     cfg = TournamentConfig(

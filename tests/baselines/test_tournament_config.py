@@ -37,14 +37,17 @@ def test_default_config_is_the_main_job():
     evaders = {e.name for e in cfg.evaders}
     assert {"corner", "field-time", "field-distance", "greedy"} <= pursuers
     assert {"tangent", "to-corner", "waypoints", "random"} <= evaders
+    from vistrack.baselines.layouts import shipped_radii
     from vistrack.baselines.sb3.shipped import shipped_layouts
 
-    layouts = shipped_layouts()
+    layouts, radii = shipped_layouts(), shipped_radii()
     learned = {(e.role, e.name) for e in registry.entries() if e.kind == "learned"}
-    one = {x for x in learned if layouts.get(x[1], (1, 1)) == (1, 1)}
+    one = {x for x in learned if layouts.get(x[1], (1, 1)) == (1, 1) and radii.get(x[1], 0.1) == 0.1}
     assert one <= {("pursuer", p) for p in pursuers} | {("evader", e) for e in evaders}
-    # a team-trained model observes a team layout: no 1 x 1 map of the default fits it
+    # a team-trained model observes a team layout: no 1 x 1 map of the default fits it; a model
+    # trained with point-like agents (radius 0.01) learned another game's clearances
     assert not (learned - one) & ({("pursuer", p) for p in pursuers} | {("evader", e) for e in evaders})
+    assert ("evader", "ppo-evader-corner-point") in learned - one
     corner = next(m for m in cfg.maps if m.name == "corner")
     assert corner.params == {"wedge_deg": 90}
 
@@ -170,11 +173,13 @@ def test_hash_covers_the_code_and_learned_models():
         cfg = tconfig.from_dict(with_("policies.evaders", ["random", "test-learned"]))
         assert set(cfg.identity()["code"]) == {"envs", "policies", "baselines"}
         learned = tconfig.from_dict({**BASE, "policies": {**BASE["policies"], "learned": True}})
+        from vistrack.baselines.layouts import shipped_radii
         from vistrack.baselines.sb3.shipped import shipped_layouts
 
-        layouts = shipped_layouts()   # the maps here are 1 x 1: team-trained models are left out
+        # the maps here are 1 x 1 and the discs 0.1 m: team-trained and point-agent models are left out
+        layouts, radii = shipped_layouts(), shipped_radii()
         shipped = [e.name for e in registry.entries("evader") if e.kind == "learned"
-                   and layouts.get(e.name, (1, 1)) == (1, 1)]
+                   and layouts.get(e.name, (1, 1)) == (1, 1) and radii.get(e.name, 0.1) == 0.1]
         assert "test-learned" in shipped
         assert [e.name for e in learned.evaders] == ["random", *shipped]
     finally:
@@ -271,3 +276,38 @@ def test_learned_true_plays_a_team_trained_model_only_on_its_team_setting():
         assert got[name] == (labels[1],)                    # pillars-2x1 only
     one = [n for n, layout in shipped_layouts().items() if layout == (1, 1) and n in got]
     assert one and all(got[n] == (labels[0],) for n in one)  # the 1 x 1 models: the 1 x 1 map only
+
+
+def test_learned_true_plays_a_model_only_at_the_radius_it_trained_at():
+    """`ppo-evader-corner-point` trained with 0.01 m discs: it joins a 0.01 m tournament, the
+    0.1 m models do not, and back; named in the line-up it plays anyway (with a warning)."""
+    from vistrack.baselines.layouts import shipped_radii
+
+    radii = shipped_radii()
+    assert radii["ppo-evader-corner-point"] == pytest.approx(0.01) and radii["ppo-evader-corner"] == pytest.approx(0.1)
+    raw = {"maps": ["corner"], "episodes": 2, "policies": {"pursuers": ["corner"], "evaders": ["tangent"],
+                                                            "learned": True}}
+    point = {e.name for e in tconfig.from_dict({**raw, "radius": 0.01}).evaders}
+    disc = {e.name for e in tconfig.from_dict(raw).evaders}
+    assert "ppo-evader-corner-point" in point and "ppo-evader-corner" not in point
+    assert "ppo-evader-corner" in disc and "ppo-evader-corner-point" not in disc
+    named = tconfig.from_dict({**raw, "policies": {**raw["policies"], "evaders": ["ppo-evader-corner-point"]}})
+    assert [e.name for e in named.evaders].count("ppo-evader-corner-point") == 1
+
+
+def test_learned_policy_trained_at_another_radius_is_warned_about(tmp_path, capsys):
+    from vistrack.policies.scripted import RandomPolicy
+
+    class Trained(RandomPolicy):
+        @property
+        def meta(self):
+            return {"env_kwargs": {"radius": 0.01, "dt": 0.1}}
+
+    registry.register("test-trained-r", "evader", Trained, "test only", kind="learned")
+    try:
+        run_tournament(tconfig.from_dict(with_("policies.evaders", ["test-trained-r"])), tmp_path, progress=False)
+    finally:
+        registry._REGISTRY.pop(("evader", "test-trained-r"))
+    err = capsys.readouterr().err
+    assert "warning: learned policy 'test-trained-r' was trained at radius 0.01 (here 0.1)" in err
+    assert "dt" not in err.split("test-trained-r")[-1]  # same dt as BASE's: not named
