@@ -33,6 +33,7 @@ import json
 import os
 import socket
 import sys
+import time
 from collections.abc import Iterator
 from pathlib import Path
 from typing import IO, Any, Self
@@ -132,6 +133,10 @@ def _command() -> str:
     return " ".join([prog, *sys.argv[1:]])
 
 
+OWNER_WAIT = 2.0
+"""Seconds a refused run waits for the holder's record to appear (it is written just after the lock)."""
+
+
 class _FolderLock:
     """The exclusive lock of one results folder (module docstring), with its holder's record."""
 
@@ -152,15 +157,26 @@ class _FolderLock:
         record = {"pid": os.getpid(), "host": socket.gethostname(),
                   "since": datetime.datetime.now().astimezone().isoformat(timespec="seconds"),
                   "command": _command()}
-        (self.out / OWNER).write_text(json.dumps(record) + "\n", encoding="utf-8")
+        atomic_write_text(self.out / OWNER, json.dumps(record) + "\n")  # a reader never sees half of it
 
-    def _busy(self) -> str:
+    def _holder(self) -> str | None:
+        """The holder's record as words, or None while there is none (or none whole)."""
         try:
             rec = json.loads((self.out / OWNER).read_text(encoding="utf-8"))
-            holder = (f"pid {rec['pid']} on {rec['host']}, running since {rec['since']}"
-                      + (f": {rec['command']}" if rec.get("command") else ""))
+            return (f"pid {rec['pid']} on {rec['host']}, running since {rec['since']}"
+                    + (f": {rec['command']}" if rec.get("command") else ""))
         except (OSError, ValueError, KeyError, TypeError):
-            holder = "another process"
+            return None
+
+    def _busy(self) -> str:
+        # The holder writes its record just after taking the lock: a run refused in between
+        # waits for it (up to OWNER_WAIT s) rather than naming no holder.
+        deadline = time.monotonic() + OWNER_WAIT
+        holder = self._holder()
+        while holder is None and time.monotonic() < deadline:
+            time.sleep(0.02)
+            holder = self._holder()
+        holder = holder or "another process"
         return (f"results folder {str(self.out)!r} is in use by another tournament ({holder}); two runs into "
                 "one folder would play and write every episode twice. Wait until it has finished and run "
                 "this command again (it resumes), or use another --out")

@@ -215,6 +215,34 @@ def test_a_second_store_on_a_folder_is_refused_naming_the_holder(tmp_path):
     assert not (tmp_path / RESULTS).exists() and not (tmp_path / OWNER).exists()
 
 
+def test_a_run_refused_before_the_holder_wrote_its_record_still_names_it(tmp_path, monkeypatch):
+    """The holder takes the lock, then writes its record: a run refused in between once said
+    "another process" (seen when two `vistrack tournament` started together). It now waits for
+    the record; only a holder that never writes one (within OWNER_WAIT) stays unnamed."""
+    import threading
+
+    from filelock import FileLock
+
+    from vistrack.baselines.tournament import store as store_mod
+
+    tmp_path.mkdir(exist_ok=True)
+    lock = FileLock(str(tmp_path / store_mod.LOCK), timeout=0)
+    lock.acquire()  # a holder between its lock and its record
+    record = '{"pid": 4242, "host": "h", "since": "now", "command": "vistrack tournament"}\n'
+    late = threading.Timer(0.3, lambda: (tmp_path / OWNER).write_text(record, encoding="utf-8"))
+    late.start()
+    try:
+        with pytest.raises(InputError, match=r"in use by another tournament \(pid 4242 on h, running since now: "):
+            discard(tmp_path)
+        (tmp_path / OWNER).unlink()
+        monkeypatch.setattr(store_mod, "OWNER_WAIT", 0.1)
+        with pytest.raises(InputError, match=r"in use by another tournament \(another process\)"):
+            discard(tmp_path)
+    finally:
+        late.cancel()
+        lock.release()
+
+
 def test_a_new_folder_is_locked_at_its_first_row(tmp_path):
     out = tmp_path / "new"
     first, second = ResultsStore(out, "h1", IDENTITY), ResultsStore(out, "h1", IDENTITY)
