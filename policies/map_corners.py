@@ -14,13 +14,17 @@ polygons may come in either orientation; they are normalised to counter-clockwis
   scripted policies to plan straight moves; it is not the env's line of sight, which stays the
   only authority on who sees whom.
 
-Everything is numpy-vectorised over points, vertices and edges, so a decision on a 20-vertex
-map costs tens of microseconds. Many points at once (`COMPILED_MIN`) and big maps (`MapCorners.indexed`: `vistrack.envs.spatial`'s
-threshold of edges, or as `spatial.index_mode` says) the same four queries (`vertices_visible`,
-`segments_clear`, `edge_clearance`, `inside_obstacle`) run as compiled kernels over a uniform grid
-of the edges (`vistrack.policies.map_index`), with the same answers and memory linear in the
-points and vertices instead of points x vertices x edges; their corner games are tabulated per
-`WEDGE_BIN` of wedge angle (the pursuit fields' and the tangent evader's lookups).
+`vertices_visible` runs compiled on every map (`vistrack.policies.map_index`: every edge in
+order on small maps, through a uniform grid of the edges on big ones), from one point up: on
+pillars it is 15-50x faster than the numpy form over points x vertices x edges at every batch
+size (1 point: 3.6 against 54 us; 64 points: 25 against 1,220 us), and the sight tests were
+the largest part of `team-mpc`'s rollouts. The numpy form stays as the reference the kernels are
+tested against (`vertices_visible_numpy`; same answers, exactly). On big maps
+(`MapCorners.indexed`: `vistrack.envs.spatial`'s threshold of edges, or as `spatial.index_mode`
+says) the other three queries (`segments_clear`, `edge_clearance`, `inside_obstacle`) run
+compiled over the grid too, with memory linear in the points and vertices instead of points x
+vertices x edges; their corner games are tabulated per `WEDGE_BIN` of wedge angle (the pursuit
+fields' and the tangent evader's lookups).
 """
 
 from __future__ import annotations
@@ -48,11 +52,6 @@ has as many distinct angles as corners, and one whole table each (66k nodes, 0.1
 would cost minutes and gigabytes; the tables' nodes are solved as decisions read them
 (`vistrack.policies.corner.table.TableStack`), so a decision pays for its cells only (~1-3 ms),
 and the 90 bins hold at most 240 MB (a run meets a small part of it)."""
-COMPILED_MIN = 1 << 17
-"""`vertices_visible` of this many (point, vertex, edge) triples or more runs compiled even on
-small maps (batched policies, quiver plots): the numpy form's arrays would cost more."""
-
-
 @dataclass(frozen=True, eq=False)
 class MapCorners:
     """Convex obstacle corners and edges of one map (build with `MapCorners.of`).
@@ -228,13 +227,22 @@ def segments_clear(a: np.ndarray, b: np.ndarray, mc: MapCorners) -> np.ndarray:
 
 
 def vertices_visible(points: np.ndarray, mc: MapCorners) -> np.ndarray:
-    """(N, 2) points -> (N, M) mask: point n sees convex vertex m."""
+    """(N, 2) points -> (N, M) mask: point n sees convex vertex m (compiled; the answers of
+    `vertices_visible_numpy`)."""
     pts = np.asarray(points, dtype=np.float64).reshape(-1, 2)
     m = len(mc.vertices)
     if m == 0:
         return np.zeros((len(pts), 0), dtype=bool)
-    if mc.indexed or len(pts) * m * len(mc.edges) >= COMPILED_MIN:
-        return mc.index.vertices_visible(pts)  # the same answers (tests/policies/test_map_index.py)
+    return mc.index.vertices_visible(pts)  # the same answers (tests/policies/test_map_index.py)
+
+
+def vertices_visible_numpy(points: np.ndarray, mc: MapCorners) -> np.ndarray:
+    """`vertices_visible` as numpy arrays over points x vertices x edges: the reference the
+    compiled kernels are tested against (memory N * M * K: small maps and few points only)."""
+    pts = np.asarray(points, dtype=np.float64).reshape(-1, 2)
+    m = len(mc.vertices)
+    if m == 0:
+        return np.zeros((len(pts), 0), dtype=bool)
     a = np.broadcast_to(pts[:, None, :], (len(pts), m, 2))
     v = np.broadcast_to(mc.vertices[None], (len(pts), m, 2))
     clear = ~_proper_crossings(a, v, mc.edges).any(axis=-1)

@@ -8,6 +8,7 @@ import functools
 import tracemalloc
 
 import numpy as np
+import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -19,6 +20,7 @@ from vistrack.policies.map_corners import (
     inside_obstacle,
     segments_clear,
     vertices_visible,
+    vertices_visible_numpy,
 )
 from vistrack.policies.pursuers import shadow_escape_times
 
@@ -51,7 +53,8 @@ def check_queries(name: str, rng: np.random.Generator, n: int) -> None:
     grid, brute = corners(name, "grid"), corners(name, "brute")
     assert grid.indexed and not brute.indexed
     pts = points(tmap(name), rng, n)
-    np.testing.assert_array_equal(vertices_visible(pts, grid), chunked(lambda x: vertices_visible(x, brute), pts))
+    np.testing.assert_array_equal(vertices_visible(pts, grid), chunked(lambda x: vertices_visible_numpy(x, brute), pts))
+    np.testing.assert_array_equal(vertices_visible(pts, brute), chunked(lambda x: vertices_visible_numpy(x, brute), pts))
     np.testing.assert_array_equal(inside_obstacle(pts, grid), chunked(lambda x: inside_obstacle(x, brute), pts))
     np.testing.assert_array_equal(edge_clearance(pts, grid), chunked(lambda x: edge_clearance(x, brute), pts))
     a, b = pts, pts[rng.permutation(len(pts))]
@@ -61,6 +64,23 @@ def check_queries(name: str, rng: np.random.Generator, n: int) -> None:
         v = brute.vertices[rng.integers(len(brute.vertices), size=len(pts))]
         np.testing.assert_array_equal(segments_clear(a, v, grid), chunked(lambda x, y: segments_clear(x, y, brute), a, v))
         np.testing.assert_array_equal(segments_clear(v, a, grid), chunked(lambda x, y: segments_clear(x, y, brute), v, a))
+
+
+@pytest.mark.parametrize("name", ["pillars", "office", "corner"])
+def test_sight_of_vertices_on_the_built_in_maps_equals_the_numpy_form(name: str) -> None:
+    """`vertices_visible` runs compiled from one point up (the privileged policies' and the
+    batched policies' sight tests): the numpy form's answers, exactly, for a batch of points in one
+    call (random, on vertices, on edges) and for points one at a time."""
+    from vistrack.envs.maps import load_map
+
+    tm = load_map(name)
+    mc = MapCorners.of(tm)
+    assert not mc.indexed
+    pts = points(tm, np.random.default_rng(11), 600)
+    want = vertices_visible_numpy(pts, mc)
+    assert want.any() and not want.all()
+    np.testing.assert_array_equal(vertices_visible(pts, mc), want)
+    np.testing.assert_array_equal(np.concatenate([vertices_visible(p[None], mc) for p in pts[:50]]), want[:50])
 
 
 @SETTINGS
