@@ -3,21 +3,21 @@
 Frame and units as in `vistrack.envs.batch.snapshot`. The local games of every (world, pursuer,
 evader) pair come from one `fields.solve_local` call (`team_assign.pair_times`, the team pursuers'
 form, shared by the evaders of one snapshot); covers and the split choice are array operations with
-the scalar policy's formulas and tie rules (`np.lexsort` per world); the move is the scalar
-`evaders.escape_action` per world at the chosen corner. Each world's action equals the scalar
+the scalar policy's formulas and tie rules (`np.lexsort` per world); the move at the chosen corner
+is `team_escape.escape_moves`, the scalar `evaders.escape_action` as array operations over the
+worlds (it was a Python loop over worlds, a third of a `team-split` decision). Each world's action equals the scalar
 policy's on ``state.world(i)`` (tested: `tests/policies/test_team_evaders.py`).
 """
 
 from __future__ import annotations
 
-import math
 from typing import TYPE_CHECKING
 
 import numpy as np
 
 from vistrack.policies.batch.base import BatchPolicyBase, agent_index, headings_to_actions, nearest, pick
 from vistrack.policies.batch.team_assign import pair_times
-from vistrack.policies.evaders import escape_action
+from vistrack.policies.batch.team_escape import escape_moves
 from vistrack.policies.map_corners import MapCorners, vertices_visible
 from vistrack.policies.team_evaders import TeamSplitEvader
 
@@ -78,16 +78,15 @@ class BatchTeamSplit(BatchPolicyBase):
         corner, cover, best = split_choices(state, rows, mc)
         v_e = float(state.max_speeds[k])
         clearance = max(3.0 * float(state.radius), 0.05)
-        pur = state.pursuers
-        for w in np.flatnonzero(corner[:, j] >= 0):
-            c = int(corner[w, j])
-            t = float(cover[w, j, c])
-            if t <= 0:
-                out[w] = escape_action([mc.corners[c]], np.array([math.inf]), np.zeros(1, dtype=bool), p_near[w],
-                                       e[w], v_e, clearance)
-                continue
-            r_e = float(np.hypot(*(e[w] - mc.vertices[c])))
-            tangent = np.array([math.isfinite(t) and t < 0.999 * r_e / v_e])
-            out[w] = escape_action([mc.corners[c]], np.array([t]), tangent, pos[w, pur[int(best[w, j, c])]], e[w],
-                                   v_e, clearance)
+        w = np.flatnonzero(corner[:, j] >= 0)
+        if not len(w):
+            return out
+        c = corner[w, j]
+        t = cover[w, j, c]
+        covered = t > 0                                         # else no pursuer sees c: round it away from the nearest
+        q = np.where(covered[:, None], pos[w, state.pursuers[best[w, j, c]]], p_near[w])
+        r_e = np.hypot(e[w, 0] - mc.vertices[c, 0], e[w, 1] - mc.vertices[c, 1])
+        with np.errstate(invalid="ignore"):
+            tangent = covered & np.isfinite(t) & (t < 0.999 * r_e / v_e)
+        out[w] = escape_moves(mc, c, t, tangent, q, e[w], v_e, clearance)
         return out
