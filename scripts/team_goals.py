@@ -15,7 +15,11 @@ Line-ups per setting n x m:
 Each row also records the CPU seconds its pursuers' `act` calls took and the world-decisions
 they made (live worlds summed over the steps): the line-up's cost per team decision of one world.
 
-Against every evader of `--evaders` (each evader of a setting plays it). Per episode: the tracked
+Against every evader of `--evaders` (each evader of a setting plays it). `--first-seed F` plays seeds
+F..F+N-1 instead: a matchup extended to more starts is a second row with the next seeds, and the
+report pools a matchup's rows over their seeds (`--seeds LO:HI` reports only the rows inside
+[LO, HI): a first look stays reportable after its extension); paired differences use the seeds
+both sides played. Per episode: the tracked
 time per evader (mean over its evaders), the time to the first loss (the horizon if none escaped)
 and the fraction of evaders still tracked at the end; per matchup their means with Student-t 95%
 intervals (`vistrack.baselines.evaluation.stats`). Rows stream to `--out` (JSON lines, one per
@@ -71,12 +75,13 @@ def batched(name: str, agent: str, m: int):
 
 
 def play(map_name: str, n_play: int, n: int, m: int, pursuer: str, evader: str, episodes: int,
-         max_cycles: int, bar: tqdm) -> dict[str, list[float]]:
-    """Per-episode values of one matchup (see the module docstring)."""
+         max_cycles: int, bar: tqdm, first_seed: int = 0) -> dict[str, list[float]]:
+    """Per-episode values of one matchup, seeds first_seed .. first_seed + episodes - 1 (see the
+    module docstring)."""
     from vistrack.envs import BatchTrackingEnv
 
     kwargs = dict(map=map_name, n_evaders=m, max_cycles=max_cycles)
-    seeds = list(range(episodes))
+    seeds = list(range(first_seed, first_seed + episodes))
     env = BatchTrackingEnv(episodes, autoreset=False, n_pursuers=n_play, **kwargs)
     env.reset(seed=seeds)
     if n_play != n:  # the team setting's starts: pursuer_0 and the evaders where they start there
@@ -116,13 +121,60 @@ def interval(values: list[float]) -> tuple[float, float, float]:
     return t_interval(values)
 
 
-def report(rows: list[dict]) -> str:
+def seed_range(row: dict) -> tuple[int, int]:
+    """[first, last + 1) seeds of a stored row (rows before seed ranges played seeds 0..N-1)."""
+    first = int(row.get("first_seed", 0))
+    return first, first + int(row["episodes"])
+
+
+def pooled(rows: list[dict], seeds: tuple[int, int] | None = None) -> list[dict]:
+    """One row per (setting, line-up, evader, horizon): the per-episode values of its stored rows
+    with seeds inside `seeds` ([lo, hi); None: all), in seed order (an extension of a matchup to
+    more starts is a second row with the next seeds). Its "seeds" are the seeds played, episode by
+    episode; a seed stored by two rows (a replay of the same start: deterministic) counts once, with
+    the first row's values. CPU, decisions and wall time are the rows' sums."""
+    groups: dict[tuple, list[dict]] = {}
+    for r in rows:
+        lo, hi = seed_range(r)
+        if seeds is not None and not (seeds[0] <= lo and hi <= seeds[1]):
+            continue
+        groups.setdefault((r["setting"], r["pursuers"], r["evader"], r["horizon"]), []).append(r)
+    out = []
+    for got in groups.values():
+        per: dict[int, tuple[float, float, float]] = {}
+        for r in got:
+            for i, seed in enumerate(range(*seed_range(r))):
+                per.setdefault(seed, (r["tracked"][i], r["first_loss"][i], r["still"][i]))
+        order = sorted(per)
+        out.append({**got[0], "seeds": order, "episodes": len(order),
+                    **{k: [per[x][j] for x in order] for j, k in enumerate(("tracked", "first_loss", "still"))},
+                    "pursuer_cpu_s": sum(r.get("pursuer_cpu_s") or 0.0 for r in got),
+                    "decisions": sum(r.get("decisions") or 0 for r in got),
+                    "wall_s": sum(r.get("wall_s") or 0.0 for r in got)})
+    return out
+
+
+def seeds_label(seeds: list[int]) -> str:
+    """"a..b" for consecutive seeds, else the runs of them."""
+    runs: list[list[int]] = []
+    for x in seeds:
+        if runs and x == runs[-1][1] + 1:
+            runs[-1][1] = x
+        else:
+            runs.append([x, x])
+    return ", ".join(f"{a}..{b}" for a, b in runs)
+
+
+def report(rows: list[dict], seeds: tuple[int, int] | None = None) -> str:
     """Markdown tables, one per setting: every matchup with its intervals, then the worst case
-    over the evaders of each line-up."""
+    over the evaders of each line-up (rows pooled over their seed ranges, `pooled`)."""
+    rows = pooled(rows, seeds)
     out = []
     for setting in dict.fromkeys(r["setting"] for r in rows):
         sub = [r for r in rows if r["setting"] == setting]
-        out += [f"### {setting} ({sub[0]['episodes']} episodes per matchup, horizon {sub[0]['horizon']:.0f} s)", "",
+        ranges = sorted({seeds_label(r["seeds"]) for r in sub})
+        label = f"seeds {ranges[0]}" if len(ranges) == 1 else "seeds per matchup: " + "; ".join(ranges)
+        out += [f"### {setting} ({sub[0]['episodes']} episodes per matchup, {label}, horizon {sub[0]['horizon']:.0f} s)", "",
                 "| pursuers | evader | tracked per evader (s) | first loss (s) | still tracked at end |",
                 "|---|---|---|---|---|"]
         for r in sub:
@@ -164,12 +216,26 @@ def paired(sub: list[dict]) -> list[str]:
                 f"| evader | tracked per evader (s) | still tracked at end (points) | kept by `{lineup}` only / by `{peer}` only |",
                 "|---|---|---|---|"]
         for r, o in rows:
+            r, o = common_starts(r, o)
             dt = interval(list(np.subtract(r["tracked"], o["tracked"])))
             ds = interval(list(100 * np.subtract(r["still"], o["still"])))
             a, b = np.array(r["still"]), np.array(o["still"])
             out.append(f"| `{r['evader']}` | {dt[0]:+.2f} [{dt[1]:+.2f}, {dt[2]:+.2f}] | {ds[0]:+.1f} [{ds[1]:+.1f}, {ds[2]:+.1f}] "
                        f"| {int(((a == 1) & (b < 1)).sum())} / {int(((a < 1) & (b == 1)).sum())} |")
     return out
+
+
+def common_starts(r: dict, o: dict) -> tuple[dict, dict]:
+    """Two pooled rows restricted to the seeds both played (the pairing of the same starts)."""
+    both = sorted(set(r["seeds"]) & set(o["seeds"]))
+    if both == r["seeds"] == o["seeds"]:
+        return r, o
+
+    def keep(x: dict) -> dict:
+        at = {s: i for i, s in enumerate(x["seeds"])}
+        return {**x, "seeds": both, **{k: [x[k][at[s]] for s in both] for k in ("tracked", "first_loss", "still")}}
+
+    return keep(r), keep(o)
 
 
 def costs(sub: list[dict]) -> list[str]:
@@ -202,10 +268,22 @@ def main() -> None:
     ap.add_argument("--evaders", nargs="+", default=EVADERS)
     ap.add_argument("--pursuers", nargs="*", default=None, help="only these line-up labels")
     ap.add_argument("--episodes", type=int, default=200)
+    ap.add_argument("--first-seed", type=int, default=0,
+                    help="play seeds FIRST .. FIRST + episodes - 1 (an extension of a matchup to more starts)")
+    ap.add_argument("--seeds", default=None, metavar="LO:HI",
+                    help="with --report: only the rows whose seeds lie in [LO, HI) (e.g. a first look)")
     ap.add_argument("--max-cycles", type=int, default=600, help="steps per episode (600 x 0.05 s = 30 s)")
     ap.add_argument("--out", type=Path, default=Path("runs/team_goals.jsonl"))
     ap.add_argument("--report", action="store_true", help="print the tables of --out and stop")
     args = ap.parse_args()
+    look = None
+    if args.seeds is not None:
+        lo, _, hi = args.seeds.partition(":")
+        if not (lo.isdigit() and hi.isdigit() and int(lo) < int(hi)):
+            ap.error(f"--seeds: expected LO:HI with 0 <= LO < HI, got {args.seeds!r}")
+        look = (int(lo), int(hi))
+    if args.first_seed < 0 or args.episodes < 2:
+        ap.error(f"--first-seed must be >= 0 and --episodes >= 2, got {args.first_seed} and {args.episodes}")
     import vistrack.baselines  # noqa: F401  (registers the learned policies and model loader)
     from vistrack.policies.registry import names
 
@@ -215,7 +293,7 @@ def main() -> None:
 
     args.out.parent.mkdir(parents=True, exist_ok=True)
     rows = [json.loads(x) for x in args.out.read_text().splitlines()] if args.out.exists() else []
-    done = {(r["setting"], r["pursuers"], r["evader"], r["episodes"], r["horizon"]) for r in rows}
+    done = {(r["setting"], r["pursuers"], r["evader"], seed_range(r), r["horizon"]) for r in rows}
     if not args.report:
         print(f"load average {os.getloadavg()[0]:.1f}", flush=True)
         for setting in args.settings:
@@ -227,12 +305,15 @@ def main() -> None:
                     continue
                 for ev in args.evaders:
                     horizon = args.max_cycles * 0.05
-                    if (label, lab, ev, args.episodes, horizon) in done or not fits(ev, n_play, m):
+                    span = (args.first_seed, args.first_seed + args.episodes)
+                    if (label, lab, ev, span, horizon) in done or not fits(ev, n_play, m):
                         continue
                     t0 = time.time()
                     with tqdm(total=args.max_cycles, desc=f"{label} {lab} vs {ev}", leave=False) as bar:
-                        got = play(map_name, n_play, n, m, pol, ev, args.episodes, args.max_cycles, bar)
+                        got = play(map_name, n_play, n, m, pol, ev, args.episodes, args.max_cycles, bar,
+                                   args.first_seed)
                     row = {"setting": label, "pursuers": lab, "evader": ev, "episodes": args.episodes,
+                           "first_seed": args.first_seed,
                            "horizon": horizon, "wall_s": round(time.time() - t0, 1),
                            "load": round(os.getloadavg()[0], 1), **got}
                     rows.append(row)
@@ -240,7 +321,7 @@ def main() -> None:
                         f.write(json.dumps(row) + "\n")
                     print(f"{label} {lab} vs {ev}: tracked {np.mean(got['tracked']):.2f} s, still "
                           f"{100 * np.mean(got['still']):.1f}% ({row['wall_s']} s)", flush=True)
-    print(report(rows))
+    print(report(rows, look))
 
 
 if __name__ == "__main__":
