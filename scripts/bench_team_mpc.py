@@ -20,7 +20,6 @@ import numpy as np
 from benchtools import load, machine
 
 
-
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--setting", default="pillars:2x1", help="MAP:Nx1 (team-mpc plays one evader)")
@@ -39,9 +38,10 @@ def main() -> None:
     import torch
 
     torch.set_num_threads(1)
-    import vistrack.baselines  # noqa: F401  (registers the learned policies)
     from team_goals import play
     from tqdm import tqdm
+
+    import vistrack.baselines  # noqa: F401  (registers the learned policies)
 
     print(machine())
     print(load())
