@@ -238,13 +238,17 @@ def test_json_map_files(tmp_path, monkeypatch):
     assert tconfig.load(cfg_file).hash != cfg.hash  # another map: another config
 
 
-def test_learned_policy_trained_at_another_dt_is_warned_about(tmp_path, capsys):
+@pytest.mark.parametrize("meta, said, unsaid", [
+    ({"dt": 0.05, "env_kwargs": {"v_e": 0.8}}, "dt 0.05 (here 0.1)", "v_e"),  # same speed: not named
+    ({"env_kwargs": {"radius": 0.01, "dt": 0.1}}, "radius 0.01 (here 0.1)", "dt"),  # same dt as BASE's
+], ids=["dt", "radius"])
+def test_learned_policy_trained_in_another_game_is_warned_about(meta, said, unsaid, tmp_path, capsys):
     from vistrack.policies.scripted import RandomPolicy
 
     class Trained(RandomPolicy):
         @property
         def meta(self):
-            return {"dt": 0.05, "env_kwargs": {"v_e": 0.8}}
+            return meta
 
     registry.register("test-trained", "evader", Trained, "test only", kind="learned")
     try:
@@ -252,8 +256,8 @@ def test_learned_policy_trained_at_another_dt_is_warned_about(tmp_path, capsys):
     finally:
         registry._REGISTRY.pop(("evader", "test-trained"))
     err = capsys.readouterr().err
-    assert "warning: learned policy 'test-trained' was trained at dt 0.05 (here 0.1)" in err
-    assert "v_e" not in err  # same speed: no warning about it
+    assert f"warning: learned policy 'test-trained' was trained at {said}" in err
+    assert unsaid not in err.split("test-trained' was trained at")[-1]
 
 
 def test_a_misspelt_key_is_named_before_the_key_it_hides(tmp_path):
@@ -293,21 +297,3 @@ def test_learned_true_plays_a_model_only_at_the_radius_it_trained_at():
     assert "ppo-evader-corner" in disc and "ppo-evader-corner-point" not in disc
     named = tconfig.from_dict({**raw, "policies": {**raw["policies"], "evaders": ["ppo-evader-corner-point"]}})
     assert [e.name for e in named.evaders].count("ppo-evader-corner-point") == 1
-
-
-def test_learned_policy_trained_at_another_radius_is_warned_about(tmp_path, capsys):
-    from vistrack.policies.scripted import RandomPolicy
-
-    class Trained(RandomPolicy):
-        @property
-        def meta(self):
-            return {"env_kwargs": {"radius": 0.01, "dt": 0.1}}
-
-    registry.register("test-trained-r", "evader", Trained, "test only", kind="learned")
-    try:
-        run_tournament(tconfig.from_dict(with_("policies.evaders", ["test-trained-r"])), tmp_path, progress=False)
-    finally:
-        registry._REGISTRY.pop(("evader", "test-trained-r"))
-    err = capsys.readouterr().err
-    assert "warning: learned policy 'test-trained-r' was trained at radius 0.01 (here 0.1)" in err
-    assert "dt" not in err.split("test-trained-r")[-1]  # same dt as BASE's: not named
