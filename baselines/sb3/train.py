@@ -287,7 +287,9 @@ def train(config: TrainConfig, out: str | Path, *, resume: bool = False, progres
     policy = learner_policy(model, config, "trained model")
     score = evaluate(policy, config.against, live, final_seeds, eval_starts(config, live, final_seeds))
     model_path = out / f"{config.model_name}.zip"
-    model.save(str(model_path))
+    # the log folder is this run's (an absolute path of this machine when --out is one): a saved
+    # model is a file to share (and ship), so it leaves the path out; a loader sets its own
+    model.save(str(model_path), exclude=["tensorboard_log"])
     meta = sidecar(config, kwargs, signature, int(model.num_timesteps), score, seconds, vec_env)
     meta["warm_start"] = _read_warm(out)
     if config.keep_best:

@@ -85,6 +85,18 @@ def test_sidecar_records_the_run(trained):
     assert 0.0 <= meta["eval"]["win_rate"] <= 1.0
 
 
+def test_saved_model_and_sidecar_hold_no_path_of_the_run(trained):
+    """A model is a file to share (six are shipped): the run folder, here an absolute tmp path,
+    must not travel in it (SB3 stores its tensorboard_log; a shipped model once carried one)."""
+    import zipfile
+
+    _, path = trained
+    run = str(path.parent)
+    with zipfile.ZipFile(path) as z:
+        assert all(run not in z.read(name).decode("latin-1") for name in z.namelist())
+    assert run not in path.with_suffix(".json").read_text()
+
+
 def test_saved_model_reloads_with_identical_actions(trained):
     config, path = trained
     model, _ = load_model(path)
