@@ -21,18 +21,17 @@ from benchtools import load, machine
 
 
 def main() -> None:
+    from vistrack.baselines.layouts import setting_arg
+
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--setting", default="pillars:2x1", help="MAP:Nx1 (team-mpc plays one evader)")
+    ap.add_argument("--setting", type=setting_arg, default="pillars:2x1", help="MAP:Nx1 (team-mpc plays one evader)")
     ap.add_argument("--evaders", nargs="+", default=["team-split", "to-corner", "tangent"])
     ap.add_argument("--episodes", type=int, default=64)
     ap.add_argument("--max-cycles", type=int, default=200)
     ap.add_argument("--rounds", type=int, default=1)
     args = ap.parse_args()
-    try:
-        map_name, nm = args.setting.split(":")
-        n, m = (int(x) for x in nm.split("x"))
-    except ValueError:
-        ap.error(f"--setting: expected MAP:Nx1, got {args.setting!r}")
+    map_name, nm = args.setting.split(":")  # checked by setting_arg
+    n, m = (int(x) for x in nm.split("x"))
     if m != 1 or n < 2:
         ap.error(f"--setting: team-mpc plays n x 1 with n >= 2, got {args.setting!r}")
     import torch

@@ -53,14 +53,6 @@ def held_out_score(model: Path) -> dict[str, Any]:
     return evaluate(load_policy(model, meta["agent"]), meta["opponents"], live, seeds, eval_starts(config, live, seeds))
 
 
-def model_radius(model: Path) -> float:
-    """The agents' radius (m) a model was trained at (its sidecar's env)."""
-    from vistrack.baselines.sb3.adapters import read_sidecar
-    from vistrack.envs.params import GameParams
-
-    return float(read_sidecar(model)["env_kwargs"].get("radius", GameParams().radius))
-
-
 def _beats_on_corner_goal(new: Path, shipped: Path) -> bool:
     """Whether `new` beats `shipped` on #12's corner goal (`scripts/corner_goal.py`; printed side by
     side), both played at the radius the retrained model was trained at (the point-setting model:
@@ -68,7 +60,11 @@ def _beats_on_corner_goal(new: Path, shipped: Path) -> bool:
     sys.path.insert(0, str(Path(__file__).resolve().parent))
     import corner_goal
 
-    radius = model_radius(new)
+    from vistrack.baselines.layouts import trained_radius
+    from vistrack.baselines.sb3.adapters import read_sidecar
+    from vistrack.envs.params import GameParams
+
+    radius = trained_radius(read_sidecar(new)) or GameParams().radius  # the sidecar's, else the game's
     rows = [corner_goal.measure(str(path), progress=False, radius=radius) for path in (new, shipped)]
     rows[0]["evader"], rows[1]["evader"] = f"retrained {shipped.stem}", f"shipped {shipped.stem}"
     print(corner_goal.table(rows), flush=True)

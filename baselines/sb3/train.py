@@ -366,12 +366,13 @@ def _check_opponents(config: TrainConfig) -> None:
                              f"vectorised form), got --vec {config.vec}")
         from vistrack.baselines.sb3.warm_start import teacher_names
 
+        names = teacher_names(config.warm_start)  # several: the per-start oracle over them
         try:
-            for name in teacher_names(config.warm_start):  # several: the per-start oracle over them
+            for name in names:
                 make(name, config.agent)  # the teacher plays the learner's role
         except InputError as exc:
             raise InputError(f"--warm-start: {exc}") from exc
-        if len(teacher_names(config.warm_start)) > 1 and config.role != "evader":
+        if len(names) > 1 and config.role != "evader":
             raise InputError(f"--warm-start {config.warm_start!r}: several teachers (the per-start oracle, which "
                              "clones the one that escapes soonest) are for an evader learner; give a pursuer one")
 
